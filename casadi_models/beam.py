@@ -1,0 +1,186 @@
+"""The assembled beam: constant mass matrix, energies and generalised forces of a whole mesh.
+
+Element formulas are built once as SX Functions and mapped over the elements, so the symbolic
+graph of an n-element beam has the same size for every n; element vectors are gathered from and
+scattered into the global coordinates with constant index maps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+
+from casadi_models.material import Material
+from casadi_models.mesh import Mesh
+from casadi_models.section import Section
+
+
+@dataclass(frozen=True)
+class BeamModel:
+    """Symbolic model of one beam. Build it with :func:`build_beam`.
+
+    Methods take casadi expressions (MX, SX or DM) of the global nodal coordinates ``e`` (m, -)
+    and return expressions; :meth:`functions` packs the main ones as ``casadi.Function``.
+
+    Attributes
+    ----------
+    mesh, section, material
+        The description the model was built from.
+    e0 : numpy.ndarray
+        Reference (stress-free) nodal coordinates.
+    M : casadi.DM
+        Constant, sparse, symmetric positive definite mass matrix (eq. 7, assembled).
+    q_gravity_unit : numpy.ndarray
+        Generalised gravity force for g = 1 m/s^2 along -y (eq. 19, assembled); scales with g.
+    """
+
+    mesh: Mesh
+    section: Section
+    material: Material
+    e0: np.ndarray
+    M: ca.DM
+    q_gravity_unit: np.ndarray
+    _U_map: ca.Function
+    _grad_map: ca.Function
+    _ref: ca.DM
+    _gather: np.ndarray
+    _scatter: ca.DM
+
+    @property
+    def n(self) -> int:
+        """Number of global nodal coordinates."""
+        return self.mesh.n_coords
+
+    def element_coordinates(self, e):
+        """(n_el_coords, n_elements) matrix of the element coordinate vectors."""
+        return ca.reshape(e[self._gather.ravel().tolist()], self.mesh.element.n_coords, self.mesh.n_elements)
+
+    def strain_energy(self, e):
+        """Total strain energy U(e) (J), eq. 14 summed over the elements."""
+        return ca.sum2(self._U_map(self.element_coordinates(e), self._ref))
+
+    def elastic_force(self, e):
+        """Generalised elastic force Q_elastic = -dU/de (N, N m); ERRATA 9: it opposes motion."""
+        grads = self._grad_map(self.element_coordinates(e), self._ref)
+        return -ca.mtimes(self._scatter, ca.vec(grads))
+
+    def kinetic_energy(self, e_dot):
+        """Kinetic energy T = 1/2 e_dot' M e_dot (J), eq. 6."""
+        return 0.5 * ca.dot(e_dot, ca.mtimes(self.M, e_dot))
+
+    def gravity_force(self, g: float) -> np.ndarray:
+        """Generalised force of gravity g (m/s^2) acting along -y (N, N m), eq. 19."""
+        return g * self.q_gravity_unit
+
+    def gravity_potential(self, e, g: float):
+        """Gravity potential V = int rho g r2 dV = -Q_gravity' e (J), zero at y = 0 (eq. 26)."""
+        return -ca.dot(ca.DM(self.gravity_force(g)), e)
+
+    def node_position(self, e, node):
+        """Position r (m) of ``node`` (name or index)."""
+        return e[self.mesh.node_dofs(node)[:2].tolist()]
+
+    def node_coordinates(self, e, node):
+        """All nodal coordinates of ``node``."""
+        return e[self.mesh.node_dofs(node).tolist()]
+
+    def material_point(self, e, element: int, x: float, y: float):
+        """Position (m) of the material point (x, y) of ``element`` (x in [0, l], y across)."""
+        e_el = e[self._gather[element].tolist()]
+        return self.mesh.element.material_point(e_el, x, y, self.mesh.element_length)
+
+    def point_force(self, e, element: int, x: float, y: float, F):
+        """Generalised force (N, N m) of a force F (N, global axes) at a material point (eq. 17)."""
+        r = self.material_point(e, element, x, y)
+        return ca.mtimes(ca.jacobian(r, e).T, F)
+
+    def section_angle(self, e, node):
+        """Counter-clockwise angle (rad) of the cross-section at ``node`` (eqs. 21-22)."""
+        return self.mesh.element.section_angle(self.node_coordinates(e, node))
+
+    def node_moment(self, e, node, moment):
+        """Generalised force of a moment (N m, counter-clockwise positive) on a node's cross-section.
+
+        Q_M = M d gamma / d e (eqs. 20-24, ERRATA 10-11), by exact differentiation of gamma(e).
+        """
+        return moment * ca.gradient(self.section_angle(e, node), e)
+
+    def section_stretch(self, e, node):
+        """||r_y|| (-) at ``node``: the cross-section stretch of Fig. 8 (shear element only)."""
+        if self.mesh.element.name != "shear":
+            raise ValueError(
+                f"section stretch needs the shear element; element={self.mesh.element.name!r} "
+                "keeps the cross-section rigid"
+            )
+        return ca.norm_2(self.node_coordinates(e, node)[4:6])
+
+    def functions(self) -> dict[str, ca.Function]:
+        """The model as casadi Functions: U, Q_elastic, T, tip_position, tip_velocity (SI units)."""
+        e = ca.MX.sym("e", self.n)
+        v = ca.MX.sym("v", self.n)
+        return {
+            "U": ca.Function("U", [e], [self.strain_energy(e)], ["e"], ["U"]),
+            "Q_elastic": ca.Function("Q_elastic", [e], [self.elastic_force(e)], ["e"], ["Q"]),
+            "T": ca.Function("T", [v], [self.kinetic_energy(v)], ["e_dot"], ["T"]),
+            "tip_position": ca.Function("tip_position", [e], [self.node_position(e, "tip")], ["e"], ["r"]),
+            "tip_velocity": ca.Function("tip_velocity", [v], [self.node_position(v, "tip")], ["e_dot"], ["v"]),
+        }
+
+
+def build_beam(mesh: Mesh, section: Section, material: Material) -> BeamModel:
+    """Assemble the symbolic model of a beam (mesh, rectangular section, material)."""
+    element = mesh.element
+    l = mesh.element_length
+    e0 = mesh.reference_coordinates()
+    dofs = mesh.element_dofs()
+    n_el, p = dofs.shape
+
+    e_el = ca.SX.sym("e", p)
+    U_el = element.energy_function(l, section, material)
+    ref_sym = ca.SX.sym("ref", U_el.size1_in(1))
+    grad_el = ca.Function(
+        f"dU_{element.name}", [e_el, ref_sym], [ca.gradient(U_el(e_el, ref_sym), e_el)]
+    )
+    ref = np.column_stack([element.strain_reference(e0[d], l, section) for d in dofs])
+
+    rows, cols, vals = [], [], []
+    q_unit = np.zeros(mesh.n_coords)
+    for d in dofs:
+        Me = element.mass_matrix(e0[d], l, section, material.rho)
+        r, c = np.meshgrid(d, d, indexing="ij")
+        rows.append(r.ravel())
+        cols.append(c.ravel())
+        vals.append(Me.ravel())
+        q_unit[d] += element.gravity_force(e0[d], l, section, material.rho, 1.0)
+    M = sp.coo_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+        shape=(mesh.n_coords, mesh.n_coords),
+    ).tocsc()
+    M.eliminate_zeros()
+
+    scatter = sp.csc_matrix(
+        (np.ones(n_el * p), (dofs.ravel(), np.arange(n_el * p))), shape=(mesh.n_coords, n_el * p)
+    )
+    return BeamModel(
+        mesh=mesh,
+        section=section,
+        material=material,
+        e0=e0,
+        M=_to_dm(M),
+        q_gravity_unit=q_unit,
+        _U_map=U_el.map(n_el),
+        _grad_map=grad_el.map(n_el),
+        _ref=ca.DM(ref),
+        _gather=dofs,
+        _scatter=_to_dm(scatter),
+    )
+
+
+def _to_dm(A: sp.spmatrix) -> ca.DM:
+    """Sparse scipy matrix -> sparse casadi DM with the same structural non-zeros."""
+    A = sp.csc_matrix(A)
+    sparsity = ca.Sparsity(A.shape[0], A.shape[1], A.indptr.tolist(), A.indices.tolist())
+    return ca.DM(sparsity, A.data.tolist())

@@ -1,0 +1,114 @@
+"""What every planar ANCF element declares, and the pieces derived from it.
+
+An element has two nodes (x = 0 and x = l); each node carries ``coords_per_node`` nodal
+coordinates. Its module supplies the shape matrix S(x, y) (r = S e, eq. 3), the quadrature rule
+over its reference volume and its strain energy; mass matrix, gravity force and the symbolic
+functions are derived here, identically for every element.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Callable
+
+import casadi as ca
+import numpy as np
+
+from casadi_models.section import Section
+
+
+@dataclass(frozen=True)
+class ElementType:
+    """Declared facts and formulas of one planar ANCF element type.
+
+    Attributes
+    ----------
+    name : str
+        Registry name (``"shear"``, ``"cable"``).
+    coords_per_node : int
+        Nodal coordinates per node.
+    coord_names : tuple of str
+        Names of one node's coordinates, in order.
+    shape : callable
+        ``shape(x, y, l) -> 2 x n`` casadi expression of the shape matrix S (eq. 5).
+    volume_rule : callable
+        ``volume_rule(e0, l, section) -> (x, y, dV)``: quadrature points in the element's
+        parameter domain and their volume weights (m^3) in the reference configuration ``e0``.
+    strain_reference : callable
+        ``strain_reference(e0, l, section) -> ndarray``: per-point reference data the strain
+        energy needs (J0 terms, weights), computed once from ``e0``.
+    strain_energy : callable
+        ``strain_energy(e, ref, l, section, material) -> SX`` strain energy U of one element (J).
+    material_point : callable
+        ``material_point(e, x, y, l) -> 2x1`` position (m) of the material point (x, y).
+    section_angle : callable
+        ``section_angle(e_node) -> SX`` counter-clockwise angle (rad) of a node's cross-section.
+    """
+
+    name: str
+    coords_per_node: int
+    coord_names: tuple[str, ...]
+    shape: Callable
+    volume_rule: Callable
+    strain_reference: Callable
+    strain_energy: Callable
+    material_point: Callable
+    section_angle: Callable
+
+    @property
+    def n_coords(self) -> int:
+        """Nodal coordinates per element (two nodes)."""
+        return 2 * self.coords_per_node
+
+    def shape_functions(self, l: float) -> ca.Function:
+        """``(x, y) -> (S, dS/dx, dS/dy, d2S/dx2)``, each 2 x n, for element length l (m)."""
+        return _shape_functions(self, float(l))
+
+    def reference_nodal(self, position, angle: float) -> np.ndarray:
+        """Nodal coordinates of a node of a straight beam at ``position`` (m), axis ``angle`` (rad)."""
+        c, s = np.cos(angle), np.sin(angle)
+        values = [position[0], position[1], c, s, -s, c]
+        return np.asarray(values[: self.coords_per_node], dtype=float)
+
+    def mass_matrix(self, e0, l: float, section: Section, rho: float) -> np.ndarray:
+        """Constant element mass matrix M = int rho S'S dV (kg, kg m, kg m^2 blocks), eq. 7."""
+        S_fun = self.shape_functions(l)
+        M = np.zeros((self.n_coords, self.n_coords))
+        for x, y, dV in zip(*self.volume_rule(np.asarray(e0, float), l, section)):
+            S = np.array(S_fun(x, y)[0])
+            M += rho * dV * S.T @ S
+        return M
+
+    def gravity_force(self, e0, l: float, section: Section, rho: float, g: float) -> np.ndarray:
+        """Generalised gravity force int rho S' [0, -g] dV (N, N m), eqs. 18-19."""
+        S_fun = self.shape_functions(l)
+        Q = np.zeros(self.n_coords)
+        for x, y, dV in zip(*self.volume_rule(np.asarray(e0, float), l, section)):
+            S = np.array(S_fun(x, y)[0])
+            Q += -rho * g * dV * S[1, :]
+        return Q
+
+    def energy_function(self, l: float, section: Section, material) -> ca.Function:
+        """SX Function ``(e, ref) -> U`` (J) of one element, for mapping over a mesh."""
+        e = ca.SX.sym("e", self.n_coords)
+        n_ref = len(self.strain_reference(self._straight_e0(l), l, section))
+        ref = ca.SX.sym("ref", n_ref)
+        U = self.strain_energy(e, ref, l, section, material)
+        return ca.Function(f"U_{self.name}", [e, ref], [U], ["e", "ref"], ["U"])
+
+    def _straight_e0(self, l: float) -> np.ndarray:
+        return np.concatenate(
+            [self.reference_nodal((0.0, 0.0), 0.0), self.reference_nodal((l, 0.0), 0.0)]
+        )
+
+
+@lru_cache(maxsize=64)
+def _shape_functions(element: ElementType, l: float) -> ca.Function:
+    x = ca.SX.sym("x")
+    y = ca.SX.sym("y")
+    S = element.shape(x, y, l)
+    S_x = ca.jacobian(ca.vec(S), x).reshape(S.shape)
+    S_y = ca.jacobian(ca.vec(S), y).reshape(S.shape)
+    S_xx = ca.jacobian(ca.vec(S_x), x).reshape(S.shape)
+    return ca.Function("S", [x, y], [S, S_x, S_y, S_xx], ["x", "y"], ["S", "S_x", "S_y", "S_xx"])

@@ -1,0 +1,126 @@
+"""The planar shear-deformable ANCF beam element of Omar & Shabana (2001).
+
+Node A at x = 0, node B at x = l, each with e = [r1, r2, r1_x, r2_x, r1_y, r2_y] (eq. 4). The
+cross-section vector r_y interpolates linearly along the element, so the cross-section stays
+plane but may rotate against the centreline (shear) and stretch (Fig. 8).
+
+Quadrature. In the parameter domain, r_x is of degree 2 in x and 1 in y, r_y of degree 1 in x
+and 0 in y; the Green-Lagrange strains are of degree (4, 2) and the energy density of degree
+(8, 4) in (x, y). Gauss rules with 5 points along x (exact to degree 9) and 3 points across the
+height (exact to degree 5) integrate U exactly for a straight reference; the mass integrand
+(degree (6, 2)) is exact too. For a curved reference the J0 terms make the integrand rational
+and the rule is then an approximation of the same order.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from casadi_models.elements.base import ElementType
+from casadi_models.material import energy_density
+from casadi_models.quadrature import gauss_legendre
+
+N_X = 5  # Gauss points along the axis: exact for degree 8 (see module docstring)
+N_Y = 3  # Gauss points across the height: exact for degree 4
+
+
+def shape(x, y, l):
+    """Shape matrix S(x, y), 2 x 12 (eq. 5 with ERRATA 1-3), for element length l (m)."""
+    xi = x / l
+    eta = y / l
+    s1 = 1 - 3 * xi**2 + 2 * xi**3
+    s2 = xi - 2 * xi**2 + xi**3
+    s3 = eta - xi * eta
+    s4 = 3 * xi**2 - 2 * xi**3
+    s5 = -(xi**2) + xi**3
+    s6 = xi * eta
+    row = [s1, l * s2, l * s3, s4, l * s5, l * s6]
+    z = 0 * x
+    top = ca.horzcat(*[v for s in row for v in (s, z)])
+    bottom = ca.horzcat(*[v for s in row for v in (z, s)])
+    return ca.vertcat(top, bottom)
+
+
+def volume_rule(e0, l, section):
+    """Gauss points (x, y) in the parameter domain and reference volume weights dV (m^3)."""
+    xs, wx = gauss_legendre(N_X, 0.0, l)
+    ys, wy = gauss_legendre(N_Y, -section.h / 2, section.h / 2)
+    S_fun = SHEAR.shape_functions(l)
+    X, Y, W = [], [], []
+    for x, w1 in zip(xs, wx):
+        for y, w2 in zip(ys, wy):
+            F0 = _reference_gradient(S_fun, e0, x, y)
+            X.append(x)
+            Y.append(y)
+            W.append(w1 * w2 * section.b * np.linalg.det(F0))
+    return np.array(X), np.array(Y), np.array(W)
+
+
+def strain_reference(e0, l, section):
+    """Per Gauss point [G11, G21, G12, G22, dV]: G = J0^-1 Q maps the parameter gradient to the
+    strain in the reference axis frame Q = [t0, n0] (ERRATA 6); G = I for a straight beam."""
+    S_fun = SHEAR.shape_functions(l)
+    x, y, dV = volume_rule(e0, l, section)
+    ref = []
+    for xq, yq, w in zip(x, y, dV):
+        F0 = _reference_gradient(S_fun, e0, xq, yq)
+        t0 = F0[:, 0] / np.linalg.norm(F0[:, 0])
+        Q = np.array([[t0[0], -t0[1]], [t0[1], t0[0]]])
+        G = np.linalg.solve(F0, Q)
+        ref.extend([G[0, 0], G[1, 0], G[0, 1], G[1, 1], w])
+    return np.array(ref)
+
+
+def strain_energy(e, ref, l, section, material):
+    """Strain energy U = int psi(E) dV (J), eqs. 8-14, for either material law."""
+    S_fun = SHEAR.shape_functions(l)
+    xs, wx = gauss_legendre(N_X, 0.0, l)
+    ys, _ = gauss_legendre(N_Y, -section.h / 2, section.h / 2)
+    U = 0
+    q = 0
+    for x in xs:
+        for y in ys:
+            _, S_x, S_y, _ = S_fun(x, y)
+            F = ca.horzcat(ca.mtimes(S_x, e), ca.mtimes(S_y, e))
+            G = ca.reshape(ref[5 * q : 5 * q + 4], 2, 2)
+            J = ca.mtimes(F, G)
+            C = ca.mtimes(J.T, J)
+            E11 = 0.5 * (C[0, 0] - 1)
+            E22 = 0.5 * (C[1, 1] - 1)
+            E12 = 0.5 * C[0, 1]
+            U += ref[5 * q + 4] * energy_density(E11, E22, E12, material)
+            q += 1
+    return U
+
+
+def material_point(e, x, y, l):
+    """Position r = S(x, y) e (m) of the material point (x, y), eq. 3."""
+    return ca.mtimes(shape(x, y, l), e)
+
+
+def section_angle(e_node):
+    """Counter-clockwise angle gamma (rad) of a node's cross-section from its r_y (eqs. 21-22).
+
+    gamma = atan2(-r1_y, r2_y): 0 when r_y points along +y, i.e. for a beam along +x. ERRATA 10:
+    the printed eq. 23 has the sign of a clockwise angle.
+    """
+    return ca.atan2(-e_node[4], e_node[5])
+
+
+def _reference_gradient(S_fun, e0, x, y):
+    _, S_x, S_y, _ = S_fun(x, y)
+    return np.column_stack([np.array(S_x) @ e0, np.array(S_y) @ e0])
+
+
+SHEAR = ElementType(
+    name="shear",
+    coords_per_node=6,
+    coord_names=("r1", "r2", "r1_x", "r2_x", "r1_y", "r2_y"),
+    shape=shape,
+    volume_rule=volume_rule,
+    strain_reference=strain_reference,
+    strain_energy=strain_energy,
+    material_point=material_point,
+    section_angle=section_angle,
+)
