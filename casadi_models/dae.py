@@ -1,0 +1,243 @@
+"""Equations of motion of a constrained beam and their index-reduced DAE forms.
+
+The mechanical system is
+
+    M e'' = Q(e, e', t, u) + C_e(e, t)' lambda,        C(e, t) = 0,
+
+with constant M (eq. 25 with the joints' reactions). Three forms are offered to the integrator:
+
+- ``index1``: z = [e'', lambda]; the constraints at acceleration level, optionally with
+  Baumgarte terms C'' + 2 alpha C' + alpha^2 C = 0 (a critically damped drift correction).
+- ``ggl``: the stabilised index-2 form of Gear, Gupta & Leimkuhler (1985): z = [e'', lambda, mu],
+  e' = v + C_e' mu, with C = 0 and C' = 0 both enforced; its algebraic variables must be kept
+  out of the error test.
+- ``eliminated``: linear, time-independent constraints A e = b solved for dependent coordinates
+  (coordinate partitioning with pivoting), leaving the ODE of the independent ones.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import scipy.linalg as sla
+
+FORMS = ("index1", "ggl", "eliminated")
+
+
+@dataclass(frozen=True)
+class MechanicalSystem:
+    """M e'' = Q + C_e' lambda, C = 0, in casadi MX symbols.
+
+    Attributes
+    ----------
+    e, v : casadi.MX
+        Nodal coordinates and their velocities (n x 1).
+    t : casadi.MX
+        Time (s), scalar.
+    u : casadi.MX
+        Inputs held constant by the integrator (possibly 0 x 1).
+    M : casadi.DM
+        Constant mass matrix (n x n).
+    Q : casadi.MX
+        Generalised forces (elastic, gravity, loads, damping), expression of e, v, t, u.
+    C : casadi.MX
+        Constraint residuals (m x 1, possibly 0 x 1), expression of e, t (and u).
+    """
+
+    e: ca.MX
+    v: ca.MX
+    t: ca.MX
+    u: ca.MX
+    M: ca.DM
+    Q: ca.MX
+    C: ca.MX
+
+    @property
+    def n(self) -> int:
+        """Number of nodal coordinates."""
+        return self.e.numel()
+
+    @property
+    def m(self) -> int:
+        """Number of constraint equations."""
+        return self.C.numel()
+
+    def constraint_derivatives(self):
+        """(C_e, C', C'' - C_e e'') : Jacobian, velocity residual and acceleration remainder."""
+        Ce = ca.jacobian(self.C, self.e)
+        Cd = ca.jtimes(self.C, self.e, self.v) + ca.jacobian(self.C, self.t)
+        Cdd_rest = ca.jtimes(Cd, self.e, self.v) + ca.jacobian(Cd, self.t)
+        return Ce, Cd, Cdd_rest
+
+    def accelerations_function(self) -> ca.Function:
+        """Function (e, v, t, u) -> (a, lambda) solving the KKT system of the exact constraints.
+
+        [M  -C_e'; C_e  0] [a; lambda] = [Q; -(C'' - C_e a)]. Used for consistent initial values
+        and for the reactions of every form (lambda in N for pins).
+        """
+        Ce, _, Cdd_rest = self.constraint_derivatives()
+        K = ca.blockcat([[ca.MX(self.M), -Ce.T], [Ce, ca.MX(self.m, self.m)]])
+        sol = ca.solve(K, ca.vertcat(self.Q, -Cdd_rest))
+        args = [self.e, self.v, self.t, self.u]
+        return ca.Function(
+            "accelerations", args, [sol[: self.n], sol[self.n :]], ["e", "v", "t", "u"], ["a", "lam"]
+        )
+
+
+@dataclass(frozen=True)
+class Dae:
+    """A semi-explicit DAE x' = ode(x, z, t, p), 0 = alg(x, z, t, p) for ``casadi.integrator``.
+
+    Attributes
+    ----------
+    form : str
+        One of :data:`FORMS`.
+    x, z, t, p : casadi.MX
+        Differential states, algebraic variables, time, inputs.
+    ode, alg : casadi.MX
+        Right-hand sides.
+    coordinates : casadi.Function
+        (x) -> (e, v): the full nodal coordinates and velocities of a state.
+    state : casadi.Function
+        (e, v) -> x: the state of given coordinates (which must satisfy the constraints).
+    """
+
+    form: str
+    x: ca.MX
+    z: ca.MX
+    t: ca.MX
+    p: ca.MX
+    ode: ca.MX
+    alg: ca.MX
+    coordinates: ca.Function
+    state: ca.Function
+
+    def casadi_dict(self) -> dict:
+        """The dict ``casadi.integrator`` takes."""
+        d = {"x": self.x, "t": self.t, "p": self.p, "ode": self.ode}
+        if self.z.numel():
+            d.update(z=self.z, alg=self.alg)
+        return d
+
+    def initial_algebraic(self, system: MechanicalSystem, e, v, t, u) -> np.ndarray:
+        """Consistent algebraic variables at (e, v, t, u), from the exact KKT system."""
+        if not self.z.numel():
+            return np.zeros(0)
+        a, lam = system.accelerations_function()(e, v, t, u)
+        parts = [np.array(a).ravel(), np.array(lam).ravel()]
+        if self.form == "ggl":
+            parts.append(np.zeros(system.m))
+        return np.concatenate(parts)
+
+    def initial_derivative(self, system: MechanicalSystem, e, v, t, u) -> np.ndarray:
+        """Consistent x' at (e, v, t, u), for IDAS's ``init_xdot``."""
+        a, _ = system.accelerations_function()(e, v, t, u)
+        a = np.array(a).ravel()
+        if self.form == "eliminated":
+            x_dot = self.state(np.asarray(v, float), a)
+            return np.array(x_dot).ravel()
+        return np.concatenate([np.asarray(v, float).ravel(), a])
+
+
+def index1(system: MechanicalSystem, baumgarte: float = 0.0) -> Dae:
+    """Index-1 form: z = [e'', lambda], constraints at acceleration level (+ Baumgarte, 1/s)."""
+    s = system
+    a = ca.MX.sym("a", s.n)
+    lam = ca.MX.sym("lam", s.m)
+    Ce, Cd, Cdd_rest = s.constraint_derivatives()
+    accel = ca.mtimes(Ce, a) + Cdd_rest
+    if baumgarte > 0:
+        accel = accel + 2 * baumgarte * Cd + baumgarte**2 * s.C
+    alg = ca.vertcat(ca.mtimes(s.M, a) - s.Q - ca.mtimes(Ce.T, lam), accel)
+    return _full_dae("index1", s, ca.vertcat(a, lam), ca.vertcat(s.v, a), alg)
+
+
+def ggl(system: MechanicalSystem) -> Dae:
+    """Stabilised index-2 (GGL) form: z = [e'', lambda, mu], e' = v + C_e' mu, C = 0, C' = 0."""
+    s = system
+    a = ca.MX.sym("a", s.n)
+    lam = ca.MX.sym("lam", s.m)
+    mu = ca.MX.sym("mu", s.m)
+    Ce, Cd, _ = s.constraint_derivatives()
+    alg = ca.vertcat(ca.mtimes(s.M, a) - s.Q - ca.mtimes(Ce.T, lam), s.C, Cd)
+    ode = ca.vertcat(s.v + ca.mtimes(Ce.T, mu), a)
+    return _full_dae("ggl", s, ca.vertcat(a, lam, mu), ode, alg)
+
+
+def _full_dae(form, s: MechanicalSystem, z, ode, alg) -> Dae:
+    x = ca.vertcat(s.e, s.v)
+    e, v = ca.MX.sym("e", s.n), ca.MX.sym("v", s.n)
+    return Dae(
+        form=form, x=x, z=z, t=s.t, p=s.u, ode=ode, alg=alg,
+        coordinates=ca.Function("coordinates", [x], [s.e, s.v], ["x"], ["e", "v"]),
+        state=ca.Function("state", [e, v], [ca.vertcat(e, v)], ["e", "v"], ["x"]),
+    )
+
+
+def eliminated(system: MechanicalSystem) -> Dae:
+    """Reduced ODE of the independent coordinates for linear, time-independent constraints.
+
+    A e = b is split by QR with column pivoting into dependent coordinates (one per equation,
+    the best-conditioned pivots) and independent ones q; e = e_p + N q with N = [I; -A_d^-1 A_i]
+    (permuted), so q are plain nodal coordinates and N keeps M's sparsity. The reduced mass
+    matrix N'MN is constant; its inverse is formed once.
+    """
+    s = system
+    A, b = _linear_constraints(s)
+    n, m = s.n, s.m
+    if m:
+        _, _, piv = sla.qr(A, pivoting=True)
+        dep, ind = np.sort(piv[:m]), np.sort(piv[m:])
+        Ad_inv = np.linalg.inv(A[:, dep])
+    else:
+        dep, ind, Ad_inv = np.array([], int), np.arange(n), np.zeros((0, 0))
+    N = np.zeros((n, len(ind)))
+    N[ind, np.arange(len(ind))] = 1.0
+    e_p = np.zeros(n)
+    if m:
+        N[dep, :] = -Ad_inv @ A[:, ind]
+        e_p[dep] = Ad_inv @ b
+    M = np.array(s.M)
+    Mr_inv = np.linalg.inv(N.T @ M @ N)
+    q = ca.MX.sym("q", len(ind))
+    w = ca.MX.sym("w", len(ind))
+    Nd = ca.DM(N)
+    Nd = ca.DM(ca.sparsify(Nd))
+    e_of_q = ca.DM(e_p) + ca.mtimes(Nd, q)
+    v_of_w = ca.mtimes(Nd, w)
+    Q = ca.substitute([s.Q], [s.e, s.v], [e_of_q, v_of_w])[0]
+    ode = ca.vertcat(w, ca.mtimes(ca.DM(Mr_inv), ca.mtimes(Nd.T, Q)))
+    x = ca.vertcat(q, w)
+    e, v = ca.MX.sym("e", n), ca.MX.sym("v", n)
+    return Dae(
+        form="eliminated", x=x, z=ca.MX(0, 1), t=s.t, p=s.u, ode=ode, alg=ca.MX(0, 1),
+        coordinates=ca.Function("coordinates", [x], [e_of_q, v_of_w], ["x"], ["e", "v"]),
+        state=ca.Function("state", [e, v], [ca.vertcat(e[ind.tolist()], v[ind.tolist()])], ["e", "v"], ["x"]),
+    )
+
+
+def _linear_constraints(s: MechanicalSystem) -> tuple[np.ndarray, np.ndarray]:
+    """(A, b) of C = A e - b; raises ValueError when C is not linear and time-independent."""
+    if not s.m:
+        return np.zeros((0, s.n)), np.zeros(0)
+    Ce = ca.jacobian(s.C, s.e)
+    if ca.depends_on(Ce, ca.vertcat(s.e, s.t, s.u)) or ca.depends_on(s.C, ca.vertcat(s.t, s.u)):
+        raise ValueError(
+            "form='eliminated' needs linear, time-independent constraints; use 'index1' or 'ggl'"
+        )
+    f = ca.Function("lin", [s.e], [Ce, s.C])
+    A, C0 = f(np.zeros(s.n))
+    return np.array(A), -np.array(C0).ravel()
+
+
+def build_dae(system: MechanicalSystem, form: str, baumgarte: float = 0.0) -> Dae:
+    """The DAE of ``system`` in the named form (see :data:`FORMS`)."""
+    if form == "index1":
+        return index1(system, baumgarte)
+    if form == "ggl":
+        return ggl(system)
+    if form == "eliminated":
+        return eliminated(system)
+    raise ValueError(f"form={form!r} is not one of {FORMS}")
