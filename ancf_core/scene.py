@@ -1,0 +1,435 @@
+"""Scenes: what to simulate (beam, material, gravity, joints, loads, solver options, outputs),
+as frozen dataclasses read from and written to TOML. The pipeline's first stage::
+
+    mapping = load_scene_mapping(path)                  # raw TOML; None = embedded pendulum
+    mapping = apply_overrides(mapping, ["beam.elements=6"])
+    scene = parse_scene(mapping, name="pendulum")       # every problem -> one SceneError
+
+or ``load_scene(path, overrides=[...])`` for all three. Keys, types and units are those of
+:data:`ancf_core.validation.SCHEMA` (documented in ``docs/scenes.md``); defaults are the dataclass
+defaults below. A :class:`Scene` validates itself on construction, however it is built, so no
+model is built from a broken scene. This module does not import casadi.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import MISSING, asdict, dataclass, field, fields, is_dataclass
+from importlib import resources
+from os import PathLike
+from pathlib import Path
+from typing import Any
+
+from ancf_core.validation import SceneError, check_mapping, toml_value, type_phrase
+
+__all__ = [
+    "SceneError", "BeamSpec", "MaterialSpec", "GravitySpec", "JointSpec", "LoadSpec", "SolverSpec",
+    "OutputSpec", "Scene", "equivalent_rectangle", "node_index", "load_scene", "load_scene_mapping",
+    "parse_scene", "default_scene", "apply_overrides", "scene_to_mapping", "dump_scene",
+    "DEFAULT_SCENE"]
+
+DEFAULT_SCENE = "pendulum"
+"""Stem of the embedded scene file ``ancf_core/scenes/pendulum.toml`` used when no path is given."""
+
+Node = int | str
+"""A node: its index 0..elements, or the name ``"root"`` (node 0) or ``"tip"`` (last node)."""
+
+
+def _as_tuple(obj: Any, name: str) -> None:
+    """Store a list given for a sequence field as a tuple, so frozen specs compare and hash."""
+    if isinstance(getattr(obj, name), list):
+        object.__setattr__(obj, name, tuple(getattr(obj, name)))
+
+
+@dataclass(frozen=True)
+class BeamSpec:
+    """Geometry and mesh of a straight, prismatic beam with a rectangular cross-section.
+
+    Attributes
+    ----------
+    length : float
+        Undeformed length L (m).
+    width, height : float
+        Cross-section b (out of plane) and h (in plane, across the beam) (m).
+    elements : int
+        Number of elements; the nodes are 0 (``"root"``) .. elements (``"tip"``).
+    element : str
+        ``"shear"`` (Omar & Shabana 2001, 6 coordinates per node) or ``"cable"`` (4 per node).
+    angle : float
+        Counter-clockwise angle of the undeformed beam from the +x axis (rad).
+    origin : tuple of float
+        Position of the root node (m).
+    area, second_moment : float or None
+        A (m^2) and I (m^4) when the scene gave them instead of b and h (kept as provenance; b and
+        h are then their equivalent rectangle, see :func:`equivalent_rectangle`).
+    """
+
+    length: float
+    width: float
+    height: float
+    elements: int
+    element: str = "shear"
+    angle: float = 0.0
+    origin: tuple[float, float] = field(default_factory=lambda: (0.0, 0.0))
+    area: float | None = None
+    second_moment: float | None = None
+
+    def __post_init__(self) -> None:
+        _as_tuple(self, "origin")
+        given = (self.area, self.second_moment)
+        if all(isinstance(v, float) and v > 0 for v in given) and \
+                (self.width, self.height) != equivalent_rectangle(*given):
+            raise SceneError([f"beam.width = {self.width!r}, beam.height = {self.height!r}: not "
+                              f"the equivalent rectangle of beam.area = {self.area!r}, "
+                              f"beam.second_moment = {self.second_moment!r} (which are written)"])
+
+
+def equivalent_rectangle(area: float, second_moment: float) -> tuple[float, float]:
+    """Width and height (m) of the rectangle with area ``area`` (m^2) and ``second_moment`` (m^4).
+
+    From A = b h and I = b h^3 / 12: h = sqrt(12 I / A), b = A / h.
+    """
+    height = math.sqrt(12.0 * second_moment / area)
+    return area / height, height
+
+
+@dataclass(frozen=True)
+class MaterialSpec:
+    """Isotropic elastic material.
+
+    Attributes
+    ----------
+    E : float
+        Young's modulus (Pa), > 0.
+    nu : float
+        Poisson's ratio (-), in (-1, 0.5).
+    rho : float
+        Mass density (kg/m^3), > 0.
+    law : str
+        Strain energy: ``"svk"`` (St. Venant-Kirchhoff) or ``"paper"`` (eq. 13 as printed,
+        half the svk shear energy; see ``docs/theory.md``).
+    damping : float
+        Stiffness-proportional Rayleigh coefficient beta (s), >= 0; 0 is undamped.
+    """
+
+    E: float
+    nu: float
+    rho: float
+    law: str = "svk"
+    damping: float = 0.0
+
+
+@dataclass(frozen=True)
+class GravitySpec:
+    """Uniform gravity ``g`` (m/s^2) acting along -y (a negative value pulls along +y)."""
+
+    g: float = 9.81
+
+
+@dataclass(frozen=True)
+class JointSpec:
+    """A joint to the ground at one node: ``kind`` ``"pin"`` (position fixed) or ``"clamp"``
+    (position and cross-section orientation fixed); ``at`` is a :data:`Node`."""
+
+    kind: str
+    at: Node
+
+
+@dataclass(frozen=True)
+class LoadSpec:
+    """A constant nodal load.
+
+    Attributes
+    ----------
+    kind : str
+        ``"force"`` or ``"moment"``.
+    at : Node
+        The node it acts on.
+    value : tuple of float or float
+        ``(Fx, Fy)`` (N) for a force, ``M`` (N m, counter-clockwise positive) for a moment.
+    """
+
+    kind: str
+    at: Node
+    value: tuple[float, float] | float
+
+    def __post_init__(self) -> None:
+        _as_tuple(self, "value")
+
+
+@dataclass(frozen=True)
+class SolverSpec:
+    """Time integration options (IDAS).
+
+    Attributes
+    ----------
+    t_end : float
+        End time (s), > 0; the run starts at 0.
+    dt_out : float
+        Output interval (s), in (0, t_end].
+    rtol, atol : float
+        Relative (-) and absolute (units of the states) tolerances, > 0.
+    method : str
+        Constraint treatment: ``"index1"`` (acceleration level), ``"ggl"`` (stabilised index 2)
+        or ``"eliminate"`` (joint coordinates removed).
+    baumgarte : float
+        Baumgarte stabilisation rate (1/s), >= 0; 0 switches it off.
+    max_order : int
+        Maximum BDF order, 1..5.
+    compiled : bool or str
+        Compile the model with a C compiler: ``True``, ``False`` or ``"auto"`` (if one is found).
+    max_steps : int
+        Maximum number of integrator steps (IDAS ``max_num_steps``), >= 1.
+    """
+
+    t_end: float = 1.0
+    dt_out: float = 0.01
+    rtol: float = 1e-6
+    atol: float = 1e-8
+    method: str = "index1"
+    baumgarte: float = 0.0
+    max_order: int = 5
+    compiled: bool | str = "auto"
+    max_steps: int = 100000
+
+
+@dataclass(frozen=True)
+class OutputSpec:
+    """Extra outputs: ``ry_norm_nodes`` lists nodes (:data:`Node`) whose |r_y| (-), the stretch
+    of the cross-section, is reported as ``ry_norm_<index>``; shear element only."""
+
+    ry_norm_nodes: tuple[Node, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        _as_tuple(self, "ry_norm_nodes")
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Everything one simulation needs; validated on construction (raises :class:`SceneError`).
+
+    Attributes
+    ----------
+    name : str
+        Short name (results and plots are labelled with it).
+    beam, material, gravity, joints, loads, solver, outputs
+        See :class:`BeamSpec`, :class:`MaterialSpec`, :class:`GravitySpec`, :class:`JointSpec`,
+        :class:`LoadSpec`, :class:`SolverSpec`, :class:`OutputSpec`. No joints is a free beam.
+    description : str
+        One line on what the scene is for.
+    """
+
+    name: str
+    beam: BeamSpec
+    material: MaterialSpec
+    gravity: GravitySpec = field(default_factory=GravitySpec)
+    joints: tuple[JointSpec, ...] = field(default_factory=tuple)
+    loads: tuple[LoadSpec, ...] = field(default_factory=tuple)
+    solver: SolverSpec = field(default_factory=SolverSpec)
+    outputs: OutputSpec = field(default_factory=OutputSpec)
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        _as_tuple(self, "joints")
+        _as_tuple(self, "loads")
+        check_mapping(scene_to_mapping(self), _defaults(self.name))
+
+    def node_index(self, at: Node) -> int:
+        """Index 0..elements of a node given by index or name (``"root"``, ``"tip"``)."""
+        return node_index(at, self.beam.elements)
+
+
+def node_index(at: Node, elements: int) -> int:
+    """Index of a node given by index or name: ``"root"`` is node 0, ``"tip"`` node ``elements``."""
+    return {"root": 0, "tip": elements}.get(at, at)  # type: ignore[arg-type]
+
+
+_TABLE_SPECS = {"beam": BeamSpec, "material": MaterialSpec, "gravity": GravitySpec,
+                "solver": SolverSpec, "outputs": OutputSpec}
+
+
+def _defaults(name: str) -> dict[str, dict[str, Any]]:
+    """Default of every optional key per table, taken from the dataclass fields."""
+    def default(f: Any) -> Any:  # None for required fields and for the provenance fields
+        if f.default is MISSING:
+            return None if f.default_factory is MISSING else f.default_factory()
+        return f.default
+    optional = {table: {f.name: default(f) for f in fields(spec) if default(f) is not None}
+                for table, spec in _TABLE_SPECS.items()}
+    return {"scene": {"name": name, "description": ""}, **optional}
+
+
+# --- reading ------------------------------------------------------------------------------------
+
+def parse_scene(mapping: Mapping[str, Any], name: str = "scene") -> Scene:
+    """Validate a scene mapping (as :mod:`tomllib` returns it) and build the :class:`Scene`.
+
+    ``name`` is used when the mapping has no ``scene.name``. Raises :class:`SceneError` listing
+    every problem. The tables and keys are in ``docs/scenes.md``.
+    """
+    clean = check_mapping(mapping, _defaults(name))
+    beam = dict(clean["beam"])
+    if "area" in beam:
+        beam["width"], beam["height"] = equivalent_rectangle(beam["area"], beam["second_moment"])
+    specs = {table: spec(**clean[table]) for table, spec in _TABLE_SPECS.items()
+             if spec is not BeamSpec}
+    return Scene(**clean["scene"], beam=BeamSpec(**beam), **specs,
+                 joints=tuple(JointSpec(**joint) for joint in clean["joints"]),
+                 loads=tuple(LoadSpec(**load) for load in clean["loads"]))
+
+
+def load_scene_mapping(path: str | PathLike[str] | None = None) -> dict[str, Any]:
+    """Read a scene file as a raw mapping (not validated); ``None`` reads the embedded pendulum.
+
+    Raises :class:`SceneError` if the file cannot be read or is not valid TOML.
+    """
+    file = resources.files("ancf_core") / "scenes" / f"{DEFAULT_SCENE}.toml" if path is None \
+        else Path(path)
+    try:
+        return tomllib.loads(file.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError([f"cannot read the scene file: {exc}"], _source(path)) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError([f"not valid TOML: {exc}"], _source(path)) from None
+
+
+def _source(path: str | PathLike[str] | None) -> str:
+    return f"embedded scene '{DEFAULT_SCENE}'" if path is None else str(path)
+
+
+def load_scene(path: str | PathLike[str] | None = None, *,
+               overrides: Iterable[str] = ()) -> Scene:
+    """Read, override and validate a scene file; ``None`` is the embedded pendulum.
+
+    Parameters
+    ----------
+    path : path-like or None
+        A TOML scene file. Its stem names the scene unless ``scene.name`` is set.
+    overrides : iterable of str
+        ``"table.key=value"`` settings applied before validation (see :func:`apply_overrides`).
+
+    Raises
+    ------
+    SceneError
+        Listing every problem, with the file name in its first line.
+    """
+    mapping = load_scene_mapping(path)
+    name = DEFAULT_SCENE if path is None else Path(path).stem
+    try:
+        return parse_scene(apply_overrides(mapping, overrides), name=name)
+    except SceneError as exc:
+        raise SceneError(exc.problems, _source(path)) from None
+
+
+def default_scene() -> Scene:
+    """The embedded default scene: the paper's free-falling flexible pendulum (section 6)."""
+    return load_scene(None)
+
+
+# --- overrides ----------------------------------------------------------------------------------
+
+_SEGMENT = re.compile(r"([A-Za-z_][A-Za-z0-9_-]*)(?:\[(\d+)\])?")
+
+
+def apply_overrides(scene_mapping: Mapping[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
+    """Return a copy of a raw scene mapping with ``KEY=VALUE`` settings applied.
+
+    ``KEY`` is dotted, with ``[i]`` (0-based) into the arrays of tables: ``beam.elements=6``,
+    ``joints[0].kind=clamp``, ``loads[1].value=[0, -5]``. ``VALUE`` is read as a TOML value
+    (integer, float, boolean, array, quoted string); anything that is not valid TOML is taken as
+    a string, so ``beam.element=cable`` works without quotes. An index one past the end appends a
+    table. Unknown keys are not rejected here: :func:`parse_scene` reports them with a suggestion.
+    Raises :class:`SceneError` listing every malformed setting.
+    """
+    result = copy.deepcopy(dict(scene_mapping))
+    problems = []
+    for text in [overrides] if isinstance(overrides, str) else overrides:
+        key, sep, raw = text.partition("=")
+        path = _override_path(key.strip())
+        if not sep or path is None:
+            problems.append(f"--set {text!r}: expected KEY=VALUE, e.g. beam.elements=6 or "
+                            "joints[0].at=tip")
+            continue
+        wrong = _set_path(result, path, _toml_value(raw.strip()), key.strip())
+        if wrong:
+            problems.append(f"--set {text!r}: {wrong}")
+    if problems:
+        raise SceneError(problems)
+    return result
+
+
+def _override_path(key: str) -> list[str | int] | None:
+    """``"joints[0].at"`` -> ``["joints", 0, "at"]``; None if the key is malformed."""
+    matches = [_SEGMENT.fullmatch(segment) for segment in key.split(".")]
+    if not all(matches):
+        return None
+    return [p if i == 0 else int(p) for m in matches for i, p in enumerate(m.groups())
+            if p is not None]
+
+
+def _toml_value(raw: str) -> Any:
+    try:
+        return tomllib.loads(f"v = {raw}")["v"] if "\n" not in raw else raw
+    except tomllib.TOMLDecodeError:
+        return raw
+
+
+def _set_path(node: Any, path: list[str | int], value: Any, key: str) -> str | None:
+    """Set ``value`` at ``path``, creating tables and arrays on the way; return what went wrong."""
+    for segment, after in zip(path, path[1:] + [None]):
+        fresh = value if after is None else [] if isinstance(after, int) else {}
+        if isinstance(node, list):
+            if segment > len(node):
+                return f"index [{segment}] skips entries (there are {len(node)}; the next is " \
+                       f"[{len(node)}])"
+            if segment == len(node):
+                node.append(fresh)
+            elif after is None:
+                node[segment] = value
+        elif after is None or segment not in node:
+            node[segment] = fresh
+        if after is not None:
+            node = node[segment]
+            if not isinstance(node, list if isinstance(after, int) else dict):
+                return f"'{segment}' holds {type_phrase(node)}, so '{key}' cannot be set"
+    return None
+
+
+# --- writing ------------------------------------------------------------------------------------
+
+def scene_to_mapping(scene: Scene) -> dict[str, Any]:
+    """The scene as a plain TOML-shaped mapping (lists, not tuples); inverse of
+    :func:`parse_scene`. A beam given by area and second moment is written that way."""
+    tables = {name: _plain(getattr(scene, name)) for name in
+              ("beam", "material", "gravity", "joints", "loads", "solver", "outputs")}
+    by_inertia = scene.beam.area is not None or scene.beam.second_moment is not None
+    drop = ("width", "height") if by_inertia else ("area", "second_moment")
+    tables["beam"] = {k: v for k, v in tables["beam"].items() if k not in drop and v is not None}
+    return {"scene": {"name": scene.name, "description": scene.description}, **tables}
+
+
+def _plain(value: Any) -> Any:
+    """Dataclasses as dicts and tuples as lists: the shape :mod:`tomllib` returns."""
+    if is_dataclass(value):
+        value = asdict(value)
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
+
+
+def dump_scene(scene: Scene) -> str:
+    """The scene as TOML text, every key written out; ``parse_scene(tomllib.loads(text))``
+    gives back an equal scene (floats are written with :func:`repr`, which round-trips)."""
+    lines = ["# Scene written by ancf_core.scene.dump_scene; the keys are in docs/scenes.md."]
+    for table, content in scene_to_mapping(scene).items():
+        for item in content if isinstance(content, list) else [content]:
+            header = f"[[{table}]]" if isinstance(content, list) else f"[{table}]"
+            lines += ["", header, *(f"{k} = {toml_value(v)}" for k, v in item.items())]
+    return "\n".join(lines) + "\n"
+

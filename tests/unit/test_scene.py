@@ -1,0 +1,473 @@
+"""Scenes: the default pendulum, TOML round trips, overrides and every validation message."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+import pickle
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from ancf_core.scene import (
+    BeamSpec, JointSpec, LoadSpec, OutputSpec, Scene, SceneError, apply_overrides,
+    default_scene, dump_scene, equivalent_rectangle, load_scene, load_scene_mapping, node_index,
+    parse_scene, scene_to_mapping,
+)
+from ancf_core.validation import SCHEMA
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLES = sorted((ROOT / "examples" / "scenes").glob("*.toml"))
+
+# A float computed twice the same way is bit-identical; 1e-12 leaves room for one rounding order.
+EXACT = 1e-12
+# 8.533e-7 is b h^3 / 12 = 8.5333...e-7 rounded to 4 digits: h moves by half that (~2e-5).
+FOUR_DIGITS = 1e-4
+
+
+def problems_of(edit) -> list[str]:
+    """The problems of the default scene mapping after ``edit(mapping)`` changed it."""
+    mapping = load_scene_mapping(None)
+    edit(mapping)
+    with pytest.raises(SceneError) as info:
+        parse_scene(mapping)
+    return info.value.problems
+
+
+def assert_reported(problems: list[str], *parts: str) -> None:
+    """One of the problems contains every one of ``parts``."""
+    assert any(all(p in problem for p in parts) for problem in problems), \
+        f"no problem contains {parts!r}; got:\n" + "\n".join(problems)
+
+
+def setter(table: str, key: str, value):
+    def edit(m):
+        m.setdefault(table, {})[key] = value
+    return edit
+
+
+def deleter(table: str, *keys: str):
+    def edit(m):
+        for key in keys:
+            m[table].pop(key, None)
+    return edit
+
+
+# --- the default scene ---------------------------------------------------------------------------
+
+def test_default_scene_is_the_papers_pendulum():
+    s = default_scene()
+    assert s.name == "pendulum"
+    assert (s.beam.length, s.beam.width, s.beam.height) == (1.2, 0.02, 0.08)
+    assert (s.beam.elements, s.beam.element, s.beam.angle, s.beam.origin) == (12, "shear", 0.0,
+                                                                               (0.0, 0.0))
+    assert (s.material.E, s.material.nu, s.material.rho) == (0.7e6, 0.3, 5540.0)
+    assert (s.material.law, s.material.damping) == ("svk", 0.0)
+    assert s.gravity.g == 9.81
+    assert s.joints == (JointSpec("pin", "root"),)
+    assert s.loads == ()
+    assert (s.solver.t_end, s.solver.dt_out) == (1.0, 0.01)
+    assert s.outputs.ry_norm_nodes == (5, 9)
+    assert s == load_scene(None) == load_scene(ROOT / "ancf_core" / "scenes" / "pendulum.toml")
+
+
+def test_default_section_is_the_rectangle_of_the_errata():
+    b = default_scene().beam
+    assert b.width * b.height == pytest.approx(0.0016, rel=EXACT)
+    assert b.width * b.height**3 / 12 == pytest.approx(8.533e-7, rel=FOUR_DIGITS)
+
+
+def test_solver_defaults():
+    s = default_scene().solver
+    assert (s.rtol, s.atol, s.method, s.baumgarte) == (1e-6, 1e-8, "index1", 0.0)
+    assert (s.max_order, s.compiled, s.max_steps) == (5, "auto", 100000)
+
+
+def test_scene_modules_do_not_import_casadi():
+    code = "import sys, ancf_core.scene; assert 'casadi' not in sys.modules, 'casadi imported'"
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+def test_node_names():
+    s = default_scene()
+    assert [s.node_index(at) for at in ("root", "tip", 0, 7)] == [0, 12, 0, 7]
+    assert node_index("tip", 6) == 6
+
+
+# --- round trips ---------------------------------------------------------------------------------
+
+def _with_everything() -> Scene:
+    s = default_scene()
+    return dataclasses.replace(
+        s, description='quotes " and \\ and a tab\t and é',
+        beam=dataclasses.replace(s.beam, angle=-0.3, origin=(0.1, -2.5e-3)),
+        joints=(JointSpec("clamp", "root"), JointSpec("pin", 12)),
+        loads=(LoadSpec("force", "tip", (1.5, -2.0)), LoadSpec("moment", 4, 0.25)),
+        solver=dataclasses.replace(s.solver, compiled=False, method="ggl", baumgarte=10.0),
+        outputs=OutputSpec((5, "tip")),
+    )
+
+
+ROUND_TRIP = [default_scene, _with_everything, *(lambda p=p: load_scene(p) for p in EXAMPLES)]
+
+
+@pytest.mark.parametrize("make", ROUND_TRIP)
+def test_dump_then_load_gives_the_same_scene(make, tmp_path):
+    scene = make()
+    text = dump_scene(scene)
+    assert parse_scene(tomllib.loads(text)) == scene
+    (tmp_path / "s.toml").write_text(text)
+    assert load_scene(tmp_path / "s.toml") == scene
+
+
+@pytest.mark.parametrize("make", ROUND_TRIP)
+def test_mapping_round_trip(make):
+    scene = make()
+    assert parse_scene(scene_to_mapping(scene)) == scene
+
+
+def test_section_given_by_inertia_is_written_back_that_way():
+    scene = load_scene(ROOT / "examples" / "scenes" / "pendulum_printed_inertia.toml")
+    beam = tomllib.loads(dump_scene(scene))["beam"]
+    assert (beam["area"], beam["second_moment"]) == (0.0016, 8.533e-6)
+    assert "width" not in beam and "height" not in beam
+
+
+def test_lists_become_tuples_so_scenes_compare_and_hash():
+    s = default_scene()
+    listed = dataclasses.replace(s, joints=[JointSpec("pin", "root")],
+                                 outputs=OutputSpec([5, 9]))
+    assert listed == s and hash(listed) == hash(s)
+    assert LoadSpec("force", "tip", [0, 1]).value == (0, 1)
+
+
+# --- the equivalent rectangle --------------------------------------------------------------------
+
+def test_equivalent_rectangle_of_the_pendulum():
+    b, h = equivalent_rectangle(0.0016, 0.02 * 0.08**3 / 12)
+    assert b == pytest.approx(0.02, rel=EXACT) and h == pytest.approx(0.08, rel=EXACT)
+    b, h = equivalent_rectangle(0.0016, 8.533e-7)  # the value rounded as the errata write it
+    assert b == pytest.approx(0.02, rel=FOUR_DIGITS) and h == pytest.approx(0.08, rel=FOUR_DIGITS)
+
+
+def test_area_and_second_moment_become_a_rectangle():
+    def edit(m):
+        del m["beam"]["width"], m["beam"]["height"]
+        m["beam"].update(area=0.0016, second_moment=0.02 * 0.08**3 / 12)
+    mapping = load_scene_mapping(None)
+    edit(mapping)
+    beam = parse_scene(mapping).beam
+    assert beam.width == pytest.approx(0.02, rel=EXACT)
+    assert beam.height == pytest.approx(0.08, rel=EXACT)
+    assert (beam.area, beam.second_moment) == (0.0016, 0.02 * 0.08**3 / 12)
+
+
+def test_printed_inertia_gives_a_thick_rectangle():
+    beam = load_scene(ROOT / "examples" / "scenes" / "pendulum_printed_inertia.toml").beam
+    assert beam.height == pytest.approx(math.sqrt(12 * 8.533e-6 / 0.0016), rel=EXACT)
+    assert beam.height == pytest.approx(0.253, rel=1e-3)
+
+
+# --- bad input: each message names the key and the value -----------------------------------------
+
+BAD = {
+    # unknown keys and tables, with the close match
+    "misspelt key": (setter("beam", "lenght", 1.2),
+                     ["unknown key 'beam.lenght' = 1.2; did you mean 'beam.length'?"]),
+    "key in the wrong table": (setter("beam", "E", 1.0), ["'beam.E' = 1.0", "'material.E'"]),
+    "misspelt table": (lambda m: m.update(beem={"length": 1.0}),
+                       ["unknown table [beem]; did you mean [beam]?"]),
+    "key outside any table": (lambda m: m.update(elements=6),
+                              ["'elements' = 6", "did you mean 'beam.elements'?"]),
+    "misspelt joint key": (lambda m: m["joints"][0].update(att="tip"),
+                           ["'joints[0].att' = 'tip'", "did you mean 'joints[0].at'?"]),
+    # missing keys
+    "missing length": (deleter("beam", "length"), ["missing required key 'beam.length'"]),
+    "missing elements": (deleter("beam", "elements"), ["missing required key 'beam.elements'"]),
+    "missing E": (deleter("material", "E"), ["missing required key 'material.E'"]),
+    "missing nu": (deleter("material", "nu"), ["missing required key 'material.nu'"]),
+    "missing rho": (deleter("material", "rho"), ["missing required key 'material.rho'"]),
+    "missing section": (deleter("beam", "width", "height"), ["'beam.width'", "'beam.height'",
+                                                             "'beam.area'"]),
+    "missing height": (deleter("beam", "height"), ["missing required key 'beam.height'",
+                                                   "'beam.width' = 0.02"]),
+    "missing second_moment": (lambda m: m["beam"].update(area=0.0016) or deleter(
+        "beam", "width", "height")(m), ["missing required key 'beam.second_moment'"]),
+    "mixed section": (setter("beam", "area", 0.0016), ["not both", "'beam.area' = 0.0016",
+                                                       "'beam.width' = 0.02"]),
+    "missing joint kind": (lambda m: m["joints"][0].pop("kind"),
+                           ["missing required key 'joints[0].kind'"]),
+    "missing load value": (lambda m: m.update(loads=[{"kind": "force", "at": "tip"}]),
+                           ["missing required key 'loads[0].value'"]),
+    # wrong types
+    "length is a string": (setter("beam", "length", "long"),
+                           ["beam.length = 'long'", "expected a number", "a string"]),
+    "elements is a float": (setter("beam", "elements", 6.0),
+                            ["beam.elements = 6.0", "expected an integer", "write 6"]),
+    "elements is a bool": (setter("beam", "elements", True),
+                           ["beam.elements = true", "expected an integer", "a boolean"]),
+    "E is a bool": (setter("material", "E", True), ["material.E = true", "expected a number"]),
+    "law is a number": (setter("material", "law", 1), ["material.law = 1", "expected a string"]),
+    "origin of one number": (setter("beam", "origin", [0.0]),
+                             ["beam.origin = [0.0]", "two numbers"]),
+    "compiled is yes": (setter("solver", "compiled", "yes"),
+                        ["solver.compiled = 'yes'", "'auto', true or false"]),
+    "max_steps is a float": (setter("solver", "max_steps", 1.5),
+                             ["solver.max_steps = 1.5", "expected an integer"]),
+    "length is infinite": (setter("beam", "length", math.inf), ["beam.length = inf", "finite"]),
+    "node is a float": (lambda m: m["joints"][0].update(at=2.5),
+                        ["joints[0].at = 2.5", "node index"]),
+    "table is a number": (lambda m: m.update(gravity=9.81),
+                          ["gravity = 9.81", "expected a table"]),
+    "joints as one table": (lambda m: m.update(joints={"kind": "pin", "at": "root"}),
+                            ["joints = {kind = 'pin', at = 'root'}", "array of tables"]),
+    # values out of range
+    "E zero": (setter("material", "E", 0.0), ["material.E = 0.0: must be > 0"]),
+    "E negative": (setter("material", "E", -7e5), ["material.E = -700000.0: must be > 0"]),
+    "rho zero": (setter("material", "rho", 0), ["material.rho = 0: must be > 0"]),
+    "nu one half": (setter("material", "nu", 0.5), ["material.nu = 0.5", "(-1, 0.5)"]),
+    "nu minus one": (setter("material", "nu", -1.0), ["material.nu = -1.0", "(-1, 0.5)"]),
+    "elements zero": (setter("beam", "elements", 0), ["beam.elements = 0: must be >= 1"]),
+    "length zero": (setter("beam", "length", 0.0), ["beam.length = 0.0: must be > 0"]),
+    "width negative": (setter("beam", "width", -0.02), ["beam.width = -0.02: must be > 0"]),
+    "height zero": (setter("beam", "height", 0), ["beam.height = 0: must be > 0"]),
+    "area zero": (lambda m: deleter("beam", "width", "height")(m) or m["beam"].update(
+        area=0.0, second_moment=1e-7), ["beam.area = 0.0: must be > 0"]),
+    "second moment negative": (lambda m: deleter("beam", "width", "height")(m) or m["beam"].update(
+        area=0.0016, second_moment=-1e-7), ["beam.second_moment = -1e-07: must be > 0"]),
+    "damping negative": (setter("material", "damping", -1e-3),
+                         ["material.damping = -0.001: must be >= 0"]),
+    "t_end zero": (setter("solver", "t_end", 0.0), ["solver.t_end = 0.0: must be > 0"]),
+    "dt_out negative": (setter("solver", "dt_out", -0.01), ["solver.dt_out = -0.01: must be > 0"]),
+    "dt_out beyond t_end": (setter("solver", "dt_out", 2.0),
+                            ["solver.dt_out = 2.0", "solver.t_end = 1.0"]),
+    "rtol zero": (setter("solver", "rtol", 0.0), ["solver.rtol = 0.0: must be > 0"]),
+    "atol negative": (setter("solver", "atol", -1e-8), ["solver.atol = -1e-08: must be > 0"]),
+    "baumgarte negative": (setter("solver", "baumgarte", -1.0),
+                           ["solver.baumgarte = -1.0: must be >= 0"]),
+    "max_order six": (setter("solver", "max_order", 6), ["solver.max_order = 6", "1..5"]),
+    "max_steps zero": (setter("solver", "max_steps", 0), ["solver.max_steps = 0: must be >= 1"]),
+    "empty name": (setter("scene", "name", " "), ["scene.name = ' '", "empty"]),
+    # unknown choices, with the valid ones and the close match
+    "element": (setter("beam", "element", "cabel"),
+                ["beam.element = 'cabel'", "'shear', 'cable'", "did you mean 'cable'?"]),
+    "law": (setter("material", "law", "svq"),
+            ["material.law = 'svq'", "'svk', 'paper'", "did you mean 'svk'?"]),
+    "method": (setter("solver", "method", "index-1"),
+               ["solver.method = 'index-1'", "'ggl'", "did you mean 'index1'?"]),
+    "joint kind": (lambda m: m["joints"][0].update(kind="pinn"),
+                   ["joints[0].kind = 'pinn'", "'pin', 'clamp'", "did you mean 'pin'?"]),
+    "load kind": (lambda m: m.update(loads=[{"kind": "forse", "at": "tip", "value": [0, 1]}]),
+                  ["loads[0].kind = 'forse'", "'force', 'moment'", "did you mean 'force'?"]),
+    # nodes that do not exist
+    "joint node": (lambda m: m["joints"].append({"kind": "pin", "at": 13}),
+                   ["joints[1].at = 13: node does not exist (the mesh has nodes 0..12, "
+                    "'root', 'tip')"]),
+    "negative node": (lambda m: m["joints"][0].update(at=-1),
+                      ["joints[0].at = -1: node does not exist"]),
+    "node name": (lambda m: m["joints"][0].update(at="tipp"),
+                  ["joints[0].at = 'tipp'", "did you mean 'tip'?"]),
+    "load node": (lambda m: m.update(loads=[{"kind": "moment", "at": 20, "value": 1.0}]),
+                  ["loads[0].at = 20: node does not exist"]),
+    "ry node": (setter("outputs", "ry_norm_nodes", [5, 13]),
+                ["outputs.ry_norm_nodes[1] = 13: node does not exist"]),
+    "ry node twice": (setter("outputs", "ry_norm_nodes", [12, "tip"]),
+                      ["outputs.ry_norm_nodes[1] = 'tip'", "node 12"]),
+    # combinations
+    "ry with cable": (setter("beam", "element", "cable"),
+                      ["outputs.ry_norm_nodes = [5, 9]", "cable", "shear"]),
+    "two joints at one node": (lambda m: m["joints"].append({"kind": "clamp", "at": 0}),
+                               ["joints[1].at = 0", "node 0 already has a joint", "joints[0]"]),
+    "force of one number": (lambda m: m.update(loads=[{"kind": "force", "at": 3, "value": 5.0}]),
+                            ["loads[0].value = 5.0", "[Fx, Fy]"]),
+    "moment of two numbers": (lambda m: m.update(loads=[{"kind": "moment", "at": 3,
+                                                          "value": [1, 2]}]),
+                              ["loads[0].value = [1.0, 2.0]", "one number"]),
+}
+
+
+@pytest.mark.parametrize("name", BAD)
+def test_bad_input_is_reported_by_key_and_value(name):
+    edit, parts = BAD[name]
+    assert_reported(problems_of(edit), *parts)
+
+
+def test_one_error_lists_every_problem():
+    def edit(m):
+        m["beam"].update(lenght=1.0, elements=0)
+        m["material"].update(E=-1.0, law="svq")
+        m["solver"]["rtol"] = 0
+        m["joints"].append({"kind": "hinge", "at": "root"})
+    problems = problems_of(edit)
+    for part in ("beam.lenght", "beam.elements = 0", "material.E = -1.0", "material.law",
+                 "solver.rtol", "joints[1].kind = 'hinge'"):
+        assert_reported(problems, part)
+    assert len(problems) >= 6
+    with pytest.raises(SceneError) as info:
+        parse_scene({"beam": {"length": -1}, "material": {}})
+    lines = str(info.value).splitlines()
+    assert lines == [f"  - {p}" for p in info.value.problems] and len(lines) >= 6
+
+
+def test_free_beam_without_joints_is_allowed():
+    mapping = load_scene_mapping(None)
+    del mapping["joints"]
+    assert parse_scene(mapping).joints == ()
+
+
+def test_constructing_a_bad_scene_raises():
+    s = default_scene()
+    with pytest.raises(SceneError, match=r"beam\.elements = 0"):
+        dataclasses.replace(s, beam=dataclasses.replace(s.beam, elements=0))
+    with pytest.raises(SceneError, match=r"joints\[0\]\.at = 13"):
+        Scene("x", BeamSpec(1.0, 0.1, 0.1, 4), s.material, joints=(JointSpec("pin", 13),))
+
+
+def test_a_rectangle_that_contradicts_its_area_is_refused():
+    beam = load_scene(ROOT / "examples" / "scenes" / "pendulum_printed_inertia.toml").beam
+    with pytest.raises(SceneError, match=r"beam\.width = 0\.5.*equivalent rectangle"):
+        dataclasses.replace(beam, width=0.5)
+
+
+def test_scene_error_is_a_value_error_that_pickles():
+    err = SceneError(["a", "b"], source="f.toml")
+    again = pickle.loads(pickle.dumps(err))
+    assert isinstance(again, ValueError)
+    assert (again.problems, again.source) == (["a", "b"], "f.toml")
+    assert str(again) == "f.toml:\n  - a\n  - b"
+
+
+def test_file_problems_name_the_file(tmp_path):
+    with pytest.raises(SceneError, match="cannot read") as info:
+        load_scene(tmp_path / "missing.toml")
+    assert info.value.source == str(tmp_path / "missing.toml")
+    (tmp_path / "broken.toml").write_text("[beam\nlength = 1")
+    with pytest.raises(SceneError, match="not valid TOML"):
+        load_scene(tmp_path / "broken.toml")
+    (tmp_path / "bad.toml").write_text(dump_scene(default_scene()).replace("E = 700000.0",
+                                                                         "E = -1.0"))
+    with pytest.raises(SceneError, match="material.E = -1.0") as info:
+        load_scene(tmp_path / "bad.toml")
+    assert str(info.value).splitlines()[0] == f"{tmp_path / 'bad.toml'}:"
+
+
+# --- overrides -----------------------------------------------------------------------------------
+
+def test_overrides_parse_toml_values():
+    base = load_scene_mapping(None)
+    kept = copy.deepcopy(base)
+    m = apply_overrides(base, [
+        "beam.elements=6", "material.E = 2.1e11", "beam.element=cable", "scene.name='x y'",
+        'scene.description="quoted"', "solver.compiled=false", "beam.origin=[0, 1.5]",
+        "outputs.ry_norm_nodes=[]", "joints[0].at=tip", "joints[1].kind=clamp",
+        "joints[1].at=root", "loads[0]={kind = 'moment', at = 3, value = 2}", "gravity.g=-1",
+    ])
+    assert base == kept  # the input mapping is not changed
+    s = parse_scene(m)
+    assert (s.beam.elements, s.material.E, s.beam.element) == (6, 2.1e11, "cable")
+    assert (s.name, s.description, s.solver.compiled) == ("x y", "quoted", False)
+    assert (s.beam.origin, s.outputs.ry_norm_nodes, s.gravity.g) == ((0.0, 1.5), (), -1.0)
+    assert s.joints == (JointSpec("pin", "tip"), JointSpec("clamp", "root"))
+    assert s.loads == (LoadSpec("moment", 3, 2.0),)
+
+
+def test_load_scene_with_overrides():
+    s = load_scene(ROOT / "examples" / "scenes" / "pendulum_g50.toml",
+                   overrides=["beam.elements=6", "outputs.ry_norm_nodes=[3]"])
+    assert (s.gravity.g, s.beam.elements, s.outputs.ry_norm_nodes) == (50.0, 6, (3,))
+
+
+def test_unknown_override_key_is_reported_with_a_suggestion():
+    with pytest.raises(SceneError) as info:
+        load_scene(None, overrides=["beam.elemnts=6", "solver.rtoll=1e-9"])
+    assert_reported(info.value.problems, "'beam.elemnts' = 6", "did you mean 'beam.elements'?")
+    assert_reported(info.value.problems, "'solver.rtoll' = 1e-09", "did you mean 'solver.rtol'?")
+
+
+def test_malformed_overrides_are_all_reported():
+    with pytest.raises(SceneError) as info:
+        apply_overrides(load_scene_mapping(None), [
+            "beam.elements", "=3", "beam..length=1", "joints[5].at=tip", "beam.length.x=1"])
+    problems = info.value.problems
+    assert len(problems) == 5
+    assert_reported(problems, "'beam.elements'", "KEY=VALUE")
+    assert_reported(problems, "'joints[5].at=tip'", "skips entries")
+    assert_reported(problems, "'beam.length.x=1'", "'length' holds a float")
+
+
+# --- the shipped scene files ---------------------------------------------------------------------
+
+def _flat(mapping: dict) -> dict:
+    return {f"{t}.{k}": v for t, table in mapping.items() if isinstance(table, dict)
+            for k, v in table.items()} | {t: v for t, v in mapping.items() if isinstance(v, list)}
+
+
+VARIANTS = {  # what each pendulum variant changes in the default scene
+    "pendulum_6el": {"beam.elements": 6, "outputs.ry_norm_nodes": []},
+    "pendulum_12el": {},
+    "pendulum_g50": {"gravity.g": 50.0},
+    "pendulum_g50_6el": {"gravity.g": 50.0, "beam.elements": 6, "outputs.ry_norm_nodes": []},
+    "pendulum_cable": {"beam.element": "cable", "outputs.ry_norm_nodes": []},
+    "pendulum_cable_g50": {"beam.element": "cable", "outputs.ry_norm_nodes": [],
+                           "gravity.g": 50.0},
+    "pendulum_printed_inertia": {"beam.width": None, "beam.height": None, "beam.area": 0.0016,
+                                 "beam.second_moment": 8.533e-6},
+    "pendulum_paper_law": {"material.law": "paper"},
+    "pendulum_steel": {"material.E": 2.1e11, "material.rho": 7850.0},
+}
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])
+def test_every_example_scene_loads(path):
+    scene = load_scene(path)
+    assert scene.name == path.stem
+    assert scene.description
+
+
+@pytest.mark.parametrize("name", VARIANTS)
+def test_pendulum_variants_change_only_what_their_name_says(name):
+    default = _flat(scene_to_mapping(default_scene()))
+    variant = _flat(scene_to_mapping(load_scene(ROOT / "examples" / "scenes" / f"{name}.toml")))
+    changed = {k: variant.get(k) for k in default.keys() | variant.keys()
+               if default.get(k) != variant.get(k) and not k.startswith("scene.")}
+    assert changed == VARIANTS[name]
+
+
+def test_cantilevers_are_clamped_and_loaded_at_the_tip():
+    force = load_scene(ROOT / "examples" / "scenes" / "cantilever_tip_force.toml")
+    moment = load_scene(ROOT / "examples" / "scenes" / "cantilever_tip_moment.toml")
+    for s in (force, moment):
+        assert s.joints == (JointSpec("clamp", "root"),) and s.gravity.g == 0.0
+        EI = s.material.E * s.beam.width * s.beam.height**3 / 12
+        assert EI == pytest.approx(175.0, rel=EXACT)
+    assert force.loads == (LoadSpec("force", "tip", (0.0, -175.0)),)  # F L^2 / (E I) = 1
+    assert moment.loads[0].value == pytest.approx(math.pi * 175.0 / 2, rel=EXACT)  # quarter arc
+
+
+def test_every_example_scene_is_in_the_examples_folder_list():
+    assert {p.stem for p in EXAMPLES} == set(VARIANTS) | {"cantilever_tip_force",
+                                                          "cantilever_tip_moment"}
+
+
+# --- the schema, the dataclasses and the documentation agree -------------------------------------
+
+def test_schema_keys_are_the_dataclass_fields():
+    from ancf_core.scene import GravitySpec, MaterialSpec, SolverSpec
+    specs = {"beam": BeamSpec, "material": MaterialSpec, "gravity": GravitySpec,
+             "joints": JointSpec, "loads": LoadSpec, "solver": SolverSpec, "outputs": OutputSpec}
+    for table, spec in specs.items():
+        assert set(SCHEMA[table]) == {f.name for f in dataclasses.fields(spec)}, table
+    assert set(SCHEMA) == set(specs) | {"scene"}
+
+
+def test_docs_describe_every_key_and_every_shipped_scene():
+    text = (ROOT / "docs" / "scenes.md").read_text(encoding="utf-8")
+    for table, keys in SCHEMA.items():
+        for key in keys:
+            assert f"`{key}`" in text, f"{table}.{key} is not in docs/scenes.md"
+    for path in EXAMPLES:
+        assert path.name in text, f"{path.name} is not in docs/scenes.md"
