@@ -1,0 +1,117 @@
+"""The ``ancf`` command line: run a scene, summarise its model."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+EPILOG = """examples:
+  ancf run                                   the embedded default scene (the paper's pendulum)
+  ancf run examples/scenes/pendulum_g50.toml --out out/g50
+  ancf run --set beam.elements=6 --set solver.t_end=2 --out out/six
+  ancf info examples/scenes/pendulum_cable.toml
+"""
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``ancf`` console script; returns the exit status."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "command", None):
+        parser.print_help()
+        return 2
+    from ancf_core.scene import SceneError
+
+    try:
+        return args.func(args)
+    except SceneError as err:
+        print(f"ancf: invalid scene:\n{err}", file=sys.stderr)
+        return 2
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="ancf", description="Planar ANCF beam dynamics (Omar & Shabana 2001) on IDAS.",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command")
+    run = sub.add_parser("run", help="simulate a scene and write results, scene, run info, plots")
+    _scene_args(run)
+    run.add_argument("--out", default="results", help="output folder (default: results)")
+    run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    run.set_defaults(func=_run)
+    info = sub.add_parser("info", help="print the model summary of a scene")
+    _scene_args(info)
+    info.set_defaults(func=_info)
+    return parser
+
+
+def _scene_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scene", nargs="?", default=None, help="scene TOML file (default: embedded pendulum)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a dotted scene key, e.g. beam.elements=6 (repeatable)")
+
+
+def load(args):
+    """The validated scene named by the command line's scene path and --set overrides."""
+    from ancf_core.scene import apply_overrides, load_scene_mapping, parse_scene
+
+    mapping = apply_overrides(load_scene_mapping(args.scene), args.overrides)
+    name = Path(args.scene).stem if args.scene else "pendulum"
+    return parse_scene(mapping, name=name)
+
+
+def _run(args) -> int:
+    from ancf_core.integrate import IntegrationError
+    from ancf_core.model import build_model
+    from ancf_core.plots import plot_all
+    from ancf_core.simulate import simulate
+
+    scene = load(args)
+    model = build_model(scene)
+    print(summary(model))
+    status = 0
+    try:
+        results = simulate(scene, model=model)
+    except IntegrationError as err:
+        print(f"ancf: {err}", file=sys.stderr)
+        results, status = err.results, 1
+    out = results.write(args.out)
+    if not args.no_plots:
+        plot_all(results, model.beam, out)
+    s = results.stats
+    print(f"t = {results['time'][-1]:g} s, {s.get('nsteps', 0)} steps, CPU {s.get('cpu_time', 0):.2f} s "
+          f"({s.get('form')}); tip at ({results['tip_x'][-1]:.6f}, {results['tip_y'][-1]:.6f}) m")
+    print(f"wrote {out}/results.csv, scene.toml, run.json" + ("" if args.no_plots else ", plots"))
+    return status
+
+
+def _info(args) -> int:
+    from ancf_core.model import build_model
+
+    print(summary(build_model(load(args))))
+    return 0
+
+
+def summary(model) -> str:
+    """A few lines describing the model of a scene: elements, coordinates, mass, joints, outputs."""
+    import numpy as np
+
+    b = model.beam
+    mesh = b.mesh
+    p = mesh.element.coords_per_node
+    M = np.array(b.M)
+    mass = M[0::p, 0::p].sum()
+    joints = ", ".join(f"{j.kind}@{j.node}" for j in model.joints) or "none"
+    return "\n".join([
+        f"scene {model.scene.name}: {mesh.n_elements} {mesh.element.name} elements, "
+        f"{mesh.n_nodes} nodes, {b.n} coordinates, {model.system.m} constraint equations",
+        f"  L = {mesh.length:g} m, b x h = {b.section.b:g} x {b.section.h:g} m, mass {mass:.6g} kg, "
+        f"E = {b.material.E:g} Pa, nu = {b.material.nu:g}, law {b.material.law}",
+        f"  joints: {joints}; g = {model.scene.gravity.g:g} m/s^2",
+        f"  outputs: {', '.join(model.output_names)}",
+    ])
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,158 @@
+"""Time integration of a scene's index-reduced DAE with CasADi's IDAS interface.
+
+The integrator is built once per run over a relative output grid of one chunk; the DAE's time
+is shifted by a parameter so that the same integrator advances every chunk. Chunks give the
+progress bar its ticks and keep every output computed before a failure.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+from tqdm import tqdm
+
+from casadi_models.dae import Dae, build_dae
+from ancf_core.model import SceneModel
+
+METHOD_FORMS = {"index1": "index1", "ggl": "ggl", "eliminate": "eliminated"}
+CHUNK_SECONDS = 1.0  # simulated seconds per integrator call: one progress tick, one restart
+
+
+class IntegrationError(RuntimeError):
+    """IDAS stopped before the end time; ``results`` holds every output computed before that."""
+
+    def __init__(self, message: str, t_reached: float, reason: str, results=None):
+        super().__init__(message)
+        self.t_reached = t_reached
+        self.reason = reason
+        self.results = results
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """States at the output times of one run.
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Output times (s), starting at 0.
+    e, v : numpy.ndarray
+        (n_times, n) nodal coordinates and velocities.
+    stats : dict
+        Integrator statistics summed over the chunks, CPU and wall times (s).
+    failure : str or None
+        The solver's reason when it stopped early.
+    """
+
+    t: np.ndarray
+    e: np.ndarray
+    v: np.ndarray
+    stats: dict = field(default_factory=dict)
+    failure: str | None = None
+
+
+def integrator_options(solver, first_time: float, compiled: bool) -> dict:
+    """IDAS options from the scene's ``[solver]`` table (see docs/scenes.md)."""
+    opts = {
+        "reltol": solver.rtol,
+        "abstol": solver.atol,
+        "max_num_steps": int(solver.max_steps),
+        "max_multistep_order": int(solver.max_order),
+        # z = [e'', lambda(, mu)] is a function of the states in the index-1 form and must stay
+        # out of the error test in the index-2 (GGL) form; the states carry the accuracy.
+        "suppress_algebraic": True,
+        # z0 is consistent (KKT solve), so IDACalcIC only has to find x_dot; first_time sets
+        # the scale of its trial step (the default, the last output time, is far too long).
+        "calc_ic": True,
+        "first_time": first_time,
+        "disable_internal_warnings": True,
+    }
+    if compiled:
+        opts.update(jit=True, compiler="shell", jit_options={"flags": ["-O1"], "verbose": False})
+    return opts
+
+
+def build_integrator(dae: Dae, grid: np.ndarray, solver, compiled: bool) -> ca.Function:
+    """IDAS Function over the relative ``grid`` (s) with p = [inputs; time offset (s)]."""
+    t_off = ca.MX.sym("t_offset")
+    shifted = ca.substitute([dae.ode, dae.alg], [dae.t], [dae.t + t_off])
+    d = dae.casadi_dict()
+    d["ode"] = shifted[0]
+    if "alg" in d:
+        d["alg"] = shifted[1]
+    d["p"] = ca.vertcat(dae.p, t_off)
+    opts = integrator_options(solver, float(grid[0]), compiled)
+    return ca.integrator("ancf", "idas", d, 0.0, grid.tolist(), opts)
+
+
+def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool | None = None,
+              progress: bool | None = None) -> Trajectory:
+    """Integrate the scene's motion from its reference configuration at rest.
+
+    Parameters
+    ----------
+    model : SceneModel
+        The built model.
+    u : array_like, optional
+        Constant inputs (units of ``model.inputs``); zeros by default.
+    form : str, optional
+        ``"index1"``, ``"ggl"`` or ``"eliminated"``; default from ``scene.solver.method``.
+    compiled : bool, optional
+        JIT-compile the DAE to C; default from ``scene.solver.compiled`` ("auto": no).
+    progress : bool, optional
+        Show a tqdm bar; default: only on a terminal.
+    """
+    solver = model.scene.solver
+    form = form or METHOD_FORMS[solver.method]
+    compiled = solver.compiled is True if compiled is None else compiled
+    system = model.system
+    u = np.zeros(system.u.numel()) if u is None else np.asarray(u, float)
+    dae = build_dae(system, form, solver.baumgarte)
+    n_out = int(round(solver.t_end / solver.dt_out))
+    times = np.linspace(0.0, n_out * solver.dt_out, n_out + 1)
+    per_chunk = max(1, min(n_out, int(round(CHUNK_SECONDS / solver.dt_out))))
+    grid = times[1 : per_chunk + 1]
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    F = build_integrator(dae, grid, solver, compiled)
+    build_cpu = time.process_time() - cpu0
+
+    e0, v0 = model.beam.e0, np.zeros(system.n)
+    x = np.array(dae.state(e0, v0)).ravel()
+    z = dae.initial_algebraic(system, e0, v0, 0.0, u)
+    X, failure, stats = [x], None, {"nsteps": 0, "nfevals": 0, "nlinsetups": 0, "netfails": 0}
+    bar = tqdm(total=n_out, unit="out", disable=None if progress is None else not progress)
+    k = 0
+    while k < n_out:
+        try:
+            res = F(x0=x, z0=z, p=np.concatenate([u, [times[k]]]))
+        except RuntimeError as err:
+            failure = _reason(err, F)
+            break
+        xs = np.array(res["xf"])
+        take = min(per_chunk, n_out - k)
+        X.extend(xs[:, j] for j in range(take))
+        x = xs[:, take - 1]
+        z = np.array(res["zf"])[:, take - 1] if dae.z.numel() else z
+        _accumulate(stats, F.stats())
+        k += take
+        bar.update(take)
+    bar.close()
+    stats.update(cpu_time=time.process_time() - cpu0, wall_time=time.perf_counter() - wall0,
+                 build_cpu_time=build_cpu, form=form, compiled=bool(compiled), chunks=-(-n_out // per_chunk))
+    Xa = np.column_stack(X)
+    ev = dae.coordinates.map(Xa.shape[1])(Xa)
+    return Trajectory(times[: Xa.shape[1]], np.array(ev[0]).T, np.array(ev[1]).T, stats, failure)
+
+
+def _accumulate(total: dict, stats: dict) -> None:
+    for key in ("nsteps", "nfevals", "nlinsetups", "netfails"):
+        total[key] += int(stats.get(key, 0))
+
+
+def _reason(err: Exception, F: ca.Function) -> str:
+    lines = [ln.strip() for ln in str(err).splitlines() if ln.strip()]
+    flag = next((ln for ln in lines if "IDA_" in ln or "return flag" in ln.lower()), lines[-1] if lines else "")
+    return flag

@@ -1,0 +1,66 @@
+"""The output table: the single source of truth for output names, units and descriptions.
+
+It drives ``results.csv``, the FMU's output variables, the docs and the FMU-vs-direct tests.
+Only the outputs a scene can produce are built: reactions exist per joint, ``ry_norm_<node>``
+only for the nodes the scene requests.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class OutputDef:
+    """One output column.
+
+    Attributes
+    ----------
+    name : str
+        Column / FMU variable name.
+    unit : str
+        SI unit ("1" for dimensionless).
+    description : str
+        What the number is.
+    """
+
+    name: str
+    unit: str
+    description: str
+
+
+BASE_OUTPUTS = (
+    OutputDef("time", "s", "simulation time"),
+    OutputDef("tip_x", "m", "x position of the tip node"),
+    OutputDef("tip_y", "m", "y position of the tip node"),
+    OutputDef("tip_vx", "m/s", "x velocity of the tip node"),
+    OutputDef("tip_vy", "m/s", "y velocity of the tip node"),
+)
+ENERGY_OUTPUTS = (
+    OutputDef("energy_kinetic", "J", "kinetic energy T = 1/2 e_dot' M e_dot"),
+    OutputDef("energy_strain", "J", "strain energy U"),
+    OutputDef("energy_potential", "J", "potential of gravity (zero at y = 0) and of constant loads"),
+    OutputDef("energy_total", "J", "T + U + V (constant for a conservative scene)"),
+)
+RESIDUAL_OUTPUT = OutputDef(
+    "constraint_residual", "m", "largest absolute constraint residual |C(e, t)|"
+)
+
+
+def reaction_outputs(kind: str, node: int, suffix: str) -> tuple[OutputDef, ...]:
+    """Reaction columns of one joint: the force (and moment) the ground exerts on the beam."""
+    where = f"{kind} at node {node}"
+    defs = [
+        OutputDef(f"{kind}{suffix}_fx", "N", f"x force of the ground on the beam, {where}"),
+        OutputDef(f"{kind}{suffix}_fy", "N", f"y force of the ground on the beam, {where}"),
+    ]
+    if kind == "clamp":
+        defs.append(
+            OutputDef(f"clamp{suffix}_m", "N.m", f"counter-clockwise moment of the ground, {where}")
+        )
+    return tuple(defs)
+
+
+def ry_norm_output(node: int) -> OutputDef:
+    """Cross-section stretch column of one node (Fig. 8)."""
+    return OutputDef(f"ry_norm_{node}", "1", f"norm of the cross-section vector r_y at node {node}")

@@ -1,0 +1,60 @@
+"""The convenience call on top of the pipeline: scene -> model -> DAE -> IDAS -> results."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ancf_core.integrate import IntegrationError, integrate
+from ancf_core.model import SceneModel, build_model
+from ancf_core.results import Results, structured
+
+
+def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
+             progress: bool | None = None, model: SceneModel | None = None) -> Results:
+    """Simulate ``scene`` from rest in its reference configuration.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene (:func:`ancf_core.scene.load_scene`).
+    form : str, optional
+        DAE form ``"index1"``, ``"ggl"`` or ``"eliminated"`` (default: ``solver.method``).
+    compiled : bool, optional
+        JIT-compile the model to C (default: ``solver.compiled``).
+    progress : bool, optional
+        Progress bar (default: only on a terminal).
+    model : SceneModel, optional
+        A model already built from ``scene``.
+
+    Returns
+    -------
+    Results
+        Outputs by name (see ``docs/scenes.md`` and :mod:`ancf_core.outputs`).
+
+    Raises
+    ------
+    IntegrationError
+        When IDAS stops early; its ``results`` hold the outputs up to ``t_reached``.
+    """
+    model = model or build_model(scene)
+    traj = integrate(model, form=form, compiled=compiled, progress=progress)
+    results = evaluate_outputs(model, traj.t, traj.e, traj.v, traj.stats, traj.failure)
+    if traj.failure is not None:
+        t_reached = float(traj.t[-1])
+        raise IntegrationError(
+            f"integration failed after t = {t_reached:.6g} s of {scene.solver.t_end:g} s: "
+            f"{traj.failure}", t_reached, traj.failure, results)
+    return results
+
+
+def evaluate_outputs(model: SceneModel, t, e, v, stats=None, failure=None, u=None) -> Results:
+    """Outputs of ``model`` at states (t: (N,), e, v: (N, n)) with constant inputs ``u``."""
+    N = len(t)
+    u = np.zeros((model.system.u.numel(), N)) if u is None else np.broadcast_to(
+        np.asarray(u, float).reshape(-1, 1), (model.system.u.numel(), N))
+    _, lam = model.system.accelerations_function().map(N)(e.T, v.T, t[None, :], u)
+    y = np.array(model.output_function.map(N)(e.T, v.T, t[None, :], u, lam))
+    columns = [np.asarray(t)] + [y[i, :] for i in range(y.shape[0])]
+    units = {d.name: d.unit for d in model.outputs}
+    data = structured(model.output_names, columns)
+    return Results(data, units, e, v, dict(stats or {}), failure, model.scene)
