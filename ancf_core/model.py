@@ -95,8 +95,7 @@ def _forces(scene, beam: BeamModel, e, v, u, inputs):
     """Generalised forces Q and the potential of the constant loads (J)."""
     Q = beam.elastic_force(e) + ca.DM(beam.gravity_force(scene.gravity.g))
     if scene.material.damping > 0:
-        # Stiffness-proportional (Rayleigh) damping -beta K(e) e_dot, K = d2U/de2: exact by AD.
-        Q += scene.material.damping * ca.jtimes(beam.elastic_force(e), e, v)
+        Q += beam.damping_force(e, v, scene.material.damping)
     V_loads = 0
     for load in scene.loads:
         if load.kind == "force":

@@ -67,6 +67,22 @@ class BeamModel:
         grads = self._grad_map(self.element_coordinates(e), self._ref)
         return -ca.mtimes(self._scatter, ca.vec(grads))
 
+    def damping_force(self, e, e_dot, beta: float):
+        """Kelvin-Voigt material damping force -dR/de_dot (N, N m), time constant beta (s).
+
+        Built on demand (only scenes with damping pay for it); see
+        :meth:`ElementType.dissipation`. Zero for rigid-body velocities.
+        """
+        element, l = self.mesh.element, self.mesh.element_length
+        p = element.n_coords
+        e_el, v_el = ca.SX.sym("e", p), ca.SX.sym("v", p)
+        ref = ca.SX.sym("ref", self._ref.size1())
+        R = element.dissipation(e_el, v_el, ref, l, self.section, self.material, beta)
+        dR = ca.Function(f"dR_{element.name}", [e_el, v_el, ref], [ca.gradient(R, v_el)])
+        grads = dR.map(self.mesh.n_elements)(
+            self.element_coordinates(e), self.element_coordinates(e_dot), self._ref)
+        return -ca.mtimes(self._scatter, ca.vec(grads))
+
     def kinetic_energy(self, e_dot):
         """Kinetic energy T = 1/2 e_dot' M e_dot (J), eq. 6."""
         return 0.5 * ca.dot(e_dot, ca.mtimes(self.M, e_dot))

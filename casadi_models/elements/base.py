@@ -38,8 +38,12 @@ class ElementType:
     strain_reference : callable
         ``strain_reference(e0, l, section) -> ndarray``: per-point reference data the strain
         energy needs (J0 terms, weights), computed once from ``e0``.
-    strain_energy : callable
-        ``strain_energy(e, ref, l, section, material) -> SX`` strain energy U of one element (J).
+    strain_measures : callable
+        ``strain_measures(e, ref, l, section) -> [(weight, measures), ...]``: the strain
+        measures at each quadrature point with its weight (m^3 or m).
+    density : callable
+        ``density(measures, section, material)``: the energy per weight unit, a quadratic form
+        of the measures (J/m^3 or J/m).
     material_point : callable
         ``material_point(e, x, y, l) -> 2x1`` position (m) of the material point (x, y).
     section_angle : callable
@@ -52,7 +56,8 @@ class ElementType:
     shape: Callable
     volume_rule: Callable
     strain_reference: Callable
-    strain_energy: Callable
+    strain_measures: Callable
+    density: Callable
     material_point: Callable
     section_angle: Callable
 
@@ -88,6 +93,24 @@ class ElementType:
             S = np.array(S_fun(x, y)[0])
             Q += -rho * g * dV * S[1, :]
         return Q
+
+    def strain_energy(self, e, ref, l: float, section: Section, material):
+        """Strain energy U = sum_q w_q density(measures_q(e)) of one element (J)."""
+        return sum(w * self.density(m, section, material)
+                   for w, m in self.strain_measures(e, ref, l, section))
+
+    def dissipation(self, e, e_dot, ref, l: float, section: Section, material, beta: float):
+        """Rayleigh dissipation function R (W) of Kelvin-Voigt damping with time constant beta (s).
+
+        R = beta sum_q w_q density(d measures_q / dt): the viscous stress is beta times the
+        elastic law applied to the strain *rate*, so rigid-body motion dissipates nothing
+        (unlike beta K(e) e_dot, which damps a stressed beam's rotation). Q_damping = -dR/de_dot.
+        """
+        R = 0
+        for w, m in self.strain_measures(e, ref, l, section):
+            rates = [ca.jtimes(mi, e, e_dot) for mi in m]
+            R += w * self.density(rates, section, material)
+        return beta * R
 
     def energy_function(self, l: float, section: Section, material) -> ca.Function:
         """SX Function ``(e, ref) -> U`` (J) of one element, for mapping over a mesh."""

@@ -62,13 +62,11 @@ def strain_reference(e0, l, section):
     return np.array(ref)
 
 
-def strain_energy(e, ref, l, section, material):
-    """Strain energy U = 1/2 int (EA eps^2 + EI (kappa - kappa0)^2) ds (J)."""
+def strain_measures(e, ref, l, section):
+    """Per Gauss point (|X_x| dx, (eps, kappa - kappa0)): axial strain and curvature change."""
     S_fun = CABLE.shape_functions(l)
-    EA = material.E * section.area
-    EI = material.E * section.second_moment
     xs, _ = gauss_legendre(N_X, 0.0, l)
-    U = 0
+    points = []
     for q, x in enumerate(xs):
         _, S_x, _, S_xx = S_fun(x, 0.0)
         r_x = ca.mtimes(S_x, e)
@@ -77,8 +75,14 @@ def strain_energy(e, ref, l, section, material):
         rx_sq = ca.dot(r_x, r_x)
         eps = 0.5 * (rx_sq / norm0_sq - 1)
         kappa = (r_x[0] * r_xx[1] - r_x[1] * r_xx[0]) / rx_sq**1.5
-        U += 0.5 * ds * (EA * eps**2 + EI * (kappa - kappa0) ** 2)
-    return U
+        points.append((ds, (eps, kappa - kappa0)))
+    return points
+
+
+def density(measures, section, material):
+    """Energy per reference length (J/m): 1/2 (E A eps^2 + E I (kappa - kappa0)^2)."""
+    eps, dkappa = measures
+    return 0.5 * material.E * (section.area * eps**2 + section.second_moment * dkappa**2)
 
 
 def material_point(e, x, y, l):
@@ -105,7 +109,8 @@ CABLE = ElementType(
     shape=shape,
     volume_rule=volume_rule,
     strain_reference=strain_reference,
-    strain_energy=strain_energy,
+    strain_measures=strain_measures,
+    density=density,
     material_point=material_point,
     section_angle=section_angle,
 )

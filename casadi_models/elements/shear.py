@@ -72,26 +72,27 @@ def strain_reference(e0, l, section):
     return np.array(ref)
 
 
-def strain_energy(e, ref, l, section, material):
-    """Strain energy U = int psi(E) dV (J), eqs. 8-14, for either material law."""
+def strain_measures(e, ref, l, section):
+    """Per Gauss point (dV, (E11, E22, E12)): Green-Lagrange strain in the reference axis frame,
+    eqs. 8-10 with J = [r_x r_y] J0^-1 (ERRATA 6); E12 is the tensor shear strain."""
     S_fun = SHEAR.shape_functions(l)
-    xs, wx = gauss_legendre(N_X, 0.0, l)
+    xs, _ = gauss_legendre(N_X, 0.0, l)
     ys, _ = gauss_legendre(N_Y, -section.h / 2, section.h / 2)
-    U = 0
-    q = 0
+    points = []
     for x in xs:
         for y in ys:
+            q = len(points)
             _, S_x, S_y, _ = S_fun(x, y)
             F = ca.horzcat(ca.mtimes(S_x, e), ca.mtimes(S_y, e))
-            G = ca.reshape(ref[5 * q : 5 * q + 4], 2, 2)
-            J = ca.mtimes(F, G)
+            J = ca.mtimes(F, ca.reshape(ref[5 * q : 5 * q + 4], 2, 2))
             C = ca.mtimes(J.T, J)
-            E11 = 0.5 * (C[0, 0] - 1)
-            E22 = 0.5 * (C[1, 1] - 1)
-            E12 = 0.5 * C[0, 1]
-            U += ref[5 * q + 4] * energy_density(E11, E22, E12, material)
-            q += 1
-    return U
+            points.append((ref[5 * q + 4], (0.5 * (C[0, 0] - 1), 0.5 * (C[1, 1] - 1), 0.5 * C[0, 1])))
+    return points
+
+
+def density(measures, section, material):
+    """Strain-energy density (J/m^3) of (E11, E22, E12), eqs. 11-14, law by ``material.law``."""
+    return energy_density(*measures, material)
 
 
 def material_point(e, x, y, l):
@@ -120,7 +121,8 @@ SHEAR = ElementType(
     shape=shape,
     volume_rule=volume_rule,
     strain_reference=strain_reference,
-    strain_energy=strain_energy,
+    strain_measures=strain_measures,
+    density=density,
     material_point=material_point,
     section_angle=section_angle,
 )
