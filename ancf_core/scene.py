@@ -28,7 +28,7 @@ from ancf_core.validation import SceneError, check_mapping, toml_value, type_phr
 
 __all__ = [
     "SceneError", "BeamSpec", "MaterialSpec", "GravitySpec", "JointSpec", "LoadSpec", "SolverSpec",
-    "OutputSpec", "Scene", "equivalent_rectangle", "node_index", "load_scene", "load_scene_mapping",
+    "OutputSpec", "FmuSpec", "Scene", "equivalent_rectangle", "node_index", "load_scene", "load_scene_mapping",
     "parse_scene", "default_scene", "apply_overrides", "scene_to_mapping", "dump_scene",
     "DEFAULT_SCENE"]
 
@@ -209,6 +209,18 @@ class OutputSpec:
 
 
 @dataclass(frozen=True)
+class FmuSpec:
+    """What the FMU exposes: ``inputs`` names the FMU inputs the model gets (a subset of
+    ``tip_force_x``, ``tip_force_y`` (N), ``root_torque`` (N m), ``pivot_ax``, ``pivot_ay``
+    (m/s^2)); the model carries no term for an input that is not listed."""
+
+    inputs: tuple[str, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        _as_tuple(self, "inputs")
+
+
+@dataclass(frozen=True)
 class Scene:
     """Everything one simulation needs; validated on construction (raises :class:`SceneError`).
 
@@ -232,6 +244,7 @@ class Scene:
     solver: SolverSpec = field(default_factory=SolverSpec)
     outputs: OutputSpec = field(default_factory=OutputSpec)
     description: str = ""
+    fmu: FmuSpec = field(default_factory=FmuSpec)
 
     def __post_init__(self) -> None:
         _as_tuple(self, "joints")
@@ -249,7 +262,7 @@ def node_index(at: Node, elements: int) -> int:
 
 
 _TABLE_SPECS = {"beam": BeamSpec, "material": MaterialSpec, "gravity": GravitySpec,
-                "solver": SolverSpec, "outputs": OutputSpec}
+                "solver": SolverSpec, "outputs": OutputSpec, "fmu": FmuSpec}
 
 
 def _defaults(name: str) -> dict[str, dict[str, Any]]:
@@ -405,7 +418,7 @@ def scene_to_mapping(scene: Scene) -> dict[str, Any]:
     """The scene as a plain TOML-shaped mapping (lists, not tuples); inverse of
     :func:`parse_scene`. A beam given by area and second moment is written that way."""
     tables = {name: _plain(getattr(scene, name)) for name in
-              ("beam", "material", "gravity", "joints", "loads", "solver", "outputs")}
+              ("beam", "material", "gravity", "joints", "loads", "solver", "outputs", "fmu")}
     by_inertia = scene.beam.area is not None or scene.beam.second_moment is not None
     drop = ("width", "height") if by_inertia else ("area", "second_moment")
     tables["beam"] = {k: v for k, v in tables["beam"].items() if k not in drop and v is not None}

@@ -22,6 +22,7 @@ LOAD_KINDS = ("force", "moment")
 METHODS = ("index1", "ggl", "eliminate")
 NODE_NAMES = ("root", "tip")
 ARRAY_TABLES = ("joints", "loads")
+FMU_INPUTS = ("tip_force_x", "tip_force_y", "root_torque", "pivot_ax", "pivot_ay")
 
 
 class SceneError(ValueError):
@@ -143,6 +144,22 @@ def _nodes(value: Any) -> tuple[int | str, ...]:
     return tuple(_node(v) for v in value)
 
 
+def _names(value: Any) -> tuple[str, ...]:
+    if not isinstance(value, (list, tuple)):
+        raise _Mismatch(f"expected an array of names, got {type_phrase(value)}")
+    return tuple(_str(v) for v in value)
+
+
+def _inputs_rule(value: tuple[str, ...]) -> str | None:
+    bad = [v for v in value if v not in FMU_INPUTS]
+    if bad:
+        return (f"unknown input(s) {bad!r}; inputs are {list(FMU_INPUTS)}"
+                + suggestion(bad[0], FMU_INPUTS))
+    if len(set(value)) != len(value):
+        return "lists an input twice"
+    return None
+
+
 def _compiled(value: Any) -> bool | str:
     if isinstance(value, bool) or value == "auto":
         return value
@@ -237,6 +254,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "max_steps": Key(_int, "-", rule=_rule(lambda v: v >= 1, "must be >= 1")),
     },
     "outputs": {"ry_norm_nodes": Key(_nodes, "-")},
+    "fmu": {"inputs": Key(_names, "-", rule=_inputs_rule)},
 }
 """Every table and key a scene file may contain (tables in file order)."""
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from ancf_core.scene import (
-    BeamSpec, JointSpec, LoadSpec, OutputSpec, Scene, SceneError, apply_overrides,
+    BeamSpec, JointSpec, LoadSpec, OutputSpec, FmuSpec, Scene, SceneError, apply_overrides,
     default_scene, dump_scene, equivalent_rectangle, load_scene, load_scene_mapping, node_index,
     parse_scene, scene_to_mapping,
 )
@@ -458,7 +458,8 @@ def test_every_example_scene_is_in_the_examples_folder_list():
 def test_schema_keys_are_the_dataclass_fields():
     from ancf_core.scene import GravitySpec, MaterialSpec, SolverSpec
     specs = {"beam": BeamSpec, "material": MaterialSpec, "gravity": GravitySpec,
-             "joints": JointSpec, "loads": LoadSpec, "solver": SolverSpec, "outputs": OutputSpec}
+             "joints": JointSpec, "loads": LoadSpec, "solver": SolverSpec, "outputs": OutputSpec,
+             "fmu": FmuSpec}
     for table, spec in specs.items():
         assert set(SCHEMA[table]) == {f.name for f in dataclasses.fields(spec)}, table
     assert set(SCHEMA) == set(specs) | {"scene"}
