@@ -109,7 +109,7 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
     form = form or METHOD_FORMS[solver.method]
     compiled = solver.compiled is True if compiled is None else compiled
     system = model.system
-    u = np.zeros(system.u.numel()) if u is None else np.asarray(u, float)
+    u = model.default_u() if u is None else np.asarray(u, float)
     dae = build_dae(system, form, solver.baumgarte)
     n_out = int(round(solver.t_end / solver.dt_out))
     times = np.linspace(0.0, n_out * solver.dt_out, n_out + 1)

@@ -47,6 +47,35 @@ RESIDUAL_OUTPUT = OutputDef(
 )
 
 
+INPUTS = (
+    OutputDef("tip_force_x", "N", "x force on the tip node"),
+    OutputDef("tip_force_y", "N", "y force on the tip node"),
+    OutputDef("root_torque", "N.m", "counter-clockwise moment on the root cross-section"),
+    OutputDef("pivot_ax", "m/s2", "x acceleration of the first joint's ground point"),
+    OutputDef("pivot_ay", "m/s2", "y acceleration of the first joint's ground point"),
+)
+"""Inputs a model can be built with; each is held constant over an integrator call."""
+
+
+def output_table(scene) -> tuple[OutputDef, ...]:
+    """The output columns of ``scene``, ``time`` first (no model is built).
+
+    Reactions come per joint (a suffix ``_<node>`` when a kind occurs twice), the constraint
+    residual only with joints, ``ry_norm_<node>`` only for the requested nodes.
+    """
+    defs = list(BASE_OUTPUTS)
+    kinds = [j.kind for j in scene.joints]
+    for j in scene.joints:
+        node = scene.node_index(j.at)
+        suffix = "" if kinds.count(j.kind) == 1 else f"_{node}"
+        defs.extend(reaction_outputs(j.kind, node, suffix))
+    defs.extend(ENERGY_OUTPUTS)
+    if scene.joints:
+        defs.append(RESIDUAL_OUTPUT)
+    defs.extend(ry_norm_output(scene.node_index(n)) for n in scene.outputs.ry_norm_nodes)
+    return tuple(defs)
+
+
 def reaction_outputs(kind: str, node: int, suffix: str) -> tuple[OutputDef, ...]:
     """Reaction columns of one joint: the force (and moment) the ground exerts on the beam."""
     where = f"{kind} at node {node}"

@@ -50,8 +50,8 @@ def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
 def evaluate_outputs(model: SceneModel, t, e, v, stats=None, failure=None, u=None) -> Results:
     """Outputs of ``model`` at states (t: (N,), e, v: (N, n)) with constant inputs ``u``."""
     N = len(t)
-    u = np.zeros((model.system.u.numel(), N)) if u is None else np.broadcast_to(
-        np.asarray(u, float).reshape(-1, 1), (model.system.u.numel(), N))
+    u = model.default_u() if u is None else np.asarray(u, float)
+    u = np.broadcast_to(u.reshape(-1, 1), (u.size, N))
     _, lam = model.system.accelerations_function().map(N)(e.T, v.T, t[None, :], u)
     y = np.array(model.output_function.map(N)(e.T, v.T, t[None, :], u, lam))
     columns = [np.asarray(t)] + [y[i, :] for i in range(y.shape[0])]
