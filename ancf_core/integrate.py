@@ -1,4 +1,4 @@
-"""Time integration of a scene's index-reduced DAE with CasADi's IDAS interface.
+"""Time integration of a scene's index-reduced DAE with CasADi's SUNDIALS interfaces.
 
 The integrator is built once per run over a relative output grid of one chunk; the DAE's time
 is shifted by a parameter so that the same integrator advances every chunk. Chunks give the
@@ -54,22 +54,30 @@ class Trajectory:
     failure: str | None = None
 
 
-def integrator_options(solver, first_time: float, compiled: bool) -> dict:
-    """IDAS options from the scene's ``[solver]`` table (see docs/scenes.md)."""
+def plugin(dae: Dae) -> str:
+    """The SUNDIALS solver for a DAE form: IDAS with algebraic variables, CVODES for an ODE."""
+    return "idas" if dae.z.numel() else "cvodes"
+
+
+def integrator_options(solver, first_time: float, compiled: bool, name: str = "idas") -> dict:
+    """IDAS or CVODES options from the scene's ``[solver]`` table (see docs/scenes.md)."""
     opts = {
         "reltol": solver.rtol,
         "abstol": solver.atol,
         "max_num_steps": int(solver.max_steps),
         "max_multistep_order": int(solver.max_order),
-        # z = [e'', lambda(, mu)] is a function of the states in the index-1 form and must stay
-        # out of the error test in the index-2 (GGL) form; the states carry the accuracy.
-        "suppress_algebraic": True,
-        # z0 is consistent (KKT solve), so IDACalcIC only has to find x_dot; first_time sets
-        # the scale of its trial step (the default, the last output time, is far too long).
-        "calc_ic": True,
-        "first_time": first_time,
         "disable_internal_warnings": True,
     }
+    if name == "idas":
+        opts.update({
+            # z = [e'', lambda(, mu)] is a function of the states in the index-1 form and must
+            # stay out of the error test in the index-2 (GGL) form; the states carry accuracy.
+            "suppress_algebraic": True,
+            # z0 is consistent (KKT solve), so IDACalcIC only has to find x_dot; first_time
+            # sets the scale of its trial step (the default, the last output time, is too long).
+            "calc_ic": True,
+            "first_time": first_time,
+        })
     if compiled:
         opts.update(jit=True, compiler="shell", jit_options={"flags": ["-O1"], "verbose": False})
     return opts
@@ -84,8 +92,8 @@ def build_integrator(dae: Dae, grid: np.ndarray, solver, compiled: bool) -> ca.F
     if "alg" in d:
         d["alg"] = shifted[1]
     d["p"] = ca.vertcat(dae.p, t_off)
-    opts = integrator_options(solver, float(grid[0]), compiled)
-    return ca.integrator("ancf", "idas", d, 0.0, grid.tolist(), opts)
+    opts = integrator_options(solver, float(grid[0]), compiled, plugin(dae))
+    return ca.integrator("ancf", plugin(dae), d, 0.0, grid.tolist(), opts)
 
 
 def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool | None = None,
@@ -143,7 +151,8 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
     stats.update(cpu_time=time.process_time() - cpu0, wall_time=time.perf_counter() - wall0,
                  build_cpu_time=build_cpu, form=form, compiled=bool(compiled), chunks=-(-n_out // per_chunk))
     Xa = np.column_stack(X)
-    ev = dae.coordinates.map(Xa.shape[1])(Xa)
+    N = Xa.shape[1]
+    ev = dae.coordinates.map(N)(Xa, times[None, :N], np.tile(u.reshape(-1, 1), (1, N)))
     return Trajectory(times[: Xa.shape[1]], np.array(ev[0]).T, np.array(ev[1]).T, stats, failure)
 
 

@@ -99,7 +99,7 @@ class Dae:
     ode, alg : casadi.MX
         Right-hand sides.
     coordinates : casadi.Function
-        (x) -> (e, v): the full nodal coordinates and velocities of a state.
+        (x, t, p) -> (e, v): the full nodal coordinates and velocities of a state.
     state : casadi.Function
         (e, v) -> x: the state of given coordinates (which must satisfy the constraints).
     """
@@ -171,18 +171,20 @@ def _full_dae(form, s: MechanicalSystem, z, ode, alg) -> Dae:
     e, v = ca.MX.sym("e", s.n), ca.MX.sym("v", s.n)
     return Dae(
         form=form, x=x, z=z, t=s.t, p=s.u, ode=ode, alg=alg,
-        coordinates=ca.Function("coordinates", [x], [s.e, s.v], ["x"], ["e", "v"]),
+        coordinates=ca.Function("coordinates", [x, s.t, s.u], [s.e, s.v], ["x", "t", "p"],
+                                ["e", "v"]),
         state=ca.Function("state", [e, v], [ca.vertcat(e, v)], ["e", "v"], ["x"]),
     )
 
 
 def eliminated(system: MechanicalSystem) -> Dae:
-    """Reduced ODE of the independent coordinates for linear, time-independent constraints.
+    """Reduced ODE of the independent coordinates for constraints linear in e: A e = b(t, u).
 
-    A e = b is split by QR with column pivoting into dependent coordinates (one per equation,
-    the best-conditioned pivots) and independent ones q; e = e_p + N q with N = [I; -A_d^-1 A_i]
-    (permuted), so q are plain nodal coordinates and N keeps M's sparsity. The reduced mass
-    matrix N'MN is constant; its inverse is formed once.
+    A must be constant; b may depend on time and inputs (a moving pivot). A e = b is split by QR
+    with column pivoting into dependent coordinates (one per equation, the best-conditioned
+    pivots) and independent ones q: e = e_p(t) + N q with N = [I; -A_d^-1 A_i] (permuted), so q
+    are plain nodal coordinates and N keeps M's sparsity. Then v = e_p' + N w and
+    N'MN w' = N'(Q - M e_p''); the reduced mass matrix N'MN is constant and inverted once.
     """
     s = system
     A, b = _linear_constraints(s)
@@ -195,41 +197,46 @@ def eliminated(system: MechanicalSystem) -> Dae:
         dep, ind, Ad_inv = np.array([], int), np.arange(n), np.zeros((0, 0))
     N = np.zeros((n, len(ind)))
     N[ind, np.arange(len(ind))] = 1.0
-    e_p = np.zeros(n)
+    P = np.zeros((n, m))
     if m:
         N[dep, :] = -Ad_inv @ A[:, ind]
-        e_p[dep] = Ad_inv @ b
-    M = np.array(s.M)
-    Mr_inv = np.linalg.inv(N.T @ M @ N)
-    q = ca.MX.sym("q", len(ind))
-    w = ca.MX.sym("w", len(ind))
-    Nd = ca.DM(N)
-    Nd = ca.DM(ca.sparsify(Nd))
-    e_of_q = ca.DM(e_p) + ca.mtimes(Nd, q)
-    v_of_w = ca.mtimes(Nd, w)
+        P[dep, :] = Ad_inv
+    Mr_inv = np.linalg.inv(N.T @ np.array(s.M) @ N)
+    Nd, Pd = ca.DM(ca.sparsify(ca.DM(N))), ca.DM(ca.sparsify(ca.DM(P)))
+    e_p = ca.mtimes(Pd, b) if m else ca.MX.zeros(n)
+    e_p_dot = ca.jacobian(e_p, s.t)
+    e_p_ddot = ca.jacobian(e_p_dot, s.t)
+    q, w = ca.MX.sym("q", len(ind)), ca.MX.sym("w", len(ind))
+    e_of_q = e_p + ca.mtimes(Nd, q)
+    v_of_w = e_p_dot + ca.mtimes(Nd, w)
     Q = ca.substitute([s.Q], [s.e, s.v], [e_of_q, v_of_w])[0]
-    ode = ca.vertcat(w, ca.mtimes(ca.DM(Mr_inv), ca.mtimes(Nd.T, Q)))
+    rhs = ca.mtimes(Nd.T, Q - ca.mtimes(s.M, e_p_ddot))
+    ode = ca.vertcat(w, ca.mtimes(ca.DM(Mr_inv), rhs))
     x = ca.vertcat(q, w)
     e, v = ca.MX.sym("e", n), ca.MX.sym("v", n)
     return Dae(
         form="eliminated", x=x, z=ca.MX(0, 1), t=s.t, p=s.u, ode=ode, alg=ca.MX(0, 1),
-        coordinates=ca.Function("coordinates", [x], [e_of_q, v_of_w], ["x"], ["e", "v"]),
-        state=ca.Function("state", [e, v], [ca.vertcat(e[ind.tolist()], v[ind.tolist()])], ["e", "v"], ["x"]),
+        coordinates=ca.Function("coordinates", [x, s.t, s.u], [e_of_q, v_of_w],
+                                ["x", "t", "p"], ["e", "v"]),
+        state=ca.Function("state", [e, v], [ca.vertcat(e[ind.tolist()], v[ind.tolist()])],
+                          ["e", "v"], ["x"]),
     )
 
 
-def _linear_constraints(s: MechanicalSystem) -> tuple[np.ndarray, np.ndarray]:
-    """(A, b) of C = A e - b; raises ValueError when C is not linear and time-independent."""
+def _linear_constraints(s: MechanicalSystem):
+    """(A, b) of C = A e - b(t, u) with constant A (numpy) and b an MX expression.
+
+    Raises ValueError when C is not linear in e with a constant Jacobian.
+    """
     if not s.m:
-        return np.zeros((0, s.n)), np.zeros(0)
+        return np.zeros((0, s.n)), ca.MX(0, 1)
     Ce = ca.jacobian(s.C, s.e)
-    if ca.depends_on(Ce, ca.vertcat(s.e, s.t, s.u)) or ca.depends_on(s.C, ca.vertcat(s.t, s.u)):
-        raise ValueError(
-            "form='eliminated' needs linear, time-independent constraints; use 'index1' or 'ggl'"
-        )
-    f = ca.Function("lin", [s.e], [Ce, s.C])
-    A, C0 = f(np.zeros(s.n))
-    return np.array(A), -np.array(C0).ravel()
+    if ca.depends_on(Ce, ca.vertcat(s.e, s.t, s.u)):
+        raise ValueError("form='eliminated' needs constraints linear in e with a constant "
+                         "Jacobian; use 'index1' or 'ggl'")
+    A = np.array(ca.Function("A", [], [Ce])()["o0"])
+    b = -ca.substitute(s.C, s.e, ca.MX.zeros(s.n))
+    return A, b
 
 
 def build_dae(system: MechanicalSystem, form: str, baumgarte: float = 0.0) -> Dae:

@@ -1,0 +1,116 @@
+"""Advance a scene's DAE by communication steps of any length: the engine of the FMU.
+
+One IDAS integrator is built once, on the normalised time tau in [0, 1] of a step:
+t = t_k + h tau, dx/dtau = h f. Its parameters are the inputs, t_k and h, so every step length
+uses the same integrator and nothing symbolic happens per step. The state (x, z, t and the
+pivot's kinematics) is kept between steps; IDAS restarts from it at every step with a consistent
+z, as a co-simulation master's step boundaries are input discontinuities anyway.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import casadi as ca
+import numpy as np
+
+from casadi_models.dae import build_dae
+from ancf_core.integrate import IntegrationError, _reason, integrator_options, plugin
+from ancf_core.model import PIVOT_STATE, SceneModel
+
+
+class Stepper:
+    """Step-by-step integration of one :class:`SceneModel` with inputs held over each step.
+
+    Parameters
+    ----------
+    model : SceneModel
+        The model; its ``inputs`` are the step inputs.
+    form : str, optional
+        DAE form (default ``"eliminated"``, integrated by CVODES: IDAS's consistent-initial-value
+        search (IDACalcIC) failed now and then with a line-search error at restarts of the
+        index-1 form, t = 0.161 s and 0.336 s of the pendulum at h = 1e-3 s).
+    compiled : bool, optional
+        JIT-compile the model (default: ``solver.compiled is True``).
+    """
+
+    def __init__(self, model: SceneModel, form: str | None = None, compiled: bool | None = None):
+        solver = model.scene.solver
+        self.model = model
+        self.form = form or "eliminated"
+        self.dae = build_dae(model.system, self.form, solver.baumgarte)
+        compiled = solver.compiled is True if compiled is None else compiled
+        tau, t_k, h = self.dae.t, ca.MX.sym("t_k"), ca.MX.sym("h")
+        ode, alg = ca.substitute([self.dae.ode, self.dae.alg], [tau], [t_k + h * tau])
+        d = self.dae.casadi_dict()
+        d.update(ode=h * ode, p=ca.vertcat(self.dae.p, t_k, h))
+        if "alg" in d:
+            d["alg"] = alg
+        # first_time: the scale of IDACalcIC's trial step, in units of the step (tau). At 1.0 the
+        # line search failed on the pendulum (t = 0.161 s, h = 1e-3 s); 0.01 passed.
+        opts = integrator_options(solver, 0.01, compiled, plugin(self.dae))
+        self._F = ca.integrator("ancf_step", plugin(self.dae), d, 0.0, [1.0], opts)
+        self._accel = model.system.accelerations_function()
+        self._n_in = len(model.inputs)
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to rest in the reference configuration at t = 0 (s)."""
+        m = self.model
+        e0, v0 = m.beam.e0, np.zeros(m.beam.n)
+        self._u = m.default_u()
+        self.t = 0.0
+        self.x = np.array(self.dae.state(e0, v0)).ravel()
+        self.z = self.dae.initial_algebraic(m.system, e0, v0, 0.0, self._u)
+        self.steps = 0
+
+    def step(self, h: float, inputs=()) -> None:
+        """Advance by ``h`` (s) with the inputs (units of ``model.inputs``) held constant.
+
+        Raises :class:`IntegrationError` (state unchanged) when IDAS fails.
+        """
+        if not h > 0:
+            raise ValueError(f"step size h={h!r} must be > 0")
+        u = self._u.copy()
+        u[: self._n_in] = np.asarray(inputs, float) if self._n_in else u[:0]
+        try:
+            res = self._F(x0=self.x, z0=self.z, p=np.concatenate([u, [self.t, h]]))
+        except RuntimeError as err:
+            reason = _reason(err, self._F)
+            raise IntegrationError(f"step from t = {self.t:.9g} s by h = {h:g} s failed: {reason}",
+                                   self.t, reason) from None
+        self.x = np.array(res["xf"]).ravel()
+        if self.z.size:
+            self.z = np.array(res["zf"]).ravel()
+        if self.model.has_pivot:
+            self._advance_pivot(u, h)
+        self._u = u
+        self.t += h
+        self.steps += 1
+
+    def _advance_pivot(self, u: np.ndarray, h: float) -> None:
+        names = self.model.parameters
+        i = names.index(PIVOT_STATE[0])
+        a = np.array([u[names.index(n)] if n in names else 0.0 for n in ("pivot_ax", "pivot_ay")])
+        p0, w0 = u[i : i + 2], u[i + 2 : i + 4]
+        u[i : i + 2] = p0 + w0 * h + 0.5 * a * h**2
+        u[i + 2 : i + 4] = w0 + a * h
+        u[i + 4] = self.t + h
+
+    def outputs(self) -> np.ndarray:
+        """Current values of ``model.outputs`` (time first), SI units."""
+        e, v = self.dae.coordinates(self.x, self.t, self._u)
+        _, lam = self._accel(e, v, self.t, self._u)
+        y = np.array(self.model.output_function(e, v, self.t, self._u, lam)).ravel()
+        return np.concatenate([[self.t], y])
+
+    def get_state(self) -> dict:
+        """A copy of the complete integration state (for FMU get/set state)."""
+        return {"t": self.t, "x": self.x.copy(), "z": self.z.copy(), "u": self._u.copy(),
+                "steps": self.steps}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a state from :meth:`get_state`."""
+        state = copy.deepcopy(state)
+        self.t, self.x, self.z, self._u = state["t"], state["x"], state["z"], state["u"]
+        self.steps = state["steps"]
