@@ -11,6 +11,7 @@ EPILOG = """examples:
   ancf run examples/scenes/pendulum_g50.toml --out out/g50
   ancf run --set beam.elements=6 --set solver.t_end=2 --out out/six
   ancf info examples/scenes/pendulum_cable.toml
+  ancf fmu build examples/scenes/pendulum_6el.toml --out pendulum.fmu
 """
 
 
@@ -43,6 +44,12 @@ def _parser() -> argparse.ArgumentParser:
     info = sub.add_parser("info", help="print the model summary of a scene")
     _scene_args(info)
     info.set_defaults(func=_info)
+    fmu = sub.add_parser("fmu", help="FMI 2.0 co-simulation FMU of a scene")
+    fmu_sub = fmu.add_subparsers(dest="fmu_command", required=True)
+    build = fmu_sub.add_parser("build", help="build the FMU (scene and project code bundled)")
+    build.add_argument("scene", nargs="?", default=None, help="scene TOML (default: embedded pendulum)")
+    build.add_argument("--out", default="ancf_beam.fmu", help="FMU file to write")
+    build.set_defaults(func=_fmu_build)
     return parser
 
 
@@ -84,6 +91,15 @@ def _run(args) -> int:
           f"({s.get('form')}); tip at ({results['tip_x'][-1]:.6f}, {results['tip_y'][-1]:.6f}) m")
     print(f"wrote {out}/results.csv, scene.toml, run.json" + ("" if args.no_plots else ", plots"))
     return status
+
+
+def _fmu_build(args) -> int:
+    # fmu sits above ancf_core; the command loads it only when asked (nothing else imports it)
+    from fmu.build import build_fmu
+
+    path = build_fmu(args.scene, args.out)
+    print(f"wrote {path}")
+    return 0
 
 
 def _info(args) -> int:
