@@ -79,7 +79,9 @@ def integrator_options(solver, first_time: float, compiled: bool, name: str = "i
             "first_time": first_time,
         })
     if compiled:
-        opts.update(jit=True, compiler="shell", jit_options={"flags": ["-O1"], "verbose": False})
+        from ancf_core.ccache import jit_options
+
+        opts.update(jit_options())
     return opts
 
 

@@ -44,7 +44,7 @@ class BeamModel:
     M: ca.DM
     q_gravity_unit: np.ndarray
     _U_map: ca.Function
-    _grad_map: ca.Function
+    _Q_elastic: ca.Function
     _ref: ca.DM
     _gather: np.ndarray
     _scatter: ca.DM
@@ -64,8 +64,7 @@ class BeamModel:
 
     def elastic_force(self, e):
         """Generalised elastic force Q_elastic = -dU/de (N, N m); ERRATA 9: it opposes motion."""
-        grads = self._grad_map(self.element_coordinates(e), self._ref)
-        return -ca.mtimes(self._scatter, ca.vec(grads))
+        return self._Q_elastic(e)
 
     def damping_force(self, e, e_dot, beta: float):
         """Kelvin-Voigt material damping force -dR/de_dot (N, N m), time constant beta (s).
@@ -188,11 +187,48 @@ def build_beam(mesh: Mesh, section: Section, material: Material) -> BeamModel:
         M=_to_dm(M),
         q_gravity_unit=q_unit,
         _U_map=U_el.map(n_el),
-        _grad_map=grad_el.map(n_el),
+        _Q_elastic=_elastic_force_function(mesh, grad_el, ca.DM(ref)),
         _ref=ca.DM(ref),
         _gather=dofs,
         _scatter=_to_dm(scatter),
     )
+
+
+def _elastic_force_function(mesh: Mesh, grad_el: ca.Function, ref: ca.DM) -> ca.Function:
+    """Q_elastic(e) = -dU/de, mapped over the elements, with an assembled exact Jacobian.
+
+    CasADi would differentiate the mapped gradient by directional sweeps (one per colour of the
+    banded Jacobian, each through every element). The element Hessians are instead computed
+    once per evaluation by an SX function and scattered into the global sparse stiffness
+    matrix; ``jac_penalty = 0`` makes every derivative of Q use this Jacobian.
+    """
+    dofs = mesh.element_dofs()
+    n_el, p = dofs.shape
+    e_el, r = ca.SX.sym("e", p), ca.SX.sym("ref", ref.size1())
+    H_el = ca.Function("H_el", [e_el, r], [ca.jacobian(grad_el(e_el, r), e_el)])
+    rows = np.repeat(dofs, p, axis=1).ravel()  # element k, entry (i, j): global (dofs[k,i], dofs[k,j])
+    cols = np.tile(dofs, (1, p)).ravel()
+    # vec(H_all) is column-major over the p x (p n_el) block row: entry (i, k p + j)
+    k, i, j = np.meshgrid(np.arange(n_el), np.arange(p), np.arange(p), indexing="ij")
+    src = ((k * p + j) * p + i).ravel()
+    K = sp.coo_matrix((np.ones(rows.size), (rows, cols)), shape=(mesh.n_coords,) * 2).tocsc()
+    K.sum_duplicates()
+    lookup = sp.csc_matrix((np.arange(K.nnz) + 1.0, K.indices, K.indptr), shape=K.shape)
+    target = np.asarray(lookup[rows, cols]).ravel().astype(int) - 1
+    T = sp.csc_matrix((np.ones(src.size), (target, src)), shape=(K.nnz, n_el * p * p))
+    sparsity = ca.Sparsity(K.shape[0], K.shape[1], K.indptr.tolist(), K.indices.tolist())
+
+    e = ca.MX.sym("e", mesh.n_coords)
+    E_el = ca.reshape(e[dofs.ravel().tolist()], p, n_el)
+    scatter = sp.csc_matrix((np.ones(n_el * p), (dofs.ravel(), np.arange(n_el * p))),
+                            shape=(mesh.n_coords, n_el * p))
+    Q = -ca.mtimes(_to_dm(scatter), ca.vec(grad_el.map(n_el)(E_el, ref)))
+    nz = -ca.mtimes(_to_dm(T), ca.vec(H_el.map(n_el)(E_el, ref)))
+    J = ca.MX(sparsity, nz)
+    jac = ca.Function("jac_Q_elastic", [e, ca.MX.sym("out_Q", mesh.n_coords)], [J],
+                      ["e", "out_Q"], ["jac_Q_e"])
+    return ca.Function("Q_elastic", [e], [Q], ["e"], ["Q"],
+                       {"custom_jacobian": jac, "jac_penalty": 0})
 
 
 def _to_dm(A: sp.spmatrix) -> ca.DM:

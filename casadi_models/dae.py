@@ -211,8 +211,8 @@ def eliminated(system: MechanicalSystem) -> Dae:
     v_of_w = e_p_dot + ca.mtimes(Nd, w)
     Q = ca.substitute([s.Q], [s.e, s.v], [e_of_q, v_of_w])[0]
     rhs = ca.mtimes(Nd.T, Q - ca.mtimes(s.M, e_p_ddot))
-    ode = ca.vertcat(w, ca.mtimes(ca.DM(Mr_inv), rhs))
     x = ca.vertcat(q, w)
+    ode = _ode_with_jacobian(x, s, ca.DM(Mr_inv), rhs, e_of_q, v_of_w, Nd)
     e, v = ca.MX.sym("e", n), ca.MX.sym("v", n)
     return Dae(
         form="eliminated", x=x, z=ca.MX(0, 1), t=s.t, p=s.u, ode=ode, alg=ca.MX(0, 1),
@@ -221,6 +221,29 @@ def eliminated(system: MechanicalSystem) -> Dae:
         state=ca.Function("state", [e, v], [ca.vertcat(e[ind.tolist()], v[ind.tolist()])],
                           ["e", "v"], ["x"]),
     )
+
+
+def _ode_with_jacobian(x, s: MechanicalSystem, Mr_inv, rhs, e_of_q, v_of_w, Nd):
+    """ode = [w; Mr^-1 rhs] as a call to a Function whose Jacobian is written out.
+
+    Differentiated as a whole, the dense Mr^-1 makes CasADi sweep once per state; written as
+    Mr^-1 (N' dQ/de N) with the sparse dQ/de, the Jacobian costs one sparse stiffness matrix
+    and one dense-times-sparse product.
+    """
+    nq = x.numel() // 2
+    ode = ca.vertcat(x[nq:], ca.mtimes(Mr_inv, rhs))
+    dQ = [ca.substitute(ca.jacobian(s.Q, y), ca.vertcat(s.e, s.v), ca.vertcat(e_of_q, v_of_w))
+          for y in (s.e, s.v)]
+    jac_x = ca.vertcat(
+        ca.horzcat(ca.MX(nq, nq), ca.MX.eye(nq)),
+        ca.horzcat(*[ca.mtimes(Mr_inv, ca.mtimes(Nd.T, ca.mtimes(d, Nd))) for d in dQ]))
+    args = [x, s.t, s.u]
+    jac = ca.Function("jac_eliminated_ode", args + [ca.MX.sym("out_ode", ode.sparsity())],
+                      [jac_x, ca.jacobian(ode, s.t), ca.jacobian(ode, s.u)],
+                      ["x", "t", "p", "out_ode"], ["jac_ode_x", "jac_ode_t", "jac_ode_p"])
+    f = ca.Function("eliminated_ode", args, [ode], ["x", "t", "p"], ["ode"],
+                    {"custom_jacobian": jac, "jac_penalty": 0})
+    return f(*args)
 
 
 def _linear_constraints(s: MechanicalSystem):
