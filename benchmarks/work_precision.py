@@ -1,0 +1,122 @@
+"""Work-precision study: CPU seconds of the whole integration against the tip-position error.
+
+For the default pendulum (12 shear elements, t in [0, 1] s) and every solver path: IDAS on the
+index-1 and GGL DAEs, the eliminated-constraint ODE (CVODES), each with and without compiled
+model code, and scipy's Radau/BDF on the eliminated ODE with the CasADi Jacobian. The error is
+the largest tip-position distance (m) over the output times from a converged reference of the
+same model (index-1, rtol 1e-11, checked against rtol 5e-12). Writes a Markdown table and a PNG.
+
+    python benchmarks/work_precision.py [--scene S.toml] [--quick] [--out docs/figures]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from ancf_core.model import build_model
+from ancf_core.scene import load_scene
+from ancf_core.simulate import simulate
+
+HERE = Path(__file__).resolve().parent
+PATHS = [  # (label, form, compiled)
+    ("IDAS index-1", "index1", False), ("IDAS index-1, compiled", "index1", True),
+    ("IDAS GGL", "ggl", False), ("IDAS GGL, compiled", "ggl", True),
+    ("CVODES eliminated", "eliminated", False), ("CVODES eliminated, compiled", "eliminated", True),
+]
+
+
+def with_tolerance(scene, rtol: float, atol_ratio: float = 1e-2):
+    """The scene with rtol and atol = atol_ratio * rtol (m, m/s)."""
+    return replace(scene, solver=replace(scene.solver, rtol=rtol, atol=rtol * atol_ratio))
+
+
+def tip(results) -> np.ndarray:
+    """(N, 2) tip positions (m)."""
+    return np.column_stack([results["tip_x"], results["tip_y"]])
+
+
+def reference(scene, path: Path) -> np.ndarray:
+    """Converged tip trajectory: rtol 1e-11 (atol 1e-13), checked by halving the tolerance."""
+    if path.exists():
+        return np.load(path)["tip"]
+    a = tip(simulate(with_tolerance(scene, 1e-11), form="index1"))
+    b = tip(simulate(with_tolerance(scene, 5e-12), form="index1"))
+    check = float(np.abs(a - b).max())
+    np.savez(path, tip=b, halving_difference=check)
+    path.with_suffix(".json").write_text(json.dumps({
+        "scene": scene.name, "form": "index1", "rtol": 5e-12, "atol": 5e-14,
+        "halving_difference_m": check, "date": time.strftime("%Y-%m-%d"),
+        "why": "reference of benchmarks/work_precision.py"}, indent=2))
+    return b
+
+
+def run(scene, label, form, compiled, rtol, ref):
+    """(label, rtol, CPU s, error m, steps) of one run; scipy labels use ancf_core.baselines."""
+    s = with_tolerance(scene, rtol)
+    t0 = time.process_time()
+    if label.startswith("scipy"):
+        from ancf_core.baselines import simulate_scipy
+
+        r = simulate_scipy(s, method=form)
+    else:
+        r = simulate(s, form=form, compiled=compiled, model=build_model(s))
+    cpu = time.process_time() - t0
+    err = float(np.hypot(*(tip(r) - ref).T).max())
+    return {"path": label, "rtol": rtol, "cpu_s": cpu, "error_m": err,
+            "steps": int(r.stats.get("nsteps", r.stats.get("nfev", 0)))}
+
+
+def main(argv=None) -> list[dict]:
+    """Run the study; print and write the table (Markdown) and the plot."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--scene", default=None)
+    p.add_argument("--quick", action="store_true", help="fewer tolerances, no scipy")
+    p.add_argument("--out", default=str(HERE.parent / "docs" / "figures"))
+    args = p.parse_args(argv)
+    scene = load_scene(args.scene)
+    ref = reference(scene, HERE / "data" / f"reference_{scene.name}.npz")
+    tols = [1e-4, 1e-6] if args.quick else [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8]
+    paths = PATHS + ([] if args.quick else [("scipy Radau", "Radau", False), ("scipy BDF", "BDF", False)])
+    rows = []
+    for label, form, compiled in paths:
+        simulate(with_tolerance(scene, 1e-3), form="index1" if label.startswith("scipy") else form,
+                 compiled=compiled)  # warm-up: compile (cached) and load the code once
+        for rtol in tols if not label.startswith("scipy") else tols[:3]:
+            rows.append(run(scene, label, form, compiled, rtol, ref))
+            print(f"{rows[-1]['path']:30s} rtol {rtol:7.0e}  CPU {rows[-1]['cpu_s']:8.3f} s  "
+                  f"error {rows[-1]['error_m']:.2e} m  steps {rows[-1]['steps']}", flush=True)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (HERE / "data" / f"work_precision_{scene.name}.json").write_text(json.dumps(
+        {"machine": platform.processor() or platform.machine(), "rows": rows}, indent=2))
+    _plot(rows, out / f"work_precision_{scene.name}.png")
+    return rows
+
+
+def _plot(rows, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for label in dict.fromkeys(r["path"] for r in rows):
+        rs = [r for r in rows if r["path"] == label]
+        ax.loglog([r["error_m"] for r in rs], [r["cpu_s"] for r in rs], "o-", label=label)
+    ax.set(xlabel="max tip-position error over [0, 1] s (m)", ylabel="CPU time (s)",
+           title="Work-precision, default pendulum (12 shear elements)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+if __name__ == "__main__":
+    main()
