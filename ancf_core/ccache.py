@@ -8,6 +8,7 @@ machine. The cache lives in ``$ANCF_CACHE_DIR`` or ``~/.cache/ancf-beam/jit``.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import shutil
@@ -48,6 +49,23 @@ def jit_options(flags=("-O1",)) -> dict:
         "jit_options": {"compiler": f"{sys.executable} -m ancf_core.ccache", "verbose": False,
                         "flags": list(flags), "directory": tempfile.mkdtemp(prefix="ancf_jit_")},
     }
+
+
+@contextlib.contextmanager
+def in_jit_directory(opts: dict):
+    """Run the body in the JIT folder of ``opts``: CasADi writes the generated source to the
+    working directory, and it must not land in the user's."""
+    folder = opts.get("jit_options", {}).get("directory") if opts.get("jit") else None
+    if folder is None:
+        yield
+        return
+    here = os.getcwd()
+    os.chdir(folder)
+    try:
+        yield
+    finally:
+        os.chdir(here)
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def main(args: list[str]) -> int:

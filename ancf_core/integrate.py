@@ -95,7 +95,15 @@ def build_integrator(dae: Dae, grid: np.ndarray, solver, compiled: bool) -> ca.F
         d["alg"] = shifted[1]
     d["p"] = ca.vertcat(dae.p, t_off)
     opts = integrator_options(solver, float(grid[0]), compiled, plugin(dae))
-    return ca.integrator("ancf", plugin(dae), d, 0.0, grid.tolist(), opts)
+    return make_integrator("ancf", plugin(dae), d, list(grid), opts)
+
+
+def make_integrator(name: str, solver_name: str, dae: dict, grid: list, opts: dict) -> ca.Function:
+    """``casadi.integrator`` from t = 0 over ``grid`` (s); JIT code is generated off the cwd."""
+    from ancf_core.ccache import in_jit_directory
+
+    with in_jit_directory(opts):
+        return ca.integrator(name, solver_name, dae, 0.0, grid, opts)
 
 
 def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool | None = None,

@@ -15,7 +15,8 @@ import casadi as ca
 import numpy as np
 
 from casadi_models.dae import build_dae
-from ancf_core.integrate import IntegrationError, _reason, integrator_options, plugin
+from ancf_core.integrate import (IntegrationError, _reason, integrator_options,
+                                  make_integrator, plugin)
 from ancf_core.model import PIVOT_STATE, SceneModel
 
 
@@ -49,7 +50,7 @@ class Stepper:
         # first_time: the scale of IDACalcIC's trial step, in units of the step (tau). At 1.0 the
         # line search failed on the pendulum (t = 0.161 s, h = 1e-3 s); 0.01 passed.
         opts = integrator_options(solver, 0.01, compiled, plugin(self.dae))
-        self._F = ca.integrator("ancf_step", plugin(self.dae), d, 0.0, [1.0], opts)
+        self._F = make_integrator("ancf_step", plugin(self.dae), d, [1.0], opts)
         self._accel = model.system.accelerations_function()
         self._n_in = len(model.inputs)
         self.reset()
