@@ -173,6 +173,9 @@ class SolverSpec:
         Output interval (s), in (0, t_end].
     rtol, atol : float
         Relative (-) and absolute (units of the states) tolerances, > 0.
+    atol_v : float
+        Absolute tolerance of the velocities (m/s), >= 0; 0 uses ``atol`` for them too. A looser
+        value lets the integrator step over the stiff axial and cross-section vibrations.
     method : str
         Constraint treatment: ``"index1"`` (acceleration level), ``"ggl"`` (stabilised index 2)
         or ``"eliminate"`` (joint coordinates removed).
@@ -190,6 +193,7 @@ class SolverSpec:
     dt_out: float = 0.01
     rtol: float = 1e-6
     atol: float = 1e-8
+    atol_v: float = 0.0
     method: str = "index1"
     baumgarte: float = 0.0
     max_order: int = 5

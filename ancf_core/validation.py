@@ -247,6 +247,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "dt_out": Key(_float, "s", rule=_positive),
         "rtol": Key(_float, "-", rule=_positive),
         "atol": Key(_float, "-", rule=_positive),
+        "atol_v": Key(_float, "m/s", rule=_non_negative),
         "method": Key(_str, "-", rule=_one_of(METHODS, "method")),
         "baumgarte": Key(_float, "1/s", rule=_non_negative),
         "max_order": Key(_int, "-", rule=_rule(lambda v: 1 <= v <= 5, "must be in 1..5")),
