@@ -59,8 +59,9 @@ def plugin(dae: Dae) -> str:
     return "idas" if dae.z.numel() else "cvodes"
 
 
-def integrator_options(solver, first_time: float, compiled: bool, name: str = "idas") -> dict:
-    """IDAS or CVODES options from the scene's ``[solver]`` table (see docs/scenes.md)."""
+def integrator_options(solver, first_time: float, compiled: bool, dae: Dae) -> dict:
+    """IDAS or CVODES options for ``dae`` from the scene's ``[solver]`` table (docs/scenes.md)."""
+    name = plugin(dae)
     opts = {
         "reltol": solver.rtol,
         "abstol": solver.atol,
@@ -78,6 +79,13 @@ def integrator_options(solver, first_time: float, compiled: bool, name: str = "i
             "calc_ic": True,
             "first_time": first_time,
         })
+    atol_v = getattr(solver, "atol_v", 0.0)
+    if atol_v > 0:
+        # Velocities get their own absolute tolerance (m/s): the stiff axial and cross-section
+        # modes carry velocity oscillations of tiny displacement that need not be resolved.
+        # IDAS reads abstolv over [x; z]; z is out of the error test, its entry is unused.
+        n = dae.x.numel() // 2
+        opts["abstolv"] = [solver.atol] * n + [atol_v] * n + [1.0] * dae.z.numel()
     if compiled:
         from ancf_core.ccache import jit_options
 
@@ -94,7 +102,7 @@ def build_integrator(dae: Dae, grid: np.ndarray, solver, compiled: bool) -> ca.F
     if "alg" in d:
         d["alg"] = shifted[1]
     d["p"] = ca.vertcat(dae.p, t_off)
-    opts = integrator_options(solver, float(grid[0]), compiled, plugin(dae))
+    opts = integrator_options(solver, float(grid[0]), compiled, dae)
     return make_integrator("ancf", plugin(dae), d, list(grid), opts)
 
 

@@ -49,7 +49,7 @@ class Stepper:
             d["alg"] = alg
         # first_time: the scale of IDACalcIC's trial step, in units of the step (tau). At 1.0 the
         # line search failed on the pendulum (t = 0.161 s, h = 1e-3 s); 0.01 passed.
-        opts = integrator_options(solver, 0.01, compiled, plugin(self.dae))
+        opts = integrator_options(solver, 0.01, compiled, self.dae)
         self._F = make_integrator("ancf_step", plugin(self.dae), d, [1.0], opts)
         self._accel = model.system.accelerations_function()
         self._n_in = len(model.inputs)
