@@ -417,7 +417,8 @@ VARIANTS = {  # what each pendulum variant changes in the default scene
     "pendulum_printed_inertia": {"beam.width": None, "beam.height": None, "beam.area": 0.0016,
                                  "beam.second_moment": 8.533e-6},
     "pendulum_paper_law": {"material.law": "paper"},
-    "pendulum_steel": {"material.E": 2.1e11, "material.rho": 7850.0},
+    "pendulum_steel": {"material.E": 2.1e11, "material.rho": 7850.0, "solver.max_order": 2,
+                       "solver.atol_v": 1e-4},
 }
 
 
