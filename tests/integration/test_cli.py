@@ -1,0 +1,132 @@
+"""The ``ancf`` command line end to end: files written, bad input reported, failures kept.
+
+Every bad-input case must exit with status 2 and name the problem on stderr, with no traceback;
+a failing integration exits non-zero, says when and why it stopped, and keeps what it computed.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from ancf_core.cli import main
+from ancf_core.model import build_model
+from ancf_core.scene import load_scene
+from ancf_core.simulate import simulate
+
+pytestmark = pytest.mark.integration
+
+SHORT = ["--set", "solver.t_end=0.05", "--set", "solver.compiled=false"]  # ~0.3 s
+INVALID = 2  # exit status of a scene that cannot be simulated
+PLOTS = ("tip_position.png", "energy.png", "configurations.png", "ry_norm.png")
+# A run that fails in its third 1 s chunk: 4 elements, max_steps = 70 steps per output interval.
+# Measured: the first interval needs more than 60 steps, later chunks of this soft pendulum more
+# than 70-90 (the run fails at t = 2 s with max_steps 65-90, and passes with 100 or more).
+FAILING = ["--set", "beam.elements=4", "--set", "outputs.ry_norm_nodes=[]",
+           "--set", "solver.t_end=3.0", "--set", "solver.max_steps=70",
+           "--set", "solver.compiled=false"]
+CSV_DIGITS = 1e-10  # results.csv is written with 12 significant digits; values are O(1-100)
+
+
+def _run(tmp_path, *extra):
+    return main(["run", "--out", str(tmp_path), *SHORT, *extra])
+
+
+def _csv(path):
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+    return header, np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+
+
+def test_run_writes_results_scene_and_run_info(tmp_path, capsys):
+    assert _run(tmp_path, "--no-plots") == 0
+    scene = load_scene(None, overrides=["solver.t_end=0.05", "solver.compiled=false"])
+    header, rows = _csv(tmp_path / "results.csv")
+    assert tuple(header) == build_model(scene).output_names
+    assert rows[:, 0] == pytest.approx(np.arange(6) * 0.01)
+    written = load_scene(tmp_path / "scene.toml")
+    assert written.solver.t_end == 0.05
+    assert written == scene
+    info = json.loads((tmp_path / "run.json").read_text())
+    assert info["status"] == "ok" and info["t_reached"] == pytest.approx(0.05)
+    assert not list(tmp_path.glob("*.png"))
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_run_writes_plots(tmp_path):
+    assert _run(tmp_path) == 0
+    for name in PLOTS:
+        assert (tmp_path / name).stat().st_size > 0, name
+
+
+BAD_INPUT = {
+    "misspelt key": (["beam.elemnts=6"], ["'beam.elemnts'", "did you mean 'beam.elements'?"]),
+    "E = 0": (["material.E=0"], ["material.E = 0: must be > 0"]),
+    "E < 0": (["material.E=-7e5"], ["material.E = -700000.0: must be > 0"]),
+    "rho = 0": (["material.rho=0.0"], ["material.rho = 0.0: must be > 0"]),
+    "rho < 0": (["material.rho=-5540"], ["material.rho = -5540: must be > 0"]),
+    "nu = 0.5": (["material.nu=0.5"], ["material.nu = 0.5: must lie in (-1, 0.5)"]),
+    "nu = -1": (["material.nu=-1"], ["material.nu = -1: must lie in (-1, 0.5)"]),
+    "nu > 0.5": (["material.nu=0.7"], ["material.nu = 0.7: must lie in (-1, 0.5)"]),
+    "elements float": (["beam.elements=6.5"], ["beam.elements = 6.5: expected an integer"]),
+    "elements 6.0": (["beam.elements=6.0"], ["beam.elements = 6.0", "write 6, not 6.0"]),
+    "elements 0": (["beam.elements=0"], ["beam.elements = 0: must be >= 1"]),
+    "joint past the tip": (["joints[0].at=13"], ["joints[0].at = 13: node does not exist"]),
+    "joint before the root": (["joints[0].at=-1"], ["joints[0].at = -1: node does not exist"]),
+    "joint name": (["joints[0].at=tipp"], ["joints[0].at = 'tipp'", "did you mean 'tip'?"]),
+    "t_end = 0": (["solver.t_end=0"], ["solver.t_end = 0: must be > 0"]),
+    "t_end < 0": (["solver.t_end=-1.0"], ["solver.t_end = -1.0: must be > 0"]),
+    "rtol = 0": (["solver.rtol=0"], ["solver.rtol = 0: must be > 0"]),
+    "atol < 0": (["solver.atol=-1e-8"], ["solver.atol = -1e-08: must be > 0"]),
+    "several at once": (["material.E=0", "material.nu=0.7", "beam.elemnts=6", "solver.rtol=0"],
+                        ["material.E = 0", "material.nu = 0.7", "did you mean 'beam.elements'?",
+                         "solver.rtol = 0"]),
+}
+
+
+@pytest.mark.parametrize("settings, expected", BAD_INPUT.values(), ids=BAD_INPUT.keys())
+def test_bad_input_exits_2_and_names_the_problem(tmp_path, capsys, settings, expected):
+    overrides = [arg for s in settings for arg in ("--set", s)]
+    assert main(["run", "--out", str(tmp_path / "out"), "--no-plots", *overrides]) == INVALID
+    captured = capsys.readouterr()
+    assert "Traceback" not in captured.err + captured.out
+    assert captured.err.count("invalid scene") == 1  # one message, however many problems
+    for text in expected:
+        assert text in captured.err, (text, captured.err)
+    assert len([ln for ln in captured.err.splitlines() if ln.lstrip().startswith("- ")]) >= \
+        len(settings)
+    assert not (tmp_path / "out").exists()  # nothing is run or written
+
+
+def test_failing_integration_reports_and_keeps_the_rows_before(tmp_path, capsys):
+    status = main(["run", "--out", str(tmp_path), "--no-plots", *FAILING])
+    captured = capsys.readouterr()
+    assert status != 0 and status != INVALID
+    assert "Traceback" not in captured.err
+    header, rows = _csv(tmp_path / "results.csv")
+    t_reached = rows[-1, 0]
+    assert 1.0 <= t_reached < 3.0  # at least the first chunk is kept, the run did not finish
+    assert f"after t = {t_reached:g} s" in captured.err
+    assert "IDA_TOO_MUCH_WORK" in captured.err  # the solver's reason
+    info = json.loads((tmp_path / "run.json").read_text())
+    assert info["status"] == "failed" and info["t_reached"] == pytest.approx(t_reached)
+    # The kept rows are those of the same run without the step limit.
+    full = tmp_path / "full"
+    overrides = [a if a != "solver.max_steps=70" else "solver.max_steps=100000" for a in FAILING]
+    assert main(["run", "--out", str(full), "--no-plots", *overrides]) == 0
+    _, reference = _csv(full / "results.csv")
+    assert np.abs(rows - reference[: len(rows)]).max() < CSV_DIGITS * np.abs(reference).max()
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "ancf_core/integrate.py integrates every chunk over its full 1 s grid and drops the outputs "
+    "past t_end afterwards: t_end = 1.5 s takes the 5071 steps of t_end = 2 s (2087 for 1 s), "
+    "so a run to t_end = 2.5 s can fail on trouble after t_end (measured: 4 elements, "
+    "max_steps = 80 fails between 2.5 and 2.7 s and reports t = 2 s)."))
+def test_last_chunk_stops_at_t_end():
+    steps = {}
+    for t_end in (1.5, 2.0):
+        scene = load_scene(None, overrides=["beam.elements=4", "outputs.ry_norm_nodes=[]",
+                                            f"solver.t_end={t_end}"])
+        steps[t_end] = simulate(scene, compiled=False, progress=False).stats["nsteps"]
+    assert steps[1.5] < steps[2.0], steps
