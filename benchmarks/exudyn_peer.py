@@ -1,0 +1,492 @@
+"""Peer comparison: Exudyn's planar ANCF cable (ObjectANCFCable2D) against our cable element.
+
+::
+
+    pin  o=====================================o  tip     L = 1.2 m, b x h = 0.02 m x 0.08 m,
+       root (0, 0)    12 cable elements                    E = 0.7 MPa, rho = 5540 kg/m^3,
+                      g = 9.81 m/s^2 along -y              released from rest, t in [0, 1] s
+
+The same run times, side by side, on the scene ``examples/scenes/pendulum_cable.toml``:
+
+* Exudyn: ``ObjectANCFCable2D`` elements from ``exudyn.beams.GenerateBeamElementsAlongLine``,
+  node 0 pinned in position (two ``CoordinateConstraint``), gravity as a mass-proportional load,
+  ``SolveDynamic`` with generalized-alpha (spectral radius ``SPECTRAL_RADIUS``, index-3
+  constraints, modified Newton) at the fixed steps ``STEPS``; the tip recorded by a node sensor
+  (``storeInternal``) every 0.01 s. CPU: ``SolveDynamic`` only; building and ``Assemble`` apart.
+* ours: ``simulate`` on the index-1 DAE (IDAS) at ``RTOLS`` (atol = rtol / 100), interpreted and
+  compiled (cached on disk; one warm-up call first). CPU: the ``simulate`` call (integrator set-up,
+  IDAS, outputs); ``build_model`` apart.
+
+Each code's error is the largest tip distance (m) over the output times 0, 0.01, ..., 1 s from its
+OWN converged reference (Exudyn: step ``H_REF``, checked against 2 ``H_REF``; ours: IDAS at
+``REF_TOL``, checked against ``CHECK_TOL``): the two elements use different strain measures
+(checked on the installed binary by :func:`exudyn_strain_measures`), and their difference is the
+model difference. The shear element (default scene) against the cable checks the paper's claim
+that the shear-deformable model is twice as fast. CPU time is ``time.process_time`` (the minimum
+over ``--repeats`` interleaved rounds).
+
+    python benchmarks/exudyn_peer.py [--quick] [--repeats 3] [--json FILE] [--figure FILE]
+
+Exudyn is the optional extra ``bench``; only this script imports it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+CABLE_SCENE = ROOT / "examples" / "scenes" / "pendulum_cable.toml"
+JSON_OUT = ROOT / "benchmarks" / "data" / "exudyn_peer.json"
+FIGURE_OUT = ROOT / "docs" / "figures" / "exudyn_peer.png"
+STEPS = (1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5)  # s, Exudyn's fixed steps
+H_REF = 1e-5  # s; generalized alpha is 2nd order: error of the reference ~ (H_REF/1e-4)^2 * e(1e-4)
+SPECTRAL_RADIUS = 0.9  # Exudyn's default; < 1 is required for its index-3 constraints
+# 1e-3 .. 1e-8 as asked; 1e-2, 3e-3 and 3e-4 added because IDAS's tip error is already ~1e-5 m
+# at rtol 1e-3, so that 1 mm (and 1e-4 m for the shear element) lies inside the measured range.
+RTOLS = (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
+# (rtol, atol) of our references: rtol 1e-11 stops in IDACalcIC (IDA_LINESEARCH_FAIL or
+# IDA_CONV_FAIL) for the cable with atol 1e-13 and 1e-12; these are the tightest that run for both.
+REF_TOL, CHECK_TOL = (1e-10, 1e-12), (1e-9, 1e-11)
+TARGETS = (1e-3, 1e-4)  # m, error levels for "equal accuracy" (shear against cable)
+LEVELS = (1e-3, 1e-4, 1e-5, 1e-6)  # m, error levels of the peer comparison
+OUT_TIMES = np.linspace(0.0, 1.0, 101)  # s
+
+
+# ---------------------------------------------------------------------------------- Exudyn side
+def exudyn_pendulum(scene, user_strains: bool = False):
+    """Exudyn model of ``scene``: (SystemContainer, mbs, tip sensor), assembled.
+
+    ``user_strains=True`` replaces Exudyn's strain measures by ours through its axial-force and
+    bending-moment user functions (Python, slow): a check that the model difference is the strain.
+    """
+    import exudyn as exu
+    from exudyn.beams import GenerateBeamElementsAlongLine
+    from exudyn.itemInterface import ObjectANCFCable2D, SensorNode
+
+    beam, mat = scene.beam, scene.material
+    if beam.angle != 0.0 or tuple(beam.origin) != (0.0, 0.0) or scene.loads:
+        raise ValueError(f"scene {scene.name!r}: only a horizontal beam at the origin is modelled")
+    A, I = beam.width * beam.height, beam.width * beam.height**3 / 12
+    EA, EI = mat.E * A, mat.E * I
+    extra = {}
+    if user_strains:  # our energy density in Exudyn's strains: eps = lam - 1, kappa = kappa_E
+        def axial(mbs, t, i, x, eps, eps_t, eps0, ea, da, kappa, kappa_t, kappa0):
+            lam = 1.0 + eps  # dW/d(lam) of 1/2 EA ((lam^2-1)/2)^2 + 1/2 EI (kappa/lam)^2
+            return EA * 0.5 * (lam * lam - 1.0) * lam - EI * kappa * kappa / lam**3
+
+        def bending(mbs, t, i, x, kappa, kappa_t, kappa0, ei, db, eps, eps_t, eps0):
+            return EI * kappa / (1.0 + eps) ** 2
+
+        extra = {"axialForceUserFunction": axial, "bendingMomentUserFunction": bending}
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    template = ObjectANCFCable2D(massPerLength=mat.rho * A, bendingStiffness=EI,
+                                 axialStiffness=EA, **extra)
+    made = GenerateBeamElementsAlongLine(
+        mbs, [0.0, 0.0, 0.0], [beam.length, 0.0, 0.0], beam.elements, template,
+        gravity=[0.0, -scene.gravity.g, 0.0], groundConstraintsStart=[1, 1, 0, 0])
+    sensor = mbs.AddSensor(SensorNode(nodeNumber=made["nodes"][-1], storeInternal=True,
+                                      writeToFile=False,
+                                      outputVariableType=exu.OutputVariableType.Position))
+    mbs.Assemble()
+    return SC, mbs, sensor
+
+
+def exudyn_settings(h: float, options: dict | None = None):
+    """SimulationSettings: fixed step ``h`` (s) to t = 1 s, no output but the sensor."""
+    import exudyn as exu
+
+    o = {"spectral_radius": SPECTRAL_RADIUS, "modified_newton": True, "linear": "EigenSparse",
+         **(options or {})}
+    ss = exu.SimulationSettings()
+    ti = ss.timeIntegration
+    ti.endTime, ti.numberOfSteps, ti.verboseMode = 1.0, int(round(1.0 / h)), 0
+    ti.generalizedAlpha.spectralRadius = o["spectral_radius"]
+    ti.newton.useModifiedNewton = o["modified_newton"]
+    ss.linearSolver.solverType = getattr(exu.LinearSolverType, o["linear"])
+    ss.solution.file.write = False  # formerly solutionSettings.writeSolutionToFile
+    ss.solution.sensors.writePeriod = OUT_TIMES[1]
+    return ss
+
+
+def run_exudyn(scene, h: float, options: dict | None = None, user_strains: bool = False) -> dict:
+    """One Exudyn run: CPU of SolveDynamic (s), of building + Assemble (s), tip (N, 2) (m)."""
+    import exudyn as exu
+
+    c0 = time.process_time()
+    SC, mbs, sensor = exudyn_pendulum(scene, user_strains)
+    setup = time.process_time() - c0
+    ss = exudyn_settings(h, options)
+    solver = getattr(exu.DynamicSolverType, (options or {}).get("solver", "GeneralizedAlpha"))
+    c1 = time.process_time()
+    mbs.SolveDynamic(ss, solverType=solver)
+    cpu = time.process_time() - c1
+    data = np.asarray(mbs.GetSensorStoredData(sensor))
+    if data.shape[0] != OUT_TIMES.size or np.abs(data[:, 0] - OUT_TIMES).max() > 1e-9:
+        raise RuntimeError(f"Exudyn sensor times {data[:3, 0]}... are not the output times")
+    it = mbs.sys["dynamicSolver"].it
+    del SC
+    return {"cpu_s": cpu, "setup_cpu_s": setup, "steps": int(it.currentStepIndex - 1),
+            "newton": int(it.newtonStepsCount), "jacobians": int(it.newtonJacobiCount),
+            "tip": data[:, 1:3]}
+
+
+def exudyn_strain_measures() -> dict:
+    """Which strain measures the installed ObjectANCFCable2D uses, read off its elastic forces.
+
+    One element (l = 0.1 m) stretched and bent: Exudyn's ODE2 right-hand side against the central
+    difference gradient of U = 1/2 int (EA eps^2 + EI kappa^2) dx for candidate measures (relative
+    max difference; ~1e-11 is a match); and its mass matrix against the consistent Hermite mass.
+    """
+    import exudyn as exu
+    from exudyn.itemInterface import NodePoint2DSlope1, ObjectANCFCable2D
+
+    l, EA, EI = 0.1, 1120.0, 0.5973
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    nodes = [mbs.AddNode(NodePoint2DSlope1(referenceCoordinates=[x, 0, 1, 0])) for x in (0, l)]
+    mbs.AddObject(ObjectANCFCable2D(nodeNumbers=nodes, length=l, massPerLength=1.0,
+                                    bendingStiffness=EI, axialStiffness=EA))
+    mbs.Assemble()
+    q = np.array([0.01, -0.02, 0.3, 0.25, 1.1 * l, 0.03, 0.9, -0.4])
+    solver, ss = exu.MainSolverStatic(), exu.SimulationSettings()
+    ss.staticSolver.verboseMode = 0
+    solver.InitializeSolver(mbs, ss)
+    mbs.systemData.SetODE2Coordinates(list(q - [0, 0, 1, 0, l, 0, 1, 0]),
+                                      configuration=exu.ConfigurationType.Current)
+    solver.ComputeODE2RHS(mbs)
+    force = -np.asarray(solver.GetSystemResidual())[:8]
+    S1 = lambda s: np.array([-6 * s + 6 * s**2, l - 4 * l * s + 3 * l * s**2, 6 * s - 6 * s**2,
+                             -2 * l * s + 3 * l * s**2]) / l  # d/dx of the Hermite cubics
+    S2 = lambda s: np.array([-6 + 12 * s, -4 * l + 6 * l * s, 6 - 12 * s, -2 * l + 6 * l * s]) / l**2
+
+    def energy(e, axial, p, n_axial, n_bend):  # kappa = r' x r'' / |r'|^p
+        U = 0.0
+        for n, bend in ((n_axial, False), (n_bend, True)):
+            xs, ws = np.polynomial.legendre.leggauss(n)
+            for s, w in zip((xs + 1) / 2, ws * l / 2):
+                rx, rxx = (np.array([S(s) @ e[0::2], S(s) @ e[1::2]]) for S in (S1, S2))
+                lam = np.linalg.norm(rx)
+                U += w * 0.5 * (EI * ((rx[0] * rxx[1] - rx[1] * rxx[0]) / lam**p) ** 2 if bend
+                                else EA * axial(lam) ** 2)
+        return U
+
+    candidates = {
+        "eps = |r'| - 1, kappa = r' x r'' / |r'|^2 (Exudyn's source), 5 / 3 Gauss points":
+            (lambda lam: lam - 1, 2, 5, 3),
+        "eps = |r'| - 1, kappa = r' x r'' / |r'|^3, 5 / 3 Gauss points": (lambda lam: lam - 1, 3, 5, 3),
+        "ours: eps = (|r'|^2 - 1) / 2, kappa = r' x r'' / |r'|^3, 5 / 5 Gauss points":
+            (lambda lam: (lam**2 - 1) / 2, 3, 5, 5)}
+    out = {}
+    for name, args in candidates.items():
+        g = [(energy(q + 1e-6 * u, *args) - energy(q - 1e-6 * u, *args)) / 2e-6 for u in np.eye(8)]
+        out[name] = float(np.abs(np.array(g) - force).max() / np.abs(force).max())
+    solver.ComputeMassMatrix(mbs)  # against the consistent Hermite mass rho A int S'S dx (rho A = 1)
+    m4 = l / 420 * np.array([[156, 22 * l, 54, -13 * l], [22 * l, 4 * l * l, 13 * l, -3 * l * l],
+                             [54, 13 * l, 156, -22 * l], [-13 * l, -3 * l * l, -22 * l, 4 * l * l]])
+    M = np.kron(m4, np.eye(2))
+    out["mass matrix = rho A l/420 [156, 22 l, ...] (x) I2"] = float(
+        np.abs(np.asarray(solver.GetSystemMassMatrix())[:8, :8] - M).max() / np.abs(M).max())
+    return out
+
+
+# ------------------------------------------------------------------------------------- our side
+def with_tolerance(scene, rtol: float, atol: float | None = None):
+    """``scene`` with IDAS ``rtol`` and ``atol`` (default rtol / 100) (m, m/s)."""
+    atol = rtol / 100 if atol is None else atol
+    return replace(scene, solver=replace(scene.solver, rtol=rtol, atol=atol))
+
+
+def tip(results) -> np.ndarray:
+    """(N, 2) tip positions (m)."""
+    return np.column_stack([results["tip_x"], results["tip_y"]])
+
+
+def run_ours(scene, rtol: float, compiled: bool, atol: float | None = None) -> dict:
+    """One run of ``simulate`` (index-1, IDAS): CPU times (s), steps and the tip (N, 2) (m)."""
+    from ancf_core.model import build_model
+    from ancf_core.simulate import simulate
+
+    s = with_tolerance(scene, rtol, atol)
+    c0 = time.process_time()
+    model = build_model(s)
+    setup = time.process_time() - c0
+    child0, w0, c1 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter(), time.process_time()
+    r = simulate(s, form="index1", compiled=compiled, model=model, progress=False)
+    cpu, wall = time.process_time() - c1, time.perf_counter() - w0
+    child1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return {"cpu_s": cpu, "setup_cpu_s": setup, "wall_s": wall,
+            "idas_cpu_s": r.stats["cpu_time"] - r.stats["build_cpu_time"],
+            "child_cpu_s": (child1.ru_utime + child1.ru_stime) - (child0.ru_utime + child0.ru_stime),
+            "steps": int(r.stats["nsteps"]), "tip": tip(r)}
+
+
+def max_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """Largest distance (m) between two (N, 2) tip trajectories."""
+    return float(np.hypot(*(a - b).T).max())
+
+
+# ------------------------------------------------------------------------------------- analysis
+def pareto(rows: list[dict]) -> list[dict]:
+    """Rows not beaten in both CPU and error by another row, by increasing error."""
+    front, best = [], np.inf
+    for r in sorted(rows, key=lambda r: (r["error_m"], r["cpu_s"])):
+        if r["cpu_s"] < best:
+            front.append(r)
+            best = r["cpu_s"]
+    return front
+
+
+def cpu_at_error(rows: list[dict], target: float, key: str = "cpu_s") -> dict:
+    """CPU ``key`` (s) to reach tip error ``target`` (m): log-log interpolation on the Pareto front.
+
+    ``bound`` is "interpolated", "upper bound" (every run is more accurate than ``target``: the
+    cheapest run's CPU) or "not reached" (cpu None).
+    """
+    front = pareto([dict(r, cpu_s=r[key]) for r in rows])
+    errs = np.log([r["error_m"] for r in front])
+    cpus = np.log([r["cpu_s"] for r in front])
+    if np.log(target) >= errs[-1]:
+        return {"cpu_s": front[-1]["cpu_s"], "bound": "upper bound", "setting": front[-1]["setting"]}
+    if np.log(target) < errs[0]:
+        return {"cpu_s": None, "bound": "not reached", "setting": None}
+    k = int(np.searchsorted(errs, np.log(target)))
+    k = max(k, 1)
+    w = (np.log(target) - errs[k - 1]) / (errs[k] - errs[k - 1])
+    return {"cpu_s": float(np.exp(cpus[k - 1] + w * (cpus[k] - cpus[k - 1]))),
+            "bound": "interpolated", "setting": f"{front[k - 1]['setting']} .. {front[k]['setting']}"}
+
+
+def best_of(rounds: list[list[dict]]) -> list[dict]:
+    """Per setting, the run with the least CPU over rounds; ``cpu_rounds_s`` keeps them all."""
+    out = []
+    for runs in zip(*rounds):
+        best = dict(min(runs, key=lambda r: r["cpu_s"]))
+        best["cpu_rounds_s"] = [r["cpu_s"] for r in runs]
+        out.append(best)
+    return out
+
+
+# ------------------------------------------------------------------------------------- the study
+def machine() -> dict:
+    """CPU model (lscpu), core count, load average, versions."""
+    import casadi
+    import exudyn
+
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
+        model = next(ln.split(":", 1)[1].strip() for ln in out.splitlines() if ln.startswith("Model name"))
+    except (OSError, subprocess.CalledProcessError, StopIteration):
+        model = platform.processor() or platform.machine()
+    return {"cpu_model": model, "cores": os.cpu_count(), "load_average_start": os.getloadavg(),
+            "python": platform.python_version(), "exudyn": exudyn.__version__,
+            "casadi": casadi.__version__, "numpy": np.__version__, "date": time.strftime("%Y-%m-%d %H:%M")}
+
+
+def one_round(scenes: dict, rtols, steps) -> dict[str, list[dict]]:
+    """Every setting once: {series: [rows]}, Exudyn and ours interleaved per round."""
+    series = {"Exudyn gen.-alpha": [dict(run_exudyn(scenes["cable"], h), setting=f"h={h:g}")
+                                    for h in steps]}
+    for element in ("cable", "shear"):
+        for compiled in (False, True):
+            label = f"ours {element}, {'compiled' if compiled else 'interpreted'}"
+            series[label] = [dict(run_ours(scenes[element], rtol, compiled), setting=f"rtol={rtol:g}")
+                             for rtol in rtols]
+    return series
+
+
+def references(scenes: dict, quick: bool) -> dict:
+    """Converged tips of each model with their halving checks (m)."""
+    h_ref = 1e-4 if quick else H_REF
+    a, b = run_exudyn(scenes["cable"], h_ref), run_exudyn(scenes["cable"], 2 * h_ref)
+    refs = {"exudyn": {"tip": a["tip"], "setting": f"h={h_ref:g}", "check": f"h={2 * h_ref:g}",
+                       "check_difference_m": max_distance(a["tip"], b["tip"])}}
+    for element in ("cable", "shear"):
+        a, b = (run_ours(scenes[element], rtol, True, atol) for rtol, atol in (REF_TOL, CHECK_TOL))
+        refs[element] = {"tip": a["tip"], "setting": "rtol={:g}, atol={:g}".format(*REF_TOL),
+                         "check": "rtol={:g}, atol={:g}".format(*CHECK_TOL),
+                         "check_difference_m": max_distance(a["tip"], b["tip"])}
+    return refs
+
+
+def options_probe(scene, ref: np.ndarray, h: float = 1e-3, repeats: int = 3) -> list[dict]:
+    """Exudyn's solver options at one step (s): CPU (min over repeats) and error (m)."""
+    variants = {"default options, EXUdense": {"linear": "EXUdense"},
+                "EigenSparse (used)": {}, "EigenDense": {"linear": "EigenDense"},
+                "full Newton": {"modified_newton": False},
+                "spectral radius 0.5": {"spectral_radius": 0.5},
+                "TrapezoidalIndex2 (undamped)": {"solver": "TrapezoidalIndex2"}}
+    rows = []
+    for name, opts in variants.items():
+        runs = [run_exudyn(scene, h, opts) for _ in range(repeats)]
+        rows.append({"setting": name, "h": h, "cpu_s": min(r["cpu_s"] for r in runs),
+                     "error_m": max_distance(runs[0]["tip"], ref), "newton": runs[0]["newton"],
+                     "jacobians": runs[0]["jacobians"]})
+    return rows
+
+
+def main(argv=None) -> dict:
+    """Run the study, print the tables, write the JSON and the figure; return the results."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="3 settings per code, 1 round, h_ref 1e-4; "
+                   "writes nothing unless --json / --figure are given")
+    p.add_argument("--repeats", type=int, default=None, help="rounds (default 3, quick 1)")
+    p.add_argument("--json", default=None, help=f"default {JSON_OUT.relative_to(ROOT)}")
+    p.add_argument("--figure", default=None, help=f"default {FIGURE_OUT.relative_to(ROOT)}")
+    args = p.parse_args(argv)
+    _absolute_pythonpath()
+    from ancf_core.scene import load_scene
+    from ancf_core.simulate import simulate
+
+    scenes = {"cable": load_scene(CABLE_SCENE), "shear": load_scene(None)}
+    rtols, steps = ((1e-2, 1e-3, 1e-5), (5e-3, 1e-3, 2e-4)) if args.quick else (RTOLS, STEPS)
+    repeats = args.repeats or (1 if args.quick else 3)
+    info = {"machine": machine(), "strain_measures": exudyn_strain_measures()}
+    for element in scenes:  # warm-up: compiled code from the disk cache, libraries loaded
+        for compiled in (False, True):
+            simulate(with_tolerance(scenes[element], 1e-3), form="index1", compiled=compiled, progress=False)
+    run_exudyn(scenes["cable"], 1e-2)
+    refs = references(scenes, args.quick)
+    series = {k: best_of(v) for k, v in _rounds(scenes, rtols, steps, repeats).items()}
+    for label, rows in series.items():
+        ref = refs["exudyn" if label.startswith("Exudyn") else label.split()[1].rstrip(",")]["tip"]
+        for r in rows:
+            r["error_m"] = max_distance(r.pop("tip"), ref)
+    info.update(_summary(series, refs, scenes, args.quick))
+    info["options_probe"] = options_probe(scenes["cable"], refs["exudyn"]["tip"], repeats=repeats)
+    info["machine"]["load_average_end"] = os.getloadavg()
+    info["references"] = {k: {q: v for q, v in r.items() if q != "tip"} for k, r in refs.items()}
+    info["series"] = series
+    info["settings"] = {"exudyn": {"solver": "GeneralizedAlpha", "spectral_radius": SPECTRAL_RADIUS,
+                                   "newton": "modified (default)", "linear_solver": "EigenSparse",
+                                   "constraints": "index 3 (CoordinateConstraint)"},
+                        "ours": {"form": "index1", "integrator": "IDAS", "atol": "rtol/100"},
+                        "repeats": repeats}
+    _print(info)
+    if args.json or not args.quick:
+        path = Path(args.json or JSON_OUT)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(info, indent=1, default=float))
+    if args.figure or not args.quick:
+        _plot(series, Path(args.figure or FIGURE_OUT))
+    return info
+
+
+def _rounds(scenes, rtols, steps, repeats) -> dict[str, list[list[dict]]]:
+    rounds = [one_round(scenes, rtols, steps) for _ in range(repeats)]
+    return {label: [r[label] for r in rounds] for label in rounds[0]}
+
+
+def _summary(series: dict, refs: dict, scenes: dict, quick: bool) -> dict:
+    """Model difference, CPU at 1 mm (Exudyn / ours), shear against cable at TARGETS."""
+    d = np.hypot(*(refs["exudyn"]["tip"] - refs["cable"]["tip"]).T)
+    ours_in_exudyn = run_exudyn(scenes["cable"], 1e-3 if quick else 2e-4, user_strains=True)
+    out = {"model_difference": {
+        "max_m": float(d.max()), "at_t_s": float(OUT_TIMES[d.argmax()]),
+        "tip_at_1s_exudyn_m": refs["exudyn"]["tip"][-1].tolist(),
+        "tip_at_1s_ours_m": refs["cable"]["tip"][-1].tolist(),
+        "exudyn_with_our_strains_vs_ours_m": max_distance(ours_in_exudyn["tip"], refs["cable"]["tip"]),
+        "exudyn_with_our_strains_step_s": 1e-3 if quick else 2e-4}}
+    for rows in series.values():
+        for r in rows:
+            r["total_cpu_s"] = r["cpu_s"] + r["setup_cpu_s"]
+    at = {label: {f"{t:g}": cpu_at_error(rows, t) for t in LEVELS} for label, rows in series.items()}
+    out["at_error"] = at
+    out["peer"] = {label: {f"{t:g} m": _ratio(at["Exudyn gen.-alpha"][f"{t:g}"], at[label][f"{t:g}"])
+                           for t in LEVELS} for label in ("ours cable, interpreted", "ours cable, compiled")}
+    for label in out["peer"]:  # building the model (ours) and the mbs with Assemble (Exudyn) added
+        out["peer"][label]["1 mm, with set-up"] = _ratio(
+            *(cpu_at_error(series[k], 1e-3, "total_cpu_s") for k in ("Exudyn gen.-alpha", label)))
+    out["shear_vs_cable"] = {
+        f"{kind}, {t:g} m": _ratio(at[f"ours shear, {kind}"][f"{t:g}"], at[f"ours cable, {kind}"][f"{t:g}"],
+                                   ("shear", "cable"))
+        for kind in ("interpreted", "compiled") for t in TARGETS}
+    return out
+
+
+def _ratio(a: dict, b: dict, names=("Exudyn", "ours")) -> dict:
+    """Which of two CPU estimates is less, and slower / faster."""
+    if not (a["cpu_s"] and b["cpu_s"]):
+        return {"faster": None, "ratio": None}
+    return {"faster": names[0] if a["cpu_s"] < b["cpu_s"] else names[1],
+            "ratio": max(a["cpu_s"], b["cpu_s"]) / min(a["cpu_s"], b["cpu_s"]),
+            names[0] + "_cpu_s": a["cpu_s"], names[1] + "_cpu_s": b["cpu_s"]}
+
+
+def _print(info: dict) -> None:
+    print("| code | setting | CPU s (min) | CPU s (rounds) | error (m) | set-up CPU s | steps |")
+    print("|---|---|---|---|---|---|---|")
+    for label, rows in info["series"].items():
+        for r in rows:
+            rounds = " / ".join(f"{c:.3f}" for c in r["cpu_rounds_s"])
+            print(f"| {label} | {r['setting']} | {r['cpu_s']:.3f} | {rounds} | {r['error_m']:.2e} | "
+                  f"{r['setup_cpu_s']:.3f} | {r['steps']} |")
+    for key in ("model_difference", "peer", "shear_vs_cable", "strain_measures", "references"):
+        print(f"\n{key}:\n{json.dumps(info[key], indent=1, default=float)}")
+    print("\nCPU s at tip error (Pareto front, log-log):")
+    for label, v in info["at_error"].items():
+        print(f"  {label:28s} " + "  ".join(f"{t} m: {x['cpu_s'] or float('nan'):.3f} ({x['bound']})"
+                                            for t, x in v.items()))
+    print("\nExudyn options at h = 1e-3 s:")
+    for r in info["options_probe"]:
+        print(f"  {r['setting']:30s} CPU {r['cpu_s']:.3f} s  error {r['error_m']:.2e} m  "
+              f"Newton {r['newton']}  Jacobians {r['jacobians']}")
+
+
+def _plot(series: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5), sharey=True)
+    panels = (("Exudyn ObjectANCFCable2D vs our cable (12 elements)", ("Exudyn", "ours cable")),
+              ("Ours: shear (default scene) vs cable element", ("ours cable", "ours shear")))
+    colours = dict(zip(series, ("k", "tab:orange", "tab:red", "tab:cyan", "tab:blue")))
+    for ax, (title, prefixes) in zip(axes, panels):
+        for label, rows in series.items():
+            if label.startswith(prefixes):
+                unit = " (h in s)" if "Exudyn" in label else " (rtol)"
+                ax.loglog([r["error_m"] for r in rows], [r["cpu_s"] for r in rows], "o-",
+                          color=colours[label], label=label + unit)
+                for r in rows:
+                    ax.annotate(r["setting"].split("=")[1], (r["error_m"], r["cpu_s"]), fontsize=6,
+                                color=colours[label], xytext=(3, 3), textcoords="offset points")
+        for t in TARGETS:
+            ax.axvline(t, color="grey", lw=0.8, ls="--")
+        ax.set(xlabel="max tip error over t in [0, 1] s, vs own reference (m)", title=title)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel("CPU time (s, process_time, min over rounds)")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+
+
+def _absolute_pythonpath() -> None:
+    """Make PYTHONPATH entries absolute and the repository importable.
+
+    Compiled runs start ``python -m ancf_core.ccache`` in a temporary folder, where a relative
+    PYTHONPATH (``PYTHONPATH=.``) no longer finds ``ancf_core``.
+    """
+    entries = [os.path.abspath(e) for e in os.environ.get("PYTHONPATH", "").split(os.pathsep) if e]
+    if str(ROOT) not in entries:
+        entries.insert(0, str(ROOT))
+    os.environ["PYTHONPATH"] = os.pathsep.join(entries)
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))
+
+
+if __name__ == "__main__":
+    main()
