@@ -44,6 +44,13 @@ def _parser() -> argparse.ArgumentParser:
     info = sub.add_parser("info", help="print the model summary of a scene")
     _scene_args(info)
     info.set_defaults(func=_info)
+    static = sub.add_parser("static", help="static equilibrium by Newton with load stepping; "
+                                           "writes static.csv (one row per load step)")
+    _scene_args(static)
+    static.add_argument("--steps", type=int, default=None, metavar="N",
+                        help="N equal load increments (default: adaptive)")
+    static.add_argument("--out", default="results", help="output folder (default: results)")
+    static.set_defaults(func=_static)
     fmu = sub.add_parser("fmu", help="FMI 2.0 co-simulation FMU of a scene")
     fmu_sub = fmu.add_subparsers(dest="fmu_command", required=True)
     build = fmu_sub.add_parser("build", help="build the FMU (scene and project code bundled)")
@@ -90,6 +97,28 @@ def _run(args) -> int:
     print(f"t = {results['time'][-1]:g} s, {s.get('nsteps', 0)} steps, CPU {s.get('cpu_time', 0):.2f} s "
           f"({s.get('form')}); tip at ({results['tip_x'][-1]:.6f}, {results['tip_y'][-1]:.6f}) m")
     print(f"wrote {out}/results.csv, scene.toml, run.json" + ("" if args.no_plots else ", plots"))
+    return status
+
+
+def _static(args) -> int:
+    from ancf_core.statics import StaticError, solve_static
+
+    if args.steps is not None and args.steps < 1:
+        print(f"ancf: --steps {args.steps}: must be >= 1", file=sys.stderr)
+        return 2
+    scene = load(args)
+    status = 0
+    try:
+        result = solve_static(scene, steps=args.steps)
+    except StaticError as err:
+        print(f"ancf: {err}", file=sys.stderr)
+        result, status = err.result, 1
+    out = result.write(args.out)
+    if len(result.load_factors):
+        print(f"load factor {result.load_factors[-1]:g} in {len(result.load_factors)} steps "
+              f"({int(result.iterations.sum())} Newton iterations, {result.cuts} cuts); "
+              f"tip at ({result['tip_x'][-1]:.6f}, {result['tip_y'][-1]:.6f}) m")
+    print(f"wrote {out}/static.csv")
     return status
 
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 ELEMENTS = ("shear", "cable")
-LAWS = ("svk", "paper")
+LAWS = ("svk", "paper", "svk_split")
 JOINT_KINDS = ("pin", "clamp")
 LOAD_KINDS = ("force", "moment")
 METHODS = ("index1", "ggl", "eliminate")

@@ -8,7 +8,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-LAWS = ("svk", "paper")
+LAWS = ("svk", "paper", "svk_split")
+SPLIT_LAWS = ("svk_split",)
+"""Laws whose energy is split into a Poisson-free part, integrated with the element's full rule,
+and a Poisson part integrated on the centreline only (see :func:`poisson_free_density`)."""
 
 
 @dataclass(frozen=True)
@@ -24,7 +27,9 @@ class Material:
     rho : float
         Mass density (kg/m^3).
     law : str
-        Strain-energy law: ``"svk"`` (St. Venant-Kirchhoff) or ``"paper"`` (eq. 13 as printed).
+        Strain-energy law: ``"svk"`` (St. Venant-Kirchhoff), ``"paper"`` (eq. 13 as printed) or
+        ``"svk_split"`` (St. Venant-Kirchhoff with its Poisson part integrated on the centreline
+        only, a remedy for Poisson locking; see :func:`poisson_free_density`).
     """
 
     E: float
@@ -62,8 +67,40 @@ def energy_density(E11, E22, E12, material: Material):
       (the St. Venant-Kirchhoff energy, frame-invariant).
     - ``paper``: 1/2 eps' D eps with D exactly as printed in eq. 13 (2 mu on E12): the shear
       energy is half of the St. Venant-Kirchhoff value (ERRATA, "a choice the paper makes").
+    - ``svk_split``: pointwise the ``svk`` density; it differs from ``svk`` only in how an element
+      integrates its two parts (:func:`poisson_free_density`, :func:`poisson_density`).
     """
     lam, mu = lame_parameters(material.E, material.nu)
     normal = 0.5 * (lam + 2.0 * mu) * (E11**2 + E22**2) + lam * E11 * E22
-    shear_factor = 2.0 * mu if material.law == "svk" else mu
+    shear_factor = mu if material.law == "paper" else 2.0 * mu
     return normal + shear_factor * E12**2
+
+
+def has_centreline_part(material: Material) -> bool:
+    """Whether ``material.law`` puts part of its energy on the centreline (:data:`SPLIT_LAWS`)."""
+    return material.law in SPLIT_LAWS
+
+
+def poisson_free_density(E11, E22, E12, material: Material):
+    """Poisson-free part psi_0 (J/m^3) of the split St. Venant-Kirchhoff density (``svk_split``).
+
+    psi_0 = E/2 (E11^2 + E22^2) + 2 mu E12^2: Young's modulus on each normal strain, the shear
+    modulus on the shear strain, no coupling of E11 and E22. It is the "D0" part of the split of
+    the elasticity matrix D = D0 + Dv of the enhanced continuum mechanics approach (Nachbagauer,
+    Gruber & Gerstmayr 2013), integrated with the element's full Gauss rule. Bending a
+    cross-section that can only stretch uniformly then costs E I, not (lambda + 2 mu) I.
+    """
+    _, mu = lame_parameters(material.E, material.nu)
+    return 0.5 * material.E * (E11**2 + E22**2) + 2.0 * mu * E12**2
+
+
+def poisson_density(E11, E22, material: Material):
+    """Poisson part psi_nu = psi_svk - psi_0 (J/m^3) of ``svk_split`` (the "Dv" part).
+
+    psi_nu = lambda/2 (E11 + E22)^2 - nu mu (E11^2 + E22^2), using E/2 - nu mu = mu. The element
+    evaluates it with the strains on the centreline (y = 0) only, weighted by the height, so that
+    the linear-in-y bending strain never meets the Poisson coupling. psi_nu alone is indefinite;
+    psi_0 + psi_nu is the (positive definite) svk density at every point.
+    """
+    lam, mu = lame_parameters(material.E, material.nu)
+    return 0.5 * lam * (E11 + E22) ** 2 - material.nu * mu * (E11**2 + E22**2)

@@ -15,6 +15,7 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
+from casadi_models.material import has_centreline_part
 from casadi_models.section import Section
 
 
@@ -48,6 +49,14 @@ class ElementType:
         ``material_point(e, x, y, l) -> 2x1`` position (m) of the material point (x, y).
     section_angle : callable
         ``section_angle(e_node) -> SX`` counter-clockwise angle (rad) of a node's cross-section.
+    centreline_measures : callable or None
+        ``centreline_measures(e, ref, l, section) -> [(weight, measures), ...]``: strain measures
+        at points on the centreline (y = 0) with weights that integrate across the height
+        (m^3). Used only by laws with a centreline part (``"svk_split"``); None: the element has
+        no such rule and every law integrates with ``strain_measures`` alone.
+    centreline_density : callable or None
+        ``centreline_density(measures, section, material)``: energy per weight unit (J/m^3) of the
+        law's centreline part, a quadratic form of the centreline measures.
     """
 
     name: str
@@ -60,6 +69,8 @@ class ElementType:
     density: Callable
     material_point: Callable
     section_angle: Callable
+    centreline_measures: Callable | None = None
+    centreline_density: Callable | None = None
 
     @property
     def n_coords(self) -> int:
@@ -94,10 +105,22 @@ class ElementType:
             Q += -rho * g * dV * S[1, :]
         return Q
 
+    def quadrature_terms(self, e, ref, l: float, section: Section, material):
+        """[(weight, measures, density), ...]: every term of U = sum w density(measures).
+
+        The element's full rule with ``density``; for a law with a centreline part (and an element
+        that declares one) also the centreline points with ``centreline_density``.
+        """
+        terms = [(w, m, self.density) for w, m in self.strain_measures(e, ref, l, section)]
+        if self.centreline_measures is not None and has_centreline_part(material):
+            terms += [(w, m, self.centreline_density)
+                      for w, m in self.centreline_measures(e, ref, l, section)]
+        return terms
+
     def strain_energy(self, e, ref, l: float, section: Section, material):
         """Strain energy U = sum_q w_q density(measures_q(e)) of one element (J)."""
-        return sum(w * self.density(m, section, material)
-                   for w, m in self.strain_measures(e, ref, l, section))
+        return sum(w * density(m, section, material)
+                   for w, m, density in self.quadrature_terms(e, ref, l, section, material))
 
     def dissipation(self, e, e_dot, ref, l: float, section: Section, material, beta: float):
         """Rayleigh dissipation function R (W) of Kelvin-Voigt damping with time constant beta (s).
@@ -107,9 +130,9 @@ class ElementType:
         (unlike beta K(e) e_dot, which damps a stressed beam's rotation). Q_damping = -dR/de_dot.
         """
         R = 0
-        for w, m in self.strain_measures(e, ref, l, section):
+        for w, m, density in self.quadrature_terms(e, ref, l, section, material):
             rates = [ca.jtimes(mi, e, e_dot) for mi in m]
-            R += w * self.density(rates, section, material)
+            R += w * density(rates, section, material)
         return beta * R
 
     def energy_function(self, l: float, section: Section, material) -> ca.Function:

@@ -10,6 +10,10 @@ and 0 in y; the Green-Lagrange strains are of degree (4, 2) and the energy densi
 height (exact to degree 5) integrate U exactly for a straight reference; the mass integrand
 (degree (6, 2)) is exact too. For a curved reference the J0 terms make the integrand rational
 and the rule is then an approximation of the same order.
+
+Law ``"svk_split"`` (a remedy for Poisson locking, docs/theory.md section 14): the Poisson-free
+part of the density is integrated with the same 5 x 3 rule, the Poisson part with the 5 points
+along x on the centreline (y = 0, weight h: one Gauss point across the height).
 """
 
 from __future__ import annotations
@@ -18,7 +22,8 @@ import casadi as ca
 import numpy as np
 
 from casadi_models.elements.base import ElementType
-from casadi_models.material import energy_density
+from casadi_models.material import (energy_density, has_centreline_part, poisson_density,
+                                    poisson_free_density)
 from casadi_models.quadrature import gauss_legendre
 
 N_X = 5  # Gauss points along the axis: exact for degree 8 (see module docstring)
@@ -57,42 +62,75 @@ def volume_rule(e0, l, section):
     return np.array(X), np.array(Y), np.array(W)
 
 
+def centreline_rule(e0, l, section):
+    """Points (x, 0) on the centreline and weights b h w_x det J0 (m^3): the N_X-point rule along
+    x with one Gauss point (y = 0, weight h) across the height."""
+    xs, wx = gauss_legendre(N_X, 0.0, l)
+    S_fun = SHEAR.shape_functions(l)
+    W = [w * section.b * section.h * np.linalg.det(_reference_gradient(S_fun, e0, x, 0.0))
+         for x, w in zip(xs, wx)]
+    return xs, np.zeros_like(xs), np.array(W)
+
+
 def strain_reference(e0, l, section):
     """Per Gauss point [G11, G21, G12, G22, dV]: G = J0^-1 Q maps the parameter gradient to the
-    strain in the reference axis frame Q = [t0, n0] (ERRATA 6); G = I for a straight beam."""
+    strain in the reference axis frame Q = [t0, n0] (ERRATA 6); G = I for a straight beam.
+
+    The N_X * N_Y points of :func:`volume_rule` come first, then the N_X points of
+    :func:`centreline_rule` (read only by laws with a centreline part)."""
     S_fun = SHEAR.shape_functions(l)
-    x, y, dV = volume_rule(e0, l, section)
     ref = []
-    for xq, yq, w in zip(x, y, dV):
-        F0 = _reference_gradient(S_fun, e0, xq, yq)
-        t0 = F0[:, 0] / np.linalg.norm(F0[:, 0])
-        Q = np.array([[t0[0], -t0[1]], [t0[1], t0[0]]])
-        G = np.linalg.solve(F0, Q)
-        ref.extend([G[0, 0], G[1, 0], G[0, 1], G[1, 1], w])
+    for rule in (volume_rule, centreline_rule):
+        for xq, yq, w in zip(*rule(e0, l, section)):
+            F0 = _reference_gradient(S_fun, e0, xq, yq)
+            t0 = F0[:, 0] / np.linalg.norm(F0[:, 0])
+            Q = np.array([[t0[0], -t0[1]], [t0[1], t0[0]]])
+            G = np.linalg.solve(F0, Q)
+            ref.extend([G[0, 0], G[1, 0], G[0, 1], G[1, 1], w])
     return np.array(ref)
 
 
 def strain_measures(e, ref, l, section):
     """Per Gauss point (dV, (E11, E22, E12)): Green-Lagrange strain in the reference axis frame,
     eqs. 8-10 with J = [r_x r_y] J0^-1 (ERRATA 6); E12 is the tensor shear strain."""
-    S_fun = SHEAR.shape_functions(l)
     xs, _ = gauss_legendre(N_X, 0.0, l)
     ys, _ = gauss_legendre(N_Y, -section.h / 2, section.h / 2)
-    points = []
-    for x in xs:
-        for y in ys:
-            q = len(points)
-            _, S_x, S_y, _ = S_fun(x, y)
-            F = ca.horzcat(ca.mtimes(S_x, e), ca.mtimes(S_y, e))
-            J = ca.mtimes(F, ca.reshape(ref[5 * q : 5 * q + 4], 2, 2))
-            C = ca.mtimes(J.T, J)
-            points.append((ref[5 * q + 4], (0.5 * (C[0, 0] - 1), 0.5 * (C[1, 1] - 1), 0.5 * C[0, 1])))
-    return points
+    return _green_lagrange(e, ref, l, [(x, y) for x in xs for y in ys], first=0)
+
+
+def centreline_measures(e, ref, l, section):
+    """Per centreline point (b h w_x det J0, (E11, E22, E12)): the strain at (x, 0), for the
+    Poisson part of ``"svk_split"``; its reference data follow the volume points in ``ref``."""
+    xs, _ = gauss_legendre(N_X, 0.0, l)
+    return _green_lagrange(e, ref, l, [(x, 0.0) for x in xs], first=N_X * N_Y)
+
+
+def _green_lagrange(e, ref, l, points, first):
+    """(weight, (E11, E22, E12)) at parameter points whose reference data start at ``first``."""
+    S_fun = SHEAR.shape_functions(l)
+    out = []
+    for k, (x, y) in enumerate(points):
+        q = first + k
+        _, S_x, S_y, _ = S_fun(x, y)
+        F = ca.horzcat(ca.mtimes(S_x, e), ca.mtimes(S_y, e))
+        J = ca.mtimes(F, ca.reshape(ref[5 * q : 5 * q + 4], 2, 2))
+        C = ca.mtimes(J.T, J)
+        out.append((ref[5 * q + 4], (0.5 * (C[0, 0] - 1), 0.5 * (C[1, 1] - 1), 0.5 * C[0, 1])))
+    return out
 
 
 def density(measures, section, material):
-    """Strain-energy density (J/m^3) of (E11, E22, E12), eqs. 11-14, law by ``material.law``."""
+    """Strain-energy density (J/m^3) of (E11, E22, E12), eqs. 11-14, law by ``material.law``;
+    for a split law only its Poisson-free part (the Poisson part is :func:`centreline_density`)."""
+    if has_centreline_part(material):
+        return poisson_free_density(*measures, material)
     return energy_density(*measures, material)
+
+
+def centreline_density(measures, section, material):
+    """Poisson part (J/m^3) of a split law, evaluated with the centreline strains."""
+    E11, E22, _ = measures
+    return poisson_density(E11, E22, material)
 
 
 def material_point(e, x, y, l):
@@ -125,4 +163,6 @@ SHEAR = ElementType(
     density=density,
     material_point=material_point,
     section_angle=section_angle,
+    centreline_measures=centreline_measures,
+    centreline_density=centreline_density,
 )
