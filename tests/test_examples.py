@@ -1,0 +1,62 @@
+"""Examples are tests: run each example's ``main(show_plot=False)`` and check one physical number.
+
+``examples/free_falling_pendulum.py`` (Omar & Shabana 2001, section 6, Figs. 4-8)::
+
+    pin  o=====================================o  tip     released from rest, horizontal
+       root (0, 0)          L = 1.2 m                     g = 9.81 and 50 m/s^2
+
+The example runs ten scenes (about 20 s on two cores); it is run once per module.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+# Measured 2026-12-14 (docs/reproduction.md): |r_tip(6 el) - r_tip(12 el)| = 8.9e-3 m at t = 1 s,
+# and 12 vs 24 elements 3.1e-3 m, the O(h^2) convergence of the shear element. Twice the measured
+# 6-vs-12 difference; a broken mesh or element is far outside (6 vs 12 at g = 50: 0.10 m).
+MESH_AGREEMENT = 0.02  # m
+# Measured max |E(t) - E(0)| = 2.8e-7 J (6 el) while T, U, V swing by up to 70 J: a drift of
+# 1e-5 J would be an integration or energy-bookkeeping error, not IDAS's rtol = 1e-6.
+ENERGY_DRIFT = 1e-5  # J
+FIGURE_SIZE = 150_000  # bytes, the limit for figures committed to docs/figures
+
+
+def load_example(name: str):
+    """Import ``examples/<name>.py`` as a module (examples are not a package)."""
+    spec = importlib.util.spec_from_file_location(name, EXAMPLES / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def pendulum(tmp_path_factory):
+    out = tmp_path_factory.mktemp("pendulum")
+    return load_example("free_falling_pendulum").main(show_plot=False, out_dir=out), out
+
+
+def test_pendulum_6_and_12_elements_agree_at_t_1(pendulum):
+    numbers, _ = pendulum
+    d = numbers["tip_difference_t1"]
+    assert d["6_vs_12"] < MESH_AGREEMENT
+    assert d["12_vs_24"] < d["6_vs_24"]  # refining the mesh converges
+
+
+def test_pendulum_conserves_energy(pendulum):
+    numbers, _ = pendulum
+    assert numbers["energy_drift"]["shear_6el"] < ENERGY_DRIFT
+    assert numbers["energy_drift"]["shear_12el"] < ENERGY_DRIFT
+
+
+def test_pendulum_writes_small_figures(pendulum):
+    numbers, out = pendulum
+    assert len(numbers["figures"]) == 5
+    for path in numbers["figures"]:
+        assert Path(path).parent == out
+        assert 0 < Path(path).stat().st_size < FIGURE_SIZE
