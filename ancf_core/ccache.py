@@ -1,4 +1,7 @@
-"""A caching C compiler front end for CasADi's shell JIT: ``python -m ancf_core.ccache ARGS``.
+"""A caching C compiler front end for CasADi's shell JIT: ``python ccache.py ARGS``.
+
+It runs as a script by its file path (it uses the standard library only), so it works in
+CasADi's temporary build folder whether or not the package is installed.
 
 CasADi compiles generated code with ``<compiler> <flags> -c <file>.c -o <object>``. This front
 end keys the object file on the source text, the flags and the compiler, and reuses a cached
@@ -46,7 +49,7 @@ def jit_options(flags=("-O1",)) -> dict:
     return {
         "jit": True, "compiler": "shell", "jit_temp_suffix": False, "jit_name": "ancf_model",
         "jit_cleanup": False,
-        "jit_options": {"compiler": f"{sys.executable} -m ancf_core.ccache", "verbose": False,
+        "jit_options": {"compiler": f"{sys.executable} {Path(__file__).resolve()}", "verbose": False,
                         "flags": list(flags), "directory": tempfile.mkdtemp(prefix="ancf_jit_")},
     }
 

@@ -59,7 +59,7 @@ def plugin(dae: Dae) -> str:
     return "idas" if dae.z.numel() else "cvodes"
 
 
-def integrator_options(solver, first_time: float, compiled: bool, dae: Dae) -> dict:
+def integrator_options(solver, compiled: bool, dae: Dae, first_time: float = 1e-3) -> dict:
     """IDAS or CVODES options for ``dae`` from the scene's ``[solver]`` table (docs/scenes.md)."""
     name = plugin(dae)
     opts = {
@@ -74,10 +74,13 @@ def integrator_options(solver, first_time: float, compiled: bool, dae: Dae) -> d
             # z = [e'', lambda(, mu)] is a function of the states in the index-1 form and must
             # stay out of the error test in the index-2 (GGL) form; the states carry accuracy.
             "suppress_algebraic": True,
-            # z0 is consistent (KKT solve), so IDACalcIC only has to find x_dot; first_time
-            # sets the scale of its trial step (the default, the last output time, is too long).
+            # z0 comes from the exact KKT solve at every (re)start; IDACalcIC then finds x'.
+            # first_time scales its trial step: the default (the last output time) failed, and
+            # so did 5 ms on the steel cantilever (IDA_CONV_FAIL at t = 0); 1 ms passed. Without
+            # IDACalcIC, x' = 0 failed there too, and the exact x' as init_xdot cost 80x more
+            # steps (measured, cause not found).
             "calc_ic": True,
-            "first_time": first_time,
+            "first_time": min(first_time, 1e-3),
         })
     atol_v = getattr(solver, "atol_v", 0.0)
     if atol_v > 0:
@@ -94,7 +97,7 @@ def integrator_options(solver, first_time: float, compiled: bool, dae: Dae) -> d
 
 
 def build_integrator(dae: Dae, grid: np.ndarray, solver, compiled: bool) -> ca.Function:
-    """IDAS Function over the relative ``grid`` (s) with p = [inputs; time offset (s)]."""
+    """IDAS/CVODES Function over the relative ``grid`` (s) with p = [inputs; time offset (s)]."""
     t_off = ca.MX.sym("t_offset")
     shifted = ca.substitute([dae.ode, dae.alg], [dae.t], [dae.t + t_off])
     d = dae.casadi_dict()
@@ -102,7 +105,7 @@ def build_integrator(dae: Dae, grid: np.ndarray, solver, compiled: bool) -> ca.F
     if "alg" in d:
         d["alg"] = shifted[1]
     d["p"] = ca.vertcat(dae.p, t_off)
-    opts = integrator_options(solver, float(grid[0]), compiled, dae)
+    opts = integrator_options(solver, compiled, dae, float(grid[0]))
     return make_integrator("ancf", plugin(dae), d, list(grid), opts)
 
 
@@ -140,31 +143,37 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
     n_out = int(round(solver.t_end / solver.dt_out))
     times = np.linspace(0.0, n_out * solver.dt_out, n_out + 1)
     per_chunk = max(1, min(n_out, int(round(CHUNK_SECONDS / solver.dt_out))))
-    grid = times[1 : per_chunk + 1]
     cpu0, wall0 = time.process_time(), time.perf_counter()
-    F = build_integrator(dae, grid, solver, compiled)
-    build_cpu = time.process_time() - cpu0
-
     e0, v0 = model.beam.e0, np.zeros(system.n)
-    x = np.array(dae.state(e0, v0)).ravel()
-    z = dae.initial_algebraic(system, e0, v0, 0.0, u)
-    X, failure, stats = [x], None, {"nsteps": 0, "nfevals": 0, "nlinsetups": 0, "netfails": 0}
+    integrators = {}
+
+    def chunk(n: int) -> ca.Function:  # built once per chunk length, at most three lengths
+        if n not in integrators:
+            integrators[n] = build_integrator(dae, times[1 : n + 1], solver, compiled)
+        return integrators[n]
+
+    chunk(per_chunk)
+    build_cpu = time.process_time() - cpu0
+    X, failure = [np.array(dae.state(e0, v0)).ravel()], None
+    stats = {"nsteps": 0, "nfevals": 0, "nlinsetups": 0, "netfails": 0}
     bar = tqdm(total=n_out, unit="out", disable=None if progress is None else not progress)
     k = 0
-    while k < n_out:
-        try:
-            res = F(x0=x, z0=z, p=np.concatenate([u, [times[k]]]))
-        except RuntimeError as err:
-            failure = _reason(err, F)
-            break
-        xs = np.array(res["xf"])
+    while k < n_out and failure is None:
         take = min(per_chunk, n_out - k)
-        X.extend(xs[:, j] for j in range(take))
-        x = xs[:, take - 1]
-        z = np.array(res["zf"])[:, take - 1] if dae.z.numel() else z
-        _accumulate(stats, F.stats())
-        k += take
-        bar.update(take)
+        xs, failure = _advance(chunk(take), dae, system, X[-1], times[k], u, stats)
+        if failure is not None and take > 1:
+            failure = None  # redo the chunk output by output to keep what was reached
+            for _ in range(take):
+                xs, failure = _advance(chunk(1), dae, system, X[-1], times[k], u, stats)
+                if failure is not None:
+                    break
+                X.extend(xs)
+                k += 1
+                bar.update(1)
+            continue
+        X.extend(xs)
+        k += len(xs)
+        bar.update(len(xs))
     bar.close()
     stats.update(cpu_time=time.process_time() - cpu0, wall_time=time.perf_counter() - wall0,
                  build_cpu_time=build_cpu, form=form, compiled=bool(compiled), chunks=-(-n_out // per_chunk))
@@ -172,6 +181,27 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
     N = Xa.shape[1]
     ev = dae.coordinates.map(N)(Xa, times[None, :N], np.tile(u.reshape(-1, 1), (1, N)))
     return Trajectory(times[: Xa.shape[1]], np.array(ev[0]).T, np.array(ev[1]).T, stats, failure)
+
+
+def _advance(F: ca.Function, dae: Dae, system, x, t: float, u, stats: dict):
+    """One integrator call from state x at time t (s); (states at its outputs, failure or None).
+
+    The call starts from the exact algebraic variables of x (KKT solve): IDAS's own z at the end
+    of the previous call is only Newton-consistent, and restarting from it failed.
+    """
+    p = np.concatenate([u, [t]])
+    try:
+        if dae.z.numel():
+            e, v = dae.coordinates(x, t, u)
+            z = dae.initial_algebraic(system, np.array(e).ravel(), np.array(v).ravel(), t, u)
+            res = F(x0=x, z0=z, p=p)
+        else:
+            res = F(x0=x, p=p)
+    except RuntimeError as err:
+        return [], _reason(err, F)
+    _accumulate(stats, F.stats())
+    xs = np.array(res["xf"])
+    return [xs[:, j] for j in range(xs.shape[1])], None
 
 
 def _accumulate(total: dict, stats: dict) -> None:

@@ -47,9 +47,8 @@ class Stepper:
         d.update(ode=h * ode, p=ca.vertcat(self.dae.p, t_k, h))
         if "alg" in d:
             d["alg"] = alg
-        # first_time: the scale of IDACalcIC's trial step, in units of the step (tau). At 1.0 the
-        # line search failed on the pendulum (t = 0.161 s, h = 1e-3 s); 0.01 passed.
-        opts = integrator_options(solver, 0.01, compiled, self.dae)
+        # first_time is in units of the step (tau); 0.01 passed where 1.0 failed (pendulum)
+        opts = integrator_options(solver, compiled, self.dae, first_time=0.01)
         self._F = make_integrator("ancf_step", plugin(self.dae), d, [1.0], opts)
         self._accel = model.system.accelerations_function()
         self._n_in = len(model.inputs)

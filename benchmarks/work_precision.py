@@ -4,7 +4,7 @@ For the default pendulum (12 shear elements, t in [0, 1] s) and every solver pat
 index-1 and GGL DAEs, the eliminated-constraint ODE (CVODES), each with and without compiled
 model code, and scipy's Radau/BDF on the eliminated ODE with the CasADi Jacobian. The error is
 the largest tip-position distance (m) over the output times from a converged reference of the
-same model (index-1, rtol 1e-11, checked against rtol 5e-12). Writes a Markdown table and a PNG.
+same model (index-1, rtol 1e-10, checked against rtol 5e-11; at rtol 1e-11 the start-up failed). Writes a Markdown table and a PNG.
 
     python benchmarks/work_precision.py [--scene S.toml] [--quick] [--out docs/figures]
 """
@@ -43,15 +43,15 @@ def tip(results) -> np.ndarray:
 
 
 def reference(scene, path: Path) -> np.ndarray:
-    """Converged tip trajectory: rtol 1e-11 (atol 1e-13), checked by halving the tolerance."""
+    """Converged tip trajectory: rtol 5e-11 (atol 5e-13), checked against twice the tolerance."""
     if path.exists():
         return np.load(path)["tip"]
-    a = tip(simulate(with_tolerance(scene, 1e-11), form="index1"))
-    b = tip(simulate(with_tolerance(scene, 5e-12), form="index1"))
+    a = tip(simulate(with_tolerance(scene, 1e-10), form="index1"))
+    b = tip(simulate(with_tolerance(scene, 5e-11), form="index1"))
     check = float(np.abs(a - b).max())
     np.savez(path, tip=b, halving_difference=check)
     path.with_suffix(".json").write_text(json.dumps({
-        "scene": scene.name, "form": "index1", "rtol": 5e-12, "atol": 5e-14,
+        "scene": scene.name, "form": "index1", "rtol": 5e-11, "atol": 5e-13,
         "halving_difference_m": check, "date": time.strftime("%Y-%m-%d"),
         "why": "reference of benchmarks/work_precision.py"}, indent=2))
     return b

@@ -118,11 +118,6 @@ def test_failing_integration_reports_and_keeps_the_rows_before(tmp_path, capsys)
     assert np.abs(rows - reference[: len(rows)]).max() < CSV_DIGITS * np.abs(reference).max()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "ancf_core/integrate.py integrates every chunk over its full 1 s grid and drops the outputs "
-    "past t_end afterwards: t_end = 1.5 s takes the 5071 steps of t_end = 2 s (2087 for 1 s), "
-    "so a run to t_end = 2.5 s can fail on trouble after t_end (measured: 4 elements, "
-    "max_steps = 80 fails between 2.5 and 2.7 s and reports t = 2 s)."))
 def test_last_chunk_stops_at_t_end():
     steps = {}
     for t_end in (1.5, 2.0):

@@ -75,10 +75,6 @@ def test_constraint_residual_stays_at_rounding_over_a_long_run(baumgarte):
     assert r["constraint_residual"].max() < RESIDUAL
 
 
-@pytest.mark.xfail(strict=True, raises=IntegrationError, reason=(
-    "ancf_core/integrate.py restarts every 1 s chunk from IDAS's own zf, which is only "
-    "consistent to the Newton tolerance (alg residual ~2e-6 at 7-8 s); IDACalcIC then fails "
-    "(IDA_LINESEARCH_FAIL at t = 7 s). Recomputing z by the KKT solve at each restart passes."))
 def test_baumgarte_run_survives_chunk_restarts():
     scene = _pendulum("cable", [f"solver.t_end={LONG_RUN}", "beam.elements=4",
                                 f"solver.baumgarte={BAUMGARTE}"])

@@ -106,10 +106,6 @@ def test_cantilever_index1_agrees_with_eliminated(element):
                        force_per_rtol=CANTILEVER_FORCE_PER_RTOL)
 
 
-@pytest.mark.xfail(strict=True, raises=IntegrationError, reason=(
-    "ancf_core/integrate.py starts IDACalcIC from init_xdot = 0 (the default) with first_time = "
-    "dt_out = 5 ms: IDA_CONV_FAIL at t = 0 on the steel cantilever. Passing the consistent "
-    "x_dot (Dae.initial_derivative) as init_xdot, or first_time <= 1 ms, starts it."))
 def test_index1_starts_the_shipped_cantilever():
     scene = load_scene(CANTILEVER, overrides=["beam.elements=4", "solver.t_end=0.01"])
     _run(scene, "index1")
