@@ -4,13 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")  # files only; no display is assumed
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from casadi_models import BeamModel  # noqa: E402
+from casadi_models import BeamModel
 
 
 def centreline(beam: BeamModel, e: np.ndarray, per_element: int = 8) -> np.ndarray:
@@ -38,7 +35,7 @@ def plot_all(results, beam: BeamModel, out_dir) -> list[Path]:
 
 
 def _tip(r, path):
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = _figure((6, 4))
     ax.plot(r["time"], r["tip_x"], label="tip x")
     ax.plot(r["time"], r["tip_y"], label="tip y")
     ax.set(xlabel="time (s)", ylabel="position (m)", title="Tip position")
@@ -48,7 +45,7 @@ def _tip(r, path):
 
 
 def _energy(r, path):
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = _figure((6, 4))
     for name, label in (("energy_kinetic", "kinetic T"), ("energy_strain", "strain U"),
                         ("energy_potential", "potential V"), ("energy_total", "total T+U+V")):
         ax.plot(r["time"], r[name], label=label)
@@ -59,7 +56,7 @@ def _energy(r, path):
 
 
 def _snapshots(r, beam, path, count: int = 11):
-    fig, ax = plt.subplots(figsize=(6, 5))
+    fig, ax = _figure((6, 5))
     idx = np.unique(np.linspace(0, len(r["time"]) - 1, count).round().astype(int))
     for k in idx:
         pts = centreline(beam, r.e[k])
@@ -72,7 +69,7 @@ def _snapshots(r, beam, path, count: int = 11):
 
 
 def _ry(r, names, path):
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig, ax = _figure((6, 4))
     for name in names:
         ax.plot(r["time"], r[name], label=f"node {name.rsplit('_', 1)[1]}")
     ax.set(xlabel="time (s)", ylabel="||r_y|| (-)", title="Cross-section stretch")
@@ -81,9 +78,14 @@ def _ry(r, names, path):
     return _save(fig, path)
 
 
+def _figure(size):
+    # a bare Figure renders to files without pyplot, so no backend or global state is touched
+    fig = Figure(figsize=size)
+    return fig, fig.subplots()
+
+
 def _save(fig, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path
