@@ -48,7 +48,7 @@ def jit_options(flags=("-O1",)) -> dict:
         raise RuntimeError("compiled model code needs a C compiler (gcc, cc or $CC); none found")
     return {
         "jit": True, "compiler": "shell", "jit_temp_suffix": False, "jit_name": "ancf_model",
-        "jit_cleanup": False,
+        "jit_cleanup": True,
         "jit_options": {"compiler": f"{sys.executable} {Path(__file__).resolve()}", "verbose": False,
                         "flags": list(flags), "directory": tempfile.mkdtemp(prefix="ancf_jit_")},
     }
@@ -67,8 +67,7 @@ def in_jit_directory(opts: dict):
     try:
         yield
     finally:
-        os.chdir(here)
-        shutil.rmtree(folder, ignore_errors=True)
+        os.chdir(here)  # CasADi removes its files there when the Function is freed
 
 
 def main(args: list[str]) -> int:
