@@ -3,14 +3,22 @@ pythonfmu imports the slave module by stem.
 
 Inside an FMU this file sits in ``resources/`` next to the bundled ``ancf_core``,
 ``casadi_models`` and ``scene.toml``; :func:`_bundled` imports the bundled packages even when
-another version is installed, so the FMU runs the code it was built with.
+another version is installed, and :func:`_bundle_in_use` puts them in ``sys.modules`` while a
+callback runs them, so the FMU runs the code it was built with and the host keeps its own.
 The constructor only reads the scene and registers variables (the builder instantiates the
-slave to write the model description); the model is built when initialisation ends. No
-exception leaves a callback: errors are logged and reported as a failed status.
+slave to write the model description); the model is built when initialisation ends, or when
+an output is read in initialisation mode. No exception leaves a callback unlogged: errors are
+logged and reported as a failed status (docs/fmu.md, "Errors").
+
+pythonfmu 0.7 executes this file's source again for every new instance (to find the slave
+class) in the namespace of the module imported first, and then takes the class from that
+module: the top level must therefore be cheap and idempotent (the guard on ``_MODS``).
 """
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import dataclasses
 import importlib
 import json
@@ -22,24 +30,28 @@ from pythonfmu.enums import Fmi2Status
 from pythonfmu.default_experiment import DefaultExperiment
 
 PACKAGES = ("casadi_models", "ancf_core")
-MODULES = ("ancf_core.scene", "ancf_core.outputs", "ancf_core.model", "ancf_core.stepper")
-"""What the slave runs; their imports come along (casadi, numpy, scipy, tqdm; no matplotlib)."""
+MODULES = ("ancf_core.scene", "ancf_core.outputs", "ancf_core.model", "ancf_core.stepper",
+           "ancf_core.ccache")
+"""What the slave runs, including ``ancf_core.ccache``, which ``ancf_core.integrate`` imports
+inside its functions; their imports come along (casadi, numpy, scipy, tqdm; no matplotlib)."""
 
 
-def _bundled(folder: Path) -> dict:
+def _bundled(folder: Path) -> tuple[dict, bool]:
     """Import :data:`MODULES` from the packages bundled in ``folder``, whatever else is loaded.
 
     Modules of the same names already in ``sys.modules`` are set aside during the import and
     put back afterwards, so this FMU and the host (or another FMU) each keep their own version.
+    Returns the bundled modules by name and whether they are a bundle (False: the slave was
+    imported from a source checkout, as the builder does, and uses the ordinary imports).
     """
     if not all((folder / p / "__init__.py").exists() for p in PACKAGES):
-        return {m: importlib.import_module(m) for m in MODULES}  # run from a source checkout
+        return {m: importlib.import_module(m) for m in MODULES}, False
     saved = {k: sys.modules.pop(k) for k in list(sys.modules) if k.split(".")[0] in PACKAGES}
     sys.path.insert(0, str(folder))
     try:
         for m in MODULES:
             importlib.import_module(m)
-        return {k: v for k, v in sys.modules.items() if k.split(".")[0] in PACKAGES}
+        return {k: v for k, v in sys.modules.items() if k.split(".")[0] in PACKAGES}, True
     finally:
         sys.path.remove(str(folder))
         for k in [k for k in sys.modules if k.split(".")[0] in PACKAGES]:
@@ -47,7 +59,66 @@ def _bundled(folder: Path) -> dict:
         sys.modules.update(saved)
 
 
-_MODS = _bundled(Path(__file__).resolve().parent)
+@contextlib.contextmanager
+def _bundle_in_use():
+    """The bundled packages in ``sys.modules`` for the duration of a callback.
+
+    An ``import`` inside a bundled function looks in ``sys.modules``, not in the module's
+    globals: without this it would get the host's version, or load the package a second time
+    and leave it in the host's ``sys.modules``. Modules first imported during the callback are
+    kept with the bundle. (Not thread-safe against other Python code importing the same
+    packages at the same moment; pythonfmu holds the GIL per call, not per callback.)
+    """
+    if not _ISOLATED:
+        yield
+        return
+    saved = {k: sys.modules.pop(k) for k in list(sys.modules) if k.split(".")[0] in PACKAGES}
+    sys.modules.update(_MODS)
+    try:
+        yield
+    finally:
+        for k in [k for k in sys.modules if k.split(".")[0] in PACKAGES]:
+            _MODS.setdefault(k, sys.modules[k])
+            del sys.modules[k]
+        sys.modules.update(saved)
+
+
+def guard_exit_crash(resources: str | None, model_identifier: str) -> None:
+    """Work around a crash at exit in pythonfmu 0.7's Linux wrapper, in Python hosts.
+
+    The wrapper keeps its interpreter guard in a static ``shared_ptr`` and resets it again in a
+    library destructor. When the library is still loaded at process exit (it is, after this
+    FMU ran: fmpy's and libcosim's unloading leave it mapped), the static destructor runs
+    first and the reset then releases the freed object a second time: a double free that
+    aborts the process now and then ("corrupted double-linked list", SIGABRT, seen in ~1 of
+    12 fmpy runs; valgrind shows the invalid access in ``finalizePythonInterpreter``). Calling
+    the exported ``finalizePythonInterpreter`` from a Python ``atexit`` handler resets it while
+    it is still valid; the later calls then find it empty. In a host that is Python (``sys.orig_argv``
+    non-empty) the wrapper never initialised the interpreter, so this only drops an idle object;
+    in a non-Python host the wrapper finalises Python itself and nothing is registered.
+    """
+    if not (resources and sys.platform.startswith("linux") and getattr(sys, "orig_argv", None)):
+        return
+    library = str(Path(resources).parent / "binaries" / "linux64" / f"{model_identifier}.so")
+    if library in _EXIT_GUARDS:
+        return
+    _EXIT_GUARDS.add(library)
+
+    def reset_interpreter_guard() -> None:
+        import ctypes
+        import os
+
+        try:  # RTLD_NOLOAD: only if it is still loaded; never load it again
+            ctypes.CDLL(library, mode=os.RTLD_NOLOAD | os.RTLD_LAZY).finalizePythonInterpreter()
+        except (OSError, AttributeError):
+            pass
+
+    atexit.register(reset_interpreter_guard)
+
+
+if "_MODS" not in globals():  # see the module docstring: this file is executed again per instance
+    _MODS, _ISOLATED = _bundled(Path(__file__).resolve().parent)
+    _EXIT_GUARDS: set[str] = set()
 _scene = _MODS["ancf_core.scene"]
 _outputs = _MODS["ancf_core.outputs"]
 
@@ -82,6 +153,8 @@ class AncfBeam(Fmi2Slave):
         self.values = {}
         self.units = {}
         self.stepper = None
+        self._built_from = None  # the configured scene the stepper was built from
+        self._initializing = False
         self._register_parameters()
         self._register_inputs()
         for d in _outputs.output_table(self.scene):
@@ -93,9 +166,27 @@ class AncfBeam(Fmi2Slave):
         self.values[name] = start
         self.units[name] = unit
         setter = (lambda v, n=name: self.values.__setitem__(n, v)) if settable else None
+        getter = (lambda n=name: self.values[n]) if settable else (lambda n=name: self._output(n))
         self.register_variable(kind(name, causality=causality, variability=variability,
                                     description=description, start=start if settable else None,
-                                    getter=lambda n=name: self.values[n], setter=setter))
+                                    getter=getter, setter=setter))
+
+    def _output(self, name: str) -> float:
+        """An output's value; in initialisation mode the initial state's (model built on demand).
+
+        The outputs are initial unknowns, so a master may read them before it ends
+        initialisation (libcosim does, to pass them on to connected FMUs before their
+        initialisation ends). Parameters set afterwards still count: the model is rebuilt at
+        the end of initialisation if they changed.
+        """
+        if self._initializing:
+            try:
+                if self.configured_scene() != self._built_from:
+                    self._build()
+            except Exception as err:  # noqa: BLE001
+                self._log_build_error(err)
+                raise
+        return self.values[name]
 
     def _register_parameters(self) -> None:
         for table, key, unit, text in PARAMETERS:
@@ -125,29 +216,62 @@ class AncfBeam(Fmi2Slave):
                                              area=None, second_moment=None)
         return dataclasses.replace(s, **tables)
 
+    def _release_sys_path(self) -> None:
+        """Take ``resources/`` off the host's ``sys.path``.
+
+        pythonfmu's wrapper put it first there to import this module and leaves it; the host's
+        next ``import ancf_core`` would get the bundled copy. Not done in the constructor: the
+        builder instantiates the slave too and removes the folder from ``sys.path`` itself.
+        """
+        while self.resources and self.resources in sys.path:
+            sys.path.remove(self.resources)
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._release_sys_path()
+        guard_exit_crash(self.resources, self.modelName)
+
+    def enter_initialization_mode(self):
+        self._release_sys_path()
+        self._initializing = True
+
     def exit_initialization_mode(self):
+        self._initializing = False
         try:
-            scene = self.configured_scene()
-            model = _MODS["ancf_core.model"].build_model(scene)
-            self.stepper = _MODS["ancf_core.stepper"].Stepper(model)
-            self._publish()
+            if self.configured_scene() != self._built_from:
+                self._build()
         except Exception as err:  # noqa: BLE001 - the host must get a status, not a crash
-            names = [key for table, key, _, _ in PARAMETERS if f"{table}.{key} =" in str(err)]
-            names += [k for k in ("elements", "element") if f"beam.{k} =" in str(err)]
-            where = f" (FMU parameter(s) {', '.join(names)})" if names else ""
-            self.log(f"initialisation failed{where}: {err}", Fmi2Status.error)
+            self._log_build_error(err)
             # pythonfmu 0.7 turns any exception into fmi2Fatal and ignores a False return here;
             # raising is the only way to stop the master from stepping an unbuilt model.
             raise
         return True
+
+    def _log_build_error(self, err: Exception) -> None:
+        """Log why the model could not be built, naming the FMU parameters the error names."""
+        names = [key for table, key, _, _ in PARAMETERS if f"{table}.{key} =" in str(err)]
+        names += [k for k in ("elements", "element") if f"beam.{k} =" in str(err)]
+        where = f" (FMU parameter(s) {', '.join(names)})" if names else ""
+        self.log(f"initialisation failed{where}: {err}", Fmi2Status.error)
+
+    def _build(self) -> None:
+        """Build model and step engine from the configured scene; outputs at the initial state."""
+        scene = self.configured_scene()
+        self.stepper = None
+        self._built_from = None
+        with _bundle_in_use():
+            model = _MODS["ancf_core.model"].build_model(scene)
+            self.stepper = _MODS["ancf_core.stepper"].Stepper(model)
+            self._built_from = scene
+            self._publish()
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         try:
             if abs(current_time - self.stepper.t) > 1e-9 * max(1.0, abs(current_time)):
                 raise RuntimeError(f"doStep at t = {current_time} but the FMU is at t = {self.stepper.t}")
             inputs = [self.values[d.name] for d in self.stepper.model.inputs]
-            self.stepper.step(step_size, inputs)
-            self._publish()
+            with _bundle_in_use():
+                self.stepper.step(step_size, inputs)
+                self._publish()
         except Exception as err:  # noqa: BLE001
             self.log(f"doStep failed: {err}", Fmi2Status.error)
             return False
@@ -158,6 +282,12 @@ class AncfBeam(Fmi2Slave):
         for name, value in zip(self.stepper.model.output_names[1:], y[1:]):
             self.values[name] = float(value)
 
+    def terminate(self):
+        # Release the model and integrator now, on the thread of the FMI calls, not at the
+        # interpreter's finalisation (docs/fmu.md, "Non-Python hosts").
+        self.stepper = None
+        self._built_from = None
+
     def _get_fmu_state(self):
         state = {"values": dict(self.values)}
         if self.stepper is not None:
@@ -166,10 +296,16 @@ class AncfBeam(Fmi2Slave):
         return state
 
     def _set_fmu_state(self, state):
+        """Restore values and integration state; the state carries its parameter values, so
+        the model is rebuilt first if they differ from those this instance was built with
+        (e.g. a state serialised by an instance with another E)."""
         import numpy as np
 
         self.values.update(state["values"])
-        if "stepper" in state and self.stepper is not None:
+        if "stepper" in state:
+            if self.stepper is None or self.configured_scene() != self._built_from:
+                self._build()
+                self.values.update(state["values"])  # _build published the initial outputs
             st = dict(state["stepper"])
             for k in ("x", "z", "u"):
                 st[k] = np.asarray(st[k], float)

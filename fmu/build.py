@@ -27,15 +27,17 @@ BASE_UNITS = {
 }
 
 
-def build_fmu(scene_path=None, out="ancf_beam.fmu") -> Path:
+def build_fmu(scene_path=None, out="ancf_beam.fmu", overrides=()) -> Path:
     """Build the co-simulation FMU of a scene (default: the embedded pendulum) at ``out``.
 
-    The scene is validated first; the FMU bundles it as ``resources/scene.toml`` together with
-    ``casadi_models`` and ``ancf_core`` as installed here, and a ``requirements.txt``.
+    ``overrides`` are ``"table.key=value"`` settings as for :func:`ancf_core.scene.load_scene`
+    (e.g. ``"fmu.inputs=['root_torque']"``). The scene is validated first; the FMU bundles it as
+    ``resources/scene.toml`` together with ``casadi_models`` and ``ancf_core`` as imported here,
+    and a ``requirements.txt``.
     """
     from pythonfmu import FmuBuilder
 
-    scene = load_scene(scene_path)
+    scene = load_scene(scene_path, overrides=overrides)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="ancf_fmu_") as tmp:
