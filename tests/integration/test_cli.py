@@ -24,7 +24,9 @@ PLOTS = ("tip_position.png", "energy.png", "configurations.png", "ry_norm.png")
 # than 70-90 (the run fails at t = 2 s with max_steps 65-90, and passes with 100 or more).
 FAILING = ["--set", "beam.elements=4", "--set", "outputs.ry_norm_nodes=[]",
            "--set", "solver.t_end=3.0", "--set", "solver.max_steps=70",
-           "--set", "solver.compiled=false"]
+           "--set", "solver.compiled=false",
+           # the step counts behind max_steps = 70 were measured at these tolerances
+           "--set", "solver.rtol=1e-6", "--set", "solver.atol=1e-8"]
 CSV_DIGITS = 1e-10  # results.csv is written with 12 significant digits; values are O(1-100)
 
 

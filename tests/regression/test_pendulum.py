@@ -51,6 +51,9 @@ DATA = Path(__file__).resolve().parent / "data"
 COLUMNS = ("tip_x", "tip_y", "pin_fx", "pin_fy", "energy_total")
 TIMES = tuple(round(0.1 * k, 10) for k in range(11))  # s
 REFERENCE_OVERRIDES = ("solver.rtol=1e-9", "solver.atol=1e-11")  # converged: see the docstring
+# The compared run: the tolerances the differences in the docstring were measured at (the
+# scene defaults), pinned so that the test keeps its micrometre sensitivity if they change.
+COMPARED_OVERRIDES = ("solver.rtol=1e-6", "solver.atol=1e-8")
 CASES = {
     # stored file: (scene path relative to the repository, None = the embedded default)
     "pendulum_tip.csv": None,
@@ -95,7 +98,8 @@ def read_reference(path: Path) -> tuple[tuple[str, ...], np.ndarray]:
 def test_pendulum_matches_the_stored_reference(file):
     names, reference = read_reference(DATA / file)
     assert names == ("time",) + COLUMNS
-    results = simulate(load_scene(scene_path(file)), progress=False)
+    results = simulate(load_scene(scene_path(file), overrides=list(COMPARED_OVERRIDES)),
+                       progress=False)
     got = sample(results)
     np.testing.assert_allclose(got[:, 0], reference[:, 0], rtol=0, atol=1e-12)
     for j, column in enumerate(COLUMNS, start=1):
