@@ -19,7 +19,8 @@ FMU's initialisation) is reported separately as ``setup``. The difference (3) - 
 overhead, (2) - (1) that of restarting the integrator at every communication point (plus the
 change of DAE form and solver).
 
-Run: ``PYTHONPATH=$PWD python benchmarks/fmu_overhead.py [--steps 1e-3 1e-2] [--t-end 1]``;
+Run: ``PYTHONPATH=$PWD python benchmarks/fmu_overhead.py [--steps 1e-3 1e-2] [--t-end 1]
+[--rtol R --atol A]`` (default: the scene's tolerances);
 about 3 minutes on two cores, most of it the 1e-3 s runs. Prints a Markdown table; its numbers
 are quoted in ``docs/fmu.md``.
 """
@@ -103,19 +104,22 @@ def main(argv=None) -> list[dict]:
     parser.add_argument("--steps", type=float, nargs="+", default=[1e-3, 1e-2],
                         help="communication steps (s)")
     parser.add_argument("--t-end", type=float, default=1.0, help="simulated time (s)")
+    parser.add_argument("--rtol", type=float, default=None, help="default: the scene's")
+    parser.add_argument("--atol", type=float, default=None, help="default: the scene's")
     args = parser.parse_args(argv)
-    scene = load_scene(None, overrides=[f"solver.t_end={args.t_end}"])
+    overrides = [f"solver.t_end={args.t_end}"]
+    overrides += [f"solver.{k}={v}" for k, v in (("rtol", args.rtol), ("atol", args.atol)) if v]
+    scene = load_scene(None, overrides=overrides)
     rows = [{"mode": "direct", "h": None, **run_direct(scene)}]
     with tempfile.TemporaryDirectory(prefix="fmu_overhead_") as tmp:
-        fmu_path = build_fmu(None, Path(tmp) / "pendulum.fmu",
-                             overrides=[f"solver.t_end={args.t_end}"])
+        fmu_path = build_fmu(None, Path(tmp) / "pendulum.fmu", overrides=overrides)
         for h in args.steps:
             rows.append({"mode": "stepper", "h": h, **run_stepper(scene, h)})
             rows.append({"mode": "fmu", "h": h, **run_fmu(fmu_path, args.t_end, h)})
     direct = rows[0]["run"]
-    print(f"{scene.beam.elements} {scene.beam.element} elements, {args.t_end:g} s simulated; "
-          f"casadi {casadi.__version__}, Python {platform.python_version()}, "
-          f"{platform.machine()}\n")
+    print(f"{scene.beam.elements} {scene.beam.element} elements, {args.t_end:g} s simulated, "
+          f"rtol {scene.solver.rtol:g}, atol {scene.solver.atol:g}; casadi {casadi.__version__}, "
+          f"Python {platform.python_version()}, {platform.machine()}\n")
     print("| mode | communication step (s) | setup (s) | time stepping (s) | per step (ms) "
           "| x direct | tip at t_end (m) |")
     print("|---|---|---|---|---|---|---|")

@@ -20,11 +20,12 @@ the controller and without it (k = c = 0), for 3 s.
 The FMU's parameters make the beam stiffer than the paper's (E = 1e8 Pa instead of 0.7e6 Pa,
 Kelvin-Voigt damping 1e-2 s) and use the cable element, set through the FMU's parameters
 before initialisation, not by rebuilding it. A torque at the root fed back from the tip is
-non-collocated control of a flexible arm: at E = 0.7e6 Pa (shear) and at 1e7 Pa (cable) the
-swing grew without bound for every damping gain tried (c = 5 to 15 N m s/rad), because the tip
-first moves against the root's rotation; at 1e8 Pa the lowest bending mode (~33 rad/s) lies
-far above the swing (~3.5 rad/s) and the loop is stable for c up to ~10 N m s/rad (c = 20 was
-not). The cable element keeps the run cheap (the shear element's stiff cross-section modes
+non-collocated control of a flexible arm: the tip first moves against the root's rotation
+(a +1 N m torque on the weightless beam at rest moves the tip down by 0.3 mm in the first
+0.1 s). At E = 0.7e6 Pa (shear) the swing grew without bound for every damping gain tried
+(c = 5 to 15 N m s/rad), at 1e7 Pa (cable) it was not damped (c = 5) or grew (c = 10); at
+1e8 Pa the lowest bending mode (~33 rad/s) lies far above the swing (~3.5 rad/s) and the loop
+is stable for c up to ~10 N m s/rad (c = 20 was not). The cable element keeps the run cheap (the shear element's stiff cross-section modes
 make it ~5x slower at this E).
 
 Run ``python examples/cosim_fmpy.py [--out DIR] [--show]``: writes ``cosim_fmpy.png`` (tip speed

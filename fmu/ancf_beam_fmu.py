@@ -260,6 +260,12 @@ class AncfBeam(Fmi2Slave):
         self._built_from = None
         with _bundle_in_use():
             model = _MODS["ancf_core.model"].build_model(scene)
+            registered = [d.name for d in _outputs.output_table(self.scene)]
+            if list(model.output_names) != registered:
+                # e.g. elements changed the node index in the name of a second joint's reactions
+                raise ValueError(f"with elements = {scene.beam.elements} the outputs would be "
+                                 f"{list(model.output_names)[1:]}, not the FMU's "
+                                 f"{registered[1:]}: build the FMU from a scene with that mesh")
             self.stepper = _MODS["ancf_core.stepper"].Stepper(model)
             self._built_from = scene
             self._publish()

@@ -20,6 +20,7 @@ ends the whole process on an FMU error (an uncaught C++ exception in its worker 
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import sys
 
@@ -115,4 +116,8 @@ def fmpy_run(beam_fmu: str, controller_fmu: str) -> dict[str, np.ndarray]:
 
 
 if __name__ == "__main__":
-    print(json.dumps(libcosim_run(sys.argv[1], sys.argv[2])))
+    print(json.dumps(libcosim_run(sys.argv[1], sys.argv[2])), flush=True)
+    # Skip the exit handlers: pythonfmu 0.7's wrapper can abort at exit while its library is
+    # still loaded (docs/fmu.md); the controller FMU has no guard against it, and the result
+    # is out already.
+    os._exit(0)

@@ -26,14 +26,25 @@ PENDULUM_6EL = SCENES / "pendulum_6el.toml"
 CANTILEVER = SCENES / "cantilever_tip_force.toml"
 
 
+PINNED = ("solver.rtol=1e-6", "solver.atol=1e-8")
+"""The integrator tolerances every measured constant in tests/fmu refers to. Pinned here, so
+that a change of the scenes' default tolerances does not silently move what they mean."""
+
+
+def scene_of(scene=None, overrides=()):
+    """The scene as the FMU tests use it: :data:`PINNED` tolerances, then ``overrides``."""
+    return load_scene(scene, overrides=[*PINNED, *overrides])
+
+
 def build(tmp_path_factory, name: str, scene=None, overrides=()) -> Path:
     """Build the FMU of a scene file (None: the embedded pendulum) into a fresh folder."""
-    return build_fmu(scene, tmp_path_factory.mktemp(name) / f"{name}.fmu", overrides=list(overrides))
+    return build_fmu(scene, tmp_path_factory.mktemp(name) / f"{name}.fmu",
+                     overrides=[*PINNED, *overrides])
 
 
 def direct(scene=None, overrides=()):
     """The direct ``simulate()`` run of the same scene (outputs by name)."""
-    return simulate(load_scene(scene, overrides=list(overrides)), progress=False)
+    return simulate(scene_of(scene, overrides), progress=False)
 
 
 class Unpacked:

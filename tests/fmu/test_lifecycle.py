@@ -162,3 +162,29 @@ def test_a_state_carries_its_parameters_into_another_instance(fmu):
     finally:
         stiff.free()
         other.free()
+
+
+@pytest.mark.parametrize("overrides, start, named", [
+    # the default scene has ry_norm outputs, which the cable element cannot produce
+    ((), {"element": "cable"}, "element"),
+    # a second pin: its reactions are named after its node (pin_6_fx), which re-meshing moves
+    (("joints[1].kind=pin", "joints[1].at=tip", "outputs.ry_norm_nodes=[]"), {"elements": 3},
+     None),
+])
+def test_remeshing_that_would_change_the_outputs_fails_initialisation(
+        tmp_path_factory, overrides, start, named):
+    unpacked = Unpacked(build(tmp_path_factory, "remesh", PENDULUM_6EL if overrides else None,
+                              overrides))
+    try:
+        bad = unpacked.instance("bad")
+        with pytest.raises(FMICallException):
+            bad.initialize(**start)
+        text = " ".join(message for _, message in bad.messages)
+        assert "initialisation failed" in text
+        if named:
+            assert f"FMU parameter(s) {named}" in text
+        else:
+            assert "build the FMU from a scene with that mesh" in text
+        # not freed: see test_bad_parameter_fails_initialisation_naming_it_and_the_process_goes_on
+    finally:
+        unpacked.close()

@@ -12,9 +12,8 @@ from fmpy.validation import validate_fmu
 
 from ancf_core.cli import main as ancf_main
 from ancf_core.outputs import INPUTS, output_table
-from ancf_core.scene import load_scene
 from fmu.ancf_beam_fmu import PARAMETERS
-from fmu_support import CANTILEVER, PENDULUM_6EL, build
+from fmu_support import CANTILEVER, PENDULUM_6EL, build, scene_of
 
 pytestmark = pytest.mark.fmu
 
@@ -30,7 +29,7 @@ STRUCTURAL = {"elements": "Integer", "element": "String"}
 def built(request, tmp_path_factory):
     scene_path, overrides = CASES[request.param]
     path = build(tmp_path_factory, request.param, scene_path, overrides)
-    return path, load_scene(scene_path, overrides=overrides)
+    return path, scene_of(scene_path, overrides)
 
 
 def test_fmpy_validation_finds_no_problem(built):

@@ -18,9 +18,8 @@ import pytest
 
 from ancf_core.integrate import integrate
 from ancf_core.model import build_model
-from ancf_core.scene import load_scene
 from ancf_core.simulate import evaluate_outputs
-from fmu_support import PENDULUM_6EL, Unpacked, build, unit_scales
+from fmu_support import PENDULUM_6EL, Unpacked, build, scene_of, unit_scales
 
 pytestmark = pytest.mark.fmu
 
@@ -35,15 +34,15 @@ TORQUE = 5.0  # N m, held constant
 # against 2.6e-3 N uninterrupted), 0.84 at h = 5e-2 s. 5x leaves room; a restart that lost
 # part of the state would be off by the quantity itself.
 RESTART_COST = 5.0
-# The FMU's rtol; also the floor of the error scale, so that an output the uninterrupted run
-# happens to hit exactly (the constraint residual is 0 in the eliminated form) is not held to 0.
+# The FMU's rtol (fmu_support.PINNED); also the floor of the error scale, so that an output
+# the uninterrupted run happens to hit exactly (the constraint residual is 0 in the eliminated
+# form) is not held to 0.
 RTOL = 1e-6
 
 
 def direct(rtol):
-    scene = load_scene(PENDULUM_6EL, overrides=[*INPUTS, f"solver.t_end={STOP}",
-                                                f"solver.dt_out={COMMON}", f"solver.rtol={rtol}",
-                                                f"solver.atol={rtol * 1e-2}"])
+    scene = scene_of(PENDULUM_6EL, [*INPUTS, f"solver.t_end={STOP}", f"solver.dt_out={COMMON}",
+                                    f"solver.rtol={rtol}", f"solver.atol={rtol * 1e-2}"])
     model = build_model(scene)
     u = model.default_u()
     u[model.parameters.index("root_torque")] = TORQUE
