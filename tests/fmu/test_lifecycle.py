@@ -10,7 +10,7 @@ All on the 6-element pendulum of Omar & Shabana (2001)::
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import fmi2Fatal
+from fmpy.fmi2 import fmi2Discard, fmi2Fatal
 
 from fmu_support import PENDULUM_6EL, Unpacked, build, direct, unit_scales
 
@@ -188,3 +188,15 @@ def test_remeshing_that_would_change_the_outputs_fails_initialisation(
         # not freed: see test_bad_parameter_fails_initialisation_naming_it_and_the_process_goes_on
     finally:
         unpacked.close()
+
+
+def test_a_failing_step_is_discarded_and_the_instance_goes_on(beam):
+    """A doStep from the wrong time is refused with fmi2Discard, not fmi2Fatal: do_step returns
+    False (no exception reaches pythonfmu), the state stays where it was."""
+    with pytest.raises(FMICallException) as failure:
+        beam.slave.doStep(currentCommunicationPoint=0.5, communicationStepSize=H)
+    assert failure.value.status == fmi2Discard
+    assert any(status == 3 and "doStep failed" in text and "t = 0.5" in text
+               for status, text in beam.messages), beam.messages
+    out = beam.run(2 * H, H)  # from t = 0, as if nothing had happened
+    assert out["tip_y"][0] == 0.0 and out["tip_y"][-1] < 0.0
