@@ -66,9 +66,11 @@ def integrator_options(solver, compiled: bool, dae: Dae, first_time: float = 1e-
         "reltol": solver.rtol,
         "abstol": solver.atol,
         "max_num_steps": int(solver.max_steps),
-        "max_multistep_order": int(solver.max_order),
         "disable_internal_warnings": True,
     }
+    # CasADi 3.8.2: IDAS honours max_multistep_order, CVODES only max_order (measured: CVODES
+    # kept order 5 with max_multistep_order = 2)
+    opts["max_multistep_order" if name == "idas" else "max_order"] = int(solver.max_order)
     if name == "idas":
         opts.update({
             # z = [e'', lambda(, mu)] is a function of the states in the index-1 form and must
@@ -83,6 +85,9 @@ def integrator_options(solver, compiled: bool, dae: Dae, first_time: float = 1e-
             "first_time": min(first_time, 1e-3),
         })
     atol_v = getattr(solver, "atol_v", 0.0)
+    if atol_v > 0 and name != "idas":
+        raise ValueError(f"solver.atol_v = {atol_v!r}: per-component tolerances need IDAS (the "
+                         f"'index1' or 'ggl' method); CasADi's CVODES has no abstolv")
     if atol_v > 0:
         # Velocities get their own absolute tolerance (m/s): the stiff axial and cross-section
         # modes carry velocity oscillations of tiny displacement that need not be resolved.
