@@ -54,9 +54,7 @@ class Results:
 
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        columns = np.column_stack([self.data[n] for n in self.names])
-        np.savetxt(out / "results.csv", columns, delimiter=",", header=",".join(self.names),
-                   comments="", fmt="%.12g")
+        write_csv(out / "results.csv", self.data)
         if self.scene is not None:
             (out / "scene.toml").write_text(dump_scene(self.scene))
         (out / "run.json").write_text(json.dumps(self.run_info(), indent=2, default=str))
@@ -83,6 +81,13 @@ class Results:
             "units": self.units,
             "solver": self.stats,
         }
+
+
+def write_csv(path, data: np.ndarray) -> None:
+    """Write a structured array as CSV: a header of its field names, 12 significant digits."""
+    names = data.dtype.names
+    columns = np.column_stack([data[n] for n in names])
+    np.savetxt(path, columns, delimiter=",", header=",".join(names), comments="", fmt="%.12g")
 
 
 def structured(names, columns) -> np.ndarray:

@@ -112,11 +112,11 @@ class StaticResult:
 
     def write(self, out_dir) -> Path:
         """Write ``static.csv`` (one row per load step, header of field names) into ``out_dir``."""
+        from ancf_core.results import write_csv
+
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        columns = np.column_stack([self.data[n] for n in self.names])
-        np.savetxt(out / "static.csv", columns, delimiter=",", header=",".join(self.names),
-                   comments="", fmt="%.12g")
+        write_csv(out / "static.csv", self.data)
         return out
 
 
