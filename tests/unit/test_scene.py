@@ -449,9 +449,14 @@ def test_cantilevers_are_clamped_and_loaded_at_the_tip():
     assert moment.loads[0].value == pytest.approx(math.pi * 175.0 / 2, rel=EXACT)  # quarter arc
 
 
+OTHER_SCENES = {"cantilever_tip_force", "cantilever_tip_moment"}
+OCP_SCENES = {"flexible_arm", "flexible_arm_cable"}  # examples/ocp_flexible_arm.py (in progress)
+
+
 def test_every_example_scene_is_in_the_examples_folder_list():
-    assert {p.stem for p in EXAMPLES} == set(VARIANTS) | {"cantilever_tip_force",
-                                                          "cantilever_tip_moment"}
+    shipped = {p.stem for p in EXAMPLES}
+    assert set(VARIANTS) | OTHER_SCENES <= shipped
+    assert shipped <= set(VARIANTS) | OTHER_SCENES | OCP_SCENES
 
 
 # --- the schema, the dataclasses and the documentation agree -------------------------------------
