@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 from pathlib import Path
 
@@ -12,6 +13,7 @@ EPILOG = """examples:
   ancf run --set beam.elements=6 --set solver.t_end=2 --out out/six
   ancf info examples/scenes/pendulum_cable.toml
   ancf fmu build examples/scenes/pendulum_6el.toml --out pendulum.fmu
+  ancf cache --clear                         remove the compiled model libraries
 """
 
 
@@ -24,6 +26,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     from ancf_core.scene import SceneError
 
+    # the package's notices (a first compile, a fallback to interpreted code) on stderr
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("ancf: %(message)s"))
+    root = logging.getLogger("ancf_core")
+    root.addHandler(handler)
+    root.setLevel(logging.INFO)
     try:
         return args.func(args)
     except SceneError as err:
@@ -57,6 +65,9 @@ def _parser() -> argparse.ArgumentParser:
     build.add_argument("scene", nargs="?", default=None, help="scene TOML (default: embedded pendulum)")
     build.add_argument("--out", default="ancf_beam.fmu", help="FMU file to write")
     build.set_defaults(func=_fmu_build)
+    cache = sub.add_parser("cache", help="the compiled model libraries: folder, count, size")
+    cache.add_argument("--clear", action="store_true", help="remove them all")
+    cache.set_defaults(func=_cache)
     return parser
 
 
@@ -94,8 +105,11 @@ def _run(args) -> int:
     if not args.no_plots:
         plot_all(results, model.beam, out)
     s = results.stats
+    code = "compiled" if s.get("compiled") else "interpreted"
+    if s.get("compile_wall_time", 0) > 0.5:
+        code += f", {s['compile_wall_time']:.1f} s to compile it first"
     print(f"t = {results['time'][-1]:g} s, {s.get('nsteps', 0)} steps, CPU {s.get('cpu_time', 0):.2f} s "
-          f"({s.get('form')}); tip at ({results['tip_x'][-1]:.6f}, {results['tip_y'][-1]:.6f}) m")
+          f"({s.get('form')}, {code}); tip at ({results['tip_x'][-1]:.6f}, {results['tip_y'][-1]:.6f}) m")
     print(f"wrote {out}/results.csv, scene.toml, run.json" + ("" if args.no_plots else ", plots"))
     return status
 
@@ -128,6 +142,20 @@ def _fmu_build(args) -> int:
 
     path = build_fmu(args.scene, args.out)
     print(f"wrote {path}")
+    return 0
+
+
+def _cache(args) -> int:
+    from ancf_core import codecache
+
+    folder, libraries = codecache.cache_dir(), codecache.libraries()
+    size = sum(p.stat().st_size for p in libraries) / 1e6
+    if args.clear:
+        for p in libraries:
+            p.unlink(missing_ok=True)
+        print(f"removed {len(libraries)} libraries ({size:.1f} MB) from {folder}")
+    else:
+        print(f"{folder}: {len(libraries)} compiled model libraries, {size:.1f} MB")
     return 0
 
 

@@ -15,6 +15,7 @@ import numpy as np
 from tqdm import tqdm
 
 from casadi_models.dae import Dae, build_dae
+from ancf_core.compiled import resolve_dae
 from ancf_core.model import SceneModel
 
 METHOD_FORMS = {"index1": "index1", "ggl": "ggl", "eliminate": "eliminated"}
@@ -64,7 +65,7 @@ def plugin(dae: Dae) -> str:
     return "idas" if dae.z.numel() else "cvodes"
 
 
-def integrator_options(solver, compiled: bool, dae: Dae, first_time: float = 1e-3) -> dict:
+def integrator_options(solver, dae: Dae, first_time: float = 1e-3) -> dict:
     """IDAS or CVODES options for ``dae`` from the scene's ``[solver]`` table (docs/scenes.md)."""
     name = plugin(dae)
     opts = {
@@ -99,19 +100,11 @@ def integrator_options(solver, compiled: bool, dae: Dae, first_time: float = 1e-
         # IDAS reads abstolv over [x; z]; z is out of the error test, its entry is unused.
         n = dae.x.numel() // 2
         opts["abstolv"] = [solver.atol] * n + [atol_v] * n + [1.0] * dae.z.numel()
-    if compiled:
-        from ancf_core.ccache import jit_options
-
-        opts.update(jit_options())
     return opts
 
 
-def build_integrator(dae: Dae, grid: np.ndarray, solver, compiled: bool,
-                     first_time: float | None = None) -> ca.Function:
-    """IDAS/CVODES Function over the relative ``grid`` (s) with p = [inputs; time offset (s)].
-
-    ``first_time`` (s): IDACalcIC's trial step, at most 1 ms; default: the first output time.
-    """
+def chunk_dae(dae: Dae) -> dict:
+    """The DAE dict of one chunk: its time is relative, p = [inputs; time offset (s)]."""
     t_off = ca.MX.sym("t_offset")
     shifted = ca.substitute([dae.ode, dae.alg], [dae.t], [dae.t + t_off])
     d = dae.casadi_dict()
@@ -119,17 +112,23 @@ def build_integrator(dae: Dae, grid: np.ndarray, solver, compiled: bool,
     if "alg" in d:
         d["alg"] = shifted[1]
     d["p"] = ca.vertcat(dae.p, t_off)
-    opts = integrator_options(solver, compiled, dae,
-                              float(grid[0]) if first_time is None else first_time)
-    return make_integrator("ancf", plugin(dae), d, list(grid), opts)
+    return d
 
 
-def make_integrator(name: str, solver_name: str, dae: dict, grid: list, opts: dict) -> ca.Function:
-    """``casadi.integrator`` from t = 0 over ``grid`` (s); JIT code is generated off the cwd."""
-    from ancf_core.ccache import in_jit_directory
+def build_integrator(dae: Dae, grid: np.ndarray, solver, library: ca.Function | None = None,
+                     first_time: float | None = None) -> ca.Function:
+    """IDAS/CVODES Function over the relative ``grid`` (s) with p = [inputs; time offset (s)].
 
-    with in_jit_directory(opts):
-        return ca.integrator(name, solver_name, dae, 0.0, grid, opts)
+    ``library``: the compiled :func:`chunk_dae` (None: interpreted). ``first_time`` (s):
+    IDACalcIC's trial step, at most 1 ms; default: the first output time.
+    """
+    opts = integrator_options(solver, dae, float(grid[0]) if first_time is None else first_time)
+    return make_integrator("ancf", plugin(dae), library or chunk_dae(dae), list(grid), opts)
+
+
+def make_integrator(name: str, solver_name: str, dae, grid: list, opts: dict) -> ca.Function:
+    """``casadi.integrator`` from t = 0 over ``grid`` (s) for a DAE dict or Function."""
+    return ca.integrator(name, solver_name, dae, 0.0, grid, opts)
 
 
 def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool | None = None,
@@ -144,14 +143,14 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
         Constant inputs (units of ``model.inputs``); zeros by default.
     form : str, optional
         ``"index1"``, ``"ggl"`` or ``"eliminated"``; default from ``scene.solver.method``.
-    compiled : bool, optional
-        JIT-compile the DAE to C; default from ``scene.solver.compiled`` ("auto": no).
+    compiled : bool or "auto", optional
+        Run the DAE as compiled C from the code cache (:mod:`ancf_core.codecache`); default
+        ``scene.solver.compiled`` ("auto": when a C compiler is found).
     progress : bool, optional
         Show a tqdm bar; default: only on a terminal.
     """
     solver = model.scene.solver
     form = form or METHOD_FORMS[solver.method]
-    compiled = solver.compiled is True if compiled is None else compiled
     system = model.system
     u = model.default_u() if u is None else np.asarray(u, float)
     dae = build_dae(system, form, solver.baumgarte)
@@ -159,6 +158,8 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
     times = np.linspace(0.0, n_out * solver.dt_out, n_out + 1)
     per_chunk = max(1, min(n_out, int(round(CHUNK_SECONDS / solver.dt_out))))
     cpu0, wall0 = time.process_time(), time.perf_counter()
+    library = resolve_dae(model, dae, "chunk", chunk_dae,
+                          solver.compiled if compiled is None else compiled)
     e0, v0 = model.beam.e0, np.zeros(system.n)
     integrators = {}
 
@@ -166,11 +167,12 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
         # built once per chunk length (at most three) and trial step
         if (n, first_time) not in integrators:
             integrators[n, first_time] = build_integrator(dae, times[1 : n + 1], solver,
-                                                          compiled, first_time)
+                                                          library, first_time)
         return integrators[n, first_time]
 
     chunk(per_chunk)
     build_cpu = time.process_time() - cpu0
+    started_at = time.time()  # Unix time (s) at which stepping starts: for start-up studies
     X, failure = [np.array(dae.state(e0, v0)).ravel()], None
     stats = {"nsteps": 0, "nfevals": 0, "nlinsetups": 0, "netfails": 0}
     bar = tqdm(total=n_out, unit="out", disable=None if progress is None else not progress)
@@ -193,11 +195,15 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
         bar.update(len(xs))
     bar.close()
     stats.update(cpu_time=time.process_time() - cpu0, wall_time=time.perf_counter() - wall0,
-                 build_cpu_time=build_cpu, form=form, compiled=bool(compiled), chunks=-(-n_out // per_chunk))
+                 build_cpu_time=build_cpu, started_at=started_at, form=form, compiled=library is not None, chunks=-(-n_out // per_chunk))
     Xa = np.column_stack(X)
     N = Xa.shape[1]
-    ev = dae.coordinates.map(N)(Xa, times[None, :N], np.tile(u.reshape(-1, 1), (1, N)))
-    return Trajectory(times[: Xa.shape[1]], np.array(ev[0]).T, np.array(ev[1]).T, stats, failure)
+    if dae.form == "eliminated":
+        ev = dae.coordinates.map(N)(Xa, times[None, :N], np.tile(u.reshape(-1, 1), (1, N)))
+        e, v = np.array(ev[0]).T, np.array(ev[1]).T
+    else:  # x = [e; v]
+        e, v = Xa[: system.n].T.copy(), Xa[system.n :].T.copy()
+    return Trajectory(times[:N], e, v, stats, failure)
 
 
 def _restart(chunk, n: int, dae: Dae, system, x, t: float, u, stats: dict):

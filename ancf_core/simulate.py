@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+import time
 
 import numpy as np
 
-from ancf_core.integrate import IntegrationError, integrate
+from casadi_models.dae import build_dae
+from ancf_core import codecache
+from ancf_core.compiled import dae_request, outputs_function, outputs_request, prepare
+from ancf_core.integrate import METHOD_FORMS, IntegrationError, chunk_dae, integrate
 from ancf_core.model import SceneModel, build_model
 from ancf_core.results import Results, structured
 
@@ -21,8 +25,9 @@ def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
         A validated scene (:func:`ancf_core.scene.load_scene`).
     form : str, optional
         DAE form ``"index1"``, ``"ggl"`` or ``"eliminated"`` (default: ``solver.method``).
-    compiled : bool, optional
-        JIT-compile the model to C (default: ``solver.compiled``).
+    compiled : bool or "auto", optional
+        Run the model as compiled C from the code cache (default: ``solver.compiled``; "auto":
+        when a C compiler is found, see :mod:`ancf_core.codecache`).
     progress : bool, optional
         Progress bar (default: only on a terminal).
     model : SceneModel, optional
@@ -45,8 +50,18 @@ def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
         model = build_model(scene)
     elif model.scene != scene:
         model = with_solver_of(model, scene)
+    form = form or METHOD_FORMS[scene.solver.method]
+    compiled = scene.solver.compiled if compiled is None else compiled
+    wall = time.perf_counter()
+    if codecache.use_compiled(compiled):  # a first run compiles both libraries side by side
+        dae = build_dae(model.system, form, scene.solver.baumgarte)
+        prepare(dae_request(model, dae, "chunk", chunk_dae), outputs_request(model),
+                compiled=compiled)
+    prepared = time.perf_counter() - wall
     traj = integrate(model, form=form, compiled=compiled, progress=progress)
-    results = evaluate_outputs(model, traj.t, traj.e, traj.v, traj.stats, traj.failure)
+    traj.stats["compile_wall_time"] = prepared  # finding (or first compiling) the libraries
+    results = evaluate_outputs(model, traj.t, traj.e, traj.v, traj.stats, traj.failure,
+                               compiled=traj.stats["compiled"])
     if traj.failure is not None:
         t_reached = float(traj.t[-1])
         raise IntegrationError(
@@ -71,13 +86,16 @@ def with_solver_of(model: SceneModel, scene) -> SceneModel:
     return dataclasses.replace(model, scene=scene)
 
 
-def evaluate_outputs(model: SceneModel, t, e, v, stats=None, failure=None, u=None) -> Results:
-    """Outputs of ``model`` at states (t: (N,), e, v: (N, n)) with constant inputs ``u``."""
+def evaluate_outputs(model: SceneModel, t, e, v, stats=None, failure=None, u=None,
+                     compiled: bool | str = False) -> Results:
+    """Outputs of ``model`` at states (t: (N,), e, v: (N, n)) with constant inputs ``u``.
+
+    ``compiled``: evaluate them with the model's compiled outputs library (True, False, "auto").
+    """
     N = len(t)
     u = model.default_u() if u is None else np.asarray(u, float)
     u = np.broadcast_to(u.reshape(-1, 1), (u.size, N))
-    _, lam = model.system.accelerations_function().map(N)(e.T, v.T, t[None, :], u)
-    y = np.array(model.output_function.map(N)(e.T, v.T, t[None, :], u, lam))
+    y = np.array(outputs_function(model, compiled).map(N)(e.T, v.T, t[None, :], u))
     columns = [np.asarray(t)] + [y[i, :] for i in range(y.shape[0])]
     units = {d.name: d.unit for d in model.outputs}
     data = structured(model.output_names, columns)

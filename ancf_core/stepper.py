@@ -17,7 +17,19 @@ import numpy as np
 from casadi_models.dae import build_dae
 from ancf_core.integrate import (IntegrationError, _reason, integrator_options,
                                   make_integrator, plugin)
+from ancf_core.compiled import outputs_function, resolve_dae
 from ancf_core.model import PIVOT_STATE, SceneModel
+
+
+def step_dae(dae) -> dict:
+    """The DAE dict of one step on normalised time tau in [0, 1], p = [inputs; t_k (s); h (s)]."""
+    tau, t_k, h = dae.t, ca.MX.sym("t_k"), ca.MX.sym("h")
+    ode, alg = ca.substitute([dae.ode, dae.alg], [tau], [t_k + h * tau])
+    d = dae.casadi_dict()
+    d.update(ode=h * ode, p=ca.vertcat(dae.p, t_k, h))
+    if "alg" in d:
+        d["alg"] = alg
+    return d
 
 
 class Stepper:
@@ -31,8 +43,8 @@ class Stepper:
         DAE form (default ``"eliminated"``, integrated by CVODES: IDAS's consistent-initial-value
         search (IDACalcIC) failed now and then with a line-search error at restarts of the
         index-1 form, t = 0.161 s and 0.336 s of the pendulum at h = 1e-3 s).
-    compiled : bool, optional
-        JIT-compile the model (default: ``solver.compiled is True``).
+    compiled : bool or "auto", optional
+        Run the compiled model from the code cache (default: ``solver.compiled``).
     """
 
     def __init__(self, model: SceneModel, form: str | None = None, compiled: bool | None = None):
@@ -40,17 +52,14 @@ class Stepper:
         self.model = model
         self.form = form or "eliminated"
         self.dae = build_dae(model.system, self.form, solver.baumgarte)
-        compiled = solver.compiled is True if compiled is None else compiled
-        tau, t_k, h = self.dae.t, ca.MX.sym("t_k"), ca.MX.sym("h")
-        ode, alg = ca.substitute([self.dae.ode, self.dae.alg], [tau], [t_k + h * tau])
-        d = self.dae.casadi_dict()
-        d.update(ode=h * ode, p=ca.vertcat(self.dae.p, t_k, h))
-        if "alg" in d:
-            d["alg"] = alg
+        compiled = solver.compiled if compiled is None else compiled
+        library = resolve_dae(model, self.dae, "step", step_dae, compiled)
+        self.compiled = library is not None
         # first_time is in units of the step (tau); 0.01 passed where 1.0 failed (pendulum)
-        opts = integrator_options(solver, compiled, self.dae, first_time=0.01)
-        self._F = make_integrator("ancf_step", plugin(self.dae), d, [1.0], opts)
-        self._accel = model.system.accelerations_function()
+        opts = integrator_options(solver, self.dae, first_time=0.01)
+        self._F = make_integrator("ancf_step", plugin(self.dae), library or step_dae(self.dae),
+                                  [1.0], opts)
+        self._outputs = outputs_function(model, compiled if self.compiled else False)
         self._n_in = len(model.inputs)
         self.reset()
 
@@ -100,8 +109,7 @@ class Stepper:
     def outputs(self) -> np.ndarray:
         """Current values of ``model.outputs`` (time first), SI units."""
         e, v = self.dae.coordinates(self.x, self.t, self._u)
-        _, lam = self._accel(e, v, self.t, self._u)
-        y = np.array(self.model.output_function(e, v, self.t, self._u, lam)).ravel()
+        y = np.array(self._outputs(e, v, self.t, self._u)).ravel()
         return np.concatenate([[self.t], y])
 
     def get_state(self) -> dict:

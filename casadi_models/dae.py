@@ -271,11 +271,17 @@ def _linear_constraints(s: MechanicalSystem):
 
 
 def build_dae(system: MechanicalSystem, form: str, baumgarte: float = 0.0) -> Dae:
-    """The DAE of ``system`` in the named form (see :data:`FORMS`)."""
-    if form == "index1":
-        return index1(system, baumgarte)
-    if form == "ggl":
-        return ggl(system)
-    if form == "eliminated":
-        return eliminated(system)
-    raise ValueError(f"form={form!r} is not one of {FORMS}")
+    """The DAE of ``system`` in the named form (see :data:`FORMS`), built once per system, form
+    and Baumgarte rate (1/s): every run of a model asks for it (2-3 ms for 12 elements)."""
+    if form not in FORMS:
+        raise ValueError(f"form={form!r} is not one of {FORMS}")
+    key = (form, float(baumgarte) if form == "index1" else 0.0)
+    cache = system.__dict__.setdefault("_daes", {})  # a cache, not a field of the frozen system
+    if key not in cache:
+        if form == "index1":
+            cache[key] = index1(system, baumgarte)
+        elif form == "ggl":
+            cache[key] = ggl(system)
+        else:
+            cache[key] = eliminated(system)
+    return cache[key]

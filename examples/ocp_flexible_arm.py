@@ -45,7 +45,7 @@ import numpy as np
 
 _BACKEND = matplotlib.get_backend()  # the interactive one, before ancf_core.plots selects Agg
 
-from ancf_core.ccache import compiler  # noqa: E402
+from ancf_core.codecache import compiler  # noqa: E402
 from ancf_core.ocp import (PolarCoordinates, elastic_modes, ocp_model, pin_inertia,  # noqa: E402
                            rigid_rotation)
 from ancf_core.scene import load_scene  # noqa: E402

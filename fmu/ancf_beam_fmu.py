@@ -31,9 +31,8 @@ from pythonfmu.default_experiment import DefaultExperiment
 
 PACKAGES = ("casadi_models", "ancf_core")
 MODULES = ("ancf_core.scene", "ancf_core.outputs", "ancf_core.model", "ancf_core.stepper",
-           "ancf_core.ccache")
-"""What the slave runs, including ``ancf_core.ccache``, which ``ancf_core.integrate`` imports
-inside its functions; their imports come along (casadi, numpy, scipy, tqdm; no matplotlib)."""
+           "ancf_core.compiled", "ancf_core.codecache")
+"""What the slave runs; their imports come along (casadi, numpy, scipy, tqdm; no matplotlib)."""
 
 
 def _bundled(folder: Path) -> tuple[dict, bool]:

@@ -1,0 +1,171 @@
+"""Compiled model code: C generated once per model structure, cached on disk as shared libraries.
+
+A library holds the CasADi Functions of one use of a model (the DAE residual and its Jacobian for
+an integrator, or the outputs). The first run of a structure generates its C code and compiles
+it; every later run loads the library with ``casadi.external``, which costs a file lookup and a
+``dlopen`` (~3 ms) instead of code generation (0.03-0.08 s) and compilation (0.6-3 s, gcc -O1).
+
+The cache key is the model's structure: the scene without its solver tolerances, name and
+description, the DAE form, the inputs, the source text of ``casadi_models`` and ``ancf_core``,
+the CasADi version and the compiler flags. The scene's numbers (E, L, g, ...) are constants of
+the generated code, so two scenes that differ in any of them get two libraries.
+
+The cache lives in ``$ANCF_CACHE_DIR`` or ``~/.cache/ancf-beam/lib``. ``ANCF_DISABLE_COMPILE=1``
+makes ``solver.compiled = "auto"`` mean interpreted (the test suite sets it).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import logging
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+from typing import Callable
+
+import casadi as ca
+
+log = logging.getLogger(__name__)
+
+FLAGS = ("-O1", "-fPIC", "-shared")
+"""-O1: gcc -O0 compiles the default pendulum's DAE 4x faster (0.8 against 3.2 s) but its
+residual runs 1.9x slower (0.17 against 0.09 s per 1 s run); -O2/-O3 compile longer still."""
+FORMAT = "ancf-lib-1"  # bump when the layout of the libraries changes
+PACKAGES = ("casadi_models", "ancf_core")
+
+
+class CompileError(RuntimeError):
+    """The C compiler failed on generated model code."""
+
+
+def cache_dir() -> Path:
+    """Folder of the cached shared libraries (created if needed)."""
+    root = os.environ.get("ANCF_CACHE_DIR") or Path.home() / ".cache" / "ancf-beam" / "lib"
+    path = Path(root)
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def libraries() -> list[Path]:
+    """The cached libraries (one per model structure and use)."""
+    return sorted(cache_dir().glob("ancf_*.so"))
+
+
+def compiler() -> str | None:
+    """The C compiler to use: ``$CC``, gcc or cc, or None when there is none."""
+    for name in (os.environ.get("CC"), "gcc", "cc"):
+        if name and shutil.which(name):
+            return shutil.which(name)
+    return None
+
+
+def use_compiled(setting: bool | str) -> bool:
+    """Whether a run compiles: ``solver.compiled`` True / False, or "auto" (a compiler exists and
+    ``$ANCF_DISABLE_COMPILE`` is unset or 0)."""
+    if setting is True or setting is False:
+        return setting
+    if setting != "auto":
+        raise ValueError(f"solver.compiled = {setting!r}: expected true, false or 'auto'")
+    return compiler() is not None and os.environ.get("ANCF_DISABLE_COMPILE", "0") in ("", "0")
+
+
+@functools.lru_cache(maxsize=1)
+def sources_digest() -> str:
+    """SHA-256 of the model's Python sources (both packages), read once per process."""
+    h = hashlib.sha256()
+    root = Path(__file__).resolve().parents[1]
+    for package in PACKAGES:
+        for path in sorted((root / package).rglob("*.py")):
+            h.update(str(path.relative_to(root)).encode())
+            h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def model_key(model, role: str, *extra) -> str:
+    """Cache key (hex) of ``model`` for one use ``role`` (e.g. "chunk-index1", "outputs").
+
+    ``extra``: anything else the generated code depends on (form, Baumgarte rate, ...).
+    """
+    # every table of the scene but its name, description and solver: the solver's tolerances and
+    # output grid do not enter the code; what of it does (the form, the Baumgarte rate) comes in
+    # through role and extra
+    structure = {f.name: getattr(model.scene, f.name) for f in dataclasses.fields(model.scene)
+                 if f.name not in ("name", "description", "solver")}
+    h = hashlib.sha256()
+    for part in (FORMAT, ca.__version__, " ".join(FLAGS), sources_digest(), role,
+                 repr(structure), repr(model.parameters), *map(repr, extra)):
+        h.update(part.encode())
+        h.update(b"\0")
+    return h.hexdigest()[:32]
+
+
+@dataclasses.dataclass(frozen=True)
+class Request:
+    """One library to load: its key, the Function names it exports, how to build them.
+
+    ``build()`` returns the Functions to generate (only called on a cache miss); a Function
+    whose name is in ``with_jacobian`` also gets its ``jac_<name>``, which CasADi's external
+    Functions use for their Jacobian (IDAS's Newton matrix).
+    """
+
+    key: str
+    names: tuple[str, ...]
+    build: Callable[[], list[ca.Function]]
+    with_jacobian: tuple[str, ...] = ()
+
+
+def load(*requests: Request) -> list[dict[str, ca.Function]]:
+    """The Functions of each request, by name, compiling the missing libraries concurrently."""
+    paths = [cache_dir() / f"ancf_{r.key}.so" for r in requests]
+    missing = [(r, p) for r, p in zip(requests, paths) if not p.exists()]
+    if missing:
+        _compile_all(missing)
+    return [{name: ca.external(name, str(p)) for name in r.names}
+            for r, p in zip(requests, paths)]
+
+
+def _compile_all(jobs: list[tuple[Request, Path]]) -> None:
+    cc = compiler()
+    if cc is None:
+        raise CompileError("compiled model code needs a C compiler (gcc, cc or $CC); none found")
+    work = Path(tempfile.mkdtemp(prefix="ancf_lib_"))
+    log.info("compiling the model's C code once for this structure (cached in %s)",
+             jobs[0][1].parent)
+    try:
+        running = []
+        for request, path in jobs:
+            source = _generate(request, work)
+            tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp")
+            proc = subprocess.Popen([cc, *FLAGS, str(source), "-o", str(tmp), "-lm"],
+                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            running.append((proc, tmp, path))
+        errors = []
+        for proc, tmp, path in running:
+            out, _ = proc.communicate()
+            if proc.returncode:
+                errors.append(f"{cc} exited with {proc.returncode} on {path.stem}.c:\n{out[-2000:]}")
+                tmp.unlink(missing_ok=True)
+            else:
+                os.replace(tmp, path)  # atomic: a concurrent run never loads half a library
+        if errors:
+            raise CompileError("\n".join(errors))
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _generate(request: Request, folder: Path) -> Path:
+    functions = request.build()
+    names = tuple(f.name() for f in functions)
+    if not set(request.names) <= set(names):
+        raise ValueError(f"library {request.key}: build() gave {names}, expected {request.names}")
+    cg = ca.CodeGenerator(f"ancf_{request.key}.c", {"with_header": False})  # a C identifier
+    for f in functions:
+        cg.add(f)
+        if f.name() in request.with_jacobian:
+            cg.add(f.jacobian())  # named jac_<name>
+    cg.generate(str(folder) + os.sep)
+    return folder / f"ancf_{request.key}.c"

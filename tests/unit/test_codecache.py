@@ -1,0 +1,116 @@
+"""The code cache: its key tells structures apart, ignores what does not enter the code, and a
+compiler failure or a foreign library never leads to integrating the wrong model."""
+
+import logging
+import os
+import stat
+
+import numpy as np
+import pytest
+
+from ancf_core import codecache
+from ancf_core.compiled import compiled_dae, resolve_dae
+from ancf_core.integrate import chunk_dae
+from ancf_core.model import build_model
+from ancf_core.scene import load_scene
+from ancf_core.simulate import simulate
+from casadi_models.dae import build_dae
+
+BASE = ["beam.elements=2", "solver.t_end=0.02", "outputs.ry_norm_nodes=[]"]
+needs_cc = pytest.mark.skipif(codecache.compiler() is None, reason="no C compiler")
+
+
+def key_of(*overrides, role="chunk-index1", inputs=None):
+    model = build_model(load_scene(None, overrides=[*BASE, *overrides]), inputs=inputs)
+    return codecache.model_key(model, role)
+
+
+def test_key_ignores_tolerances_output_grid_name_and_the_compile_setting():
+    base = key_of()
+    for override in ("solver.rtol=1e-3", "solver.atol=1e-9", "solver.t_end=5", "solver.dt_out=0.001",
+                     "solver.max_order=2", "solver.compiled=false", "scene.name='other'",
+                     "scene.description='x'"):
+        assert key_of(override) == base, override
+
+
+@pytest.mark.parametrize("override", [
+    "material.E=0.8e6", "material.nu=0.25", "material.rho=5000", "material.damping=1e-3",
+    "material.law='svk_split'", "beam.elements=3", "beam.length=1.0", "beam.height=0.07",
+    "beam.element='cable'", "beam.angle=0.1", "gravity.g=9.8", "outputs.ry_norm_nodes=[1]",
+    "joints=[{kind='clamp', at='root'}]"])
+def test_key_tells_apart_every_change_of_the_model(override):
+    assert key_of(override) != key_of()
+
+
+def test_key_tells_apart_uses_and_inputs():
+    assert key_of(role="chunk-ggl") != key_of()
+    assert key_of(role="outputs") != key_of()
+    assert key_of(inputs=("root_torque",)) != key_of()
+
+
+def test_auto_needs_a_compiler_and_respects_the_switch(monkeypatch):
+    monkeypatch.setenv("ANCF_DISABLE_COMPILE", "1")
+    assert codecache.use_compiled("auto") is False
+    assert codecache.use_compiled(True) is True and codecache.use_compiled(False) is False
+    monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
+    monkeypatch.setattr(codecache, "compiler", lambda: None)
+    assert codecache.use_compiled("auto") is False
+    with pytest.raises(ValueError, match="solver.compiled = 'sometimes'"):
+        codecache.use_compiled("sometimes")
+
+
+def failing_compiler(tmp_path) -> str:
+    cc = tmp_path / "cc"
+    cc.write_text("#!/bin/sh\necho 'error: this compiler always fails' >&2\nexit 3\n")
+    cc.chmod(cc.stat().st_mode | stat.S_IEXEC)
+    return str(cc)
+
+
+def test_compiler_failure_falls_back_with_auto_and_raises_with_true(tmp_path, monkeypatch, caplog):
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
+    monkeypatch.setenv("CC", failing_compiler(tmp_path))
+    scene = load_scene(None, overrides=BASE)
+    with caplog.at_level(logging.WARNING):
+        r = simulate(scene, compiled="auto", progress=False)
+    assert r.stats["compiled"] is False and r["time"][-1] == pytest.approx(0.02)
+    assert "always fails" in caplog.text
+    with pytest.raises(codecache.CompileError, match="exited with 3"):
+        simulate(scene, compiled=True, progress=False)
+    assert not list((tmp_path / "cache").glob("*.so"))  # no half library left behind
+
+
+@needs_cc
+def test_a_foreign_library_under_the_key_is_refused(tmp_path, monkeypatch):
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
+    small = build_model(load_scene(None, overrides=BASE))
+    large = build_model(load_scene(None, overrides=[*BASE, "beam.elements=3"]))
+    dae_s, dae_l = build_dae(small.system, "index1"), build_dae(large.system, "index1")
+    compiled_dae(small, dae_s, "chunk", chunk_dae)
+    (lib,) = tmp_path.glob("*.so")
+    key_l = codecache.model_key(large, "chunk-index1", 0.0)
+    os.replace(lib, tmp_path / f"ancf_{key_l}.so")  # as if the key had collided
+    with pytest.raises(codecache.CompileError, match="does not match the model"):
+        compiled_dae(large, dae_l, "chunk", chunk_dae)
+    monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
+    assert resolve_dae(large, dae_l, "chunk", chunk_dae, "auto") is None  # falls back
+
+
+@needs_cc
+def test_library_functions_match_the_symbolic_ones(tmp_path, monkeypatch):
+    """The generated C of the DAE and of its Jacobian against the CasADi graph, at a random state."""
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
+    model = build_model(load_scene(None, overrides=BASE))
+    dae = build_dae(model.system, "index1")
+    f = compiled_dae(model, dae, "chunk", chunk_dae)
+    from ancf_core.compiled import dae_function
+
+    g = dae_function("ref", chunk_dae(dae))
+    rng = np.random.default_rng(1)
+    args = [0.3, rng.normal(size=dae.x.numel()), rng.normal(size=dae.z.numel()), [0.1], []]
+    for a, b in zip(f(*args), g(*args)):
+        np.testing.assert_allclose(np.array(a), np.array(b), rtol=1e-12, atol=1e-9)
+    ja, jb = f.jacobian(), g.jacobian()
+    outs = f(*args)
+    for a, b in zip(ja(*args, *outs), jb(*args, *outs)):
+        np.testing.assert_allclose(np.array(a), np.array(b), rtol=1e-12, atol=1e-6)
