@@ -58,8 +58,20 @@ def ode_functions(model: SceneModel):
     return dae, rhs, jac
 
 
+def compiled_ode_functions(model: SceneModel):
+    """:func:`ode_functions` with rhs and Jacobian from the code cache (compiled C)."""
+    from ancf_core import codecache
+
+    dae, rhs, jac = ode_functions(model)
+    request = codecache.Request(codecache.model_key(model, "scipy-eliminated"),
+                                ("rhs", "rhs_jacobian"), lambda: [rhs, jac])
+    f = codecache.load(request)[0]
+    return dae, f["rhs"], f["rhs_jacobian"]
+
+
 def simulate_scipy(scene, method: str = "Radau", rtol: float | None = None,
-                   atol: float | None = None, *, model: SceneModel | None = None) -> Results:
+                   atol: float | None = None, *, model: SceneModel | None = None,
+                   compiled: bool = False) -> Results:
     """Simulate ``scene`` from rest with :func:`scipy.integrate.solve_ivp` on the eliminated ODE.
 
     Parameters
@@ -76,6 +88,10 @@ def simulate_scipy(scene, method: str = "Radau", rtol: float | None = None,
         Absolute tolerance (units of the states: m, -, m/s, 1/s); default ``scene.solver.atol``.
     model : SceneModel, optional
         A model already built from ``scene``.
+    compiled : bool
+        Evaluate the right-hand side and the Jacobian as compiled C from the code cache
+        (:mod:`ancf_core.codecache`), as the compiled IDAS paths do: scipy's own work is then
+        what separates it from IDAS.
 
     Returns
     -------
@@ -99,7 +115,7 @@ def simulate_scipy(scene, method: str = "Radau", rtol: float | None = None,
     atol = solver.atol if atol is None else float(atol)
     cpu0 = time.process_time()
     model = model or build_model(scene)
-    dae, rhs, jac = ode_functions(model)
+    dae, rhs, jac = compiled_ode_functions(model) if compiled else ode_functions(model)
     build_cpu = time.process_time() - cpu0
     u = model.default_u()
     x0 = np.array(dae.state(model.beam.e0, np.zeros(model.system.n))).ravel()
@@ -117,13 +133,13 @@ def simulate_scipy(scene, method: str = "Radau", rtol: float | None = None,
     stats = {"nfev": int(sol.nfev), "njev": int(sol.njev), "nlu": int(sol.nlu),
              "cpu_time": time.process_time() - cpu1, "wall_time": time.perf_counter() - wall1,
              "build_cpu_time": build_cpu, "method": method, "form": "eliminated",
-             "solver": "scipy", "rtol": rtol, "atol": atol}
+             "solver": "scipy", "rtol": rtol, "atol": atol, "compiled": compiled}
     X = np.atleast_2d(sol.y)  # t_eval starts at 0, so there is at least the initial state
     N = X.shape[1]
     e, v = dae.coordinates.map(N)(X, np.asarray(sol.t)[None, :], np.tile(u.reshape(-1, 1), (1, N)))
     failure = None if sol.status == 0 else sol.message
     results = evaluate_outputs(model, np.asarray(sol.t), np.array(e).T, np.array(v).T, stats,
-                               failure, u)
+                               failure, u, compiled=compiled)
     if failure is not None:
         t_reached = float(sol.t[-1]) if len(sol.t) else 0.0
         raise IntegrationError(

@@ -89,7 +89,6 @@ def load(args):
 def _run(args) -> int:
     from ancf_core.integrate import IntegrationError
     from ancf_core.model import build_model
-    from ancf_core.plots import plot_all
     from ancf_core.simulate import simulate
 
     scene = load(args)
@@ -103,6 +102,8 @@ def _run(args) -> int:
         results, status = err.results, 1
     out = results.write(args.out)
     if not args.no_plots:
+        from ancf_core.plots import plot_all  # matplotlib: 0.6 s to import, after the run
+
         plot_all(results, model.beam, out)
     s = results.stats
     code = "compiled" if s.get("compiled") else "interpreted"

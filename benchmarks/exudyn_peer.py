@@ -50,7 +50,10 @@ ROOT = Path(__file__).resolve().parents[1]
 CABLE_SCENE = ROOT / "examples" / "scenes" / "pendulum_cable.toml"
 JSON_OUT = ROOT / "benchmarks" / "data" / "exudyn_peer.json"
 FIGURE_OUT = ROOT / "docs" / "figures" / "exudyn_peer.png"
-STEPS = (1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5)  # s, Exudyn's fixed steps
+# s, Exudyn's fixed steps; each divides the output step 0.01 s (the sensor checks it). 1/300 and
+# 2.5e-3 added on 2026-12-17: they bracket Exudyn's 1 mm (1.05e-3 and 6.6e-4 m), so that its
+# fastest step at 1 mm is measured, not interpolated between 5e-3 and 2e-3.
+STEPS = (1e-2, 5e-3, 1 / 300, 2.5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5)
 H_REF = 1e-5  # s; generalized alpha is 2nd order: error of the reference ~ (H_REF/1e-4)^2 * e(1e-4)
 SPECTRAL_RADIUS = 0.9  # Exudyn's default; < 1 is required for its index-3 constraints
 # 1e-3 .. 1e-8 as asked; 1e-2, 3e-3 and 3e-4 added because IDAS's tip error is already ~1e-5 m
@@ -61,6 +64,10 @@ RTOLS = (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8)
 # 1 mm near rtol 5e-4 (docs/performance.md, loose tolerances).
 BDF2_SOLVER = {"max_order": 2, "atol_v": 1e-3}
 BDF2_RTOLS = (3e-3, 1e-3, 5e-4, 3e-4, 1e-4, 3e-5, 1e-5)
+# The same with atol = rtol (m): the positions are O(1 m), so their absolute tolerance need not be
+# 100x tighter than the relative one; a sweep (docs/performance_peer.md) found it ~10 % cheaper
+# at 1 mm. Compiled only: interpreted, BDF-2 is slower at every tolerance.
+BDF2_EQUAL_RTOLS = (1e-3, 7e-4, 5e-4, 3e-4, 2e-4)
 # (rtol, atol) of our references: rtol 1e-11 stops in IDACalcIC (IDA_LINESEARCH_FAIL or
 # IDA_CONV_FAIL) for the cable with atol 1e-13 and 1e-12; since IDACalcIC's trial step is 1 ms
 # (ancf_core/integrate.py) atol 1e-12 fails at t = 0 too (IDA_CONV_FAIL), so atol = rtol / 10.
@@ -314,6 +321,9 @@ def one_round(scenes: dict, rtols, steps, bdf2_rtols=BDF2_RTOLS) -> dict[str, li
         label = f"ours cable, {'compiled' if compiled else 'interpreted'}, BDF-2"
         series[label] = [dict(run_ours(scenes["cable"], rtol, compiled, **BDF2_SOLVER),
                               setting=f"rtol={rtol:g}") for rtol in bdf2_rtols]
+    series["ours cable, compiled, BDF-2, atol = rtol"] = [
+        dict(run_ours(scenes["cable"], rtol, True, rtol, **BDF2_SOLVER), setting=f"rtol={rtol:g}")
+        for rtol in (bdf2_rtols if bdf2_rtols != BDF2_RTOLS else BDF2_EQUAL_RTOLS)]
     return series
 
 
@@ -415,6 +425,11 @@ def _summary(series: dict, refs: dict, scenes: dict, quick: bool) -> dict:
             r["total_cpu_s"] = r["cpu_s"] + r["setup_cpu_s"]
     at = {label: {f"{t:g}": cpu_at_error(rows, t) for t in LEVELS} for label, rows in series.items()}
     out["at_error"] = at
+    # the measured runs themselves: the cheapest run of each series whose error is <= 1 mm
+    out["cheapest_run_within_1mm"] = {
+        label: min(({"setting": r["setting"], "cpu_s": r["cpu_s"], "error_m": r["error_m"]}
+                    for r in rows if r["error_m"] <= 1e-3), key=lambda r: r["cpu_s"], default=None)
+        for label, rows in series.items()}
     ours = [label for label in series if label.startswith("ours cable")]
     out["peer"] = {label: {f"{t:g} m": _ratio(at["Exudyn gen.-alpha"][f"{t:g}"], at[label][f"{t:g}"])
                            for t in LEVELS} for label in ours}
@@ -449,7 +464,8 @@ def _print(info: dict) -> None:
             rounds = " / ".join(f"{c:.3f}" for c in r["cpu_rounds_s"])
             print(f"| {label} | {r['setting']} | {r['cpu_s']:.3f} | {rounds} | {r['error_m']:.2e} | "
                   f"{r['setup_cpu_s']:.3f} | {r['steps']} |")
-    for key in ("model_difference", "peer", "shear_vs_cable", "strain_measures", "references"):
+    for key in ("model_difference", "peer", "cheapest_run_within_1mm", "shear_vs_cable",
+                "strain_measures", "references"):
         print(f"\n{key}:\n{json.dumps(info[key], indent=1, default=float)}")
     print("\nCPU s at tip error (Pareto front, log-log):")
     for label, v in info["at_error"].items():
@@ -471,7 +487,7 @@ def _plot(series: dict, path: Path) -> None:
     panels = (("Exudyn ObjectANCFCable2D vs our cable (12 elements)", ("Exudyn", "ours cable")),
               ("Ours: shear (default scene) vs cable element", ("ours cable", "ours shear")))
     colours = dict(zip(series, ("k", "tab:orange", "tab:red", "tab:cyan", "tab:blue", "tab:olive",
-                                "tab:green")))
+                                "tab:green", "tab:purple")))
     for ax, (title, prefixes) in zip(axes, panels):
         for label, rows in series.items():
             if label.startswith(prefixes) and not (ax is axes[1] and "BDF-2" in label):
@@ -493,11 +509,8 @@ def _plot(series: dict, path: Path) -> None:
 
 
 def _absolute_pythonpath() -> None:
-    """Make PYTHONPATH entries absolute and the repository importable.
-
-    Compiled runs start ``python -m ancf_core.ccache`` in a temporary folder, where a relative
-    PYTHONPATH (``PYTHONPATH=.``) no longer finds ``ancf_core``.
-    """
+    """Make PYTHONPATH entries absolute and the repository importable (``PYTHONPATH=.``
+    works from any working directory)."""
     entries = [os.path.abspath(e) for e in os.environ.get("PYTHONPATH", "").split(os.pathsep) if e]
     if str(ROOT) not in entries:
         entries.insert(0, str(ROOT))

@@ -110,9 +110,15 @@ def main(argv=None) -> list[dict]:
     overrides = [f"solver.t_end={args.t_end}"]
     overrides += [f"solver.{k}={v}" for k, v in (("rtol", args.rtol), ("atol", args.atol)) if v]
     scene = load_scene(None, overrides=overrides)
-    rows = [{"mode": "direct", "h": None, **run_direct(scene)}]
     with tempfile.TemporaryDirectory(prefix="fmu_overhead_") as tmp:
         fmu_path = build_fmu(None, Path(tmp) / "pendulum.fmu", overrides=overrides)
+        # warm-up: a first run of a structure compiles its libraries (solver.compiled = "auto");
+        # that one-off cost is not the cost of co-simulating, so every mode runs once before
+        short = load_scene(None, overrides=[*overrides, "solver.t_end=0.01"])
+        first = time.perf_counter()
+        run_direct(short), run_stepper(short, 0.01), run_fmu(fmu_path, 0.01, 0.01)
+        print(f"warm-up (compiles each library on a first run): {time.perf_counter() - first:.2f} s")
+        rows = [{"mode": "direct", "h": None, **run_direct(scene)}]
         for h in args.steps:
             rows.append({"mode": "stepper", "h": h, **run_stepper(scene, h)})
             rows.append({"mode": "fmu", "h": h, **run_fmu(fmu_path, args.t_end, h)})

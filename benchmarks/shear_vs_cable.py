@@ -23,13 +23,12 @@ Euler-Bernoulli (cable) model. This script measures, side by side, with the ship
    shear element with nu = 0 (no Poisson locking) against the cable.
 
 CPU times are ``stats["cpu_time"] - stats["build_cpu_time"]`` of :func:`ancf_core.simulate.simulate`
-(IDAS only; the integrator's construction and, when compiled, the C compiler, which runs in a child
-process, are left out), the minimum over ``--repeats`` runs. Shear and cable runs alternate, so that
+(IDAS only; the integrator's construction and, when compiled, finding or first compiling the
+model's libraries are left out), the minimum over ``--repeats`` runs. Shear and cable runs alternate, so that
 both see the same machine load.
 
 Run: ``PYTHONPATH=$PWD python benchmarks/shear_vs_cable.py [--repeats 3] [--parts default accuracy
-stiffness mesh] [--json FILE]`` (an absolute PYTHONPATH: the compiled runs start the compiler front
-end ``python -m ancf_core.ccache`` in a temporary folder); about 8 minutes with ``--repeats 5`` on
+stiffness mesh] [--json FILE]``; about 8 minutes with ``--repeats 5`` on
 two cores. It prints Markdown tables (``docs/reproduction.md`` quotes them).
 """
 

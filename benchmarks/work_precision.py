@@ -6,8 +6,8 @@ model code, and scipy's Radau/BDF on the eliminated ODE with the CasADi Jacobian
 the largest tip-position distance (m) over the output times from a converged reference of the
 same model (index-1, rtol 5e-11, checked against rtol 1e-10; at rtol 1e-11 the start-up failed).
 A last IDAS path limits the BDF order to 2 with a loose velocity tolerance (``BDF2_SOLVER``), for
-errors of 1e-4 m and more. CPU is the least of ``--repeats`` interleaved rounds. Writes the rows
-(JSON) and a PNG.
+errors of 1e-4 m and more. CPU is the solve call on a model built beforehand (the model build is
+recorded apart), the least of ``--repeats`` interleaved rounds. Writes the rows (JSON) and a PNG.
 
     python benchmarks/work_precision.py [--scene S.toml] [--quick] [--out docs/figures]
 """
@@ -18,6 +18,7 @@ import argparse
 import json
 import os
 import platform
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -27,6 +28,8 @@ import numpy as np
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
 from ancf_core.simulate import simulate
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the sibling exudyn_peer
 
 HERE = Path(__file__).resolve().parent
 # BDF order <= 2 (A-stable) and velocities held to 1e-3 m/s absolute: IDAS steps over the
@@ -68,19 +71,53 @@ def reference(scene, path: Path) -> np.ndarray:
 
 
 def run(scene, label, form, compiled, rtol, ref, solver=None):
-    """(label, rtol, CPU s, error m, steps) of one run; scipy labels use ancf_core.baselines."""
+    """(label, rtol, CPU s, error m, steps) of one run; scipy labels use ancf_core.baselines.
+
+    CPU is the solve call on a model built beforehand (``build_cpu_s``, the same for every path
+    of one scene): IDAS's ``simulate`` (integrator construction, integration, outputs) and scipy's
+    ``simulate_scipy`` (its ODE Functions, ``solve_ivp``, outputs).
+    """
     s = with_tolerance(scene, rtol, **(solver or {}))
     t0 = time.process_time()
+    model = build_model(s)
+    t1 = time.process_time()
     if label.startswith("scipy"):
         from ancf_core.baselines import simulate_scipy
 
-        r = simulate_scipy(s, method=form)
+        r = simulate_scipy(s, method=form, compiled=compiled, model=model)
     else:
-        r = simulate(s, form=form, compiled=compiled, model=build_model(s))
-    cpu = time.process_time() - t0
+        r = simulate(s, form=form, compiled=compiled, model=model)
+    cpu = time.process_time() - t1
     err = float(np.hypot(*(tip(r) - ref).T).max())
-    return {"path": label, "rtol": rtol, "cpu_s": cpu, "error_m": err,
+    return {"path": label, "rtol": rtol, "cpu_s": cpu, "build_cpu_s": t1 - t0, "error_m": err,
             "steps": int(r.stats.get("nsteps", r.stats.get("nfev", 0)))}
+
+
+LEVELS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)  # m, tip errors at which the paths are compared
+
+
+def summarise(rows: list[dict]) -> dict:
+    """CPU (s) of every path at each error level (log-log on its Pareto front, as the Exudyn
+    study), the fastest IDAS/CVODES path there, and each scipy path's CPU over it."""
+    from exudyn_peer import cpu_at_error  # numpy only; Exudyn is imported inside its functions
+
+    paths = {}
+    for r in rows:
+        paths.setdefault(r["path"], []).append(dict(r, setting=f"rtol={r['rtol']:g}"))
+    at = {label: {f"{t:g}": cpu_at_error(rs, t) for t in LEVELS} for label, rs in paths.items()}
+    out = {"at_error": at, "scipy_over_fastest": {}}
+    for t in map(lambda t: f"{t:g}", LEVELS):
+        ours = {k: v[t] for k, v in at.items() if not k.startswith("scipy") and v[t]["cpu_s"]}
+        if not ours:
+            continue
+        best = min(ours, key=lambda k: ours[k]["cpu_s"])
+        for label in (k for k in at if k.startswith("scipy")):
+            if at[label][t]["cpu_s"]:
+                out["scipy_over_fastest"].setdefault(label, {})[f"{t} m"] = {
+                    "ratio": at[label][t]["cpu_s"] / ours[best]["cpu_s"], "fastest": best,
+                    "fastest_cpu_s": ours[best]["cpu_s"], "fastest_bound": ours[best]["bound"],
+                    "scipy_cpu_s": at[label][t]["cpu_s"], "scipy_bound": at[label][t]["bound"]}
+    return out
 
 
 def main(argv=None) -> list[dict]:
@@ -90,15 +127,25 @@ def main(argv=None) -> list[dict]:
     p.add_argument("--quick", action="store_true", help="fewer tolerances, no scipy")
     p.add_argument("--out", default=str(HERE.parent / "docs" / "figures"))
     p.add_argument("--repeats", type=int, default=3, help="rounds; the least CPU is kept")
+    p.add_argument("--summarise", action="store_true",
+                   help="only recompute the summary of the stored JSON (no runs)")
     args = p.parse_args(argv)
     scene = load_scene(args.scene)
+    stored = HERE / "data" / f"work_precision_{scene.name}.json"
+    if args.summarise:
+        info = json.loads(stored.read_text())
+        info["summary"] = summarise(info["rows"])
+        stored.write_text(json.dumps(info, indent=2))
+        print(json.dumps(info["summary"]["scipy_over_fastest"], indent=1))
+        return info["rows"]
     ref = reference(scene, HERE / "data" / f"reference_{scene.name}.npz")
     tols = [1e-4, 1e-6] if args.quick else [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8]
     paths = PATHS + ([] if args.quick else [("scipy Radau", "Radau", False, {}),
-                                            ("scipy BDF", "BDF", False, {})])
-    for label, form, compiled, solver in paths:
-        simulate(with_tolerance(scene, 1e-3), form="index1" if label.startswith("scipy") else form,
-                 compiled=compiled)  # warm-up: compile (cached) and load the code once
+                                            ("scipy Radau, compiled", "Radau", True, {}),
+                                            ("scipy BDF", "BDF", False, {}),
+                                            ("scipy BDF, compiled", "BDF", True, {})])
+    for label, form, compiled, solver in paths:  # warm-up: compile (cached), load the code once
+        run(scene, label, form, compiled, 1e-2 if label.startswith("scipy") else 1e-3, ref, solver)
     settings = [(path, rtol) for path in paths
                 for rtol in (SCIPY_TOLS if path[0].startswith("scipy") else tols)]
     rounds = [[run(scene, *path[:3], rtol, ref, path[3]) for path, rtol in settings]
@@ -110,9 +157,10 @@ def main(argv=None) -> list[dict]:
               f"error {rows[-1]['error_m']:.2e} m  steps {rows[-1]['steps']}", flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (HERE / "data" / f"work_precision_{scene.name}.json").write_text(json.dumps(
+    stored.write_text(json.dumps(
         {"machine": platform.processor() or platform.machine(), "load_average": os.getloadavg(),
-         "date": time.strftime("%Y-%m-%d %H:%M"), "repeats": args.repeats, "rows": rows}, indent=2))
+         "date": time.strftime("%Y-%m-%d %H:%M"), "repeats": args.repeats, "rows": rows,
+         "summary": summarise(rows)}, indent=2))
     _plot(rows, out / f"work_precision_{scene.name}.png")
     return rows
 

@@ -21,7 +21,6 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
-import scipy.linalg as sla
 
 FORMS = ("index1", "ggl", "eliminated")
 
@@ -82,6 +81,29 @@ class MechanicalSystem:
         if cached is None:
             cached = self._build_accelerations_function()
             object.__setattr__(self, "_accelerations", cached)  # a cache, not a field
+        return cached
+
+    def projection_function(self) -> ca.Function:
+        """Function (e, v, t, u) -> (e_proj, v_proj) onto C = 0 and C' = 0, in the metric of M.
+
+        e+ = e - M^-1 C_e' S^-1 C(e), then v+ = v - M^-1 C_e' S^-1 C'(e+, v), S = C_e M^-1 C_e':
+        the smallest correction in kinetic-energy norm; exact in one step for constraints linear
+        in e (all joints here), one Gauss-Newton step otherwise. The index-1 form holds the
+        constraints only at acceleration level, so its positions drift (1.6e-8 m in 0.2 s on the
+        accelerating pivot, measured); a stepper projects at every communication point.
+        """
+        cached = self.__dict__.get("_projection")
+        if cached is None:
+            Ce, Cd, _ = self.constraint_derivatives()
+            MinvCt = ca.solve(ca.MX(self.M), Ce.T)
+            S = ca.mtimes(Ce, MinvCt)
+            e_new = self.e - ca.mtimes(MinvCt, ca.solve(S, self.C))
+            Ce_new, Cd_new = ca.substitute([Ce, Cd], [self.e], [e_new])
+            MinvCt_new = ca.solve(ca.MX(self.M), Ce_new.T)
+            v_new = self.v - ca.mtimes(MinvCt_new, ca.solve(ca.mtimes(Ce_new, MinvCt_new), Cd_new))
+            cached = ca.Function("projection", [self.e, self.v, self.t, self.u], [e_new, v_new],
+                                 ["e", "v", "t", "u"], ["e_proj", "v_proj"])
+            object.__setattr__(self, "_projection", cached)  # a cache, not a field
         return cached
 
     def _build_accelerations_function(self) -> ca.Function:
@@ -194,6 +216,8 @@ def eliminated(system: MechanicalSystem) -> Dae:
     are plain nodal coordinates and N keeps M's sparsity. Then v = e_p' + N w and
     N'MN w' = N'(Q - M e_p''); the reduced mass matrix N'MN is constant and inverted once.
     """
+    import scipy.linalg as sla  # only this form needs it (0.14 s to import)
+
     s = system
     A, b = _linear_constraints(s)
     n, m = s.n, s.m

@@ -27,11 +27,14 @@ from fmu_support import PENDULUM_6EL, build
 pytestmark = pytest.mark.fmu
 
 HERE = Path(__file__).resolve().parent
-# max |y_libcosim - y_fmpy| / (largest |y| of its kind), measured 2026-12-14: 4.3e-10 (pin_fx).
-# Both masters step the same FMUs with the same inputs; libcosim's clock is integer
-# nanoseconds, so times and step sizes differ in the last bits. Any other coupling order
-# (e.g. the torque of the tip at t_(k+1) instead of t_k) differs by O(1): 1.5 relative in pin_fx.
-MASTERS_AGREE = 1e-7
+# max |y_libcosim - y_fmpy| / (largest |y| of its kind), measured 2026-12-14: 4.3e-10 (pin_fx,
+# CVODES stepper); 2026-12-17 with the IDAS index-1 stepper: 3.7e-7 (tip_vx). Both masters step
+# the same FMUs with the same inputs; libcosim's clock is integer nanoseconds, so times and step
+# sizes differ in the last bits, and IDAS's step sequence after each restart follows them: the
+# runs differ by integration error, bounded by the pinned rtol (fmu_support.PINNED, 1e-6). Any
+# other coupling order (the torque of the tip at t_(k+1) instead of t_k) differs by O(1): 1.5
+# relative in pin_fx.
+MASTERS_AGREE = 1e-6
 
 
 @pytest.fixture(scope="module")

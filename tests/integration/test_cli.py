@@ -127,3 +127,20 @@ def test_last_chunk_stops_at_t_end():
                                             f"solver.t_end={t_end}"])
         steps[t_end] = simulate(scene, compiled=False, progress=False).stats["nsteps"]
     assert steps[1.5] < steps[2.0], steps
+
+
+def test_cache_lists_and_clears_the_compiled_libraries(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
+    for name in ("ancf_0123.so", "ancf_4567.so"):
+        (tmp_path / name).write_bytes(b"\0" * 1000)
+    (tmp_path / "notes.txt").write_text("not a library: left alone")
+    assert main(["cache"]) == 0
+    assert f"{tmp_path}: 2 compiled model libraries" in capsys.readouterr().out
+    assert main(["cache", "--clear"]) == 0
+    assert "removed 2 libraries" in capsys.readouterr().out
+    assert [p.name for p in tmp_path.iterdir()] == ["notes.txt"]
+
+
+def test_run_reports_whether_the_model_ran_compiled(tmp_path, capsys):
+    assert _run(tmp_path) == 0  # SHORT sets solver.compiled = false
+    assert "(index1, interpreted)" in capsys.readouterr().out

@@ -189,3 +189,27 @@ def test_midspan_deflection_of_a_parabola_and_of_a_rigid_motion(element, n_eleme
             rotated[d[j : j + 2]] = R @ beam.e0[d[j : j + 2]] + (j == 0) * np.array([0.3, -1.0])
     assert float(w(rotated)) == pytest.approx(0.0, abs=EXACT)
     assert float(w(beam.e0)) == pytest.approx(0.0, abs=EXACT)
+
+
+@pytest.mark.parametrize("element", ELEMENTS, ids=lambda el: el.name)
+def test_projection_lands_on_the_constraints_with_the_least_kinetic_energy_norm(element):
+    """The stepper's projection: C = 0 and C' = 0 after it, by a correction M^-1 C_e' mu."""
+    beam, _, system = _crank_system(element)
+    P = system.projection_function()
+    Ce_f = ca.Function("Ce", [system.e, system.t], [ca.jacobian(system.C, system.e)])
+    C_f = ca.Function("C", [system.e, system.t], [system.C])
+    Cd_f = ca.Function("Cd", [system.e, system.v, system.t], [system.constraint_derivatives()[1]])
+    rng = np.random.default_rng(7)
+    t = 0.03
+    e0 = np.asarray(beam.e0, float) + 1e-3 * rng.normal(size=system.n)
+    v0 = rng.normal(size=system.n)
+    e1, v1 = (np.array(a).ravel() for a in P(e0, v0, t, []))
+    # linear constraints: exact after one step, to rounding of O(1) coordinates
+    assert np.abs(np.array(C_f(e1, t))).max() < EXACT
+    assert np.abs(np.array(Cd_f(e1, v1, t))).max() < 1e-10  # velocities O(1), speeds ~22 m/s
+    M = np.array(system.M)
+    Ce = np.array(Ce_f(e1, t))
+    # the corrections lie in the range of M^-1 C_e': M de is a combination of the rows of C_e
+    for d in (e1 - e0, v1 - v0):
+        mu = np.linalg.lstsq(Ce.T, M @ d, rcond=None)[0]
+        assert np.abs(Ce.T @ mu - M @ d).max() < 1e-9 * max(1.0, np.abs(M @ d).max())
