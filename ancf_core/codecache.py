@@ -120,10 +120,18 @@ class Request:
 
 def load(*requests: Request) -> list[dict[str, ca.Function]]:
     """The Functions of each request, by name, compiling the missing libraries concurrently."""
-    paths = [cache_dir() / f"ancf_{r.key}.so" for r in requests]
+    try:
+        folder = cache_dir()
+    except OSError as err:  # e.g. a read-only home: a reason to run interpreted, not to fail
+        raise CompileError(f"no usable cache folder for compiled model code: {err}") from None
+    paths = [folder / f"ancf_{r.key}.so" for r in requests]
     missing = [(r, p) for r, p in zip(requests, paths) if not p.exists()]
     if missing:
-        _compile_all(missing)
+        try:
+            _compile_all(missing)
+        except OSError as err:
+            raise CompileError(f"compiled model code could not be written to {folder}: {err}") \
+                from None
     return [{name: ca.external(name, str(p)) for name in r.names}
             for r, p in zip(requests, paths)]
 

@@ -114,3 +114,16 @@ def test_library_functions_match_the_symbolic_ones(tmp_path, monkeypatch):
     outs = f(*args)
     for a, b in zip(ja(*args, *outs), jb(*args, *outs)):
         np.testing.assert_allclose(np.array(a), np.array(b), rtol=1e-12, atol=1e-6)
+
+
+def test_an_unusable_cache_folder_falls_back_with_auto(tmp_path, monkeypatch, caplog):
+    blocker = tmp_path / "file"
+    blocker.write_text("a file where the cache folder should be")
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(blocker / "cache"))
+    monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
+    scene = load_scene(None, overrides=BASE)
+    with caplog.at_level(logging.WARNING):
+        r = simulate(scene, compiled="auto", progress=False)
+    assert r.stats["compiled"] is False and "no usable cache folder" in caplog.text
+    with pytest.raises(codecache.CompileError, match="no usable cache folder"):
+        simulate(scene, compiled=True, progress=False)
