@@ -54,7 +54,9 @@ CASES = {  # g (m/s^2) -> {element: scene file}
 }
 RTOLS = (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8)  # atol = rtol / 100
 TIGHT = {  # (rtol, atol) of the references
-    ("9.81", "shear"): (1e-10, 1e-12), ("9.81", "cable"): (1e-10, 1e-12),
+    # The cable at atol 1e-12 stops at t = 0 (IDA_CONV_FAIL) since IDACalcIC's trial step became
+    # 1 ms (commit 302ec43); atol 1e-11, as in benchmarks/exudyn_peer.py (1.4e-10 m from rtol 1e-9).
+    ("9.81", "shear"): (1e-10, 1e-12), ("9.81", "cable"): (1e-10, 1e-11),
     # At g = 50, rtol 1e-10 / atol 1e-12 stops at t = 0 (IDACalcIC: IDA_LINESEARCH_FAIL) for both
     # elements, and the cable also fails (IDA_CONV_FAIL at t ~ 1e-14 s) with atol 1e-11 and with
     # rtol 3e-10 / atol 3e-12: the tightest settings that ran are used.
@@ -120,6 +122,9 @@ def part_accuracy(repeats: int, compiled: bool = False) -> dict:
     for g in CASES:
         refs = {el: timed(scene_of(g, el, tolerance(*TIGHT[g, el])), 1, compiled)
                 for el in ("shear", "cable")}
+        for el, ref in refs.items():  # a sweep against no reference measures nothing
+            if ref["failure"]:
+                raise RuntimeError(f"reference g = {g}, {el}, {TIGHT[g, el]}: {ref['failure']}")
         sweep = {"shear": [], "cable": []}
         for rtol in RTOLS:
             for element in ("shear", "cable"):
