@@ -7,6 +7,11 @@ Reports per mesh: coordinates, model build (s), compile (s, first run; the cache
 runs free), CPU per simulated second (s/s), steps, and CPU per step (ms).
 
     python benchmarks/scaling.py [--t-end 0.5] [--elements 6 12 24 48 96] [--no-compile]
+    python benchmarks/scaling.py --error-target 1e-4 [--t-end 0.3]
+
+``--error-target E``: instead, per mesh, the cheapest of ``CANDIDATES`` (compiled) whose tip
+error against a converged run of the same mesh (``REFERENCE``) is at most E (m), as CPU per
+simulated second; written to ``benchmarks/data/scaling_error_target.json``.
 """
 
 from __future__ import annotations
@@ -17,6 +22,8 @@ import os
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
@@ -45,14 +52,69 @@ def measure(n: int, t_end: float, compiled: bool) -> dict:
             "cpu_per_step_ms": 1e3 * cpu / max(1, r.stats["nsteps"])}
 
 
+REFERENCE = {"rtol": 1e-10, "atol": 1e-11}  # checked per mesh against rtol 1e-9 (in the JSON)
+CANDIDATES = [  # solver settings tried at a fixed error target, all compiled
+    *({"rtol": r, "atol": r / 100} for r in (1e-3, 1e-4, 1e-5, 1e-6)),  # BDF-5
+    *({"rtol": r, "atol": r / 100, "max_order": 2, "atol_v": 1e-3} for r in (1e-3, 1e-4, 1e-5)),
+]
+
+
+def at_error_target(n: int, t_end: float, target: float) -> dict:
+    """Cheapest compiled candidate of mesh ``n`` with tip error <= target (m) over [0, t_end]."""
+    base = load_scene(None, overrides=[f"beam.elements={n}", "outputs.ry_norm_nodes=[]",
+                                       f"solver.t_end={t_end}", "solver.max_steps=10000000"])
+
+    def run(**solver):
+        from dataclasses import replace
+
+        scene = replace(base, solver=replace(base.solver, **solver))
+        r = simulate(scene, model=model, compiled=True)  # warm: the libraries are loaded
+        return r, r.stats["cpu_time"]
+
+    model = build_model(base)
+    ref, _ = run(**REFERENCE)
+    check, _ = run(rtol=1e-9, atol=1e-10)
+
+    def error(r):
+        return float(np.hypot(r["tip_x"] - ref["tip_x"], r["tip_y"] - ref["tip_y"]).max())
+
+    tried = []
+    for c in CANDIDATES:
+        r, cpu = run(**c)
+        tried.append({**c, "error_m": error(r), "cpu_s": min(cpu, run(**c)[1]),
+                      "steps": r.stats["nsteps"]})
+    ok = [t for t in tried if t["error_m"] <= target]
+    best = min(ok, key=lambda t: t["cpu_s"]) if ok else None
+    return {"elements": n, "coordinates": model.beam.n, "reference_check_m": error(check),
+            "best": best, "cpu_per_sim_s": best["cpu_s"] / t_end if best else None, "tried": tried}
+
+
 def main(argv=None) -> list[dict]:
     """Print a Markdown table; write benchmarks/data/scaling.json."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--t-end", type=float, default=0.5)
     p.add_argument("--elements", type=int, nargs="*", default=[6, 12, 24, 48, 96])
     p.add_argument("--no-compile", action="store_true")
+    p.add_argument("--error-target", type=float, default=None, metavar="E",
+                   help="cost at a fixed tip error E (m) instead of a fixed tolerance")
     args = p.parse_args(argv)
     os.environ.setdefault("ANCF_CACHE_DIR", tempfile.mkdtemp(prefix="ancf_scaling_cache_"))
+    if args.error_target:
+        rows = []
+        print("| elements | coordinates | cheapest setting within the target | error (m) | steps | "
+              "CPU per simulated s | reference check (m) |\n|---|---|---|---|---|---|---|")
+        for n in args.elements:
+            r = at_error_target(n, args.t_end, args.error_target)
+            rows.append(r)
+            b = r["best"] or {}
+            setting = ", ".join(f"{k} {v:g}" for k, v in b.items()
+                                if k not in ("error_m", "cpu_s", "steps"))
+            print(f"| {n} | {r['coordinates']} | {setting or 'none'} | {b.get('error_m', float('nan')):.1e} "
+                  f"| {b.get('steps', '-')} | {r['cpu_per_sim_s'] or float('nan'):.3f} | "
+                  f"{r['reference_check_m']:.1e} |", flush=True)
+        (HERE / "data" / "scaling_error_target.json").write_text(json.dumps(
+            {"t_end": args.t_end, "target_m": args.error_target, "rows": rows}, indent=2))
+        return rows
     rows = []
     print("| elements | coordinates | compiled | build (s) | first run incl. compile (s) | "
           "CPU per simulated s | steps | CPU per step (ms) |\n|---|---|---|---|---|---|---|---|")
