@@ -29,7 +29,7 @@ from ancf_core.model import build_model
 from ancf_core.scene import load_scene
 from ancf_core.simulate import simulate
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # the sibling exudyn_peer
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the sibling pareto module
 
 HERE = Path(__file__).resolve().parent
 # BDF order <= 2 (A-stable) and velocities held to 1e-3 m/s absolute: IDAS steps over the
@@ -99,7 +99,7 @@ LEVELS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)  # m, tip errors at which the paths are 
 def summarise(rows: list[dict]) -> dict:
     """CPU (s) of every path at each error level (log-log on its Pareto front, as the Exudyn
     study), the fastest IDAS/CVODES path there, and each scipy path's CPU over it."""
-    from exudyn_peer import cpu_at_error  # numpy only; Exudyn is imported inside its functions
+    from pareto import cpu_at_error
 
     paths = {}
     for r in rows:
