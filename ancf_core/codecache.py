@@ -118,8 +118,8 @@ class Request:
     with_jacobian: tuple[str, ...] = ()
 
 
-def load(*requests: Request) -> list[dict[str, ca.Function]]:
-    """The Functions of each request, by name, compiling the missing libraries concurrently."""
+def ensure(*requests: Request) -> list[Path]:
+    """The library file of each request, compiling the missing ones concurrently."""
     try:
         folder = cache_dir()
     except OSError as err:  # e.g. a read-only home: a reason to run interpreted, not to fail
@@ -132,8 +132,13 @@ def load(*requests: Request) -> list[dict[str, ca.Function]]:
         except OSError as err:
             raise CompileError(f"compiled model code could not be written to {folder}: {err}") \
                 from None
+    return paths
+
+
+def load(*requests: Request) -> list[dict[str, ca.Function]]:
+    """The Functions of each request, by name (:func:`ensure`, then ``casadi.external``)."""
     return [{name: ca.external(name, str(p)) for name in r.names}
-            for r, p in zip(requests, paths)]
+            for r, p in zip(requests, ensure(*requests))]
 
 
 def _compile_all(jobs: list[tuple[Request, Path]]) -> None:

@@ -62,7 +62,7 @@ def prepare(*requests: codecache.Request, compiled: bool | str = "auto") -> None
     so a first run waits for the slowest, not for their sum. Failures are left to the loads."""
     if codecache.use_compiled(compiled):
         try:
-            codecache.load(*requests)
+            codecache.ensure(*requests)
         except codecache.CompileError:
             pass  # reported by the load that needs the library, with the fallback policy
 
