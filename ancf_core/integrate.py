@@ -25,6 +25,13 @@ CHUNK_SECONDS = 1.0  # simulated seconds per integrator call: one progress tick,
 # eigenvalue of M^-1 K 2.4e6 1/s^2): IDA_LINESEARCH_FAIL at 1e-3, 1e-4 and 1e-5 s, passes at 1e-6
 # and 1e-8 s. Used only after a failure, so runs that pass keep their step sequence.
 RESTART_FIRST_TIME = 1e-6
+# Absolute tolerance of GGL's z = [e'', lambda, mu] in IDAS's Newton convergence test
+# (suppress_algebraic keeps z out of the error test only; the Newton test weighs every
+# component). At the scene's atol (1e-6 m/s^2, N, m/s) the index-2 corrections do not converge:
+# 24005 steps and 11958 convergence failures to t = 2 ms on the 4-element shear slider-crank,
+# 287 steps with 1 for the accelerations (measured). 1e-3: the fewest steps over the scenes
+# measured (1e-1 to 1 hit error-test-failure bursts there); the states carry the accuracy.
+GGL_Z_ATOL = 1e-3
 
 
 class IntegrationError(RuntimeError):
@@ -90,16 +97,28 @@ def integrator_options(solver, dae: Dae, first_time: float = 1e-3) -> dict:
             "calc_ic": True,
             "first_time": min(first_time, 1e-3),
         })
+        if dae.form == "ggl":
+            # CasADi's default "qr" declares its sparse QR singular when a diagonal entry of R
+            # falls below an absolute 1e-12 (its eps option). GGL's Newton matrix couples the
+            # position constraints to lambda through h^2, and its rows are in N, m and m/s
+            # (row norms 1 to 1e9 on the steel scenes): min |R_ii| is 3.6e-13 at h = 1e-6 on
+            # the 8-element cable slider-crank, IDACalcIC's first trial step, so every
+            # factorisation "failed" (IDA_NO_RECOVERY), and step cuts only shrink it (the steel
+            # cantilever went to h = 1e-21, IDA_CONV_FAIL). CSparse's LU pivots instead.
+            opts["linear_solver"] = "csparse"
     atol_v = getattr(solver, "atol_v", 0.0)
     if atol_v > 0 and name != "idas":
         raise ValueError(f"solver.atol_v = {atol_v!r}: per-component tolerances need IDAS (the "
                          f"'index1' or 'ggl' method); CasADi's CVODES has no abstolv")
-    if atol_v > 0:
+    if atol_v > 0 or (name == "idas" and dae.form == "ggl"):
         # Velocities get their own absolute tolerance (m/s): the stiff axial and cross-section
         # modes carry velocity oscillations of tiny displacement that need not be resolved.
-        # IDAS reads abstolv over [x; z]; z is out of the error test, its entry is unused.
+        # IDAS reads abstolv over [x; z]; z is out of the error test but not out of the Newton
+        # convergence test (GGL_Z_ATOL).
         n = dae.x.numel() // 2
-        opts["abstolv"] = [solver.atol] * n + [atol_v] * n + [1.0] * dae.z.numel()
+        z_atol = GGL_Z_ATOL if dae.form == "ggl" else 1.0
+        opts["abstolv"] = ([solver.atol] * n + [atol_v if atol_v > 0 else solver.atol] * n
+                           + [z_atol] * dae.z.numel())
     return opts
 
 

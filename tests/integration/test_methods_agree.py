@@ -39,6 +39,7 @@ CANTILEVER_FORCE_PER_RTOL = 300.0
 # (1.3e-5 m at t = 0.05 s, growing from 1e-7 m at 0.02 s) and does not improve at 1e-7 (8.4e-6 m);
 # at 1e-8 it is 1.5e-9 m off a 1e-10 reference. dt_out = 1 ms because IDACalcIC fails at t = 0
 # with the scene's 5 ms (see test_index1_starts_the_shipped_cantilever).
+SLIDER_CRANK = "examples/scenes/slider_crank.toml"
 CANTILEVER_RUN = ["beam.elements=4", "solver.t_end=0.05", "solver.dt_out=0.001",
                   "solver.rtol=1e-8", "solver.atol=1e-10"]
 SCIPY_RTOL, SCIPY_ATOL = 1e-8, 1e-10  # the reference: 100x tighter than the scene's 1e-6, 1e-8
@@ -111,14 +112,24 @@ def test_index1_starts_the_shipped_cantilever():
     _run(scene, "index1")
 
 
-@pytest.mark.xfail(strict=True, raises=IntegrationError, reason=(
-    "GGL (index 2, suppress_algebraic) fails at t = 0 on the steel cantilever under its sudden "
-    "tip force: the corrector diverges down to h ~ 1e-19 (IDA_CONV_FAIL), also with a "
-    "consistent init_xdot and calc_ic off; for both elements and down to 1.75 N (measured). "
-    "A soft cantilever (E = 1e6 Pa) runs with 1 N, and the clamped pendulum under gravity runs."))
-def test_ggl_runs_the_cantilever():
-    scene = load_scene(CANTILEVER, overrides=[*CANTILEVER_RUN, "solver.t_end=0.01"])
-    _run(scene, "ggl")
+# GGL failed at t = 0 on these two until its Newton matrix was factorised by LU (CSparse)
+# instead of CasADi's default QR, which declares R singular below an absolute 1e-12 (min |R_ii|
+# 3.6e-13 at IDACalcIC's first trial step on the 8-element slider-crank), and z got an absolute
+# tolerance of its own in the Newton test (ancf_core/integrate.py, GGL_Z_ATOL).
+@pytest.mark.parametrize("element", ["shear", "cable"])
+def test_cantilever_ggl_agrees_with_eliminated(element):
+    scene = load_scene(CANTILEVER, overrides=[*CANTILEVER_RUN, f"beam.element={element}",
+                                              "solver.t_end=0.01"])
+    ref = _run(scene, "eliminated")
+    assert_same_motion(_run(scene, "ggl"), ref, scene, ("clamp_fx", "clamp_fy", "clamp_m"),
+                       force_per_rtol=CANTILEVER_FORCE_PER_RTOL)
+
+
+def test_ggl_starts_the_eight_element_slider_crank():
+    scene = load_scene(SLIDER_CRANK, overrides=["beam.element=cable", "beam.elements=8",
+                                                "solver.t_end=0.01"])
+    ref = _run(scene, "eliminated")
+    assert_same_motion(_run(scene, "ggl"), ref, scene, ())
 
 
 @pytest.mark.parametrize("element", ["shear", "cable"])
