@@ -13,9 +13,7 @@ model is built from a broken scene. This module does not import casadi.
 
 from __future__ import annotations
 
-import copy
 import math
-import re
 import tomllib
 from collections.abc import Iterable, Mapping
 from dataclasses import MISSING, asdict, dataclass, field, fields, is_dataclass
@@ -24,7 +22,8 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
-from ancf_core.validation import SceneError, check_mapping, toml_value, type_phrase
+from ancf_core.overrides import apply_overrides
+from ancf_core.validation import SceneError, check_mapping, toml_value
 
 __all__ = [
     "SceneError", "BeamSpec", "MaterialSpec", "GravitySpec", "JointSpec", "LoadSpec", "SolverSpec",
@@ -377,75 +376,6 @@ def load_scene(path: str | PathLike[str] | None = None, *,
 def default_scene() -> Scene:
     """The embedded default scene: the paper's free-falling flexible pendulum (section 6)."""
     return load_scene(None)
-
-
-# --- overrides ----------------------------------------------------------------------------------
-
-_SEGMENT = re.compile(r"([A-Za-z_][A-Za-z0-9_-]*)(?:\[(\d+)\])?")
-
-
-def apply_overrides(scene_mapping: Mapping[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
-    """Return a copy of a raw scene mapping with ``KEY=VALUE`` settings applied.
-
-    ``KEY`` is dotted, with ``[i]`` (0-based) into the arrays of tables: ``beam.elements=6``,
-    ``joints[0].kind=clamp``, ``loads[1].value=[0, -5]``. ``VALUE`` is read as a TOML value
-    (integer, float, boolean, array, quoted string); anything that is not valid TOML is taken as
-    a string, so ``beam.element=cable`` works without quotes. An index one past the end appends a
-    table. Unknown keys are not rejected here: :func:`parse_scene` reports them with a suggestion.
-    Raises :class:`SceneError` listing every malformed setting.
-    """
-    result = copy.deepcopy(dict(scene_mapping))
-    problems = []
-    for text in [overrides] if isinstance(overrides, str) else overrides:
-        key, sep, raw = text.partition("=")
-        path = _override_path(key.strip())
-        if not sep or path is None:
-            problems.append(f"--set {text!r}: expected KEY=VALUE, e.g. beam.elements=6 or "
-                            "joints[0].at=tip")
-            continue
-        wrong = _set_path(result, path, _toml_value(raw.strip()), key.strip())
-        if wrong:
-            problems.append(f"--set {text!r}: {wrong}")
-    if problems:
-        raise SceneError(problems)
-    return result
-
-
-def _override_path(key: str) -> list[str | int] | None:
-    """``"joints[0].at"`` -> ``["joints", 0, "at"]``; None if the key is malformed."""
-    matches = [_SEGMENT.fullmatch(segment) for segment in key.split(".")]
-    if not all(matches):
-        return None
-    return [p if i == 0 else int(p) for m in matches for i, p in enumerate(m.groups())
-            if p is not None]
-
-
-def _toml_value(raw: str) -> Any:
-    try:
-        return tomllib.loads(f"v = {raw}")["v"] if "\n" not in raw else raw
-    except tomllib.TOMLDecodeError:
-        return raw
-
-
-def _set_path(node: Any, path: list[str | int], value: Any, key: str) -> str | None:
-    """Set ``value`` at ``path``, creating tables and arrays on the way; return what went wrong."""
-    for segment, after in zip(path, path[1:] + [None]):
-        fresh = value if after is None else [] if isinstance(after, int) else {}
-        if isinstance(node, list):
-            if segment > len(node):
-                return f"index [{segment}] skips entries (there are {len(node)}; the next is " \
-                       f"[{len(node)}])"
-            if segment == len(node):
-                node.append(fresh)
-            elif after is None:
-                node[segment] = value
-        elif after is None or segment not in node:
-            node[segment] = fresh
-        if after is not None:
-            node = node[segment]
-            if not isinstance(node, list if isinstance(after, int) else dict):
-                return f"'{segment}' holds {type_phrase(node)}, so '{key}' cannot be set"
-    return None
 
 
 # --- writing ------------------------------------------------------------------------------------

@@ -47,7 +47,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from pareto import best_of, cpu_at_error, pareto  # noqa: E402  (the sibling module)
+from pareto import best_of, cpu_at_error  # noqa: E402  (the sibling module)
 
 ROOT = Path(__file__).resolve().parents[1]
 CABLE_SCENE = ROOT / "examples" / "scenes" / "pendulum_cable.toml"

@@ -7,7 +7,6 @@ elements), so the models are small.
     pin o=====o=====o tip      the default pendulum with 2 shear elements, 0.1 s
 """
 
-import shutil
 
 import numpy as np
 import pytest

@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 from ancf_core.baselines import simulate_scipy
-from ancf_core.integrate import IntegrationError
 from ancf_core.scene import load_scene
 from ancf_core.simulate import simulate
 
