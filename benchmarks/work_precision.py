@@ -128,7 +128,7 @@ def main(argv=None) -> list[dict]:
     p.add_argument("--out", default=str(HERE.parent / "docs" / "figures"))
     p.add_argument("--repeats", type=int, default=3, help="rounds; the least CPU is kept")
     p.add_argument("--summarise", action="store_true",
-                   help="only recompute the summary of the stored JSON (no runs)")
+                   help="only recompute the summary and the plot of the stored JSON (no runs)")
     args = p.parse_args(argv)
     scene = load_scene(args.scene)
     stored = HERE / "data" / f"work_precision_{scene.name}.json"
@@ -136,6 +136,7 @@ def main(argv=None) -> list[dict]:
         info = json.loads(stored.read_text())
         info["summary"] = summarise(info["rows"])
         stored.write_text(json.dumps(info, indent=2))
+        _plot(info["rows"], Path(args.out) / f"work_precision_{scene.name}.png")
         print(json.dumps(info["summary"]["scipy_over_fastest"], indent=1))
         return info["rows"]
     ref = reference(scene, HERE / "data" / f"reference_{scene.name}.npz")
@@ -171,14 +172,18 @@ def _plot(rows, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 5))
-    for label in dict.fromkeys(r["path"] for r in rows):
+    fig, ax = plt.subplots(figsize=(10, 5.5))
+    colours = plt.get_cmap("tab20").colors  # 11 paths: tab10 would repeat a colour
+    for k, label in enumerate(dict.fromkeys(r["path"] for r in rows)):
         rs = [r for r in rows if r["path"] == label]
-        ax.loglog([r["error_m"] for r in rs], [r["cpu_s"] for r in rs], "o-", label=label)
-    ax.set(xlabel="max tip-position error over [0, 1] s (m)", ylabel="CPU time (s)",
+        style = "s--" if label.startswith("scipy") else "o-"  # the baselines dashed
+        ax.loglog([r["error_m"] for r in rs], [r["cpu_s"] for r in rs], style, label=label,
+                  color=colours[(2 * k) % 20 if k < 10 else 2 * (k - 10) + 1])
+    ax.set(xlabel="max tip-position error over [0, 1] s (m)",
+           ylabel="CPU time of the solve call (s, model prebuilt)",
            title="Work-precision, default pendulum (12 shear elements)")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # off the curves
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 
