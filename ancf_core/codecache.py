@@ -7,7 +7,7 @@ it; every later run loads the library with ``casadi.external``, which costs a fi
 
 The cache key is the model's structure: the scene without its solver tolerances, name and
 description, the DAE form, the inputs, the source text of ``casadi_models`` and ``ancf_core``,
-the CasADi version and the compiler flags. The scene's numbers (E, L, g, ...) are constants of
+the CasADi and NumPy versions and the compiler flags. The scene's numbers (E, L, g, ...) are constants of
 the generated code, so two scenes that differ in any of them get two libraries.
 
 The cache lives in ``$ANCF_CACHE_DIR`` or ``~/.cache/ancf-beam/lib``. ``ANCF_DISABLE_COMPILE=1``
@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Callable
 
 import casadi as ca
+import numpy as np
 
 log = logging.getLogger(__name__)
 
@@ -96,7 +97,8 @@ def model_key(model, role: str, *extra) -> str:
     structure = {f.name: getattr(model.scene, f.name) for f in dataclasses.fields(model.scene)
                  if f.name not in ("name", "description", "solver")}
     h = hashlib.sha256()
-    for part in (FORMAT, ca.__version__, " ".join(FLAGS), sources_digest(), role,
+    # NumPy's version too: constants such as the reduced mass matrix's inverse are computed with it
+    for part in (FORMAT, ca.__version__, np.__version__, " ".join(FLAGS), sources_digest(), role,
                  repr(structure), repr(model.parameters), *map(repr, extra)):
         h.update(part.encode())
         h.update(b"\0")
