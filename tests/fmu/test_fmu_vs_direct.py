@@ -6,9 +6,9 @@ The paper's pendulum (Omar & Shabana 2001, section 6), no inputs::
        root (0, 0)          L = 1.2 m                     g = 9.81 m/s^2
 
 run through ``fmpy.simulate_fmu`` (communication step = the scene's dt_out = 0.01 s) and through
-``simulate()``. The two are different integrations of the same model: the FMU restarts the
-eliminated-constraint ODE on CVODES at every communication point, ``simulate()`` runs the
-index-1 DAE on IDAS. Both have rtol = 1e-6 (``fmu_support.PINNED``), so they agree to a small multiple of rtol times
+``simulate()``. The two are different integrations of the same model: the FMU restarts IDAS on
+the index-1 DAE at every communication point (and projects onto the joints), ``simulate()`` runs
+it in one go. Both have rtol = 1e-6 (``fmu_support.PINNED``), so they agree to a small multiple of rtol times
 the size of each kind of quantity (:func:`fmu_support.unit_scales`), not bit for bit.
 """
 

@@ -9,7 +9,7 @@ The 6-element pendulum of Omar & Shabana (2001) with a constant counter-clockwis
 
 "The integrator's accuracy" is measured, not assumed: one uninterrupted integration at the
 FMU's tolerances (rtol = 1e-6, atol = 1e-8) is compared with one at rtol = 1e-9 (the
-reference), both direct runs of the FMU's form (eliminated constraints) with the same constant
+reference), both direct runs of the FMU's form (the scene's method, index-1) with the same constant
 torque. Each FMU run must be as close to the reference as that, up to :data:`RESTART_COST`.
 """
 
@@ -30,13 +30,16 @@ INPUTS = ["fmu.inputs=['root_torque']"]
 TORQUE = 5.0  # N m, held constant
 # error(FMU run, h) / allowed, per output, against the rtol = 1e-9 reference, where allowed =
 # max(error of one uninterrupted run at rtol = 1e-6, RTOL * size of the output's kind).
-# Measured 2026-12-14: at most 1.85 (pin_fy, h = 1e-3 s, 200 restarts; pin_fx 3.5e-3 N
-# against 2.6e-3 N uninterrupted), 0.84 at h = 5e-2 s. 5x leaves room; a restart that lost
-# part of the state would be off by the quantity itself.
-RESTART_COST = 5.0
+# Measured 2026-12-14 with the CVODES (eliminated) stepper against an eliminated uninterrupted
+# run: at most 1.85 (pin_fy, h = 1e-3 s, 200 restarts). 2026-12-17, the stepper and the
+# uninterrupted run both on the scene's index-1 DAE: at most 6.3 (tip_vy, h = 1e-3 s: 1.7e-5 m/s
+# against 2.7e-6 m/s uninterrupted; the eliminated stepper is 1.1e-5 m/s off there, 3.9x the same
+# yardstick: every restart starts IDAS at order 1, whatever the form). 10x leaves 1.6x room; a
+# restart that lost part of the state would be off by the quantity itself (~1e5x).
+RESTART_COST = 10.0
 # The FMU's rtol (fmu_support.PINNED); also the floor of the error scale, so that an output
-# the uninterrupted run happens to hit exactly (the constraint residual is 0 in the eliminated
-# form) is not held to 0.
+# the uninterrupted run happens to hit exactly (the constraint residual is at rounding level
+# with the stepper's projection) is not held to 0.
 RTOL = 1e-6
 
 
@@ -46,7 +49,7 @@ def direct(rtol):
     model = build_model(scene)
     u = model.default_u()
     u[model.parameters.index("root_torque")] = TORQUE
-    traj = integrate(model, u=u, form="eliminated", progress=False)
+    traj = integrate(model, u=u, progress=False)  # the scene's method, as the FMU's stepper
     return evaluate_outputs(model, traj.t, traj.e, traj.v, u=u)
 
 

@@ -1,0 +1,45 @@
+"""The FMU runs its model as compiled C when the importing machine has a C compiler
+(``solver.compiled = "auto"``): the first instantiation compiles the step engine's libraries into
+the cache, later ones load them, and the outputs are those of the interpreted FMU.
+
+The rest of tests/fmu runs interpreted (tests/conftest.py sets ``ANCF_DISABLE_COMPILE=1``);
+this test turns compilation on for its own runs. Skipped without a C compiler.
+
+    pin o=====o=====o tip      the 6-element pendulum scene with 2 elements, 0.1 s
+"""
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+from ancf_core import codecache
+from fmu_support import PENDULUM_6EL, build
+
+pytestmark = [pytest.mark.fmu,
+              pytest.mark.skipif(codecache.compiler() is None, reason="no C compiler")]
+
+OVERRIDES = ["beam.elements=2", "solver.t_end=0.1"]
+# Same equations, same step sequence: gcc -O1 on x86-64 gave bitwise equal outputs in
+# tests/integration/test_compiled.py; 1e-9 of each output's size leaves room for a compiler
+# that contracts a*b + c into FMA.
+SAME = 1e-9
+
+
+def test_fmu_compiles_its_model_once_and_matches_the_interpreted_fmu(tmp_path_factory,
+                                                                     monkeypatch):
+    cache = tmp_path_factory.mktemp("cache")
+    fmu = str(build(tmp_path_factory, "compiled", PENDULUM_6EL, OVERRIDES))
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(cache))
+    monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
+    compiled = simulate_fmu(fmu, stop_time=0.1, output_interval=0.01)
+    libraries = sorted(p.name for p in cache.glob("ancf_*.so"))
+    assert len(libraries) == 2  # the step DAE with its Jacobian, and the outputs
+    again = simulate_fmu(fmu, stop_time=0.1, output_interval=0.01)
+    assert sorted(p.name for p in cache.glob("ancf_*.so")) == libraries  # loaded, not rebuilt
+    monkeypatch.setenv("ANCF_DISABLE_COMPILE", "1")
+    plain = simulate_fmu(fmu, stop_time=0.1, output_interval=0.01)
+    assert abs(plain["tip_y"][-1]) > 1e-3  # it moved
+    for name in ("tip_x", "tip_y", "tip_vx", "tip_vy", "pin_fx", "pin_fy", "energy_total"):
+        scale = np.abs(plain[name]).max()
+        assert np.abs(compiled[name] - plain[name]).max() <= SAME * scale, name
+        assert np.array_equal(compiled[name], again[name]), name
