@@ -3,7 +3,8 @@
 A library holds the CasADi Functions of one use of a model (the DAE residual and its Jacobian for
 an integrator, or the outputs). The first run of a structure generates its C code and compiles
 it; every later run loads the library with ``casadi.external``, which costs a file lookup and a
-``dlopen`` (~3 ms) instead of code generation (0.03-0.08 s) and compilation (0.6-3 s, gcc -O1).
+``dlopen`` (0.3-0.5 ms; building the integrator on it 2.5-4 ms) instead of code generation
+(0.03-0.08 s) and compilation (0.6-3 s, gcc -O1).
 
 The cache key is the model's structure: the scene without its solver tolerances, name and
 description, the DAE form, the inputs, the source text of ``casadi_models`` and ``ancf_core``,
