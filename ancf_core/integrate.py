@@ -97,15 +97,16 @@ def integrator_options(solver, dae: Dae, first_time: float = 1e-3) -> dict:
             "calc_ic": True,
             "first_time": min(first_time, 1e-3),
         })
-        if dae.form == "ggl":
-            # CasADi's default "qr" declares its sparse QR singular when a diagonal entry of R
-            # falls below an absolute 1e-12 (its eps option). GGL's Newton matrix couples the
-            # position constraints to lambda through h^2, and its rows are in N, m and m/s
-            # (row norms 1 to 1e9 on the steel scenes): min |R_ii| is 3.6e-13 at h = 1e-6 on
-            # the 8-element cable slider-crank, IDACalcIC's first trial step, so every
-            # factorisation "failed" (IDA_NO_RECOVERY), and step cuts only shrink it (the steel
-            # cantilever went to h = 1e-21, IDA_CONV_FAIL). CSparse's LU pivots instead.
-            opts["linear_solver"] = "csparse"
+        # CasADi's default "qr" declares its sparse QR singular when a diagonal entry of R
+        # falls below an absolute 1e-12 (its eps option). GGL's Newton matrix couples the
+        # position constraints to lambda through h^2, and its rows are in N, m and m/s
+        # (row norms 1 to 1e9 on the steel scenes): min |R_ii| is 3.6e-13 at h = 1e-6 on
+        # the 8-element cable slider-crank, IDACalcIC's first trial step, so every
+        # factorisation "failed" (IDA_NO_RECOVERY), and step cuts only shrink it (the steel
+        # cantilever went to h = 1e-21, IDA_CONV_FAIL). CSparse's LU pivots instead, and on the
+        # index-1 form it is also faster: default pendulum 76 against 83 ms per run, compiled
+        # (docs/performance.md, "Where the time goes"); the cable ties.
+        opts["linear_solver"] = "csparse"
     atol_v = getattr(solver, "atol_v", 0.0)
     if atol_v > 0 and name != "idas":
         raise ValueError(f"solver.atol_v = {atol_v!r}: per-component tolerances need IDAS (the "

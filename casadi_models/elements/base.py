@@ -18,6 +18,20 @@ import numpy as np
 from casadi_models.material import has_centreline_part
 from casadi_models.section import Section
 
+STRAIGHT_TOL = 1e-12
+"""Dimensionless round-off below which a reference quantity takes its straight-beam value."""
+
+
+def snap(value, exact, tol: float = STRAIGHT_TOL):
+    """``exact`` where the dimensionless ``value`` (float or array) is within ``tol`` of it.
+
+    A straight reference has G = J0^-1 Q = I, det J0 = 1, |X_x| = 1 and kappa0 = 0 only to
+    round-off (1e-15); snapped, every element of a uniform straight mesh has the same reference
+    data, which then fold into the element code as constants (casadi_models/beam.py).
+    """
+    value = np.asarray(value, float)
+    return np.where(np.abs(value - exact) <= tol, exact, value)
+
 
 @dataclass(frozen=True)
 class ElementType:

@@ -20,7 +20,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from casadi_models.elements.base import ElementType
+from casadi_models.elements.base import STRAIGHT_TOL, ElementType, snap
 from casadi_models.quadrature import gauss_legendre
 
 N_X = 5  # Gauss points along the axis (see module docstring)
@@ -57,8 +57,9 @@ def strain_reference(e0, l, section):
         _, S_x, _, S_xx = S_fun(x, 0.0)
         X_x = np.array(S_x) @ e0
         X_xx = np.array(S_xx) @ e0
-        norm = np.linalg.norm(X_x)
-        ref.extend([w * norm, norm**2, (X_x[0] * X_xx[1] - X_x[1] * X_xx[0]) / norm**3])
+        norm = float(snap(np.linalg.norm(X_x), 1.0))
+        kappa0 = (X_x[0] * X_xx[1] - X_x[1] * X_xx[0]) / norm**3
+        ref.extend([w * norm, norm**2, kappa0 if abs(kappa0 * l) > STRAIGHT_TOL else 0.0])
     return np.array(ref)
 
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from casadi_models.elements.base import ElementType
+from casadi_models.elements.base import ElementType, snap
 from casadi_models.material import (energy_density, has_centreline_part, poisson_density,
                                     poisson_free_density)
 from casadi_models.quadrature import gauss_legendre
@@ -58,7 +58,7 @@ def volume_rule(e0, l, section):
             F0 = _reference_gradient(S_fun, e0, x, y)
             X.append(x)
             Y.append(y)
-            W.append(w1 * w2 * section.b * np.linalg.det(F0))
+            W.append(w1 * w2 * section.b * straight_det(F0))
     return np.array(X), np.array(Y), np.array(W)
 
 
@@ -67,9 +67,14 @@ def centreline_rule(e0, l, section):
     x with one Gauss point (y = 0, weight h) across the height."""
     xs, wx = gauss_legendre(N_X, 0.0, l)
     S_fun = SHEAR.shape_functions(l)
-    W = [w * section.b * section.h * np.linalg.det(_reference_gradient(S_fun, e0, x, 0.0))
+    W = [w * section.b * section.h * straight_det(_reference_gradient(S_fun, e0, x, 0.0))
          for x, w in zip(xs, wx)]
     return xs, np.zeros_like(xs), np.array(W)
+
+
+def straight_det(F0) -> float:
+    """det J0 (-), exactly 1 where the reference is straight (a rotation, to round-off)."""
+    return float(snap(np.linalg.det(F0), 1.0))
 
 
 def strain_reference(e0, l, section):
@@ -85,7 +90,7 @@ def strain_reference(e0, l, section):
             F0 = _reference_gradient(S_fun, e0, xq, yq)
             t0 = F0[:, 0] / np.linalg.norm(F0[:, 0])
             Q = np.array([[t0[0], -t0[1]], [t0[1], t0[0]]])
-            G = np.linalg.solve(F0, Q)
+            G = snap(np.linalg.solve(F0, Q), np.eye(2))
             ref.extend([G[0, 0], G[1, 0], G[0, 1], G[1, 1], w])
     return np.array(ref)
 

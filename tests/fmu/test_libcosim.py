@@ -27,14 +27,16 @@ from fmu_support import PENDULUM_6EL, build
 pytestmark = pytest.mark.fmu
 
 HERE = Path(__file__).resolve().parent
-# max |y_libcosim - y_fmpy| / (largest |y| of its kind), measured 2026-12-14: 4.3e-10 (pin_fx,
-# CVODES stepper); 2026-12-17 with the IDAS index-1 stepper: 3.7e-7 (tip_vx). Both masters step
-# the same FMUs with the same inputs; libcosim's clock is integer nanoseconds, so times and step
-# sizes differ in the last bits, and IDAS's step sequence after each restart follows them: the
-# runs differ by integration error, bounded by the pinned rtol (fmu_support.PINNED, 1e-6). Any
-# other coupling order (the torque of the tip at t_(k+1) instead of t_k) differs by O(1): 1.5
-# relative in pin_fx.
-MASTERS_AGREE = 1e-6
+# max |y_libcosim - y_fmpy| / (largest |y| of its kind). Both masters step the same FMUs with the
+# same inputs; libcosim's clock is integer nanoseconds, so times and step sizes differ in the last
+# bits, and IDAS's step sequence after each restart follows them: the runs differ by up to the
+# integration error. Measured (tip_vx, the worst): 3.7e-7 and, after round-off-level changes of
+# the model code on 2026-12-17 (folded reference data, LU instead of QR), 4.1e-6 and 7.6e-6; the
+# integration error itself, the fmpy run at the pinned rtol 1e-6 (fmu_support.PINNED) against
+# the same coupling at rtol 1e-8, is 1.4e-5 in tip_vx, 1.0e-7 in tip_x, 3.0e-6 in pin_fy. The
+# bound is 3.5x that error; any other coupling order (the torque of the tip at t_(k+1) instead of
+# t_k) differs by O(1): 1.5 relative in pin_fx.
+MASTERS_AGREE = 5e-5
 
 
 @pytest.fixture(scope="module")

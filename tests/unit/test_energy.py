@@ -280,3 +280,44 @@ def test_shear_gauss_rule_integrates_the_energy_exactly(law):
     e = e0 + 0.2 * np.random.default_rng(SEED + 2).normal(size=12)
     U = float(SHEAR.energy_function(l, SECTION, material)(e, SHEAR.strain_reference(e0, l, SECTION)))
     assert U == pytest.approx(_independent_shear_energy(e, l, material), rel=CLOSED_FORM)
+
+
+@pytest.mark.parametrize("element", ELEMENTS, ids=lambda el: el.name)
+@pytest.mark.parametrize("angle", [0.0, 0.7])
+def test_straight_reference_data_are_exact_and_folded(element, angle):
+    """On a straight mesh at any angle the snapped reference data are the straight values
+    exactly (G = I, det J0 = 1; |X_x| = 1, kappa0 = 0), the same for every element, and the beam
+    folds them into its element functions: its Q and U equal the per-element sums with the data
+    passed in, to rounding."""
+    model = _model(element, "svk", n_elements=4, angle=angle)
+    ref = np.array(model._ref_all)
+    assert np.all(ref == ref[:, :1]) and model._ref.size1() == 0
+    l = model.mesh.element_length
+    if element is SHEAR:  # per point [G11, G21, G12, G22, dV]
+        G = ref[:, 0].reshape(-1, 5)[:, :4]
+        assert np.all(G == [1.0, 0.0, 0.0, 1.0])
+    else:  # per point [|X_x| dx, |X_x|^2, kappa0]
+        assert np.all(ref[:, 0].reshape(-1, 3)[:, 1:] == [1.0, 0.0])
+    e = _deformed(model)
+    U_fun = element.energy_function(l, SECTION, Material(E=E_MOD, nu=NU, rho=RHO))
+    x = ca.SX.sym("e", element.n_coords)
+    grad = ca.Function("dU", [x], [ca.gradient(U_fun(x, ref[:, 0]), x)])
+    Q, U = np.zeros(model.n), 0.0
+    for dofs in model.mesh.element_dofs():
+        Q[dofs] -= np.array(grad(e[dofs])).ravel()
+        U += float(U_fun(e[dofs], ref[:, 0]))
+    assert np.abs(np.array(model.elastic_force(ca.DM(e))).ravel() - Q).max() < CLOSED_FORM * np.abs(Q).max()
+    assert float(model.strain_energy(ca.DM(e))) == pytest.approx(U, rel=CLOSED_FORM)
+
+
+def test_differing_reference_data_are_not_folded():
+    """Elements whose reference data differ (a curved mesh) keep them as a per-element input."""
+    from casadi_models.beam import _fold_reference
+
+    U_fun = SHEAR.energy_function(0.4, SECTION, Material(E=E_MOD, nu=NU, rho=RHO))
+    straight = SHEAR.strain_reference(_curved_element(SHEAR, 0.4, 0.0, 0.0, np.zeros(2)), 0.4, SECTION)
+    curved = SHEAR.strain_reference(_curved_element(SHEAR, 0.4, 1.5, 0.3, np.zeros(2)), 0.4, SECTION)
+    ref = np.column_stack([straight, curved])
+    same_U, same_ref = _fold_reference(U_fun, ref)
+    assert same_U is U_fun and same_ref is ref
+    assert not np.all(curved.reshape(-1, 5)[:, :4] == [1.0, 0.0, 0.0, 1.0])  # snap left it alone
