@@ -59,9 +59,15 @@ def libraries() -> list[Path]:
 
 def compiler() -> str | None:
     """The C compiler to use: ``$CC``, gcc or cc, or None when there is none."""
-    for name in (os.environ.get("CC"), "gcc", "cc"):
-        if name and shutil.which(name):
-            return shutil.which(name)
+    return _find_compiler(os.environ.get("CC"), os.environ.get("PATH"))
+
+
+@functools.lru_cache(maxsize=8)
+def _find_compiler(cc: str | None, path: str | None) -> str | None:
+    # looked up once per $CC and $PATH: every run asks (0.1 ms per lookup, four per simulate)
+    for name in (cc, "gcc", "cc"):
+        if name and shutil.which(name, path=path):
+            return shutil.which(name, path=path)
     return None
 
 
@@ -139,9 +145,18 @@ def ensure(*requests: Request) -> list[Path]:
 
 
 def load(*requests: Request) -> list[dict[str, ca.Function]]:
-    """The Functions of each request, by name (:func:`ensure`, then ``casadi.external``)."""
-    return [{name: ca.external(name, str(p)) for name in r.names}
+    """The Functions of each request, by name (:func:`ensure`, then ``casadi.external``).
+
+    A library is loaded once per process and file: a cached file is never rewritten in place
+    (a missing one is compiled to a new file and renamed), so what was loaded stays valid.
+    """
+    return [{name: _external(name, str(p)) for name in r.names}
             for r, p in zip(requests, ensure(*requests))]
+
+
+@functools.lru_cache(maxsize=256)
+def _external(name: str, path: str) -> ca.Function:
+    return ca.external(name, path)
 
 
 def _compile_all(jobs: list[tuple[Request, Path]]) -> None:

@@ -35,14 +35,20 @@ HERE = Path(__file__).resolve().parent
 # BDF order <= 2 (A-stable) and velocities held to 1e-3 m/s absolute: IDAS steps over the
 # undamped fast vibrations instead of resolving them (docs/performance.md, loose tolerances).
 BDF2_SOLVER = {"max_order": 2, "atol_v": 1e-3}
+# BDF order <= 5 with velocities to 1e-2 m/s absolute (the tip moves at up to 8 m/s): measured
+# on 2026-12-17 the cheapest run within 1e-4 m (rtol 1e-4, 8.5e-5 m, 1973 steps against 2614).
+LOOSE_V_SOLVER = {"atol_v": 1e-2}
 PATHS = [  # (label, form, compiled, solver overrides)
     ("IDAS index-1", "index1", False, {}), ("IDAS index-1, compiled", "index1", True, {}),
     ("IDAS GGL", "ggl", False, {}), ("IDAS GGL, compiled", "ggl", True, {}),
     ("CVODES eliminated", "eliminated", False, {}),
     ("CVODES eliminated, compiled", "eliminated", True, {}),
     ("IDAS index-1, compiled, BDF-2, atol_v 1e-3", "index1", True, BDF2_SOLVER),
+    ("IDAS index-1, compiled, atol_v 1e-2", "index1", True, LOOSE_V_SOLVER),
 ]
-SCIPY_TOLS = [1e-2, 1e-3, 1e-4, 1e-5]  # rtol; 1e-2 added: Radau's error is ~1e-6 m at 1e-3
+# rtol; 1e-2 added: Radau's error is ~1e-6 m at 1e-3; 1e-1 added on 2026-12-17: at 1e-2 it is
+# already 4.8e-5 m, so Radau's cost at 1e-4 m was only bounded, not measured
+SCIPY_TOLS = [1e-1, 1e-2, 1e-3, 1e-4, 1e-5]
 
 
 def with_tolerance(scene, rtol: float, atol_ratio: float = 1e-2, **solver):
