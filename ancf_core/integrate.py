@@ -23,7 +23,8 @@ CHUNK_SECONDS = 1.0  # simulated seconds per integrator call: one progress tick,
 # IDACalcIC's trial step (s) for a restart whose consistent-initialisation failed with the usual
 # 1 ms: measured at t = 19 s of the 20 s default pendulum (velocities up to 290 1/s, the largest
 # eigenvalue of M^-1 K 2.4e6 1/s^2): IDA_LINESEARCH_FAIL at 1e-3, 1e-4 and 1e-5 s, passes at 1e-6
-# and 1e-8 s. Used only after a failure, so runs that pass keep their step sequence.
+# and 1e-8 s (with z held to atol 1e-9; since Z_ATOL_FLOOR the 1 ms trial passes there too).
+# Used only after a failure, so runs that pass keep their step sequence.
 RESTART_FIRST_TIME = 1e-6
 # Absolute tolerance of GGL's z = [e'', lambda, mu] in IDAS's Newton convergence test
 # (suppress_algebraic keeps z out of the error test only; the Newton test weighs every
@@ -32,6 +33,14 @@ RESTART_FIRST_TIME = 1e-6
 # 287 steps with 1 for the accelerations (measured). 1e-3: the fewest steps over the scenes
 # measured (1e-1 to 1 hit error-test-failure bursts there); the states carry the accuracy.
 GGL_Z_ATOL = 1e-3
+# The index-1 z = [e'', lambda] at the scene's atol, but not below this floor (m/s^2, N): at
+# atol 1e-11 (rtol 1e-9) IDACalcIC's line search failed at restarts of the FMU stepper
+# (t = 0.183 s of the default pendulum, 0.296 s of the 6-element cable, h = 1 ms), the KKT z
+# being exact only to round-off; with the floor 1e-8 both run to 1 s at rtol 1e-9 and 1e-10
+# (tests/integration/test_stepper.py), and the restart at t = 19 s of the 20 s default pendulum
+# (atol 1e-9) initialises with the 1 ms trial step (tests/integration/test_stability.py). With
+# atol_v > 0 (BDF-2 at loose tolerances) z gets 1: 1e-3 made the cable's 1 mm runs 1.7-2x dearer.
+Z_ATOL_FLOOR = 1e-8
 
 
 class IntegrationError(RuntimeError):
@@ -111,16 +120,22 @@ def integrator_options(solver, dae: Dae, first_time: float = 1e-3) -> dict:
     if atol_v > 0 and name != "idas":
         raise ValueError(f"solver.atol_v = {atol_v!r}: per-component tolerances need IDAS (the "
                          f"'index1' or 'ggl' method); CasADi's CVODES has no abstolv")
-    if atol_v > 0 or (name == "idas" and dae.form == "ggl"):
-        # Velocities get their own absolute tolerance (m/s): the stiff axial and cross-section
-        # modes carry velocity oscillations of tiny displacement that need not be resolved.
-        # IDAS reads abstolv over [x; z]; z is out of the error test but not out of the Newton
-        # convergence test (GGL_Z_ATOL).
+    if name == "idas":
+        # Velocities may get their own absolute tolerance (m/s): the stiff axial and
+        # cross-section modes carry velocity oscillations of tiny displacement that need not be
+        # resolved. IDAS reads abstolv over [x; z]; z is out of the error test but not out of
+        # the Newton convergence test (Z_ATOL).
         n = dae.x.numel() // 2
-        z_atol = GGL_Z_ATOL if dae.form == "ggl" else 1.0
         opts["abstolv"] = ([solver.atol] * n + [atol_v if atol_v > 0 else solver.atol] * n
-                           + [z_atol] * dae.z.numel())
+                           + [z_atol(solver, dae)] * dae.z.numel())
     return opts
+
+
+def z_atol(solver, dae: Dae) -> float:
+    """IDAS's absolute tolerance of z in its Newton test and IDACalcIC (m/s^2, N, ...)."""
+    if dae.form == "ggl":
+        return GGL_Z_ATOL
+    return 1.0 if solver.atol_v > 0 else max(solver.atol, Z_ATOL_FLOOR)
 
 
 def chunk_dae(dae: Dae) -> dict:

@@ -114,7 +114,7 @@ def test_index1_starts_the_shipped_cantilever():
 # GGL failed at t = 0 on these two until its Newton matrix was factorised by LU (CSparse)
 # instead of CasADi's default QR, which declares R singular below an absolute 1e-12 (min |R_ii|
 # 3.6e-13 at IDACalcIC's first trial step on the 8-element slider-crank), and z got an absolute
-# tolerance of its own in the Newton test (ancf_core/integrate.py, GGL_Z_ATOL).
+# tolerance of its own in the Newton test (ancf_core/integrate.py, Z_ATOL).
 @pytest.mark.parametrize("element", ["shear", "cable"])
 def test_cantilever_ggl_agrees_with_eliminated(element):
     scene = load_scene(CANTILEVER, overrides=[*CANTILEVER_RUN, f"beam.element={element}",

@@ -1,0 +1,38 @@
+"""The FMU's step engine (:class:`ancf_core.stepper.Stepper`) at tight tolerances: it restarts
+IDAS at every communication step, so IDACalcIC runs hundreds of times.
+
+    pin  o=====================================o  tip     6 cable elements, released from rest
+"""
+
+import numpy as np
+import pytest
+
+from ancf_core.model import build_model
+from ancf_core.scene import load_scene
+from ancf_core.simulate import simulate
+from ancf_core.stepper import Stepper
+
+pytestmark = pytest.mark.integration
+
+SCENE = "examples/scenes/pendulum_6el.toml"
+TIGHT = ["beam.element=cable", "solver.rtol=1e-9", "solver.atol=1e-11", "solver.t_end=0.3",
+         "solver.dt_out=0.01"]
+H = 1e-3  # s, communication step: 300 restarts
+# Before the index-1 z got an absolute floor in IDAS's Newton test (integrate.Z_ATOL_FLOOR),
+# IDACalcIC's line search failed at the restart at t = 0.296 s (z is exact only to round-off,
+# and atol 1e-11 asked for more). Bound: the integration error, ~rtol L = 1.2e-9 m, times the
+# cost of restarting IDAS at order 1 every step (up to 10x, tests/fmu/test_step_size.py);
+# measured 1.4e-10 m from the direct run of the same tolerances.
+AGREE = 1.2e-8  # m
+
+
+def test_stepper_restarts_hundreds_of_times_at_rtol_1e_9():
+    scene = load_scene(SCENE, overrides=TIGHT)
+    stepper = Stepper(build_model(scene), compiled=False)
+    for _ in range(round(scene.solver.t_end / H)):
+        stepper.step(H, [])
+    assert stepper.t == pytest.approx(0.3)
+    direct = simulate(scene, compiled=False, progress=False)
+    y = dict(zip(stepper.model.output_names, stepper.outputs()))
+    distance = np.hypot(y["tip_x"] - direct["tip_x"][-1], y["tip_y"] - direct["tip_y"][-1])
+    assert distance < AGREE, distance
