@@ -167,8 +167,8 @@ def build_beam(mesh: Mesh, section: Section, material: Material) -> BeamModel:
     n_el, p = dofs.shape
 
     e_el = ca.SX.sym("e", p)
-    ref = np.column_stack([element.strain_reference(e0[d], l, section) for d in dofs])
-    U_el, ref = _fold_reference(element.energy_function(l, section, material), ref)
+    ref_all = np.column_stack([element.strain_reference(e0[d], l, section) for d in dofs])
+    U_el, ref = _fold_reference(element.energy_function(l, section, material), ref_all)
     ref_sym = ca.SX.sym("ref", ref.shape[0])
     grad_el = ca.Function(
         f"dU_{element.name}", [e_el, ref_sym], [ca.gradient(U_el(e_el, ref_sym), e_el)]
@@ -200,7 +200,7 @@ def build_beam(mesh: Mesh, section: Section, material: Material) -> BeamModel:
         M=_to_dm(M),
         q_gravity_unit=q_unit,
         _U_map=U_el.map(n_el),
-        _ref_all=ca.DM(np.column_stack([element.strain_reference(e0[d], l, section) for d in dofs])),
+        _ref_all=ca.DM(ref_all),
         _Q_elastic=_elastic_force_function(mesh, grad_el, ca.DM(ref)),
         _ref=ca.DM(ref),
         _gather=dofs,

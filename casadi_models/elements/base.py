@@ -95,6 +95,12 @@ class ElementType:
         """``(x, y) -> (S, dS/dx, dS/dy, d2S/dx2)``, each 2 x n, for element length l (m)."""
         return _shape_functions(self, float(l))
 
+    def shape_values(self, l: float, x: float, y: float) -> tuple[np.ndarray, ...]:
+        """(S, dS/dx, dS/dy, d2S/dx2) at the point (x, y) (m) as read-only arrays, for element
+        length l (m). Cached: the reference data evaluate the same Gauss points in every
+        element (they were 2/3 of building a 12-element shear beam)."""
+        return _shape_values(self, float(l), float(x), float(y))
+
     def reference_nodal(self, position, angle: float) -> np.ndarray:
         """Nodal coordinates of a node of a straight beam at ``position`` (m), axis ``angle`` (rad)."""
         c, s = np.cos(angle), np.sin(angle)
@@ -161,6 +167,14 @@ class ElementType:
         return np.concatenate(
             [self.reference_nodal((0.0, 0.0), 0.0), self.reference_nodal((l, 0.0), 0.0)]
         )
+
+
+@lru_cache(maxsize=4096)
+def _shape_values(element: ElementType, l: float, x: float, y: float) -> tuple[np.ndarray, ...]:
+    values = tuple(np.array(m) for m in _shape_functions(element, l)(x, y))
+    for v in values:
+        v.setflags(write=False)
+    return values
 
 
 @lru_cache(maxsize=64)

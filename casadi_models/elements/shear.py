@@ -51,11 +51,10 @@ def volume_rule(e0, l, section):
     """Gauss points (x, y) in the parameter domain and reference volume weights dV (m^3)."""
     xs, wx = gauss_legendre(N_X, 0.0, l)
     ys, wy = gauss_legendre(N_Y, -section.h / 2, section.h / 2)
-    S_fun = SHEAR.shape_functions(l)
     X, Y, W = [], [], []
     for x, w1 in zip(xs, wx):
         for y, w2 in zip(ys, wy):
-            F0 = _reference_gradient(S_fun, e0, x, y)
+            F0 = _reference_gradient(l, e0, x, y)
             X.append(x)
             Y.append(y)
             W.append(w1 * w2 * section.b * straight_det(F0))
@@ -66,8 +65,7 @@ def centreline_rule(e0, l, section):
     """Points (x, 0) on the centreline and weights b h w_x det J0 (m^3): the N_X-point rule along
     x with one Gauss point (y = 0, weight h) across the height."""
     xs, wx = gauss_legendre(N_X, 0.0, l)
-    S_fun = SHEAR.shape_functions(l)
-    W = [w * section.b * section.h * straight_det(_reference_gradient(S_fun, e0, x, 0.0))
+    W = [w * section.b * section.h * straight_det(_reference_gradient(l, e0, x, 0.0))
          for x, w in zip(xs, wx)]
     return xs, np.zeros_like(xs), np.array(W)
 
@@ -83,11 +81,10 @@ def strain_reference(e0, l, section):
 
     The N_X * N_Y points of :func:`volume_rule` come first, then the N_X points of
     :func:`centreline_rule` (read only by laws with a centreline part)."""
-    S_fun = SHEAR.shape_functions(l)
     ref = []
     for rule in (volume_rule, centreline_rule):
         for xq, yq, w in zip(*rule(e0, l, section)):
-            F0 = _reference_gradient(S_fun, e0, xq, yq)
+            F0 = _reference_gradient(l, e0, xq, yq)
             t0 = F0[:, 0] / np.linalg.norm(F0[:, 0])
             Q = np.array([[t0[0], -t0[1]], [t0[1], t0[0]]])
             G = snap(np.linalg.solve(F0, Q), np.eye(2))
@@ -152,9 +149,9 @@ def section_angle(e_node):
     return ca.atan2(-e_node[4], e_node[5])
 
 
-def _reference_gradient(S_fun, e0, x, y):
-    _, S_x, S_y, _ = S_fun(x, y)
-    return np.column_stack([np.array(S_x) @ e0, np.array(S_y) @ e0])
+def _reference_gradient(l, e0, x, y):
+    _, S_x, S_y, _ = SHEAR.shape_values(l, x, y)
+    return np.column_stack([S_x @ e0, S_y @ e0])
 
 
 SHEAR = ElementType(
