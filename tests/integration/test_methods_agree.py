@@ -37,10 +37,12 @@ CANTILEVER_FORCE_PER_RTOL = 300.0
 # The steel cantilever at rtol 1e-8: at the default 1e-6 the index-1 cable run is 13 rtol L off
 # (1.3e-5 m at t = 0.05 s, growing from 1e-7 m at 0.02 s) and does not improve at 1e-7 (8.4e-6 m);
 # at 1e-8 it is 1.5e-9 m off a 1e-10 reference. dt_out = 1 ms because IDACalcIC fails at t = 0
-# with the scene's 5 ms (see test_index1_starts_the_shipped_cantilever).
+# with the scene's 5 ms (see test_index1_starts_the_shipped_cantilever). atol_v = 0 (velocities
+# at atol, as when these bounds were measured): the eliminated form runs on CVODES, which has no
+# per-component tolerances and refuses the scene's own atol_v.
 SLIDER_CRANK = "examples/scenes/slider_crank.toml"
 CANTILEVER_RUN = ["beam.elements=4", "solver.t_end=0.05", "solver.dt_out=0.001",
-                  "solver.rtol=1e-8", "solver.atol=1e-10"]
+                  "solver.rtol=1e-8", "solver.atol=1e-10", "solver.atol_v=0"]
 SCIPY_RTOL, SCIPY_ATOL = 1e-8, 1e-10  # the reference: 100x tighter than the scene's 1e-6, 1e-8
 
 
