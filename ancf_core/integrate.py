@@ -114,7 +114,7 @@ def integrator_options(solver, dae: Dae, first_time: float = 1e-3) -> dict:
         # factorisation "failed" (IDA_NO_RECOVERY), and step cuts only shrink it (the steel
         # cantilever went to h = 1e-21, IDA_CONV_FAIL). CSparse's LU pivots instead, and on the
         # index-1 form it is also faster: default pendulum 76 against 83 ms per run, compiled
-        # (docs/performance.md, "Where the time goes"); the cable ties.
+        # (docs/performance.md, "Late evening"); the cable ties.
         opts["linear_solver"] = "csparse"
     atol_v = getattr(solver, "atol_v", 0.0)
     if atol_v > 0 and name != "idas":
@@ -124,7 +124,7 @@ def integrator_options(solver, dae: Dae, first_time: float = 1e-3) -> dict:
         # Velocities may get their own absolute tolerance (m/s): the stiff axial and
         # cross-section modes carry velocity oscillations of tiny displacement that need not be
         # resolved. IDAS reads abstolv over [x; z]; z is out of the error test but not out of
-        # the Newton convergence test (Z_ATOL).
+        # the Newton convergence test (z_atol).
         n = dae.x.numel() // 2
         opts["abstolv"] = ([solver.atol] * n + [atol_v if atol_v > 0 else solver.atol] * n
                            + [z_atol(solver, dae)] * dae.z.numel())
@@ -135,7 +135,7 @@ def z_atol(solver, dae: Dae) -> float:
     """IDAS's absolute tolerance of z in its Newton test and IDACalcIC (m/s^2, N, ...)."""
     if dae.form == "ggl":
         return GGL_Z_ATOL
-    return 1.0 if solver.atol_v > 0 else max(solver.atol, Z_ATOL_FLOOR)
+    return 1.0 if getattr(solver, "atol_v", 0.0) > 0 else max(solver.atol, Z_ATOL_FLOOR)
 
 
 def chunk_dae(dae: Dae) -> dict:

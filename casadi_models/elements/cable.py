@@ -51,12 +51,11 @@ def volume_rule(e0, l, section):
 def strain_reference(e0, l, section):
     """Per Gauss point [|X_x| dx (m), |X_x|^2, kappa0 (1/m)] of the reference configuration."""
     xs, wx = gauss_legendre(N_X, 0.0, l)
-    S_fun = CABLE.shape_functions(l)
     ref = []
     for x, w in zip(xs, wx):
-        _, S_x, _, S_xx = S_fun(x, 0.0)
-        X_x = np.array(S_x) @ e0
-        X_xx = np.array(S_xx) @ e0
+        _, S_x, _, S_xx = CABLE.shape_values(l, x, 0.0)
+        X_x = S_x @ e0
+        X_xx = S_xx @ e0
         norm = float(snap(np.linalg.norm(X_x), 1.0))
         kappa0 = (X_x[0] * X_xx[1] - X_x[1] * X_xx[0]) / norm**3
         ref.extend([w * norm, norm**2, kappa0 if abs(kappa0 * l) > STRAIGHT_TOL else 0.0])
