@@ -101,15 +101,28 @@ def model_key(model, role: str, *extra) -> str:
     # every table of the scene but its name, description and solver: the solver's tolerances and
     # output grid do not enter the code; what of it does (the form, the Baumgarte rate) comes in
     # through role and extra
-    structure = {f.name: getattr(model.scene, f.name) for f in dataclasses.fields(model.scene)
-                 if f.name not in ("name", "description", "solver")}
     h = hashlib.sha256()
     # NumPy's version too: constants such as the reduced mass matrix's inverse are computed with it
     for part in (FORMAT, ca.__version__, np.__version__, " ".join(FLAGS), sources_digest(), role,
-                 repr(structure), repr(model.parameters), *map(repr, extra)):
+                 _structure(model.scene), repr(model.parameters), *map(repr, extra)):
         h.update(part.encode())
         h.update(b"\0")
     return h.hexdigest()[:32]
+
+
+def _structure(scene) -> str:
+    """repr of every table of the scene but its name, description and solver."""
+    try:
+        return _structure_of(scene)
+    except TypeError:  # a scene with an unhashable field (a list passed in by hand)
+        return _structure_of.__wrapped__(scene)
+
+
+@functools.lru_cache(maxsize=64)
+def _structure_of(scene) -> str:
+    # once per scene: the repr of a whole scene costs 0.1-0.3 ms, and every run asks four times
+    return repr({f.name: getattr(scene, f.name) for f in dataclasses.fields(scene)
+                 if f.name not in ("name", "description", "solver")})
 
 
 @dataclasses.dataclass(frozen=True)

@@ -208,30 +208,30 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
     chunk(per_chunk)
     build_cpu = time.process_time() - cpu0
     started_at = time.time()  # Unix time (s) at which stepping starts: for start-up studies
-    X, failure = [np.array(dae.state(e0, v0)).ravel()], None
+    X, failure = [np.array(dae.state(e0, v0)).T], None  # blocks of states, one row per output
     stats = {"nsteps": 0, "nfevals": 0, "nlinsetups": 0, "netfails": 0}
     bar = tqdm(total=n_out, unit="out", disable=None if progress is None else not progress)
     k = 0
     while k < n_out and failure is None:
         take = min(per_chunk, n_out - k)
-        xs, failure = _restart(chunk, take, dae, system, X[-1], times[k], u, stats)
+        xs, failure = _restart(chunk, take, dae, system, X[-1][-1], times[k], u, stats)
         if failure is not None and take > 1:
             failure = None  # redo the chunk output by output to keep what was reached
             for _ in range(take):
-                xs, failure = _restart(chunk, 1, dae, system, X[-1], times[k], u, stats)
+                xs, failure = _restart(chunk, 1, dae, system, X[-1][-1], times[k], u, stats)
                 if failure is not None:
                     break
-                X.extend(xs)
+                X.append(xs)
                 k += 1
                 bar.update(1)
             continue
-        X.extend(xs)
+        X.append(xs)
         k += len(xs)
         bar.update(len(xs))
     bar.close()
     stats.update(cpu_time=time.process_time() - cpu0, wall_time=time.perf_counter() - wall0,
                  build_cpu_time=build_cpu, started_at=started_at, form=form, compiled=library is not None, chunks=-(-n_out // per_chunk))
-    Xa = np.column_stack(X)
+    Xa = np.vstack(X).T
     N = Xa.shape[1]
     if dae.form == "eliminated":
         ev = dae.coordinates.map(N)(Xa, times[None, :N], np.tile(u.reshape(-1, 1), (1, N)))
@@ -250,7 +250,8 @@ def _restart(chunk, n: int, dae: Dae, system, x, t: float, u, stats: dict):
 
 
 def _advance(F: ca.Function, dae: Dae, system, x, t: float, u, stats: dict):
-    """One integrator call from state x at time t (s); (states at its outputs, failure or None).
+    """One integrator call from state x at time t (s): (the states at its outputs, one row each;
+    the failure or None).
 
     The call starts from the exact algebraic variables of x (KKT solve): IDAS's own z at the end
     of the previous call is only Newton-consistent, and restarting from it failed.
@@ -264,10 +265,9 @@ def _advance(F: ca.Function, dae: Dae, system, x, t: float, u, stats: dict):
         else:
             res = F(x0=x, p=p)
     except RuntimeError as err:
-        return [], _reason(err, F)
+        return np.zeros((0, np.size(x))), _reason(err, F)
     _accumulate(stats, F.stats())
-    xs = np.array(res["xf"])
-    return [xs[:, j] for j in range(xs.shape[1])], None
+    return np.array(res["xf"]).T, None
 
 
 def _accumulate(total: dict, stats: dict) -> None:
