@@ -86,9 +86,9 @@ def resolve_dae(model, dae: Dae, role: str, make: Callable[[Dae], dict],
 
 
 def state_outputs(model) -> ca.Function:
-    """(e, v, t, u) -> y: the outputs after ``time``, the multipliers from the exact KKT solve."""
+    """(e, v, t, u) -> y: the outputs after ``time``, the multipliers of the exact KKT system."""
     s = model.system
-    _, lam = s.accelerations_function()(s.e, s.v, s.t, s.u)
+    lam = s.multipliers_function()(s.e, s.v, s.t, s.u)
     y = model.output_function(s.e, s.v, s.t, s.u, lam)
     return ca.Function(OUTPUTS_NAME, [s.e, s.v, s.t, s.u], [y], ["e", "v", "t", "u"], ["y"])
 

@@ -125,9 +125,9 @@ def integrator_options(solver, dae: Dae, first_time: float = 1e-3) -> dict:
         # cross-section modes carry velocity oscillations of tiny displacement that need not be
         # resolved. IDAS reads abstolv over [x; z]; z is out of the error test but not out of
         # the Newton convergence test (z_atol).
-        n = dae.x.numel() // 2
-        opts["abstolv"] = ([solver.atol] * n + [atol_v if atol_v > 0 else solver.atol] * n
-                           + [z_atol(solver, dae)] * dae.z.numel())
+        n = dae.state.size1_in(0)  # full coordinates; state() picks the form's layout
+        x_atol = dae.state(np.full(n, solver.atol), np.full(n, atol_v if atol_v > 0 else solver.atol))
+        opts["abstolv"] = np.array(x_atol).ravel().tolist() + [z_atol(solver, dae)] * dae.z.numel()
     return opts
 
 
@@ -233,11 +233,8 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
                  build_cpu_time=build_cpu, started_at=started_at, form=form, compiled=library is not None, chunks=-(-n_out // per_chunk))
     Xa = np.vstack(X).T
     N = Xa.shape[1]
-    if dae.form == "eliminated":
-        ev = dae.coordinates.map(N)(Xa, times[None, :N], np.tile(u.reshape(-1, 1), (1, N)))
-        e, v = np.array(ev[0]).T, np.array(ev[1]).T
-    else:  # x = [e; v]
-        e, v = Xa[: system.n].T.copy(), Xa[system.n :].T.copy()
+    ev = dae.coordinates.map(N)(Xa, times[None, :N], np.tile(u.reshape(-1, 1), (1, N)))
+    e, v = np.array(ev[0]).T, np.array(ev[1]).T
     return Trajectory(times[:N], e, v, stats, failure)
 
 

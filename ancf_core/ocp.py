@@ -88,7 +88,7 @@ def ocp_model(scene, controls=("root_torque",)) -> OcpModel:
     e, v = dae.coordinates(x, 0.0, u)
     lam = ca.MX(model.system.m, 1)
     if model.system.m:
-        _, lam = model.system.accelerations_function()(e, v, 0.0, u)
+        lam = model.system.multipliers_function()(e, v, 0.0, u)
     y = model.output_function(e, v, 0.0, u, lam)
     outputs = {name: y[i] for i, name in enumerate(model.output_names[1:])}
     outputs["root_angle"] = model.beam.section_angle(e, "root")

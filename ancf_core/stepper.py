@@ -131,9 +131,9 @@ class Stepper:
 
     def _project(self, u: np.ndarray, h: float) -> None:
         """Back onto C = 0, C' = 0 at the step's end (the index-1 form drifts in between)."""
-        n = self.model.system.n
-        e, v = self._projection(self.x[:n], self.x[n:], self.t + h, u)
-        self.x = np.concatenate([np.array(e).ravel(), np.array(v).ravel()])
+        e, v = self.dae.coordinates(self.x, self.t + h, u)
+        e, v = self._projection(e, v, self.t + h, u)
+        self.x = np.array(self.dae.state(e, v)).ravel()
 
     def _advance_pivot(self, u: np.ndarray, h: float) -> None:
         names = self.model.parameters

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from casadi_models.linear_maps import constant_times
+
 FORMS = ("index1", "ggl", "eliminated")
 
 
@@ -83,6 +85,34 @@ class MechanicalSystem:
             object.__setattr__(self, "_accelerations", cached)  # a cache, not a field
         return cached
 
+    def multipliers_function(self) -> ca.Function:
+        """Function (e, v, t, u) -> lambda: the KKT system's multipliers alone (N for pins).
+
+        From M a - C_e' lambda = Q and C_e a = -(C'' - C_e a): lambda = -S^-1 ((C'' - C_e a)
+        + C_e M^-1 Q), S = C_e M^-1 C_e'. For a constant C_e (every joint here) S^-1 and
+        S^-1 C_e M^-1 (m x n) are computed once and lambda is two products, instead of a KKT
+        factorisation per call (the outputs ask at every output time); otherwise it is the
+        KKT solve of :meth:`accelerations_function`.
+        """
+        cached = self.__dict__.get("_multipliers")
+        if cached is None:
+            cached = self._build_multipliers_function()
+            object.__setattr__(self, "_multipliers", cached)  # a cache, not a field
+        return cached
+
+    def _build_multipliers_function(self) -> ca.Function:
+        args = [self.e, self.v, self.t, self.u]
+        Ce, _, Cdd_rest = self.constraint_derivatives()
+        if not self.m or ca.symvar(Ce):
+            return ca.Function("multipliers", args, [self.accelerations_function()(*args)[1]],
+                               ["e", "v", "t", "u"], ["lam"])
+        Ce = np.array(ca.evalf(Ce))
+        Minv_CeT = np.array(ca.solve(self.M, ca.DM(Ce.T)))
+        S_inv = np.linalg.inv(Ce @ Minv_CeT)
+        R = S_inv @ Minv_CeT.T  # S^-1 C_e M^-1, M being symmetric
+        lam = -(constant_times(ca.DM(S_inv), Cdd_rest) + constant_times(ca.DM(R), self.Q))
+        return ca.Function("multipliers", args, [lam], ["e", "v", "t", "u"], ["lam"])
+
     def projection_function(self) -> ca.Function:
         """Function (e, v, t, u) -> (e_proj, v_proj) onto C = 0 and C' = 0, in the metric of M.
 
@@ -125,7 +155,8 @@ class Dae:
     form : str
         One of :data:`FORMS`.
     x, z, t, p : casadi.MX
-        Differential states, algebraic variables, time, inputs.
+        Differential states, algebraic variables, time, inputs. The layout of x is the form's
+        own (index-1 and GGL: [v; e]); read and make states with ``coordinates`` and ``state``.
     ode, alg : casadi.MX
         Right-hand sides.
     coordinates : casadi.Function
@@ -161,14 +192,6 @@ class Dae:
             parts.append(np.zeros(system.m))
         return np.concatenate(parts)
 
-    def initial_derivative(self, system: MechanicalSystem, e, v, t, u) -> np.ndarray:
-        """Consistent x' at (e, v, t, u), for IDAS's ``init_xdot``."""
-        a, _ = system.accelerations_function()(e, v, t, u)
-        a = np.array(a).ravel()
-        if self.form == "eliminated":
-            x_dot = self.state(np.asarray(v, float), a)
-            return np.array(x_dot).ravel()
-        return np.concatenate([np.asarray(v, float).ravel(), a])
 
 
 def index1(system: MechanicalSystem, baumgarte: float = 0.0) -> Dae:
@@ -177,11 +200,11 @@ def index1(system: MechanicalSystem, baumgarte: float = 0.0) -> Dae:
     a = ca.MX.sym("a", s.n)
     lam = ca.MX.sym("lam", s.m)
     Ce, Cd, Cdd_rest = s.constraint_derivatives()
-    accel = ca.mtimes(Ce, a) + Cdd_rest
+    accel = constant_times(Ce, a) + Cdd_rest
     if baumgarte > 0:
         accel = accel + 2 * baumgarte * Cd + baumgarte**2 * s.C
-    alg = ca.vertcat(ca.mtimes(s.M, a) - s.Q - ca.mtimes(Ce.T, lam), accel)
-    return _full_dae("index1", s, ca.vertcat(a, lam), ca.vertcat(s.v, a), alg)
+    alg = ca.vertcat(constant_times(s.M, a) - s.Q - constant_times(Ce.T, lam), accel)
+    return _full_dae("index1", s, ca.vertcat(a, lam), s.v, a, alg)
 
 
 def ggl(system: MechanicalSystem) -> Dae:
@@ -191,19 +214,22 @@ def ggl(system: MechanicalSystem) -> Dae:
     lam = ca.MX.sym("lam", s.m)
     mu = ca.MX.sym("mu", s.m)
     Ce, Cd, _ = s.constraint_derivatives()
-    alg = ca.vertcat(ca.mtimes(s.M, a) - s.Q - ca.mtimes(Ce.T, lam), s.C, Cd)
-    ode = ca.vertcat(s.v + ca.mtimes(Ce.T, mu), a)
-    return _full_dae("ggl", s, ca.vertcat(a, lam, mu), ode, alg)
+    alg = ca.vertcat(constant_times(s.M, a) - s.Q - constant_times(Ce.T, lam), s.C, Cd)
+    return _full_dae("ggl", s, ca.vertcat(a, lam, mu), s.v + constant_times(Ce.T, mu), a, alg)
 
 
-def _full_dae(form, s: MechanicalSystem, z, ode, alg) -> Dae:
-    x = ca.vertcat(s.e, s.v)
+def _full_dae(form, s: MechanicalSystem, z, ode_e, ode_v, alg) -> Dae:
+    # x = [v; e], velocities first: CasADi's CSparse LU factors IDAS's Newton matrix in the
+    # natural order, and eliminating each v before its e leaves the stiffness pattern in L once
+    # instead of twice (L + U 3604 against 4858 nonzeros, 12 shear elements; docs/theory.md).
+    x = ca.vertcat(s.v, s.e)
+    ode = ca.vertcat(ode_v, ode_e)
     e, v = ca.MX.sym("e", s.n), ca.MX.sym("v", s.n)
     return Dae(
         form=form, x=x, z=z, t=s.t, p=s.u, ode=ode, alg=alg,
         coordinates=ca.Function("coordinates", [x, s.t, s.u], [s.e, s.v], ["x", "t", "p"],
                                 ["e", "v"]),
-        state=ca.Function("state", [e, v], [ca.vertcat(e, v)], ["e", "v"], ["x"]),
+        state=ca.Function("state", [e, v], [ca.vertcat(v, e)], ["e", "v"], ["x"]),
     )
 
 

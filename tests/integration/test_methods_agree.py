@@ -37,9 +37,16 @@ CANTILEVER_FORCE_PER_RTOL = 300.0
 # The steel cantilever at rtol 1e-8: at the default 1e-6 the index-1 cable run is 13 rtol L off
 # (1.3e-5 m at t = 0.05 s, growing from 1e-7 m at 0.02 s) and does not improve at 1e-7 (8.4e-6 m);
 # at 1e-8 it is 1.5e-9 m off a 1e-10 reference. dt_out = 1 ms because IDACalcIC fails at t = 0
-# with the scene's 5 ms (see test_index1_starts_the_shipped_cantilever). atol_v = 0 (velocities
-# at atol, as when these bounds were measured): the eliminated form runs on CVODES, which has no
-# per-component tolerances and refuses the scene's own atol_v.
+# with the scene's 5 ms (see test_index1_starts_the_shipped_cantilever). atol_v = 0 for the
+# reference: the eliminated form runs on CVODES, which has no per-component tolerances and
+# refuses the scene's own atol_v.
+# IDAS's runs (index-1, GGL) hold the velocities to 10 atol: at atol_v = atol the index-1
+# cable run's cost is chaotic in round-off, 965 steps (20 error-test failures) before and 92595
+# (85320) after a change of summation order alone (2026-12-17: x = [v; e], M without its
+# round-off entries), then ending 3.9e-6 m off; with 1e-9 m/s 1160 steps, tips 0.4-1.0 rtol L
+# and reactions 84-86 rtol max|F| off (index-1), GGL 0.01 and 24-54 (at 1e-8 m/s the
+# damping-dependent reactions were 190-206 off; docs/performance.md, "Velocity tolerance").
+IDAS_ATOL_V = "solver.atol_v=1e-9"
 SLIDER_CRANK = "examples/scenes/slider_crank.toml"
 CANTILEVER_RUN = ["beam.elements=4", "solver.t_end=0.05", "solver.dt_out=0.001",
                   "solver.rtol=1e-8", "solver.atol=1e-10", "solver.atol_v=0"]
@@ -101,10 +108,12 @@ def test_clamped_pendulum_forms_agree(element, form):
 
 @pytest.mark.parametrize("element", ["shear", "cable"])
 def test_cantilever_index1_agrees_with_eliminated(element):
-    scene = load_scene(CANTILEVER, overrides=[*CANTILEVER_RUN, f"beam.element={element}"])
+    run = [*CANTILEVER_RUN, f"beam.element={element}"]
+    scene = load_scene(CANTILEVER, overrides=run)
     assert scene.joints[0].kind == "clamp"
     ref = _run(scene, "eliminated")
-    assert_same_motion(_run(scene, "index1"), ref, scene, ("clamp_fx", "clamp_fy", "clamp_m"),
+    idas = load_scene(CANTILEVER, overrides=[*run, IDAS_ATOL_V])
+    assert_same_motion(_run(idas, "index1"), ref, scene, ("clamp_fx", "clamp_fy", "clamp_m"),
                        force_per_rtol=CANTILEVER_FORCE_PER_RTOL)
 
 
@@ -119,10 +128,11 @@ def test_index1_starts_the_shipped_cantilever():
 # tolerance of its own in the Newton test (ancf_core/integrate.py, Z_ATOL).
 @pytest.mark.parametrize("element", ["shear", "cable"])
 def test_cantilever_ggl_agrees_with_eliminated(element):
-    scene = load_scene(CANTILEVER, overrides=[*CANTILEVER_RUN, f"beam.element={element}",
-                                              "solver.t_end=0.01"])
+    run = [*CANTILEVER_RUN, f"beam.element={element}", "solver.t_end=0.01"]
+    scene = load_scene(CANTILEVER, overrides=run)
     ref = _run(scene, "eliminated")
-    assert_same_motion(_run(scene, "ggl"), ref, scene, ("clamp_fx", "clamp_fy", "clamp_m"),
+    idas = load_scene(CANTILEVER, overrides=[*run, IDAS_ATOL_V])
+    assert_same_motion(_run(idas, "ggl"), ref, scene, ("clamp_fx", "clamp_fy", "clamp_m"),
                        force_per_rtol=CANTILEVER_FORCE_PER_RTOL)
 
 

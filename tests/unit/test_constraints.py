@@ -213,3 +213,27 @@ def test_projection_lands_on_the_constraints_with_the_least_kinetic_energy_norm(
     for d in (e1 - e0, v1 - v0):
         mu = np.linalg.lstsq(Ce.T, M @ d, rcond=None)[0]
         assert np.abs(Ce.T @ mu - M @ d).max() < 1e-9 * max(1.0, np.abs(M @ d).max())
+
+
+@pytest.mark.parametrize("element", ELEMENTS, ids=lambda el: el.name)
+def test_multipliers_are_the_kkt_multipliers(element):
+    """The outputs' lambda (S^-1 factored once, a constant C_e) is the KKT solve's, and a joint
+    whose C_e depends on e (a rigid distance |r_tip - r_root| = l) takes the KKT path."""
+    beam, _, crank_system = _crank_system(element)
+    tip = beam.mesh.node_dofs(beam.mesh.n_nodes - 1)[:2]
+    root = beam.mesh.node_dofs(0)[:2]
+    d = crank_system.e[tip] - crank_system.e[root]
+    C = ca.vertcat(crank_system.C, ca.dot(d, d) - L_ROD**2)
+    distance_system = MechanicalSystem(crank_system.e, crank_system.v, crank_system.t,
+                                       crank_system.u, beam.M, crank_system.Q, C)
+    rng = np.random.default_rng(3)
+    for system in (crank_system, distance_system):
+        for t in TIMES:
+            e = np.asarray(beam.e0, float) + 1e-3 * rng.normal(size=system.n)
+            v = SPEED * A_CRANK * rng.normal(size=system.n)
+            _, lam = system.accelerations_function()(e, v, t, [])
+            lam_only = system.multipliers_function()(e, v, t, [])
+            lam, lam_only = np.array(lam).ravel(), np.array(lam_only).ravel()
+            # two factorisations of the same KKT system (reactions ~1e3-1e7 N from a strained
+            # steel rod at 22 m/s): rounding of the largest reaction
+            assert np.abs(lam_only - lam).max() <= KKT_TOL * np.abs(lam).max()
