@@ -9,9 +9,11 @@ import numpy as np
 
 
 def pareto(rows: list[dict]) -> list[dict]:
-    """Rows not beaten in both CPU and error by another row, by increasing error."""
+    """Rows not beaten in both CPU and error by another row, by increasing error (a failed run,
+    error_m None, is on no front)."""
     front, best = [], np.inf
-    for r in sorted(rows, key=lambda r: (r["error_m"], r["cpu_s"])):
+    finite = [r for r in rows if r.get("error_m") is not None]
+    for r in sorted(finite, key=lambda r: (r["error_m"], r["cpu_s"])):
         if r["cpu_s"] < best:
             front.append(r)
             best = r["cpu_s"]
@@ -25,6 +27,8 @@ def cpu_at_error(rows: list[dict], target: float, key: str = "cpu_s") -> dict:
     cheapest run's CPU) or "not reached" (cpu None).
     """
     front = pareto([dict(r, cpu_s=r[key]) for r in rows])
+    if not front:
+        return {"cpu_s": None, "bound": "not reached", "setting": None}
     errs = np.log([r["error_m"] for r in front])
     cpus = np.log([r["cpu_s"] for r in front])
     if np.log(target) >= errs[-1]:

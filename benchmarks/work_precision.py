@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ancf_core.integrate import IntegrationError
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
 from ancf_core.simulate import simulate
@@ -87,12 +88,17 @@ def run(scene, label, form, compiled, rtol, ref, solver=None):
     t0 = time.process_time()
     model = build_model(s)
     t1 = time.process_time()
-    if label.startswith("scipy"):
-        from ancf_core.baselines import simulate_scipy
+    try:
+        if label.startswith("scipy"):
+            from ancf_core.baselines import simulate_scipy
 
-        r = simulate_scipy(s, method=form, compiled=compiled, model=model)
-    else:
-        r = simulate(s, form=form, compiled=compiled, model=model)
+            r = simulate_scipy(s, method=form, compiled=compiled, model=model)
+        else:
+            r = simulate(s, form=form, compiled=compiled, model=model)
+    except IntegrationError as err:  # kept as a row, with no error: on no Pareto front
+        return {"path": label, "rtol": rtol, "cpu_s": time.process_time() - t1,
+                "build_cpu_s": t1 - t0, "error_m": None, "steps": 0,
+                "failed": str(err), "t_reached_s": err.t_reached}
     cpu = time.process_time() - t1
     err = float(np.hypot(*(tip(r) - ref).T).max())
     return {"path": label, "rtol": rtol, "cpu_s": cpu, "build_cpu_s": t1 - t0, "error_m": err,
@@ -161,7 +167,9 @@ def main(argv=None) -> list[dict]:
     for runs in zip(*rounds):
         rows.append(dict(min(runs, key=lambda r: r["cpu_s"]), cpu_rounds_s=[r["cpu_s"] for r in runs]))
         print(f"{rows[-1]['path']:44s} rtol {rows[-1]['rtol']:7.0e}  CPU {rows[-1]['cpu_s']:8.3f} s  "
-              f"error {rows[-1]['error_m']:.2e} m  steps {rows[-1]['steps']}", flush=True)
+              f"error {rows[-1]['error_m'] or float('nan'):.2e} m  steps {rows[-1]['steps']}"
+              + (f"  FAILED at t = {rows[-1]['t_reached_s']:g} s" if "failed" in rows[-1] else ""),
+              flush=True)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stored.write_text(json.dumps(
@@ -181,7 +189,7 @@ def _plot(rows, path):
     fig, ax = plt.subplots(figsize=(10, 5.5))
     colours = plt.get_cmap("tab20").colors  # 11 paths: tab10 would repeat a colour
     for k, label in enumerate(dict.fromkeys(r["path"] for r in rows)):
-        rs = [r for r in rows if r["path"] == label]
+        rs = [r for r in rows if r["path"] == label and r["error_m"] is not None]
         style = "s--" if label.startswith("scipy") else "o-"  # the baselines dashed
         ax.loglog([r["error_m"] for r in rs], [r["cpu_s"] for r in rs], style, label=label,
                   color=colours[(2 * k) % 20 if k < 10 else 2 * (k - 10) + 1])
