@@ -6,10 +6,11 @@ versions of the code when the timings cannot. The count covers ``IDASolve`` and 
 (residuals, Jacobians, linear solves, IDAS's vector work), not Python, the integrator's
 construction or the outputs. Needs ``valgrind`` on PATH (not a Python dependency).
 
-    python benchmarks/instructions.py [--rtol 1e-4] [--atol-v 1e-2] [--scene S.toml]
+    python benchmarks/instructions.py [--rtol 1e-4] [--atol-v 1e-2] [--scene S.toml] [--out J]
 
-Runs this file under callgrind (``--child``: one warm-up run, then ``--runs`` counted ones) and
-prints the instructions per run and the share of each part.
+Runs this file under callgrind (``--child``: one warm-up run, then ``--runs`` counted ones),
+prints the instructions per run and the share of each part, and adds them, with the commit of
+the checkout, to ``--out`` (default ``benchmarks/data/instructions.json``).
 """
 
 from __future__ import annotations
@@ -78,6 +79,7 @@ def main(argv=None) -> dict:
     p.add_argument("--rtol", type=float, default=1e-5)
     p.add_argument("--atol-v", type=float, default=0.0, help="m/s; 0: atol")
     p.add_argument("--runs", type=int, default=2)
+    p.add_argument("--out", default=str(Path(__file__).resolve().parent / "data" / "instructions.json"))
     p.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.child:
@@ -98,7 +100,8 @@ def main(argv=None) -> dict:
     total, by_part = parts(annotated)
     # the warm-up run is counted too: collection toggles on in every IDASolve
     per_run = total / (1 + args.runs)
-    result = {"date": time.strftime("%Y-%m-%d %H:%M"), "rtol": args.rtol, "atol_v": args.atol_v,
+    result = {"date": time.strftime("%Y-%m-%d %H:%M"), "commit": _commit(), "scene": args.scene,
+              "rtol": args.rtol, "atol_v": args.atol_v,
               "instructions_per_run": per_run, "per_step": per_run / stats["steps"], **stats,
               "parts": {k: v / (1 + args.runs) for k, v in sorted(by_part.items(), key=lambda kv: -kv[1])}}
     print(f"rtol {args.rtol:g}, atol_v {args.atol_v:g}: {stats['steps']} steps, "
@@ -106,7 +109,23 @@ def main(argv=None) -> dict:
           f"({per_run / stats['steps']:.0f} per step)")
     for part, count in result["parts"].items():
         print(f"  {part:34s} {count / 1e6:8.1f} M  {100 * count / per_run:5.1f} %")
+    out = Path(args.out)
+    rows = json.loads(out.read_text()) if out.exists() else []
+    out.write_text(json.dumps(rows + [result], indent=1))
     return result
+
+
+def _commit() -> str:
+    """The checkout's commit (with "+dirty" for uncommitted changes), or "unknown"."""
+    here = Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here, capture_output=True,
+                              text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + ("+dirty" if dirty else "")
 
 
 if __name__ == "__main__":
