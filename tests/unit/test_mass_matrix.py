@@ -171,3 +171,22 @@ def test_mass_uses_the_reference_volume(element, scale):
     T = np.zeros(2 * p)
     T[[1, p + 1]] = 1.0
     assert T @ M @ T == pytest.approx(RHO * B * H * scale * L_EL, rel=EXACT)
+
+
+@pytest.mark.parametrize("element", ELEMENTS, ids=lambda el: el.name)
+@pytest.mark.parametrize("angle", [0.0, 0.7])
+def test_assembled_mass_keeps_every_true_entry_and_no_round_off(element, angle):
+    """The assembly drops entries below 1e-12 sqrt(M_ii M_jj) (zeros by the section's symmetry and
+    by neighbours cancelling, left as round-off by quadrature): every dropped entry was round-off
+    (<= 1e-15 of its scale) and every kept one is of order one of it."""
+    mesh = Mesh(element, 3, L_BEAM, angle=angle)
+    M = np.array(ca.densify(build_beam(mesh, Section(B, H), MATERIAL).M))
+    full = np.zeros_like(M)
+    e0 = mesh.reference_coordinates()
+    for d in mesh.element_dofs():
+        full[np.ix_(d, d)] += element.mass_matrix(e0[d], mesh.element_length, Section(B, H), RHO)
+    scale = np.sqrt(np.outer(np.diag(full), np.diag(full)))
+    dropped = (M == 0) & (full != 0)
+    assert np.abs(full[dropped] / scale[dropped]).max(initial=0.0) <= 1e-15
+    assert np.abs(M[M != 0] / scale[M != 0]).min() > 1e-3
+    assert np.abs(M - full).max() <= 1e-15 * scale.max()
