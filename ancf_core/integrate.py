@@ -7,6 +7,7 @@ progress bar its ticks and keep every output computed before a failure.
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 
@@ -17,6 +18,8 @@ from tqdm import tqdm
 from casadi_models.dae import Dae, build_dae
 from ancf_core.compiled import resolve_dae
 from ancf_core.model import SceneModel
+
+log = logging.getLogger(__name__)
 
 METHOD_FORMS = {"index1": "index1", "ggl": "ggl", "eliminate": "eliminated"}
 CHUNK_SECONDS = 1.0  # simulated seconds per integrator call: one progress tick, one restart
@@ -41,6 +44,11 @@ GGL_Z_ATOL = 1e-3
 # (atol 1e-9) initialises with the 1 ms trial step (tests/integration/test_stability.py). With
 # atol_v > 0 (BDF-2 at loose tolerances) z gets 1: 1e-3 made the cable's 1 mm runs 1.7-2x dearer.
 Z_ATOL_FLOOR = 1e-8
+# Share of IDAS steps that fail its error test above which a run is in a failure cycle: the
+# damped steel cantilevers at atol_v = atol failed 50-92 % of their steps (12x the cost of the
+# scenes' atol_v = 100 atol, up to 4e-6 m off at rtol 1e-8; docs/performance.md, "Velocity
+# tolerance on damped steel"), healthy runs measured 0-5 % (the default pendulum 0-2 %).
+FAILURE_CYCLE_SHARE = 0.25
 
 
 class IntegrationError(RuntimeError):
@@ -129,6 +137,20 @@ def integrator_options(solver, dae: Dae, first_time: float = 1e-3) -> dict:
         x_atol = dae.state(np.full(n, solver.atol), np.full(n, atol_v if atol_v > 0 else solver.atol))
         opts["abstolv"] = np.array(x_atol).ravel().tolist() + [z_atol(solver, dae)] * dae.z.numel()
     return opts
+
+
+def failure_cycle_advice(stats: dict, solver) -> str | None:
+    """A warning when IDAS failed its error test on more than FAILURE_CYCLE_SHARE of its steps
+    (at least 100 steps), else None: the run was far dearer, and often less accurate, than its
+    tolerances promise."""
+    steps, fails = int(stats.get("nsteps", 0)), int(stats.get("netfails", 0))
+    if steps < 100 or fails <= FAILURE_CYCLE_SHARE * steps:
+        return None
+    hint = ("set solver.atol_v (m/s) to about 100 atol for a stiff, damped scene"
+            if getattr(solver, "atol_v", 0.0) <= 0 else "tighten rtol or loosen solver.atol_v")
+    return (f"IDAS failed its error test on {fails} of {steps} steps ({100 * fails / steps:.0f} %): "
+            f"a failure cycle, usually fast damped modes whose velocities are held to atol = "
+            f"{solver.atol:g}; {hint} (docs/performance.md, \"Velocity tolerance on damped steel\")")
 
 
 def z_atol(solver, dae: Dae) -> float:
@@ -231,6 +253,9 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
     bar.close()
     stats.update(cpu_time=time.process_time() - cpu0, wall_time=time.perf_counter() - wall0,
                  build_cpu_time=build_cpu, started_at=started_at, form=form, compiled=library is not None, chunks=-(-n_out // per_chunk))
+    advice = failure_cycle_advice(stats, solver)
+    if advice:
+        log.warning(advice)
     Xa = np.vstack(X).T
     N = Xa.shape[1]
     ev = dae.coordinates.map(N)(Xa, times[None, :N], np.tile(u.reshape(-1, 1), (1, N)))
