@@ -134,23 +134,25 @@ def integrator_options(solver, dae: Dae, first_time: float = 1e-3) -> dict:
         # resolved. IDAS reads abstolv over [x; z]; z is out of the error test but not out of
         # the Newton convergence test (z_atol).
         n = dae.state.size1_in(0)  # full coordinates; state() picks the form's layout
-        x_atol = dae.state(np.full(n, solver.atol), np.full(n, atol_v if atol_v > 0 else solver.atol))
+        x_atol = dae.state(np.full(n, solver.atol),
+                           np.full(n, atol_v if atol_v > 0 else solver.atol))
         opts["abstolv"] = np.array(x_atol).ravel().tolist() + [z_atol(solver, dae)] * dae.z.numel()
     return opts
 
 
 def failure_cycle_advice(stats: dict, solver) -> str | None:
-    """A warning when IDAS failed its error test on more than FAILURE_CYCLE_SHARE of its steps
-    (at least 100 steps), else None: the run was far dearer, and often less accurate, than its
-    tolerances promise."""
+    """A warning when IDAS (or CVODES) failed its error test on more than FAILURE_CYCLE_SHARE of
+    its steps (at least 100 steps), else None: the run was far dearer, and often less accurate,
+    than its tolerances promise."""
     steps, fails = int(stats.get("nsteps", 0)), int(stats.get("netfails", 0))
     if steps < 100 or fails <= FAILURE_CYCLE_SHARE * steps:
         return None
     hint = ("set solver.atol_v (m/s) to about 100 atol for a stiff, damped scene"
             if getattr(solver, "atol_v", 0.0) <= 0 else "tighten rtol or loosen solver.atol_v")
-    return (f"IDAS failed its error test on {fails} of {steps} steps ({100 * fails / steps:.0f} %): "
-            f"a failure cycle, usually fast damped modes whose velocities are held to atol = "
-            f"{solver.atol:g}; {hint} (docs/performance.md, \"Velocity tolerance on damped steel\")")
+    return (f"the integrator failed its error test on {fails} of {steps} steps "
+            f"({100 * fails / steps:.0f} %): a failure cycle, usually fast damped modes whose "
+            f"velocities are held to atol = {solver.atol:g}; {hint} (docs/performance.md, "
+            f"\"Velocity tolerance on damped steel\")")
 
 
 def z_atol(solver, dae: Dae) -> float:

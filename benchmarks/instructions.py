@@ -79,7 +79,8 @@ def main(argv=None) -> dict:
     p.add_argument("--rtol", type=float, default=1e-5)
     p.add_argument("--atol-v", type=float, default=0.0, help="m/s; 0: atol")
     p.add_argument("--runs", type=int, default=2)
-    p.add_argument("--out", default=str(Path(__file__).resolve().parent / "data" / "instructions.json"))
+    p.add_argument("--out", default=str(Path(__file__).resolve().parent / "data"
+                                        / "instructions.json"))
     p.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.child:
@@ -103,7 +104,8 @@ def main(argv=None) -> dict:
     result = {"date": time.strftime("%Y-%m-%d %H:%M"), "commit": _commit(), "scene": args.scene,
               "rtol": args.rtol, "atol_v": args.atol_v,
               "instructions_per_run": per_run, "per_step": per_run / stats["steps"], **stats,
-              "parts": {k: v / (1 + args.runs) for k, v in sorted(by_part.items(), key=lambda kv: -kv[1])}}
+              "parts": {k: v / (1 + args.runs)
+                        for k, v in sorted(by_part.items(), key=lambda kv: -kv[1])}}
     print(f"rtol {args.rtol:g}, atol_v {args.atol_v:g}: {stats['steps']} steps, "
           f"{per_run / 1e6:.1f} M instructions per run inside IDASolve "
           f"({per_run / stats['steps']:.0f} per step)")
@@ -119,8 +121,8 @@ def _commit() -> str:
     """The checkout's commit (with "+dirty" for uncommitted changes), or "unknown"."""
     here = Path(__file__).resolve().parent
     try:
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here, capture_output=True,
-                              text=True, check=True).stdout.strip()
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=here,
+                              capture_output=True, text=True, check=True).stdout.strip()
         dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
                                capture_output=True, text=True, check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):

@@ -79,11 +79,7 @@ class MechanicalSystem:
         and for the reactions of every form (lambda in N for pins). Built once per system: every
         integrator restart and every output evaluation asks for it (1.5 ms to build, 12 elements).
         """
-        cached = self.__dict__.get("_accelerations")
-        if cached is None:
-            cached = self._build_accelerations_function()
-            object.__setattr__(self, "_accelerations", cached)  # a cache, not a field
-        return cached
+        return self._cached("_accelerations", self._build_accelerations_function)
 
     def multipliers_function(self) -> ca.Function:
         """Function (e, v, t, u) -> lambda: the KKT system's multipliers alone (N for pins).
@@ -94,11 +90,7 @@ class MechanicalSystem:
         factorisation per call (the outputs ask at every output time); otherwise it is the
         KKT solve of :meth:`accelerations_function`.
         """
-        cached = self.__dict__.get("_multipliers")
-        if cached is None:
-            cached = self._build_multipliers_function()
-            object.__setattr__(self, "_multipliers", cached)  # a cache, not a field
-        return cached
+        return self._cached("_multipliers", self._build_multipliers_function)
 
     def _build_multipliers_function(self) -> ca.Function:
         args = [self.e, self.v, self.t, self.u]
@@ -122,19 +114,27 @@ class MechanicalSystem:
         constraints only at acceleration level, so its positions drift (1.6e-8 m in 0.2 s on the
         accelerating pivot, measured); a stepper projects at every communication point.
         """
-        cached = self.__dict__.get("_projection")
-        if cached is None:
-            Ce, Cd, _ = self.constraint_derivatives()
-            MinvCt = ca.solve(ca.MX(self.M), Ce.T)
-            S = ca.mtimes(Ce, MinvCt)
-            e_new = self.e - ca.mtimes(MinvCt, ca.solve(S, self.C))
-            Ce_new, Cd_new = ca.substitute([Ce, Cd], [self.e], [e_new])
-            MinvCt_new = ca.solve(ca.MX(self.M), Ce_new.T)
-            v_new = self.v - ca.mtimes(MinvCt_new, ca.solve(ca.mtimes(Ce_new, MinvCt_new), Cd_new))
-            cached = ca.Function("projection", [self.e, self.v, self.t, self.u], [e_new, v_new],
-                                 ["e", "v", "t", "u"], ["e_proj", "v_proj"])
-            object.__setattr__(self, "_projection", cached)  # a cache, not a field
-        return cached
+        return self._cached("_projection", self._build_projection_function)
+
+    def _cached(self, key: str, build) -> ca.Function:
+        """The Function ``build()`` made once per system and kept under ``key`` (a cache of the
+        frozen dataclass, not a field)."""
+        value = self.__dict__.get(key)
+        if value is None:
+            value = build()
+            object.__setattr__(self, key, value)
+        return value
+
+    def _build_projection_function(self) -> ca.Function:
+        Ce, Cd, _ = self.constraint_derivatives()
+        MinvCt = ca.solve(ca.MX(self.M), Ce.T)
+        S = ca.mtimes(Ce, MinvCt)
+        e_new = self.e - ca.mtimes(MinvCt, ca.solve(S, self.C))
+        Ce_new, Cd_new = ca.substitute([Ce, Cd], [self.e], [e_new])
+        MinvCt_new = ca.solve(ca.MX(self.M), Ce_new.T)
+        v_new = self.v - ca.mtimes(MinvCt_new, ca.solve(ca.mtimes(Ce_new, MinvCt_new), Cd_new))
+        return ca.Function("projection", [self.e, self.v, self.t, self.u], [e_new, v_new],
+                           ["e", "v", "t", "u"], ["e_proj", "v_proj"])
 
     def _build_accelerations_function(self) -> ca.Function:
         Ce, _, Cdd_rest = self.constraint_derivatives()
