@@ -217,8 +217,8 @@ def test_projection_lands_on_the_constraints_with_the_least_kinetic_energy_norm(
 
 @pytest.mark.parametrize("element", ELEMENTS, ids=lambda el: el.name)
 def test_multipliers_are_the_kkt_multipliers(element):
-    """The outputs' lambda (S^-1 factored once, a constant C_e) is the KKT solve's, and a joint
-    whose C_e depends on e (a rigid distance |r_tip - r_root| = l) takes the KKT path."""
+    """The outputs' lambda (S^-1 factored once, a constant C_e; a joint whose C_e depends on e, a
+    rigid distance |r_tip - r_root| = l, takes the KKT path) is a dense KKT solve's."""
     beam, _, crank_system = _crank_system(element)
     tip = beam.mesh.node_dofs(beam.mesh.n_nodes - 1)[:2]
     root = beam.mesh.node_dofs(0)[:2]
@@ -227,13 +227,17 @@ def test_multipliers_are_the_kkt_multipliers(element):
     distance_system = MechanicalSystem(crank_system.e, crank_system.v, crank_system.t,
                                        crank_system.u, beam.M, crank_system.Q, C)
     rng = np.random.default_rng(3)
+    M = np.array(ca.densify(beam.M))
     for system in (crank_system, distance_system):
+        Ce, _, Cdd_rest = system.constraint_derivatives()
+        parts = ca.Function("parts", [system.e, system.v, system.t], [Ce, system.Q, Cdd_rest])
         for t in TIMES:
             e = np.asarray(beam.e0, float) + 1e-3 * rng.normal(size=system.n)
             v = SPEED * A_CRANK * rng.normal(size=system.n)
-            _, lam = system.accelerations_function()(e, v, t, [])
-            lam_only = system.multipliers_function()(e, v, t, [])
-            lam, lam_only = np.array(lam).ravel(), np.array(lam_only).ravel()
+            Ce_v, Q_v, rest_v = (np.array(ca.densify(x)) for x in parts(e, v, t))
+            K = np.block([[M, -Ce_v.T], [Ce_v, np.zeros((system.m, system.m))]])
+            lam = np.linalg.solve(K, np.concatenate([Q_v.ravel(), -rest_v.ravel()]))[system.n:]
+            lam_only = np.array(system.multipliers_function()(e, v, t, [])).ravel()
             # two factorisations of the same KKT system (reactions ~1e3-1e7 N from a strained
             # steel rod at 22 m/s): rounding of the largest reaction
             assert np.abs(lam_only - lam).max() <= KKT_TOL * np.abs(lam).max()
