@@ -136,9 +136,9 @@ def simulate_scipy(scene, method: str = "Radau", rtol: float | None = None,
              "solver": "scipy", "rtol": rtol, "atol": atol, "compiled": compiled}
     X = np.atleast_2d(sol.y)  # t_eval starts at 0, so there is at least the initial state
     N = X.shape[1]
-    e, v = dae.coordinates.map(N)(X, np.asarray(sol.t)[None, :], np.tile(u.reshape(-1, 1), (1, N)))
+    e, v = dae.split(X, np.asarray(sol.t), u)
     failure = None if sol.status == 0 else sol.message
-    results = evaluate_outputs(model, np.asarray(sol.t), np.array(e).T, np.array(v).T, stats,
+    results = evaluate_outputs(model, np.asarray(sol.t), e, v, stats,
                                failure, u, compiled=compiled)
     if failure is not None:
         t_reached = float(sol.t[-1]) if len(sol.t) else 0.0

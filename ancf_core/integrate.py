@@ -260,8 +260,7 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
         log.warning(advice)
     Xa = np.vstack(X).T
     N = Xa.shape[1]
-    ev = dae.coordinates.map(N)(Xa, times[None, :N], np.tile(u.reshape(-1, 1), (1, N)))
-    e, v = np.array(ev[0]).T, np.array(ev[1]).T
+    e, v = dae.split(Xa, times[:N], u)
     return Trajectory(times[:N], e, v, stats, failure)
 
 

@@ -163,6 +163,9 @@ class Dae:
         (x, t, p) -> (e, v): the full nodal coordinates and velocities of a state.
     state : casadi.Function
         (e, v) -> x: the state of given coordinates (which must satisfy the constraints).
+    rows : (range, range) or None
+        The rows of x that hold e and v when ``coordinates`` only selects them (index-1, GGL);
+        None when it computes them (eliminated).
     """
 
     form: str
@@ -174,6 +177,21 @@ class Dae:
     alg: ca.MX
     coordinates: ca.Function
     state: ca.Function
+    rows: tuple[range, range] | None = None
+
+    def split(self, X, t, u) -> tuple[np.ndarray, np.ndarray]:
+        """(e, v), each (N, n), of the states X (nx, N) at times t (N,) s with inputs u.
+
+        A plain selection is sliced in NumPy: the mapped Function costs 2 ms per 101 outputs of
+        the default pendulum, almost all of it converting between NumPy and CasADi.
+        """
+        if self.rows is not None:
+            X = np.asarray(X)
+            return X[self.rows[0]].T, X[self.rows[1]].T
+        N = np.shape(X)[1]
+        u = np.asarray(u, float).reshape(-1, 1)
+        e, v = self.coordinates.map(N)(X, np.reshape(t, (1, N)), np.tile(u, (1, N)))
+        return np.array(e).T, np.array(v).T
 
     def casadi_dict(self) -> dict:
         """The dict ``casadi.integrator`` takes."""
@@ -230,6 +248,7 @@ def _full_dae(form, s: MechanicalSystem, z, ode_e, ode_v, alg) -> Dae:
         coordinates=ca.Function("coordinates", [x, s.t, s.u], [s.e, s.v], ["x", "t", "p"],
                                 ["e", "v"]),
         state=ca.Function("state", [e, v], [ca.vertcat(v, e)], ["e", "v"], ["x"]),
+        rows=(range(s.n, 2 * s.n), range(s.n)),
     )
 
 
