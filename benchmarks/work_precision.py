@@ -50,6 +50,9 @@ PATHS = [  # (label, form, compiled, solver overrides)
 # rtol; 1e-2 added: Radau's error is ~1e-6 m at 1e-3; 1e-1 added on 2026-12-17: at 1e-2 it is
 # already 4.8e-5 m, so Radau's cost at 1e-4 m was only bounded, not measured
 SCIPY_TOLS = [1e-1, 1e-2, 1e-3, 1e-4, 1e-5]
+# scipy BDF at rtol 1e-1 ended 1 m off (2026-12-17 21:05), then failed at t = 0.87 s after
+# 4.5-5.6 min per run (23:17): half of the study's time for a row on no Pareto front
+SCIPY_BDF_TOLS = SCIPY_TOLS[1:]
 
 
 def with_tolerance(scene, rtol: float, atol_ratio: float = 1e-2, **solver):
@@ -160,7 +163,8 @@ def main(argv=None) -> list[dict]:
     for label, form, compiled, solver in paths:  # warm-up: compile (cached), load the code once
         run(scene, label, form, compiled, 1e-2 if label.startswith("scipy") else 1e-3, ref, solver)
     settings = [(path, rtol) for path in paths
-                for rtol in (SCIPY_TOLS if path[0].startswith("scipy") else tols)]
+                for rtol in (tols if not path[0].startswith("scipy") else
+                             SCIPY_BDF_TOLS if path[1] == "BDF" else SCIPY_TOLS)]
     rounds = [[run(scene, *path[:3], rtol, ref, path[3]) for path, rtol in settings]
               for _ in range(args.repeats)]  # interleaved: load changes hit every path alike
     rows = []
