@@ -1,0 +1,305 @@
+"""Scene validation: bad input is refused before any model is built, each message naming the
+offending key and value (crank and slider joints included), and the errors pickle."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import pickle
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from ancf_core.scene import (
+    BeamSpec, JointSpec, Scene, SceneError, default_scene, dump_scene, load_scene,
+    load_scene_mapping, parse_scene,
+)
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# A float computed twice the same way is bit-identical; 1e-12 leaves room for one rounding order.
+EXACT = 1e-12
+
+
+def problems_of(edit) -> list[str]:
+    """The problems of the default scene mapping after ``edit(mapping)`` changed it."""
+    mapping = load_scene_mapping(None)
+    edit(mapping)
+    with pytest.raises(SceneError) as info:
+        parse_scene(mapping)
+    return info.value.problems
+
+
+def assert_reported(problems: list[str], *parts: str) -> None:
+    """One of the problems contains every one of ``parts``."""
+    assert any(all(p in problem for p in parts) for problem in problems), \
+        f"no problem contains {parts!r}; got:\n" + "\n".join(problems)
+
+
+def setter(table: str, key: str, value):
+    def edit(m):
+        m.setdefault(table, {})[key] = value
+    return edit
+
+
+def deleter(table: str, *keys: str):
+    def edit(m):
+        for key in keys:
+            m[table].pop(key, None)
+    return edit
+
+
+# --- bad input: each message names the key and the value -----------------------------------------
+
+BAD = {
+    # unknown keys and tables, with the close match
+    "misspelt key": (setter("beam", "lenght", 1.2),
+                     ["unknown key 'beam.lenght' = 1.2; did you mean 'beam.length'?"]),
+    "key in the wrong table": (setter("beam", "E", 1.0), ["'beam.E' = 1.0", "'material.E'"]),
+    "misspelt table": (lambda m: m.update(beem={"length": 1.0}),
+                       ["unknown table [beem]; did you mean [beam]?"]),
+    "key outside any table": (lambda m: m.update(elements=6),
+                              ["'elements' = 6", "did you mean 'beam.elements'?"]),
+    "misspelt joint key": (lambda m: m["joints"][0].update(att="tip"),
+                           ["'joints[0].att' = 'tip'", "did you mean 'joints[0].at'?"]),
+    # missing keys
+    "missing length": (deleter("beam", "length"), ["missing required key 'beam.length'"]),
+    "missing elements": (deleter("beam", "elements"), ["missing required key 'beam.elements'"]),
+    "missing E": (deleter("material", "E"), ["missing required key 'material.E'"]),
+    "missing nu": (deleter("material", "nu"), ["missing required key 'material.nu'"]),
+    "missing rho": (deleter("material", "rho"), ["missing required key 'material.rho'"]),
+    "missing section": (deleter("beam", "width", "height"), ["'beam.width'", "'beam.height'",
+                                                             "'beam.area'"]),
+    "missing height": (deleter("beam", "height"), ["missing required key 'beam.height'",
+                                                   "'beam.width' = 0.02"]),
+    "missing second_moment": (lambda m: m["beam"].update(area=0.0016) or deleter(
+        "beam", "width", "height")(m), ["missing required key 'beam.second_moment'"]),
+    "mixed section": (setter("beam", "area", 0.0016), ["not both", "'beam.area' = 0.0016",
+                                                       "'beam.width' = 0.02"]),
+    "missing joint kind": (lambda m: m["joints"][0].pop("kind"),
+                           ["missing required key 'joints[0].kind'"]),
+    "missing load value": (lambda m: m.update(loads=[{"kind": "force", "at": "tip"}]),
+                           ["missing required key 'loads[0].value'"]),
+    # wrong types
+    "length is a string": (setter("beam", "length", "long"),
+                           ["beam.length = 'long'", "expected a number", "a string"]),
+    "elements is a float": (setter("beam", "elements", 6.0),
+                            ["beam.elements = 6.0", "expected an integer", "write 6"]),
+    "elements is a bool": (setter("beam", "elements", True),
+                           ["beam.elements = true", "expected an integer", "a boolean"]),
+    "E is a bool": (setter("material", "E", True), ["material.E = true", "expected a number"]),
+    "law is a number": (setter("material", "law", 1), ["material.law = 1", "expected a string"]),
+    "origin of one number": (setter("beam", "origin", [0.0]),
+                             ["beam.origin = [0.0]", "two numbers"]),
+    "compiled is yes": (setter("solver", "compiled", "yes"),
+                        ["solver.compiled = 'yes'", "'auto', true or false"]),
+    "max_steps is a float": (setter("solver", "max_steps", 1.5),
+                             ["solver.max_steps = 1.5", "expected an integer"]),
+    "length is infinite": (setter("beam", "length", math.inf), ["beam.length = inf", "finite"]),
+    "node is a float": (lambda m: m["joints"][0].update(at=2.5),
+                        ["joints[0].at = 2.5", "node index"]),
+    "table is a number": (lambda m: m.update(gravity=9.81),
+                          ["gravity = 9.81", "expected a table"]),
+    "joints as one table": (lambda m: m.update(joints={"kind": "pin", "at": "root"}),
+                            ["joints = {kind = 'pin', at = 'root'}", "array of tables"]),
+    # values out of range
+    "E zero": (setter("material", "E", 0.0), ["material.E = 0.0: must be > 0"]),
+    "E negative": (setter("material", "E", -7e5), ["material.E = -700000.0: must be > 0"]),
+    "rho zero": (setter("material", "rho", 0), ["material.rho = 0: must be > 0"]),
+    "nu one half": (setter("material", "nu", 0.5), ["material.nu = 0.5", "(-1, 0.5)"]),
+    "nu minus one": (setter("material", "nu", -1.0), ["material.nu = -1.0", "(-1, 0.5)"]),
+    "elements zero": (setter("beam", "elements", 0), ["beam.elements = 0: must be >= 1"]),
+    "length zero": (setter("beam", "length", 0.0), ["beam.length = 0.0: must be > 0"]),
+    "width negative": (setter("beam", "width", -0.02), ["beam.width = -0.02: must be > 0"]),
+    "height zero": (setter("beam", "height", 0), ["beam.height = 0: must be > 0"]),
+    "area zero": (lambda m: deleter("beam", "width", "height")(m) or m["beam"].update(
+        area=0.0, second_moment=1e-7), ["beam.area = 0.0: must be > 0"]),
+    "second moment negative": (lambda m: deleter("beam", "width", "height")(m) or m["beam"].update(
+        area=0.0016, second_moment=-1e-7), ["beam.second_moment = -1e-07: must be > 0"]),
+    "damping negative": (setter("material", "damping", -1e-3),
+                         ["material.damping = -0.001: must be >= 0"]),
+    "t_end zero": (setter("solver", "t_end", 0.0), ["solver.t_end = 0.0: must be > 0"]),
+    "dt_out negative": (setter("solver", "dt_out", -0.01), ["solver.dt_out = -0.01: must be > 0"]),
+    "dt_out beyond t_end": (setter("solver", "dt_out", 2.0),
+                            ["solver.dt_out = 2.0", "solver.t_end = 1.0"]),
+    "rtol zero": (setter("solver", "rtol", 0.0), ["solver.rtol = 0.0: must be > 0"]),
+    "atol negative": (setter("solver", "atol", -1e-8), ["solver.atol = -1e-08: must be > 0"]),
+    "baumgarte negative": (setter("solver", "baumgarte", -1.0),
+                           ["solver.baumgarte = -1.0: must be >= 0"]),
+    "max_order six": (setter("solver", "max_order", 6), ["solver.max_order = 6", "1..5"]),
+    "max_steps zero": (setter("solver", "max_steps", 0), ["solver.max_steps = 0: must be >= 1"]),
+    "empty name": (setter("scene", "name", " "), ["scene.name = ' '", "empty"]),
+    # unknown choices, with the valid ones and the close match
+    "element": (setter("beam", "element", "cabel"),
+                ["beam.element = 'cabel'", "'shear', 'cable'", "did you mean 'cable'?"]),
+    "law": (setter("material", "law", "svq"),
+            ["material.law = 'svq'", "'svk', 'paper'", "did you mean 'svk'?"]),
+    "method": (setter("solver", "method", "index-1"),
+               ["solver.method = 'index-1'", "'ggl'", "did you mean 'index1'?"]),
+    "joint kind": (lambda m: m["joints"][0].update(kind="pinn"),
+                   ["joints[0].kind = 'pinn'", "'pin', 'clamp'", "did you mean 'pin'?"]),
+    "load kind": (lambda m: m.update(loads=[{"kind": "forse", "at": "tip", "value": [0, 1]}]),
+                  ["loads[0].kind = 'forse'", "'force', 'moment'", "did you mean 'force'?"]),
+    # nodes that do not exist
+    "joint node": (lambda m: m["joints"].append({"kind": "pin", "at": 13}),
+                   ["joints[1].at = 13: node does not exist (the mesh has nodes 0..12, "
+                    "'root', 'tip')"]),
+    "negative node": (lambda m: m["joints"][0].update(at=-1),
+                      ["joints[0].at = -1: node does not exist"]),
+    "node name": (lambda m: m["joints"][0].update(at="tipp"),
+                  ["joints[0].at = 'tipp'", "did you mean 'tip'?"]),
+    "load node": (lambda m: m.update(loads=[{"kind": "moment", "at": 20, "value": 1.0}]),
+                  ["loads[0].at = 20: node does not exist"]),
+    "ry node": (setter("outputs", "ry_norm_nodes", [5, 13]),
+                ["outputs.ry_norm_nodes[1] = 13: node does not exist"]),
+    "ry node twice": (setter("outputs", "ry_norm_nodes", [12, "tip"]),
+                      ["outputs.ry_norm_nodes[1] = 'tip'", "node 12"]),
+    # combinations
+    "ry with cable": (setter("beam", "element", "cable"),
+                      ["outputs.ry_norm_nodes = [5, 9]", "cable", "shear"]),
+    "two joints at one node": (lambda m: m["joints"].append({"kind": "clamp", "at": 0}),
+                               ["joints[1].at = 0", "node 0 already has a joint", "joints[0]"]),
+    "force of one number": (lambda m: m.update(loads=[{"kind": "force", "at": 3, "value": 5.0}]),
+                            ["loads[0].value = 5.0", "[Fx, Fy]"]),
+    "moment of two numbers": (lambda m: m.update(loads=[{"kind": "moment", "at": 3,
+                                                          "value": [1, 2]}]),
+                              ["loads[0].value = [1.0, 2.0]", "one number"]),
+}
+
+
+@pytest.mark.parametrize("name", BAD)
+def test_bad_input_is_reported_by_key_and_value(name):
+    edit, parts = BAD[name]
+    assert_reported(problems_of(edit), *parts)
+
+
+def test_one_error_lists_every_problem():
+    def edit(m):
+        m["beam"].update(lenght=1.0, elements=0)
+        m["material"].update(E=-1.0, law="svq")
+        m["solver"]["rtol"] = 0
+        m["joints"].append({"kind": "hinge", "at": "root"})
+    problems = problems_of(edit)
+    for part in ("beam.lenght", "beam.elements = 0", "material.E = -1.0", "material.law",
+                 "solver.rtol", "joints[1].kind = 'hinge'"):
+        assert_reported(problems, part)
+    assert len(problems) >= 6
+    with pytest.raises(SceneError) as info:
+        parse_scene({"beam": {"length": -1}, "material": {}})
+    lines = str(info.value).splitlines()
+    assert lines == [f"  - {p}" for p in info.value.problems] and len(lines) >= 6
+
+
+def test_free_beam_without_joints_is_allowed():
+    mapping = load_scene_mapping(None)
+    del mapping["joints"]
+    assert parse_scene(mapping).joints == ()
+
+
+# --- crank and slider joints ---------------------------------------------------------------------
+
+SLIDER_CRANK = ROOT / "examples" / "scenes" / "slider_crank.toml"
+
+
+def crank_problems(edit) -> list[str]:
+    """The problems of the slider-crank scene mapping after ``edit(mapping)``."""
+    mapping = load_scene_mapping(SLIDER_CRANK)
+    edit(mapping)
+    with pytest.raises(SceneError) as info:
+        parse_scene(mapping)
+    return info.value.problems
+
+
+def joint_setter(i: int, **values):
+    return lambda m: m["joints"][i].update(values)
+
+
+CRANK_BAD = {
+    "negative crank length": (joint_setter(0, length=-0.15),
+                              ["joints[0].length = -0.15: must be > 0"]),
+    "crank tip off the node": (joint_setter(0, length=0.2),
+                               ["joints[0].length = 0.2", "0.15 m from joints[0].center = "
+                                "[0.0, 0.0]", "the crank tip must start at the node"]),
+    "crank centre moved": (joint_setter(0, center=[0.0, 0.1]),
+                           ["joints[0].length = 0.15", "0.180277564 m from joints[0].center"]),
+    "missing speed": (lambda m: m["joints"][0].pop("speed"),
+                      ["missing required key 'joints[0].speed' (rad/s)", "'crank'"]),
+    "zero ramp": (joint_setter(0, ramp_time=0), ["joints[0].ramp_time = 0: must be > 0"]),
+    "speed is a string": (joint_setter(0, speed="fast"),
+                          ["joints[0].speed = 'fast'", "expected a number"]),
+    "direction on a crank": (joint_setter(0, direction=[1, 0]),
+                             ["joints[0].direction = [1.0, 0.0]: only a slider has 'direction'"]),
+    "centre on a pin": (lambda m: m["joints"].__setitem__(0, {"kind": "pin", "at": "root",
+                                                              "center": [0, 0]}),
+                        ["joints[0].center = [0.0, 0.0]: only a crank has 'center'"]),
+    "missing direction": (lambda m: m["joints"][1].pop("direction"),
+                          ["missing required key 'joints[1].direction'", "'slider'"]),
+    "zero direction": (joint_setter(1, direction=[0, 0]),
+                       ["joints[1].direction = [0, 0]: must not be the zero vector"]),
+    "slider misspelt": (joint_setter(1, kind="slidder"),
+                        ["joints[1].kind = 'slidder'", "'crank', 'slider'",
+                         "did you mean 'slider'?"]),
+    "pivot inputs on a crank": (lambda m: m.update(fmu={"inputs": ["pivot_ax"]}),
+                                ["fmu.inputs = ['pivot_ax']", "a 'crank'", "pin or a clamp"]),
+    "midspan is a number": (lambda m: m["outputs"].update(midspan_deflection=1),
+                            ["outputs.midspan_deflection = 1", "expected true or false"]),
+}
+
+
+@pytest.mark.parametrize("name", CRANK_BAD)
+def test_bad_crank_and_slider_input_is_reported_by_key_and_value(name):
+    edit, parts = CRANK_BAD[name]
+    assert_reported(crank_problems(edit), *parts)
+
+
+def test_slider_crank_scene_is_simeons_mechanism_and_round_trips():
+    scene = load_scene(SLIDER_CRANK)
+    crank, guide = scene.joints
+    assert (crank.kind, crank.at, crank.center, crank.length) == ("crank", "root", (0.0, 0.0), 0.15)
+    assert (crank.speed, crank.ramp_time) == (150.0, 0.05)
+    assert (guide.kind, guide.at, guide.direction) == ("slider", "tip", (1.0, 0.0))
+    b, m = scene.beam, scene.material
+    # Simeon (1996) / IVP Test Set: L2 = 0.30 m, BB = HH = 8 mm, EE = 2e11 Pa, RHO = 7870
+    assert (b.length, b.width, b.height, m.E, m.nu, m.rho) == (0.3, 0.008, 0.008, 2e11, 0.3, 7870.0)
+    assert m.rho * b.width * b.height * b.length == pytest.approx(0.151104, rel=EXACT)  # M2
+    assert scene.outputs.midspan_deflection and scene.gravity.g == 0.0
+    assert parse_scene(tomllib.loads(dump_scene(scene)), name=scene.name) == scene
+
+
+def test_constructing_a_bad_scene_raises():
+    s = default_scene()
+    with pytest.raises(SceneError, match=r"beam\.elements = 0"):
+        dataclasses.replace(s, beam=dataclasses.replace(s.beam, elements=0))
+    with pytest.raises(SceneError, match=r"joints\[0\]\.at = 13"):
+        Scene("x", BeamSpec(1.0, 0.1, 0.1, 4), s.material, joints=(JointSpec("pin", 13),))
+
+
+def test_a_rectangle_that_contradicts_its_area_is_refused():
+    beam = load_scene(ROOT / "examples" / "scenes" / "pendulum_printed_inertia.toml").beam
+    with pytest.raises(SceneError, match=r"beam\.width = 0\.5.*equivalent rectangle"):
+        dataclasses.replace(beam, width=0.5)
+
+
+def test_scene_error_is_a_value_error_that_pickles():
+    err = SceneError(["a", "b"], source="f.toml")
+    again = pickle.loads(pickle.dumps(err))
+    assert isinstance(again, ValueError)
+    assert (again.problems, again.source) == (["a", "b"], "f.toml")
+    assert str(again) == "f.toml:\n  - a\n  - b"
+
+
+def test_file_problems_name_the_file(tmp_path):
+    with pytest.raises(SceneError, match="cannot read") as info:
+        load_scene(tmp_path / "missing.toml")
+    assert info.value.source == str(tmp_path / "missing.toml")
+    (tmp_path / "broken.toml").write_text("[beam\nlength = 1")
+    with pytest.raises(SceneError, match="not valid TOML"):
+        load_scene(tmp_path / "broken.toml")
+    (tmp_path / "bad.toml").write_text(dump_scene(default_scene()).replace("E = 700000.0",
+                                                                         "E = -1.0"))
+    with pytest.raises(SceneError, match="material.E = -1.0") as info:
+        load_scene(tmp_path / "bad.toml")
+    assert str(info.value).splitlines()[0] == f"{tmp_path / 'bad.toml'}:"
+
+
