@@ -190,9 +190,10 @@ def build_beam(mesh: Mesh, section: Section, material: Material) -> BeamModel:
     ).tocsc()
     M = _without_round_off(M)
 
-    scatter = sp.csc_matrix(
+    # column k p + i of the element vectors, stacked, adds into global coordinate dofs[k, i]
+    scatter = _to_dm(sp.csc_matrix(
         (np.ones(n_el * p), (dofs.ravel(), np.arange(n_el * p))), shape=(mesh.n_coords, n_el * p)
-    )
+    ))
     return BeamModel(
         mesh=mesh,
         section=section,
@@ -202,10 +203,10 @@ def build_beam(mesh: Mesh, section: Section, material: Material) -> BeamModel:
         q_gravity_unit=q_unit,
         _U_map=U_el.map(n_el),
         _ref_all=ca.DM(ref_all),
-        _Q_elastic=_elastic_force_function(mesh, grad_el, ca.DM(ref)),
+        _Q_elastic=_elastic_force_function(mesh, grad_el, ca.DM(ref), scatter),
         _ref=ca.DM(ref),
         _gather=dofs,
-        _scatter=_to_dm(scatter),
+        _scatter=scatter,
     )
 
 
@@ -225,8 +226,10 @@ def _fold_reference(U_el: ca.Function, ref: np.ndarray) -> tuple[ca.Function, np
     return folded, ref[:0]
 
 
-def _elastic_force_function(mesh: Mesh, grad_el: ca.Function, ref: ca.DM) -> ca.Function:
-    """Q_elastic(e) = -dU/de, mapped over the elements, with an assembled exact Jacobian.
+def _elastic_force_function(mesh: Mesh, grad_el: ca.Function, ref: ca.DM,
+                            scatter: ca.DM) -> ca.Function:
+    """Q_elastic(e) = -dU/de, mapped over the elements and added into the global coordinates by
+    ``scatter`` (n_coords x n_el p), with an assembled exact Jacobian.
 
     CasADi would differentiate the mapped gradient by directional sweeps (one per colour of the
     banded Jacobian, each through every element). The element Hessians are instead computed
@@ -251,9 +254,7 @@ def _elastic_force_function(mesh: Mesh, grad_el: ca.Function, ref: ca.DM) -> ca.
 
     e = ca.MX.sym("e", mesh.n_coords)
     E_el = ca.reshape(e[dofs.ravel().tolist()], p, n_el)
-    scatter = sp.csc_matrix((np.ones(n_el * p), (dofs.ravel(), np.arange(n_el * p))),
-                            shape=(mesh.n_coords, n_el * p))
-    Q = -constant_times(_to_dm(scatter), ca.vec(grad_el.map(n_el)(E_el, ref)))
+    Q = -constant_times(scatter, ca.vec(grad_el.map(n_el)(E_el, ref)))
     nz = -ca.mtimes(_to_dm(T), ca.vec(H_el.map(n_el)(E_el, ref)))
     J = ca.MX(sparsity, nz)
     jac = ca.Function("jac_Q_elastic", [e, ca.MX.sym("out_Q", mesh.n_coords)], [J],
