@@ -171,7 +171,7 @@ def summary(model) -> str:
     """A few lines describing the model of a scene: elements, coordinates, mass, joints, outputs."""
     import numpy as np
 
-    b = model.beam
+    b, m = model.beam, model.scene.material  # the beam is per unit E: E is a parameter
     mesh = b.mesh
     p = mesh.element.coords_per_node
     M = np.array(b.M)
@@ -181,7 +181,7 @@ def summary(model) -> str:
         f"scene {model.scene.name}: {mesh.n_elements} {mesh.element.name} elements, "
         f"{mesh.n_nodes} nodes, {b.n} coordinates, {model.system.m} constraint equations",
         f"  L = {mesh.length:g} m, b x h = {b.section.b:g} x {b.section.h:g} m, mass {mass:.6g} kg, "
-        f"E = {b.material.E:g} Pa, nu = {b.material.nu:g}, law {b.material.law}",
+        f"E = {m.E:g} Pa, nu = {m.nu:g}, law {m.law}",
         f"  joints: {joints}; g = {model.scene.gravity.g:g} m/s^2",
         f"  outputs: {', '.join(model.output_names)}",
     ])

@@ -8,8 +8,11 @@ it; every later run loads the library with ``casadi.external``, which costs a fi
 
 The cache key is the model's structure: the scene without its solver tolerances, name and
 description, the DAE form, the inputs, the source text of ``casadi_models`` and ``ancf_core``,
-the CasADi and NumPy versions and the compiler flags. The scene's numbers (E, L, g, ...) are constants of
-the generated code, so two scenes that differ in any of them get two libraries.
+the CasADi and NumPy versions and the compiler flags. Young's modulus, gravity, the damping time
+constant and the loads' values are entries of the model's parameter vector u
+(:func:`ancf_core.model.runtime_numbers`), not in the key: a sweep over them compiles once. The
+other numbers (Poisson's ratio, density, length, width, height, joint data) are constants of the
+generated code, so two scenes that differ in one of them get two libraries.
 
 The cache lives in ``$ANCF_CACHE_DIR`` or ``~/.cache/ancf-beam/lib``. ``ANCF_DISABLE_COMPILE=1``
 makes ``solver.compiled = "auto"`` mean interpreted (the test suite sets it).
@@ -121,8 +124,15 @@ def _structure(scene) -> str:
 @functools.lru_cache(maxsize=64)
 def _structure_of(scene) -> str:
     # once per scene: the repr of a whole scene costs 0.1-0.3 ms, and every run asks four times
-    return repr({f.name: getattr(scene, f.name) for f in dataclasses.fields(scene)
-                 if f.name not in ("name", "description", "solver")})
+    # The numbers that are entries of u (ancf_core.model.runtime_numbers) are not in the code:
+    # E, g and the loads' values go, the damping's presence stays.
+    replace = dataclasses.replace
+    tables = {f.name: getattr(scene, f.name) for f in dataclasses.fields(scene)
+              if f.name not in ("name", "description", "solver")}
+    tables.update(material=replace(scene.material, E=None, damping=scene.material.damping > 0),
+                  gravity=replace(scene.gravity, g=None),
+                  loads=tuple(replace(load, value=None) for load in scene.loads))
+    return repr(tables)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -42,7 +42,11 @@ class SceneModel:
     inputs : tuple of OutputDef
         The user inputs, first entries of u, in order.
     parameters : tuple of str
-        Names of all entries of u: the inputs, then internal pivot parameters if any.
+        Names of all entries of u: the inputs, the internal pivot parameters if any, then the
+        scene's numbers that enter the equations linearly (:func:`runtime_numbers`), so that
+        the generated code depends on the model's structure only.
+    elastic_force : casadi.MX
+        Q_elastic (N, N m) as an expression of e and u (Young's modulus is an entry of u).
     outputs : tuple of OutputDef
         The output columns, ``time`` first (:func:`ancf_core.outputs.output_table`).
     output_function : casadi.Function
@@ -57,6 +61,7 @@ class SceneModel:
     parameters: tuple[str, ...]
     outputs: tuple[OutputDef, ...]
     output_function: ca.Function
+    elastic_force: ca.MX
 
     @property
     def output_names(self) -> tuple[str, ...]:
@@ -64,10 +69,14 @@ class SceneModel:
         return tuple(d.name for d in self.outputs)
 
     def default_u(self):
-        """u with zero inputs and, for a moving pivot, its ground point at rest at t = 0."""
+        """u with zero inputs, for a moving pivot its ground point at rest at t = 0, and the
+        scene's numbers (:func:`runtime_numbers`)."""
         import numpy as np
 
         u = np.zeros(len(self.parameters))
+        numbers = runtime_numbers(self.scene)
+        k = len(self.parameters) - len(numbers)
+        u[k:] = list(numbers.values())
         if self.has_pivot:
             node = self.joints[0].node
             i = self.parameters.index(PIVOT_STATE[0])
@@ -80,12 +89,34 @@ class SceneModel:
         return PIVOT_STATE[0] in self.parameters
 
 
-def build_beam_of(scene) -> BeamModel:
-    """The assembled beam of a scene (mesh, rectangular section, material)."""
+def build_beam_of(scene, E: float | None = None) -> BeamModel:
+    """The assembled beam of a scene (mesh, rectangular section, material); ``E`` (Pa) replaces
+    the scene's Young's modulus."""
     b = scene.beam
     mesh = Mesh(element_type(b.element), b.elements, b.length, b.angle, tuple(b.origin))
     m = scene.material
-    return build_beam(mesh, Section(b.width, b.height), Material(m.E, m.nu, m.rho, m.law))
+    return build_beam(mesh, Section(b.width, b.height),
+                      Material(m.E if E is None else E, m.nu, m.rho, m.law))
+
+
+def runtime_numbers(scene) -> dict[str, float]:
+    """The scene's numbers that are entries of u, not constants of the model, by scene key.
+
+    Every law's strain energy is proportional to Young's modulus at a given Poisson's ratio,
+    gravity and the loads enter Q linearly, and the Kelvin-Voigt force is proportional to its
+    time constant: as parameters they cost one product each, and a compiled model serves every
+    value of them (sweeps of E, g or a load compile once). The damping's presence, Poisson's
+    ratio, the density and the geometry shape the code and stay constants.
+    """
+    numbers = {"material.E": scene.material.E, "gravity.g": scene.gravity.g}
+    if scene.material.damping > 0:
+        numbers["material.damping"] = scene.material.damping
+    for k, load in enumerate(scene.loads):
+        if load.kind == "force":
+            numbers[f"loads[{k}].value[0]"], numbers[f"loads[{k}].value[1]"] = load.value
+        else:
+            numbers[f"loads[{k}].value"] = load.value
+    return numbers
 
 
 def build_model(scene, inputs: tuple[str, ...] | None = None) -> SceneModel:
@@ -104,22 +135,23 @@ def build_model(scene, inputs: tuple[str, ...] | None = None) -> SceneModel:
     if pivot and scene.joints[0].kind not in JOINTS:
         raise ValueError(f"inputs {inputs!r}: a moving pivot needs joints[0] to be a pin or a "
                          f"clamp, not a {scene.joints[0].kind!r}")
-    names = inputs + (PIVOT_STATE if pivot else ())
-    beam = build_beam_of(scene)
+    names = inputs + (PIVOT_STATE if pivot else ()) + tuple(runtime_numbers(scene))
+    beam = build_beam_of(scene, E=1.0)  # forces and energies per unit E: E is an entry of u
     e, v, t = ca.MX.sym("e", beam.n), ca.MX.sym("v", beam.n), ca.MX.sym("t")
     u = ca.MX.sym("u", len(names))
-    given = dict(zip(names, ca.vertsplit(u))) if names else {}
-    Q, V_loads = _forces(scene, beam, e, v, given)
+    given = dict(zip(names, ca.vertsplit(u)))
+    Q_elastic = given["material.E"] * beam.elastic_force(e)
+    Q, V_loads = _forces(scene, beam, e, v, given, Q_elastic)
     joints = _joints(scene, beam, e, t, given)
     C = ca.vertcat(*[j.C for j in joints]) if joints else ca.MX(0, 1)
     system = MechanicalSystem(e=e, v=v, t=t, u=u, M=beam.M, Q=Q, C=C)
     lam = ca.MX.sym("lam", system.m)
     defs = output_table(scene)
-    exprs = _output_expressions(scene, beam, joints, system, V_loads, lam)
+    exprs = _output_expressions(scene, beam, joints, system, V_loads, lam, given)
     f = ca.Function("outputs", [e, v, t, u, lam], [ca.vertcat(*exprs)],
                     ["e", "v", "t", "u", "lam"], ["y"])
     input_defs = tuple(d for d in INPUTS if d.name in inputs)
-    return SceneModel(scene, beam, system, joints, input_defs, names, defs, f)
+    return SceneModel(scene, beam, system, joints, input_defs, names, defs, f, Q_elastic)
 
 
 def _joints(scene, beam: BeamModel, e, t, given) -> tuple[Constraint, ...]:
@@ -141,22 +173,25 @@ def _joints(scene, beam: BeamModel, e, t, given) -> tuple[Constraint, ...]:
     return tuple(joints)
 
 
-def _forces(scene, beam: BeamModel, e, v, given):
-    """Generalised forces Q and the potential of the constant loads (J)."""
-    Q = beam.elastic_force(e) + ca.DM(beam.gravity_force(scene.gravity.g))
+def _forces(scene, beam: BeamModel, e, v, given, Q_elastic):
+    """Generalised forces Q and the potential of the constant loads (J); the beam is per unit E
+    and the scene's numbers are the entries ``given`` of u (:func:`runtime_numbers`)."""
+    Q = Q_elastic + given["gravity.g"] * ca.DM(beam.gravity_force(1.0))
     if scene.material.damping > 0:
-        Q += beam.damping_force(e, v, scene.material.damping)
+        # the dissipation is that of the strain rate, per unit E and per unit time constant
+        Q += given["material.damping"] * given["material.E"] * beam.damping_force(e, v, 1.0)
     V_loads = 0
-    for load in scene.loads:
+    for k, load in enumerate(scene.loads):
         if load.kind == "force":
-            F = ca.DM(list(load.value))
+            F = ca.vertcat(given[f"loads[{k}].value[0]"], given[f"loads[{k}].value[1]"])
             r = beam.node_position(e, load.at)
             Q += ca.mtimes(ca.jacobian(r, e).T, F)
             V_loads -= ca.dot(F, r)
         else:
-            Q += beam.node_moment(e, load.at, load.value)
+            moment = given[f"loads[{k}].value"]
+            Q += beam.node_moment(e, load.at, moment)
             # -M gamma with gamma from atan2: continuous while |gamma| < pi
-            V_loads -= load.value * beam.section_angle(e, load.at)
+            V_loads -= moment * beam.section_angle(e, load.at)
     if "tip_force_x" in given or "tip_force_y" in given:
         F = ca.vertcat(given.get("tip_force_x", 0), given.get("tip_force_y", 0))
         Q += ca.mtimes(ca.jacobian(beam.node_position(e, "tip"), e).T, F)
@@ -165,12 +200,13 @@ def _forces(scene, beam: BeamModel, e, v, given):
     return Q, V_loads
 
 
-def _output_expressions(scene, beam: BeamModel, joints, system: MechanicalSystem, V_loads, lam):
+def _output_expressions(scene, beam: BeamModel, joints, system: MechanicalSystem, V_loads, lam,
+                        given):
     """Expressions of the outputs after ``time``, in the order of :func:`output_table`."""
     e, v = system.e, system.v
     tip, tip_v = beam.node_position(e, "tip"), beam.node_position(v, "tip")
-    T, U = beam.kinetic_energy(v), beam.strain_energy(e)
-    V = beam.gravity_potential(e, scene.gravity.g) + V_loads
+    T, U = beam.kinetic_energy(v), given["material.E"] * beam.strain_energy(e)
+    V = given["gravity.g"] * beam.gravity_potential(e, 1.0) + V_loads
     exprs = [tip[0], tip[1], tip_v[0], tip_v[1]]
     offset = 0
     for spec, j in zip(scene.joints, joints):

@@ -83,13 +83,15 @@ def ocp_model(scene, controls=("root_torque",)) -> OcpModel:
     if model.has_pivot:
         raise ValueError(f"controls {tuple(controls)!r}: pivot inputs are not supported in an OCP")
     dae = eliminated(model.system)
-    x, u, t = dae.x, dae.p, dae.t
-    ode = ca.substitute(dae.ode, t, ca.MX(0.0))
-    e, v = dae.coordinates(x, 0.0, u)
+    x, u = dae.x, ca.MX.sym("u", len(controls))
+    # u of the model is the controls, then the scene's numbers (E, g, loads), fixed here
+    p = ca.vertcat(u, ca.DM(model.default_u()[len(controls):]))
+    ode = ca.substitute([dae.ode], [dae.t, dae.p], [ca.MX(0.0), p])[0]
+    e, v = dae.coordinates(x, 0.0, p)
     lam = ca.MX(model.system.m, 1)
     if model.system.m:
-        lam = model.system.multipliers_function()(e, v, 0.0, u)
-    y = model.output_function(e, v, 0.0, u, lam)
+        lam = model.system.multipliers_function()(e, v, 0.0, p)
+    y = model.output_function(e, v, 0.0, p, lam)
     outputs = {name: y[i] for i, name in enumerate(model.output_names[1:])}
     outputs["root_angle"] = model.beam.section_angle(e, "root")
     x_rest = np.array(dae.state(model.beam.e0, np.zeros(model.beam.n))).ravel()

@@ -221,8 +221,8 @@ def _problem(model: SceneModel) -> _Problem:
     """
     S = model.system
     u0 = ca.DM(model.default_u())
-    Q, C = ca.substitute([S.Q, S.C], [S.v, S.t, S.u], [ca.DM.zeros(S.n), ca.DM(0), u0])
-    Q_el = model.beam.elastic_force(S.e)
+    Q, C, Q_el = ca.substitute([S.Q, S.C, model.elastic_force], [S.v, S.t, S.u],
+                               [ca.DM.zeros(S.n), ca.DM(0), u0])
     s, lam = ca.MX.sym("s"), ca.MX.sym("lam", S.m)
     x = ca.vertcat(S.e, lam)
     R = ca.vertcat(s * Q + (1 - s) * Q_el + ca.mtimes(ca.jacobian(C, S.e).T, lam), C)

@@ -34,12 +34,41 @@ def test_key_ignores_tolerances_output_grid_name_and_the_compile_setting():
 
 
 @pytest.mark.parametrize("override", [
-    "material.E=0.8e6", "material.nu=0.25", "material.rho=5000", "material.damping=1e-3",
+    "material.nu=0.25", "material.rho=5000", "material.damping=1e-3",
     "material.law='svk_split'", "beam.elements=3", "beam.length=1.0", "beam.height=0.07",
-    "beam.element='cable'", "beam.angle=0.1", "gravity.g=9.8", "outputs.ry_norm_nodes=[1]",
-    "joints=[{kind='clamp', at='root'}]"])
+    "beam.element='cable'", "beam.angle=0.1", "outputs.ry_norm_nodes=[1]",
+    "joints=[{kind='clamp', at='root'}]", "loads=[{kind='moment', at='tip', value=1.0}]"])
 def test_key_tells_apart_every_change_of_the_model(override):
     assert key_of(override) != key_of()
+
+
+def test_key_ignores_the_numbers_that_are_parameters():
+    """E, g, the damping's time constant and the loads' values are entries of u, not code."""
+    assert key_of("material.E=0.8e6") == key_of("gravity.g=50") == key_of()
+    damped = key_of("material.damping=1e-3")
+    assert key_of("material.damping=2e-2") == damped
+    moment = key_of("loads=[{kind='moment', at='tip', value=1.0}]")
+    assert key_of("loads=[{kind='moment', at='tip', value=-3.0}]") == moment
+    force = key_of("loads=[{kind='force', at='tip', value=[0.0, -1.0]}]")
+    assert key_of("loads=[{kind='force', at='tip', value=[2.0, 5.0]}]") == force != moment
+
+
+@needs_cc
+def test_a_sweep_over_parameters_compiles_once_and_uses_their_values(tmp_path, monkeypatch):
+    """A second E, g and tip force load the first run's libraries, and integrate the second
+    scene: the same step counts and tip as its own interpreted run (compiled and interpreted
+    agree to round-off, tests/integration/test_compiled.py)."""
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
+    loads = "loads=[{kind='force', at='tip', value=[0.0, -%g]}]"
+    simulate(load_scene(None, overrides=[*BASE, loads % 1.0]), compiled=True, progress=False)
+    libraries = codecache.libraries()
+    other = load_scene(None, overrides=[*BASE, loads % 3.0, "material.E=2.1e6", "gravity.g=50"])
+    a = simulate(other, compiled=True, progress=False)
+    assert codecache.libraries() == libraries  # nothing compiled
+    b = simulate(other, compiled=False, progress=False)
+    assert a.stats["nsteps"] == b.stats["nsteps"]
+    for name in ("tip_x", "tip_y", "pin_fy", "energy_strain", "energy_potential"):
+        np.testing.assert_allclose(a[name], b[name], rtol=1e-9, atol=1e-12, err_msg=name)
 
 
 def test_key_tells_apart_uses_and_inputs():
@@ -107,7 +136,8 @@ def test_library_functions_match_the_symbolic_ones(tmp_path, monkeypatch):
 
     g = dae_function("ref", chunk_dae(dae))
     rng = np.random.default_rng(1)
-    args = [0.3, rng.normal(size=dae.x.numel()), rng.normal(size=dae.z.numel()), [0.1], []]
+    p = np.concatenate([model.default_u(), [0.1]])  # the scene's numbers (E, g), time offset
+    args = [0.3, rng.normal(size=dae.x.numel()), rng.normal(size=dae.z.numel()), p, []]
     for a, b in zip(f(*args), g(*args)):
         np.testing.assert_allclose(np.array(a), np.array(b), rtol=1e-12, atol=1e-9)
     ja, jb = f.jacobian(), g.jacobian()
