@@ -90,12 +90,14 @@ def unit_costs(model, h: float = 1e-2) -> dict:
     x0 = np.array(dae.state(model.beam.e0, np.zeros(model.system.n))).ravel()
     z0 = dae.initial_algebraic(model.system, model.beam.e0, np.zeros(model.system.n), 0.0, u)
     nx, nz, N = x0.size, z0.size, 2000
+    p = np.concatenate([u, [0.0]])  # the chunk DAE's p: the model's u, then the time offset
     Fm = F.map(N)  # one Python call for N residuals: the C code's cost, not the wrapper's
     args = [ca.DM.zeros(1, N), ca.DM(np.tile(x0[:, None], (1, N))),
-            ca.DM(np.tile(z0[:, None], (1, N))), ca.DM.zeros(1, N), ca.DM(u.size, N)]
+            ca.DM(np.tile(z0[:, None], (1, N))), ca.DM(np.tile(p[:, None], (1, N))),
+            ca.DM(0, N)]
     t_res = _per_call(lambda: Fm(*args), 3) / N
     xs, zs = ca.MX.sym("x", nx), ca.MX.sym("z", nz)
-    out = F(0.0, xs, zs, 0.0, ca.MX(u.size, 1))
+    out = F(0.0, xs, zs, p, ca.MX(0, 1))
     J = ca.Function("J", [xs, zs], [ca.jacobian(ca.vertcat(out[0], out[1]), ca.vertcat(xs, zs))])
     Jm = J.map(50)
     jargs = [ca.DM(np.tile(x0[:, None], (1, 50))), ca.DM(np.tile(z0[:, None], (1, 50)))]
@@ -121,6 +123,26 @@ def unit_costs(model, h: float = 1e-2) -> dict:
     return out
 
 
+def ours_at_1e4(model, repeats: int = 5) -> dict:
+    """CPU (s, least of ``repeats``) and tip error setting of our fastest path near 1e-4 m, timed
+    in the same run as the unit costs (the host's speed drifts; docs/performance.md)."""
+    from dataclasses import replace
+
+    from ancf_core.simulate import simulate
+
+    scene = model.scene
+    scene = replace(scene, solver=replace(scene.solver, rtol=1e-4, atol=1e-6, atol_v=1e-2,
+                                          compiled=True))
+    simulate(scene, model=model, progress=False)  # the libraries, compiled once and cached
+    cpu = []
+    for _ in range(repeats):
+        t = time.process_time()
+        r = simulate(scene, model=model, progress=False)
+        cpu.append(time.process_time() - t)
+    return {"setting": "index-1, compiled, BDF-5, rtol 1e-4, atol_v 1e-2", "cpu_s": min(cpu),
+            "steps": int(r.stats["nsteps"])}
+
+
 def floor(c: dict, u: dict, factorisations: float | None = None) -> float:
     """Lower bound (s) of a compiled Radau IIA run with counts ``c`` and unit costs ``u``.
 
@@ -143,6 +165,8 @@ def main(argv=None) -> dict:
     ref = np.load(HERE / "data" / "reference_pendulum.npz")["tip"]
     units = unit_costs(model)
     print({k: (f"{v * 1e6:.1f} us" if k.endswith("_s") else v) for k, v in units.items()})
+    ours = ours_at_1e4(model)
+    print(f"ours ({ours['setting']}): {ours['cpu_s'] * 1e3:.1f} ms, {ours['steps']} steps")
     rows = []
     for rtol in args.rtols:
         c = scipy_counts(model, rtol, ref)
@@ -156,7 +180,7 @@ def main(argv=None) -> dict:
               f"floor {c['floor_s'] * 1e3:.1f} ms, with one LU per Jacobian "
               f"{c['floor_one_lu_per_jacobian_s'] * 1e3:.1f} ms", flush=True)
     info = {"date": time.strftime("%Y-%m-%d %H:%M"), "scene": "pendulum (default)",
-            "unit_costs": units, "rows": rows}
+            "unit_costs": units, "ours_near_1e-4_m": ours, "rows": rows}
     Path(args.json).write_text(json.dumps(info, indent=2))
     return info
 
