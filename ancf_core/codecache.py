@@ -90,7 +90,7 @@ def sources_digest() -> str:
     h = hashlib.sha256()
     root = Path(__file__).resolve().parents[1]
     for package in PACKAGES:
-        for path in sorted((root / package).rglob("*.py")):
+        for path in sorted([*(root / package).rglob("*.py"), *(root / package).rglob("*.c")]):
             h.update(str(path.relative_to(root)).encode())
             h.update(path.read_bytes())
     return h.hexdigest()
@@ -148,6 +148,10 @@ class Request:
     names: tuple[str, ...]
     build: Callable[[], list[ca.Function]]
     with_jacobian: tuple[str, ...] = ()
+    extra_source: str = ""
+    """C appended to the generated code (e.g. a driver calling the generated Functions)."""
+    link: tuple[str, ...] = ()
+    """Further arguments of the link (shared libraries the extra source calls, rpath)."""
 
 
 def ensure(*requests: Request) -> list[Path]:
@@ -194,7 +198,8 @@ def _compile_all(jobs: list[tuple[Request, Path]]) -> None:
         for request, path in jobs:
             source = _generate(request, work)
             tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp")
-            proc = subprocess.Popen([cc, *FLAGS, str(source), "-o", str(tmp), "-lm"],
+            proc = subprocess.Popen([cc, *FLAGS, str(source), "-o", str(tmp), "-lm",
+                                     *request.link],
                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             running.append((proc, tmp, path))
         errors = []
@@ -222,4 +227,8 @@ def _generate(request: Request, folder: Path) -> Path:
         if f.name() in request.with_jacobian:
             cg.add(f.jacobian())  # named jac_<name>
     cg.generate(str(folder) + os.sep)
-    return folder / f"ancf_{request.key}.c"
+    source = folder / f"ancf_{request.key}.c"
+    if request.extra_source:
+        with source.open("a") as f:
+            f.write("\n" + request.extra_source)
+    return source

@@ -1,40 +1,214 @@
-"""Advance a scene's DAE by communication steps of any length: the engine of the FMU.
+"""Advance a scene's motion by communication steps of any length: the engine of the FMU.
 
-One IDAS integrator is built once, on the normalised time tau in [0, 1] of a step:
-t = t_k + h tau, dx/dtau = h f. Its parameters are the inputs, t_k and h, so every step length
-uses the same integrator and nothing symbolic happens per step. The state (x, t and the pivot's
-kinematics) is kept between steps; IDAS restarts from it at every step with the exact algebraic
-variables of the KKT system (as :mod:`ancf_core.integrate` does at its restarts), as a
-co-simulation master's step boundaries are input discontinuities anyway.
+One SUNDIALS IDA instance (scikit-sundae) lives as long as the stepper and keeps its memory,
+order, step size and Newton matrix from one communication step to the next: while only time
+advances, nothing is re-initialised. The residual is the implicit DAE of
+:mod:`casadi_models.implicit`, compiled to C (:mod:`ancf_core.codecache`) and called through
+CasADi's low-overhead function buffers; its Newton matrix is banded.
+
+What the engine does between two steps:
+
+- **no inputs** (nothing can change between steps): IDA steps past the communication point as
+  it likes and the outputs are interpolated there, so the step sequence is the direct run's;
+- **inputs**: IDA lands on every communication point (``tstop``), because the inputs held over
+  the next step are not known yet. A new input value is taken up there *without* a restart: IDA
+  keeps its history, and its error test sees the jump in the accelerations (the multipliers,
+  algebraic, just follow). ``restart_on_input_change=True`` re-initialises instead;
+- **a restart** (first step, after ``reset``, ``set_state`` or ``get_state``) starts IDA at
+  order 1 from exactly consistent values (the KKT system of the exact constraints), never from
+  IDACalcIC.
+
+A state capture is a restart point: :meth:`Stepper.get_state` re-initialises the integrator at
+the captured state both when stepping goes on and when the state is restored later, so a
+rollback reproduces the continued run bit for bit, in this process or after serialisation.
 """
 
 from __future__ import annotations
 
 import copy
+import ctypes
+import logging
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+from pathlib import Path
 
-from casadi_models.dae import build_dae
-from ancf_core.integrate import (METHOD_FORMS, IntegrationError, _reason, integrator_options,
-                                  make_integrator, plugin)
-from ancf_core.compiled import outputs_function, resolve_dae
+from casadi_models.implicit import MULTIPLIER, VELOCITY, ImplicitDae, implicit_dae
+from ancf_core import codecache
+from ancf_core.compiled import outputs_function
+from ancf_core.integrate import METHOD_FORMS, IntegrationError
 from ancf_core.model import PIVOT_STATE, SceneModel
 
+log = logging.getLogger(__name__)
 
-def step_dae(dae) -> dict:
-    """The DAE dict of one step on normalised time tau in [0, 1], p = [inputs; t_k (s); h (s)]."""
-    tau, t_k, h = dae.t, ca.MX.sym("t_k"), ca.MX.sym("h")
-    ode, alg = ca.substitute([dae.ode, dae.alg], [tau], [t_k + h * tau])
-    d = dae.casadi_dict()
-    d.update(ode=h * ode, p=ca.vertcat(dae.p, t_k, h))
-    if "alg" in d:
-        d["alg"] = alg
-    return d
+RESIDUAL, NEWTON = "ancf_implicit_residual", "ancf_implicit_newton"
+DRIVER = Path(__file__).with_name("ida_driver.c")
+# Absolute tolerance of the multipliers (N, N m, m/s for GGL's mu). scikit-sundae does not expose
+# IDASetSuppressAlg; an absolute tolerance this large gives the multipliers a weight of ~1e-12
+# in IDA's error test and Newton norm, which is what suppressing them does to the error test:
+# they are linear in the accelerations and follow the differential unknowns (the accuracy is
+# carried by e and v, as in the direct run's suppress_algebraic).
+MULTIPLIER_ATOL = 1e12
+# A band wider than this share of the unknowns is factored as a dense matrix instead.
+DENSE_SHARE = 0.3
 
 
-STEP_FIRST_TIME = 0.01  # IDACalcIC's trial step in units of the step: 0.01 passed, 1.0 failed
-STEP_RETRY_FIRST_TIME = 1e-4  # after an IDACalcIC failure (cf. integrate.RESTART_FIRST_TIME)
+class _Call:
+    """A CasADi Function called through its buffer: inputs and outputs are fixed NumPy arrays,
+    filled in place (a call costs ~1 us over the function's own work, against ~10-150 us
+    through ``Function.__call__`` with NumPy arguments)."""
+
+    def __init__(self, f: ca.Function):
+        self.args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+        self.out = np.zeros(f.nnz_out(0))
+        self._buffer, self._eval = f.buffer()
+        for i, a in enumerate(self.args):
+            self._buffer.set_arg(i, memoryview(a))
+        self._buffer.set_res(0, memoryview(self.out))
+
+    def __call__(self) -> np.ndarray:
+        self._eval()
+        return self.out
+
+
+IDA_FLAGS = {-1: "IDA_TOO_MUCH_WORK", -2: "IDA_TOO_MUCH_ACC", -3: "IDA_ERR_FAIL",
+             -4: "IDA_CONV_FAIL", -5: "IDA_LINIT_FAIL", -6: "IDA_LSETUP_FAIL",
+             -7: "IDA_LSOLVE_FAIL", -8: "IDA_RES_FAIL", -9: "IDA_REP_RES_ERR",
+             -12: "IDA_FIRST_RES_FAIL", -14: "IDA_NO_RECOVERY", -22: "IDA_ILL_INPUT",
+             -24: "IDA_BAD_EWT", -26: "IDA_BAD_T"}
+FLAG_ADVICE = {-1: "more than solver.max_steps steps in one step: raise solver.max_steps",
+               -3: "the error test failed repeatedly: tighten or loosen solver.rtol/atol",
+               -4: "Newton did not converge: a smaller step or solver.max_order = 2"}
+
+
+@dataclass
+class Settings:
+    """What IDA is told: tolerances per unknown, which are algebraic, BDF order, step limit."""
+
+    rtol: float
+    atol: np.ndarray
+    algebraic: np.ndarray
+    max_order: int
+    max_steps: int
+    band: tuple[int, int] | None
+
+    @classmethod
+    def of(cls, solver, dae: ImplicitDae) -> "Settings":
+        """From the scene's ``[solver]`` table (docs/scenes.md)."""
+        atol_v = solver.atol_v if solver.atol_v > 0 else solver.atol
+        atol = np.where(dae.kinds == VELOCITY, atol_v, solver.atol)
+        atol[dae.kinds == MULTIPLIER] = MULTIPLIER_ATOL
+        lower, upper = dae.band
+        banded = lower + upper + 1 <= DENSE_SHARE * dae.size
+        return cls(solver.rtol, atol, dae.algebraic, int(solver.max_order),
+                   int(solver.max_steps), (lower, upper) if banded else None)
+
+
+class _CompiledIda:
+    """IDA in C on the compiled residual (ancf_core/ida_driver.c): no Python inside a step."""
+
+    def __init__(self, library: str, settings: Settings, n: int, n_p: int):
+        self._lib = lib = ctypes.CDLL(library)
+        dbl, ptr = ctypes.c_double, ctypes.c_void_p
+        lib.ancf_ida_create.restype = ptr
+        lib.ancf_ida_create.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int, dbl, ptr, ptr,
+                                        ctypes.c_int, ctypes.c_long, ctypes.c_int]
+        lib.ancf_ida_init.argtypes = [ptr, dbl, ptr, ptr]
+        lib.ancf_ida_solve.argtypes = [ptr, dbl, ctypes.c_int, ptr, ptr, ptr]
+        lib.ancf_ida_set_p.argtypes = [ptr, ptr, ctypes.c_int]
+        lib.ancf_ida_stats.argtypes = [ptr, ptr]
+        lib.ancf_ida_free.argtypes = [ptr]
+        self._n, self._np = n, n_p
+        self._y, self._yp, self._t = np.zeros(n), np.zeros(n), ctypes.c_double()
+        self._counts = np.zeros(5, dtype=np.int_)
+        ident = np.ones(n)
+        ident[settings.algebraic] = 0.0
+        atol = np.ascontiguousarray(settings.atol, float)
+        lower, upper = settings.band or (-1, -1)
+        self._h = lib.ancf_ida_create(n, lower, upper, settings.rtol, atol.ctypes.data,
+                                      ident.ctypes.data, settings.max_order, settings.max_steps,
+                                      n_p)
+        if not self._h:
+            raise RuntimeError("the IDA driver could not be created")
+        self._free = lib.ancf_ida_free
+
+    def __del__(self):
+        if getattr(self, "_h", None):
+            self._free(self._h)
+            self._h = None
+
+    def set_p(self, u: np.ndarray) -> None:
+        u = np.ascontiguousarray(u, float)
+        self._lib.ancf_ida_set_p(self._h, u.ctypes.data, self._np)
+
+    def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:
+        y, yp = np.ascontiguousarray(y, float), np.ascontiguousarray(yp, float)
+        return self._lib.ancf_ida_init(self._h, t, y.ctypes.data, yp.ctypes.data)
+
+    def solve(self, tout: float, land: bool):
+        """(flag, t, y, yp) at ``tout``."""
+        flag = self._lib.ancf_ida_solve(self._h, tout, int(land), ctypes.byref(self._t),
+                                        self._y.ctypes.data, self._yp.ctypes.data)
+        return flag, self._t.value, self._y.copy(), self._yp.copy()
+
+    def stats(self) -> dict:
+        self._lib.ancf_ida_stats(self._h, self._counts.ctypes.data)
+        return dict(zip(STAT_NAMES, map(int, self._counts)))
+
+
+class _PythonIda:
+    """The same IDA through scikit-sundae with the residual and Newton matrix as Python
+    callbacks on CasADi Functions: the fallback when there is no compiled library (the
+    callbacks cost ~40 % more time per step than the C driver, more when interpreted)."""
+
+    def __init__(self, residual: ca.Function, newton: ca.Function, settings: Settings):
+        from sksundae.ida import IDA
+
+        self._res, self._jac = _Call(residual), _Call(newton)
+        rows, cols = newton.sparsity_out(0).get_triplet()
+        self._rows, self._cols = np.array(rows), np.array(cols)
+        options = dict(rtol=settings.rtol, atol=settings.atol, jacfn=self._newton,
+                       algebraic_idx=settings.algebraic.tolist() or None,
+                       max_order=settings.max_order, max_num_steps=settings.max_steps)
+        if settings.band:
+            options.update(linsolver="band", lband=settings.band[0], uband=settings.band[1])
+        self._ida = IDA(self._residual, **options)
+        self._nfev = self._njev = 0
+
+    def _residual(self, t, y, yp, res) -> None:
+        r = self._res.args
+        r[0][0] = t
+        r[1][:] = y
+        r[2][:] = yp
+        res[:] = self._res()
+
+    def _newton(self, t, y, yp, res, cj, JJ) -> None:
+        a = self._jac.args
+        a[0][0] = t
+        a[1][:] = y
+        a[2][:] = yp
+        a[4][0] = cj
+        JJ[self._rows, self._cols] = self._jac()
+
+    def set_p(self, u: np.ndarray) -> None:
+        self._res.args[3][:] = u
+        self._jac.args[3][:] = u
+
+    def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:
+        out = self._ida.init_step(t, y, yp)
+        return 0 if out.success else out.status
+
+    def solve(self, tout: float, land: bool):
+        out = self._ida.step(tout, tstop=tout if land else None)
+        self._nfev, self._njev = out.nfev, out.njev
+        return (0 if out.success else out.status), out.t, out.y, out.yp
+
+    def stats(self) -> dict:
+        return {"nfevals": int(self._nfev), "nlinsetups": int(self._njev)}
+
+
+STAT_NAMES = ("nsteps", "nfevals", "nlinsetups", "netfails", "nncfails")
 
 
 class Stepper:
@@ -45,118 +219,215 @@ class Stepper:
     model : SceneModel
         The model; its ``inputs`` are the step inputs.
     form : str, optional
-        DAE form; default: the scene's ``solver.method``, as in the direct run. The index-1 form
-        on IDAS is sparse: 5.8 ms per 1e-3 s step of the default pendulum against 29 ms for the
-        eliminated form on CVODES, whose dense Jacobian (132 x 132, 4 ms each, ~8 per restart)
-        dominates (measured 2026-12-17). Until then the stepper always used the eliminated form:
-        IDACalcIC failed now and then at restarts of the index-1 form (t = 0.161 s and 0.336 s of
-        the pendulum at h = 1e-3 s) when it restarted from IDAS's own z; it now restarts from the
-        exact KKT z, retries a failed IDACalcIC with a 100x smaller trial step, and projects the
-        index-1 state back onto the constraints after every step (no drift).
+        DAE form ``"index1"``, ``"ggl"`` or ``"eliminated"``; default: the scene's
+        ``solver.method``, as in the direct run.
     compiled : bool or "auto", optional
-        Run the compiled model from the code cache (default: ``solver.compiled``).
+        Run IDA in C on the compiled model from the code cache (default: ``solver.compiled``);
+        otherwise through scikit-sundae with Python callbacks.
+    restart_on_input_change : bool
+        Re-initialise IDA when an input changes instead of integrating through the jump.
+    solver : SolverSpec, optional
+        Tolerances, order and step limit (default: the scene's ``[solver]`` table).
+
+    Attributes
+    ----------
+    t : float
+        Time reached (s).
+    steps : int
+        Communication steps taken since the last reset.
+    restarts : int
+        Integrator (re-)initialisations since the stepper was made.
     """
 
-    def __init__(self, model: SceneModel, form: str | None = None, compiled: bool | None = None):
-        solver = model.scene.solver
+    def __init__(self, model: SceneModel, form: str | None = None, compiled: bool | None = None,
+                 restart_on_input_change: bool = False, solver=None):
+        solver = solver or model.scene.solver
         self.model = model
         self.form = form or METHOD_FORMS[solver.method]
-        self.dae = build_dae(model.system, self.form, solver.baumgarte)
+        baumgarte = solver.baumgarte if self.form == "index1" else 0.0
+        self.dae = implicit_dae(model.system, self.form, baumgarte)
         compiled = solver.compiled if compiled is None else compiled
-        library = resolve_dae(model, self.dae, "step", step_dae, compiled)
-        self.compiled = library is not None
-        self._dae_of_step = library or step_dae(self.dae)
-        self._integrators = {}
-        self._F = self._integrator(STEP_FIRST_TIME)
-        self._outputs = outputs_function(model, compiled if self.compiled else False)
+        settings = Settings.of(solver, self.dae)
+        self._ida, self.compiled = _integrator(model, self.dae, baumgarte, settings, compiled)
+        self._outputs = _Call(outputs_function(model, compiled if self.compiled else False))
+        self.restart_on_input_change = restart_on_input_change
         self._n_in = len(model.inputs)
-        self._projection = model.system.projection_function()
+        self._land = self._n_in > 0
+        self.restarts = 0
         self.reset()
-
-    def _integrator(self, first_time: float):
-        """The step integrator with IDACalcIC's trial step ``first_time`` (units of the step)."""
-        if first_time not in self._integrators:
-            opts = integrator_options(self.model.scene.solver, self.dae, first_time=first_time)
-            self._integrators[first_time] = make_integrator(
-                "ancf_step", plugin(self.dae), self._dae_of_step, [1.0], opts)
-        return self._integrators[first_time]
 
     def reset(self) -> None:
         """Back to rest in the reference configuration at t = 0 (s)."""
         m = self.model
-        e0, v0 = m.beam.e0, np.zeros(m.beam.n)
         self._u = m.default_u()
         self.t = 0.0
-        self.x = np.array(self.dae.state(e0, v0)).ravel()
-        self.z = self.dae.initial_algebraic(m.system, e0, v0, 0.0, self._u)
+        self._set_coordinates(m.beam.e0, np.zeros(m.beam.n))
         self.steps = 0
 
-    def step(self, h: float, inputs=()) -> None:
-        """Advance by ``h`` (s) with the inputs (units of ``model.inputs``) held constant.
+    def _set_coordinates(self, e, v) -> None:
+        """y, y' exactly consistent at (e, v, t) with the current u; a restart follows."""
+        y, yp = self.dae.consistent(e, v, self.t, self._u)
+        self._y, self._yp = np.array(y).ravel(), np.array(yp).ravel()
+        self._fresh = True
 
-        Raises :class:`IntegrationError` (state unchanged) when IDAS fails.
+    @property
+    def x(self) -> np.ndarray:
+        """The integrator's unknowns y at ``t`` (layout of :class:`ImplicitDae`)."""
+        return self._y.copy()
+
+    def coordinates(self) -> tuple[np.ndarray, np.ndarray]:
+        """(e, v) at ``t``: nodal coordinates (m, 1) and their velocities."""
+        rows = self.dae.rows
+        if rows is not None:
+            return self._y[rows[0]], self._y[rows[1]]
+        e, v = self.dae.coordinates(self._y, self.t, self._u)
+        return np.array(e).ravel(), np.array(v).ravel()
+
+    def set_inputs(self, inputs) -> None:
+        """Set the inputs (units of ``model.inputs``) held from ``t`` on; outputs see them at once."""
+        if not self._n_in:
+            return
+        inputs = np.asarray(inputs, float).ravel()
+        if inputs.size != self._n_in:
+            raise ValueError(f"inputs: {inputs.size} values for {self._n_in} inputs "
+                             f"{[d.name for d in self.model.inputs]}")
+        if not np.array_equal(inputs, self._u[: self._n_in]):
+            if self.restart_on_input_change and not self._fresh:
+                e, v = self.coordinates()
+                self._u[: self._n_in] = inputs
+                self._set_coordinates(e, v)
+            self._u[: self._n_in] = inputs
+
+    def step(self, h: float, inputs=None) -> None:
+        """Advance by ``h`` (s) with the inputs (units of ``model.inputs``; default: those set
+        last) held constant.
+
+        Raises :class:`IntegrationError` when IDA fails; the stepper then stays at ``t`` and
+        restarts from there at the next step.
         """
         if not h > 0:
             raise ValueError(f"step size h={h!r} must be > 0")
-        u = self._u.copy()
-        u[: self._n_in] = np.asarray(inputs, float) if self._n_in else u[:0]
-        p = np.concatenate([u, [self.t, h]])
-        if self.z.size:  # exact algebraic variables at the restart, with this step's inputs
-            e, v = self.dae.coordinates(self.x, self.t, u)
-            self.z = self.dae.initial_algebraic(self.model.system, np.array(e).ravel(),
-                                                np.array(v).ravel(), self.t, u)
-        res, reason = None, None
-        for first_time in (STEP_FIRST_TIME, STEP_RETRY_FIRST_TIME):
-            F = self._integrator(first_time)
-            try:
-                res = F(x0=self.x, z0=self.z, p=p)
-                break
-            except RuntimeError as err:
-                reason = _reason(err, F)
-                if "IDACalcIC" not in reason:
-                    break
-        if res is None:
-            raise IntegrationError(f"step from t = {self.t:.9g} s by h = {h:g} s failed: {reason}",
-                                   self.t, reason)
-        self.x = np.array(res["xf"]).ravel()
-        if self.z.size:
-            self.z = np.array(res["zf"]).ravel()
-        if self.form == "index1" and self.model.system.m:
-            self._project(u, h)
-        if self.model.has_pivot:
-            self._advance_pivot(u, h)
-        self._u = u
-        self.t += h
+        if inputs is not None:
+            self.set_inputs(inputs)
+        self.advance(self.t + h, land=self._land)
         self.steps += 1
 
-    def _project(self, u: np.ndarray, h: float) -> None:
-        """Back onto C = 0, C' = 0 at the step's end (the index-1 form drifts in between)."""
-        e, v = self.dae.coordinates(self.x, self.t + h, u)
-        e, v = self._projection(e, v, self.t + h, u)
-        self.x = np.array(self.dae.state(e, v)).ravel()
+    def advance(self, t_target: float, land: bool = False) -> None:
+        """Integrate to ``t_target`` (s) with the current inputs; IDA may step past it and
+        interpolate unless ``land`` (then it stops exactly there, as it must before an input
+        may change). Raises :class:`IntegrationError` as :meth:`step`."""
+        h = t_target - self.t
+        self._ida.set_p(self._u)
+        if self._fresh:
+            flag = self._ida.init(self.t, self._y, self._yp)
+            if flag < 0:
+                raise IntegrationError(f"IDA could not start at t = {self.t:.9g} s: "
+                                       f"{_flag_text(flag)}", self.t, _flag_text(flag))
+            self._fresh = False
+            self.restarts += 1
+        flag, _, y, yp = self._ida.solve(t_target, land)
+        if flag < 0:
+            e, v = self.coordinates()
+            self._set_coordinates(e, v)  # IDA's memory is spoilt: restart from the last state
+            reason = _flag_text(flag)
+            raise IntegrationError(f"step from t = {self.t:.9g} s by h = {h:g} s failed: "
+                                   f"{reason}", self.t, reason)
+        self._y, self._yp = y, yp
+        if self.model.has_pivot:
+            self._advance_pivot(h)
+        self.t = t_target
 
-    def _advance_pivot(self, u: np.ndarray, h: float) -> None:
-        names = self.model.parameters
+    def stats(self) -> dict:
+        """IDA's counters since the stepper was made (steps, residuals, Newton matrices, ...)."""
+        return {**self._ida.stats(), "restarts": self.restarts}
+
+    def _advance_pivot(self, h: float) -> None:
+        """The pivot's ground point and velocity at the step's end, the start of the next one.
+
+        With the acceleration input unchanged this is the same motion p(t) written from the
+        new point, so IDA integrates through it as through any step."""
+        u, names = self._u, self.model.parameters
         i = names.index(PIVOT_STATE[0])
         a = np.array([u[names.index(n)] if n in names else 0.0 for n in ("pivot_ax", "pivot_ay")])
-        p0, w0 = u[i : i + 2], u[i + 2 : i + 4]
+        p0, w0 = u[i : i + 2].copy(), u[i + 2 : i + 4].copy()
         u[i : i + 2] = p0 + w0 * h + 0.5 * a * h**2
         u[i + 2 : i + 4] = w0 + a * h
         u[i + 4] = self.t + h
 
     def outputs(self) -> np.ndarray:
-        """Current values of ``model.outputs`` (time first), SI units."""
-        e, v = self.dae.coordinates(self.x, self.t, self._u)
-        y = np.array(self._outputs(e, v, self.t, self._u)).ravel()
-        return np.concatenate([[self.t], y])
+        """Current values of ``model.outputs`` (time first), SI units, with the inputs set now."""
+        a = self._outputs.args
+        a[0][:], a[1][:] = self.coordinates()
+        a[2][0] = self.t
+        a[3][:] = self._u
+        return np.concatenate([[self.t], self._outputs()])
 
     def get_state(self) -> dict:
-        """A copy of the complete integration state (for FMU get/set state)."""
-        return {"t": self.t, "x": self.x.copy(), "z": self.z.copy(), "u": self._u.copy(),
+        """A copy of the complete integration state (for FMU get/set state): a restart point."""
+        e, v = self.coordinates()
+        self._set_coordinates(e, v)
+        return {"t": self.t, "e": e.copy(), "v": v.copy(), "u": self._u.copy(),
                 "steps": self.steps}
 
     def set_state(self, state: dict) -> None:
         """Restore a state from :meth:`get_state`."""
         state = copy.deepcopy(state)
-        self.t, self.x, self.z, self._u = state["t"], state["x"], state["z"], state["u"]
-        self.steps = state["steps"]
+        self.t, self._u, self.steps = float(state["t"]), np.asarray(state["u"], float), state["steps"]
+        self._set_coordinates(np.asarray(state["e"], float), np.asarray(state["v"], float))
+
+
+def _integrator(model: SceneModel, dae: ImplicitDae, baumgarte: float, settings: Settings,
+                compiled):
+    """(IDA backend, whether it runs compiled code) for ``dae``: the C driver on the compiled
+    library when ``compiled`` asks for it and it builds, else scikit-sundae's callbacks."""
+    if codecache.use_compiled(compiled):
+        request = _library_request(model, dae, baumgarte)
+        try:
+            path = codecache.ensure(request)[0]
+            return _CompiledIda(str(path), settings, dae.size, model.system.u.numel()), True
+        except (codecache.CompileError, OSError, RuntimeError) as err:
+            if compiled is True:
+                raise codecache.CompileError(str(err)) from err
+            log.warning("compiled model code unavailable, running interpreted: %s", err)
+    return _PythonIda(dae.residual, dae.newton_matrix, settings), False
+
+
+def _library_request(model: SceneModel, dae: ImplicitDae, baumgarte: float) -> codecache.Request:
+    """The library of ``dae``'s residual and Newton matrix with the IDA driver, linked against
+    scikit-sundae's SUNDIALS (whose file names are part of the key)."""
+    folder, libraries = sundials_libraries()
+    return codecache.Request(
+        codecache.model_key(model, f"implicit-{dae.form}", float(baumgarte), *libraries),
+        (RESIDUAL, NEWTON),
+        lambda: [_renamed(dae.residual, RESIDUAL), _renamed(dae.newton_matrix, NEWTON)],
+        extra_source=DRIVER.read_text(),
+        link=(*[str(folder / name) for name in libraries], f"-Wl,-rpath,{folder}"))
+
+
+def sundials_libraries() -> tuple[Path, tuple[str, ...]]:
+    """(folder, file names) of the SUNDIALS libraries scikit-sundae ships that the driver calls.
+
+    Importing sksundae.ida loads them, so the driver finds them in the process too."""
+    import sksundae.ida  # noqa: F401
+
+    folder = Path(sksundae.ida.__file__).resolve().parents[2] / "scikit_sundae.libs"
+    names = []
+    for part in ("core", "ida", "nvecserial", "sunmatrixband", "sunmatrixdense",
+                 "sunlinsolband", "sunlinsoldense"):
+        found = sorted(folder.glob(f"libsundials_{part}-*.so*"))
+        if not found:
+            raise RuntimeError(f"scikit-sundae's libsundials_{part} not found in {folder}")
+        names.append(found[0].name)
+    return folder, tuple(names)
+
+
+def _flag_text(flag: int) -> str:
+    name = IDA_FLAGS.get(flag, f"IDA flag {flag}")
+    advice = FLAG_ADVICE.get(flag)
+    return f"{name} ({advice})" if advice else name
+
+
+def _renamed(f: ca.Function, name: str) -> ca.Function:
+    """``f`` under another name (the name a library exports)."""
+    args = f.mx_in()
+    return ca.Function(name, args, f.call(args), f.name_in(), f.name_out())

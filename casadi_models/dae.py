@@ -252,18 +252,42 @@ def _full_dae(form, s: MechanicalSystem, z, ode_e, ode_v, alg) -> Dae:
     )
 
 
-def eliminated(system: MechanicalSystem) -> Dae:
-    """Reduced ODE of the independent coordinates for constraints linear in e: A e = b(t, u).
+@dataclass(frozen=True)
+class Partition:
+    """Coordinate partitioning of constraints linear in e, A e = b(t, u), with constant A.
 
-    A must be constant; b may depend on time and inputs (a moving pivot). A e = b is split by QR
-    with column pivoting into dependent coordinates (one per equation, the best-conditioned
-    pivots) and independent ones q: e = e_p(t) + N q with N = [I; -A_d^-1 A_i] (permuted), so q
-    are plain nodal coordinates and N keeps M's sparsity. Then v = e_p' + N w and
-    N'MN w' = N'(Q - M e_p''); the reduced mass matrix N'MN is constant and inverted once.
+    e = e_p(t, u) + N q and v = e_p' + N w: q are the independent nodal coordinates ``ind``, the
+    dependent ones (one per equation, the best-conditioned pivots of a QR with column pivoting)
+    follow from them. N = [I; -A_d^-1 A_i] (permuted) keeps M's sparsity.
     """
+
+    ind: np.ndarray
+    N: ca.DM
+    e_p: ca.MX
+    e_p_dot: ca.MX
+    e_p_ddot: ca.MX
+
+    def reduced_mass(self, M) -> np.ndarray:
+        """N' M N (kg, kg m, ...): the constant mass matrix of the independent coordinates."""
+        N = np.array(self.N)
+        return N.T @ np.array(M) @ N
+
+
+def partition(system: MechanicalSystem) -> Partition:
+    """The :class:`Partition` of ``system``'s constraints, built once per system.
+
+    Raises ValueError when the constraints are not linear in e with a constant Jacobian.
+    """
+    cached = system.__dict__.get("_partition")  # a cache, not a field of the frozen system
+    if cached is None:
+        cached = _build_partition(system)
+        object.__setattr__(system, "_partition", cached)
+    return cached
+
+
+def _build_partition(s: MechanicalSystem) -> Partition:
     import scipy.linalg as sla  # only this form needs it (0.14 s to import)
 
-    s = system
     A, b = _linear_constraints(s)
     n, m = s.n, s.m
     if m:
@@ -278,16 +302,28 @@ def eliminated(system: MechanicalSystem) -> Dae:
     if m:
         N[dep, :] = -Ad_inv @ A[:, ind]
         P[dep, :] = Ad_inv
-    Mr_inv = np.linalg.inv(N.T @ np.array(s.M) @ N)
     Nd, Pd = ca.DM(ca.sparsify(ca.DM(N))), ca.DM(ca.sparsify(ca.DM(P)))
     e_p = ca.mtimes(Pd, b) if m else ca.MX.zeros(n)
     e_p_dot = ca.jacobian(e_p, s.t)
-    e_p_ddot = ca.jacobian(e_p_dot, s.t)
+    return Partition(ind, Nd, e_p, e_p_dot, ca.jacobian(e_p_dot, s.t))
+
+
+def eliminated(system: MechanicalSystem) -> Dae:
+    """Reduced ODE of the independent coordinates for constraints linear in e: A e = b(t, u).
+
+    A must be constant; b may depend on time and inputs (a moving pivot); see
+    :class:`Partition`. N'MN w' = N'(Q - M e_p''); the reduced mass matrix N'MN is constant and
+    inverted once.
+    """
+    s = system
+    part = partition(s)
+    ind, Nd, n = part.ind, part.N, s.n
+    Mr_inv = np.linalg.inv(part.reduced_mass(s.M))
     q, w = ca.MX.sym("q", len(ind)), ca.MX.sym("w", len(ind))
-    e_of_q = e_p + ca.mtimes(Nd, q)
-    v_of_w = e_p_dot + ca.mtimes(Nd, w)
+    e_of_q = part.e_p + ca.mtimes(Nd, q)
+    v_of_w = part.e_p_dot + ca.mtimes(Nd, w)
     Q = ca.substitute([s.Q], [s.e, s.v], [e_of_q, v_of_w])[0]
-    rhs = ca.mtimes(Nd.T, Q - ca.mtimes(s.M, e_p_ddot))
+    rhs = ca.mtimes(Nd.T, Q - ca.mtimes(s.M, part.e_p_ddot))
     x = ca.vertcat(q, w)
     ode = _ode_with_jacobian(x, s, ca.DM(Mr_inv), rhs, e_of_q, v_of_w, Nd)
     e, v = ca.MX.sym("e", n), ca.MX.sym("v", n)

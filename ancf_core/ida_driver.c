@@ -1,0 +1,217 @@
+/* A persistent SUNDIALS IDA on a compiled implicit residual: the C half of ancf_core/stepper.py.
+
+   Appended to the C that CasADi generates for RESIDUAL and NEWTON (ancf_core/stepper.py) and
+   linked against the SUNDIALS libraries that scikit-sundae ships, so that IDA calls the model's
+   residual and Newton matrix without passing through Python: a communication step is one call
+   of ancf_ida_solve. The SUNDIALS declarations below are those of its public headers (7.x, double
+   precision, 32-bit indices, no MPI: scikit-sundae's build); scikit-sundae ships no headers.
+   Every function returns a SUNDIALS flag (>= 0 success). */
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef double sunrealtype;
+typedef int sunindextype;
+typedef int SUNComm;
+typedef struct _generic_N_Vector *N_Vector;
+typedef struct _generic_SUNMatrix *SUNMatrix;
+typedef struct _generic_SUNLinearSolver *SUNLinearSolver;
+typedef struct SUNContext_ *SUNContext;
+typedef int (*IDAResFn)(sunrealtype, N_Vector, N_Vector, N_Vector, void *);
+typedef int (*IDALsJacFn)(sunrealtype, sunrealtype, N_Vector, N_Vector, N_Vector, SUNMatrix,
+                          void *, N_Vector, N_Vector, N_Vector);
+
+int SUNContext_Create(SUNComm comm, SUNContext *ctx);
+int SUNContext_Free(SUNContext *ctx);
+int SUNContext_ClearErrHandlers(SUNContext ctx);
+N_Vector N_VNew_Serial(sunindextype n, SUNContext ctx);
+void N_VDestroy(N_Vector v);
+sunrealtype *N_VGetArrayPointer(N_Vector v);
+SUNMatrix SUNBandMatrix(sunindextype n, sunindextype mu, sunindextype ml, SUNContext ctx);
+sunrealtype *SUNBandMatrix_Column(SUNMatrix A, sunindextype j);
+SUNMatrix SUNDenseMatrix(sunindextype m, sunindextype n, SUNContext ctx);
+sunrealtype *SUNDenseMatrix_Column(SUNMatrix A, sunindextype j);
+void SUNMatDestroy(SUNMatrix A);
+SUNLinearSolver SUNLinSol_Band(N_Vector y, SUNMatrix A, SUNContext ctx);
+SUNLinearSolver SUNLinSol_Dense(N_Vector y, SUNMatrix A, SUNContext ctx);
+int SUNLinSolFree(SUNLinearSolver S);
+void *IDACreate(SUNContext ctx);
+int IDAInit(void *mem, IDAResFn res, sunrealtype t0, N_Vector yy0, N_Vector yp0);
+int IDAReInit(void *mem, sunrealtype t0, N_Vector yy0, N_Vector yp0);
+int IDASVtolerances(void *mem, sunrealtype reltol, N_Vector abstol);
+int IDASetLinearSolver(void *mem, SUNLinearSolver LS, SUNMatrix A);
+int IDASetJacFn(void *mem, IDALsJacFn jac);
+int IDASetUserData(void *mem, void *user_data);
+int IDASetId(void *mem, N_Vector id);
+int IDASetMaxOrd(void *mem, int maxord);
+int IDASetMaxNumSteps(void *mem, long int mxsteps);
+int IDASetStopTime(void *mem, sunrealtype tstop);
+int IDAClearStopTime(void *mem);
+int IDASolve(void *mem, sunrealtype tout, sunrealtype *tret, N_Vector yret, N_Vector ypret,
+             int itask);
+int IDAGetNumSteps(void *mem, long int *n);
+int IDAGetNumResEvals(void *mem, long int *n);
+int IDAGetNumLinSolvSetups(void *mem, long int *n);
+int IDAGetNumErrTestFails(void *mem, long int *n);
+int IDAGetNumNonlinSolvConvFails(void *mem, long int *n);
+void IDAFree(void **mem);
+
+#define IDA_NORMAL 1
+
+/* the two Functions CasADi generated above, in its calling convention */
+int ancf_implicit_residual(const casadi_real **arg, casadi_real **res, casadi_int *iw,
+                           casadi_real *w, int mem);
+int ancf_implicit_residual_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw,
+                                casadi_int *sz_w);
+int ancf_implicit_newton(const casadi_real **arg, casadi_real **res, casadi_int *iw,
+                         casadi_real *w, int mem);
+int ancf_implicit_newton_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw,
+                              casadi_int *sz_w);
+const casadi_int *ancf_implicit_newton_sparsity_out(casadi_int i);
+
+typedef struct {
+  SUNContext ctx;
+  void *mem;
+  N_Vector y, yp, atol, id;
+  SUNMatrix A;
+  SUNLinearSolver LS;
+  int n, banded, initialised;
+  double t, cj;  /* argument buffers of the generated functions */
+  double *p, *J;
+  const casadi_real **arg;
+  casadi_real **res;
+  casadi_int *iw;
+  casadi_real *w;
+  const casadi_int *colind, *row;
+} Driver;
+
+static int residual(sunrealtype t, N_Vector yy, N_Vector yp, N_Vector rr, void *data) {
+  Driver *d = (Driver *)data;
+  d->t = t;
+  d->arg[0] = &d->t;
+  d->arg[1] = N_VGetArrayPointer(yy);
+  d->arg[2] = N_VGetArrayPointer(yp);
+  d->arg[3] = d->p;
+  d->res[0] = N_VGetArrayPointer(rr);
+  return ancf_implicit_residual(d->arg, d->res, d->iw, d->w, 0) ? -1 : 0;
+}
+
+static int newton(sunrealtype t, sunrealtype cj, N_Vector yy, N_Vector yp, N_Vector rr,
+                  SUNMatrix A, void *data, N_Vector t1, N_Vector t2, N_Vector t3) {
+  Driver *d = (Driver *)data;
+  int j, k;
+  d->t = t;
+  d->cj = cj;
+  d->arg[0] = &d->t;
+  d->arg[1] = N_VGetArrayPointer(yy);
+  d->arg[2] = N_VGetArrayPointer(yp);
+  d->arg[3] = d->p;
+  d->arg[4] = &d->cj;
+  d->res[0] = d->J;
+  if (ancf_implicit_newton(d->arg, d->res, d->iw, d->w, 0)) return -1;
+  /* IDA zeroes A before this call; scatter the CSC nonzeros into its columns */
+  for (j = 0; j < d->n; ++j) {
+    sunrealtype *col = d->banded ? SUNBandMatrix_Column(A, j) : SUNDenseMatrix_Column(A, j);
+    for (k = d->colind[j]; k < d->colind[j + 1]; ++k)
+      col[d->banded ? d->row[k] - j : d->row[k]] = d->J[k];
+  }
+  return 0;
+}
+
+/* A driver for n unknowns; lband < 0: dense Newton matrix. NULL on failure. */
+void *ancf_ida_create(int n, int lband, int uband, double rtol, const double *atol,
+                      const double *id, int maxord, long maxsteps, int np) {
+  casadi_int sz[2][4];
+  Driver *d = (Driver *)calloc(1, sizeof(Driver));
+  const casadi_int *sp = ancf_implicit_newton_sparsity_out(0);
+  int i, flag = 0;
+  if (!d || SUNContext_Create(0, &d->ctx)) return NULL;
+  SUNContext_ClearErrHandlers(d->ctx); /* failures come back as flags, not as stderr text */
+  d->n = n;
+  d->banded = lband >= 0;
+  ancf_implicit_residual_work(&sz[0][0], &sz[0][1], &sz[0][2], &sz[0][3]);
+  ancf_implicit_newton_work(&sz[1][0], &sz[1][1], &sz[1][2], &sz[1][3]);
+  for (i = 0; i < 4; ++i) sz[0][i] = sz[0][i] > sz[1][i] ? sz[0][i] : sz[1][i];
+  d->arg = (const casadi_real **)calloc(sz[0][0] + 1, sizeof(casadi_real *));
+  d->res = (casadi_real **)calloc(sz[0][1] + 1, sizeof(casadi_real *));
+  d->iw = (casadi_int *)calloc(sz[0][2] + 1, sizeof(casadi_int));
+  d->w = (casadi_real *)calloc(sz[0][3] + 1, sizeof(casadi_real));
+  d->p = (double *)calloc(np + 1, sizeof(double));
+  d->colind = sp + 2;
+  d->row = sp + 2 + n + 1;
+  d->J = (double *)calloc(d->colind[n] + 1, sizeof(double));
+  d->y = N_VNew_Serial(n, d->ctx);
+  d->yp = N_VNew_Serial(n, d->ctx);
+  d->atol = N_VNew_Serial(n, d->ctx);
+  d->id = N_VNew_Serial(n, d->ctx);
+  memcpy(N_VGetArrayPointer(d->atol), atol, n * sizeof(double));
+  memcpy(N_VGetArrayPointer(d->id), id, n * sizeof(double));
+  d->mem = IDACreate(d->ctx);
+  flag |= IDAInit(d->mem, residual, 0.0, d->y, d->yp);
+  flag |= IDASVtolerances(d->mem, rtol, d->atol);
+  d->A = d->banded ? SUNBandMatrix(n, uband, lband, d->ctx) : SUNDenseMatrix(n, n, d->ctx);
+  d->LS = d->banded ? SUNLinSol_Band(d->y, d->A, d->ctx) : SUNLinSol_Dense(d->y, d->A, d->ctx);
+  flag |= IDASetLinearSolver(d->mem, d->LS, d->A);
+  flag |= IDASetJacFn(d->mem, newton);
+  flag |= IDASetUserData(d->mem, d);
+  flag |= IDASetId(d->mem, d->id);
+  flag |= IDASetMaxOrd(d->mem, maxord);
+  flag |= IDASetMaxNumSteps(d->mem, maxsteps);
+  return flag ? NULL : d;
+}
+
+/* The inputs p (all entries of the model's parameter vector) from now on. */
+void ancf_ida_set_p(void *h, const double *p, int np) { memcpy(((Driver *)h)->p, p, np * sizeof(double)); }
+
+/* (Re)start at t0 from consistent y0, yp0: order 1, IDA's own first step. */
+int ancf_ida_init(void *h, double t0, const double *y0, const double *yp0) {
+  Driver *d = (Driver *)h;
+  memcpy(N_VGetArrayPointer(d->y), y0, d->n * sizeof(double));
+  memcpy(N_VGetArrayPointer(d->yp), yp0, d->n * sizeof(double));
+  return IDAReInit(d->mem, t0, d->y, d->yp);
+}
+
+/* Advance to tout (interpolated when IDA stepped past it); land exactly on tout if land != 0.
+   y, yp receive the solution at the returned time *tret. */
+int ancf_ida_solve(void *h, double tout, int land, double *tret, double *y, double *yp) {
+  Driver *d = (Driver *)h;
+  int flag;
+  if (land) IDASetStopTime(d->mem, tout);
+  flag = IDASolve(d->mem, tout, tret, d->y, d->yp, IDA_NORMAL);
+  if (land) IDAClearStopTime(d->mem);
+  memcpy(y, N_VGetArrayPointer(d->y), d->n * sizeof(double));
+  memcpy(yp, N_VGetArrayPointer(d->yp), d->n * sizeof(double));
+  return flag;
+}
+
+/* Counters since the driver was made: steps, residuals, Newton matrices, error-test and
+   convergence failures. */
+void ancf_ida_stats(void *h, long *out) {
+  Driver *d = (Driver *)h;
+  IDAGetNumSteps(d->mem, out);
+  IDAGetNumResEvals(d->mem, out + 1);
+  IDAGetNumLinSolvSetups(d->mem, out + 2);
+  IDAGetNumErrTestFails(d->mem, out + 3);
+  IDAGetNumNonlinSolvConvFails(d->mem, out + 4);
+}
+
+void ancf_ida_free(void *h) {
+  Driver *d = (Driver *)h;
+  if (!d) return;
+  IDAFree(&d->mem);
+  SUNLinSolFree(d->LS);
+  SUNMatDestroy(d->A);
+  N_VDestroy(d->y);
+  N_VDestroy(d->yp);
+  N_VDestroy(d->atol);
+  N_VDestroy(d->id);
+  SUNContext_Free(&d->ctx);
+  free(d->arg);
+  free(d->res);
+  free(d->iw);
+  free(d->w);
+  free(d->p);
+  free(d->J);
+  free(d);
+}
