@@ -1,4 +1,5 @@
-/* A persistent SUNDIALS IDA on a compiled implicit residual: the C half of ancf_core/stepper.py.
+/* A persistent SUNDIALS IDA (or CVODE, for an explicit ODE) on a compiled model: the C half of
+   ancf_core/stepper.py.
 
    Appended to the C that CasADi generates for RESIDUAL and NEWTON (ancf_core/stepper.py) and
    linked against the SUNDIALS libraries that scikit-sundae ships, so that IDA calls the model's
@@ -56,6 +57,29 @@ int IDAGetNumLinSolvSetups(void *mem, long int *n);
 int IDAGetNumErrTestFails(void *mem, long int *n);
 int IDAGetNumNonlinSolvConvFails(void *mem, long int *n);
 void IDAFree(void **mem);
+typedef int (*CVRhsFn)(sunrealtype, N_Vector, N_Vector, void *);
+typedef int (*CVLsJacFn)(sunrealtype, N_Vector, N_Vector, SUNMatrix, void *, N_Vector, N_Vector,
+                         N_Vector);
+void *CVodeCreate(int lmm, SUNContext ctx);
+int CVodeInit(void *mem, CVRhsFn f, sunrealtype t0, N_Vector y0);
+int CVodeReInit(void *mem, sunrealtype t0, N_Vector y0);
+int CVodeSVtolerances(void *mem, sunrealtype reltol, N_Vector abstol);
+int CVodeSetLinearSolver(void *mem, SUNLinearSolver LS, SUNMatrix A);
+int CVodeSetJacFn(void *mem, CVLsJacFn jac);
+int CVodeSetUserData(void *mem, void *user_data);
+int CVodeSetMaxOrd(void *mem, int maxord);
+int CVodeSetMaxNumSteps(void *mem, long int mxsteps);
+int CVodeSetStopTime(void *mem, sunrealtype tstop);
+int CVodeClearStopTime(void *mem);
+int CVode(void *mem, sunrealtype tout, N_Vector yout, sunrealtype *tret, int itask);
+int CVodeGetDky(void *mem, sunrealtype t, int k, N_Vector dky);
+int CVodeGetNumSteps(void *mem, long int *n);
+int CVodeGetNumRhsEvals(void *mem, long int *n);
+int CVodeGetNumLinSolvSetups(void *mem, long int *n);
+int CVodeGetNumErrTestFails(void *mem, long int *n);
+int CVodeGetNumNonlinSolvConvFails(void *mem, long int *n);
+void CVodeFree(void **mem);
+#define CV_BDF 2
 
 #define IDA_NORMAL 1
 
@@ -76,7 +100,7 @@ typedef struct {
   N_Vector y, yp, atol, id;
   SUNMatrix A;
   SUNLinearSolver LS;
-  int n, banded, initialised;
+  int n, banded, explicit;
   double t, cj;  /* argument buffers of the generated functions */
   double *p, *J;
   const casadi_real **arg;
@@ -97,10 +121,42 @@ static int residual(sunrealtype t, N_Vector yy, N_Vector yp, N_Vector rr, void *
   return ancf_implicit_residual(d->arg, d->res, d->iw, d->w, 0) ? -1 : 0;
 }
 
+/* explicit ODE: the generated functions are (t, x, p) -> x' and (t, x, p) -> dx'/dx */
+static int rhs(sunrealtype t, N_Vector x, N_Vector xdot, void *data) {
+  Driver *d = (Driver *)data;
+  d->t = t;
+  d->arg[0] = &d->t;
+  d->arg[1] = N_VGetArrayPointer(x);
+  d->arg[2] = d->p;
+  d->res[0] = N_VGetArrayPointer(xdot);
+  return ancf_implicit_residual(d->arg, d->res, d->iw, d->w, 0) ? -1 : 0;
+}
+
+static void scatter(Driver *d, SUNMatrix A) {
+  int j, k;
+  for (j = 0; j < d->n; ++j) {
+    sunrealtype *col = d->banded ? SUNBandMatrix_Column(A, j) : SUNDenseMatrix_Column(A, j);
+    for (k = d->colind[j]; k < d->colind[j + 1]; ++k)
+      col[d->banded ? d->row[k] - j : d->row[k]] = d->J[k];
+  }
+}
+
+static int ode_jacobian(sunrealtype t, N_Vector x, N_Vector fx, SUNMatrix A, void *data,
+                        N_Vector t1, N_Vector t2, N_Vector t3) {
+  Driver *d = (Driver *)data;
+  d->t = t;
+  d->arg[0] = &d->t;
+  d->arg[1] = N_VGetArrayPointer(x);
+  d->arg[2] = d->p;
+  d->res[0] = d->J;
+  if (ancf_implicit_newton(d->arg, d->res, d->iw, d->w, 0)) return -1;
+  scatter(d, A);  /* CVODE zeroes A before this call */
+  return 0;
+}
+
 static int newton(sunrealtype t, sunrealtype cj, N_Vector yy, N_Vector yp, N_Vector rr,
                   SUNMatrix A, void *data, N_Vector t1, N_Vector t2, N_Vector t3) {
   Driver *d = (Driver *)data;
-  int j, k;
   d->t = t;
   d->cj = cj;
   d->arg[0] = &d->t;
@@ -110,18 +166,14 @@ static int newton(sunrealtype t, sunrealtype cj, N_Vector yy, N_Vector yp, N_Vec
   d->arg[4] = &d->cj;
   d->res[0] = d->J;
   if (ancf_implicit_newton(d->arg, d->res, d->iw, d->w, 0)) return -1;
-  /* IDA zeroes A before this call; scatter the CSC nonzeros into its columns */
-  for (j = 0; j < d->n; ++j) {
-    sunrealtype *col = d->banded ? SUNBandMatrix_Column(A, j) : SUNDenseMatrix_Column(A, j);
-    for (k = d->colind[j]; k < d->colind[j + 1]; ++k)
-      col[d->banded ? d->row[k] - j : d->row[k]] = d->J[k];
-  }
+  scatter(d, A);  /* IDA zeroes A before this call */
   return 0;
 }
 
-/* A driver for n unknowns; lband < 0: dense Newton matrix. NULL on failure. */
+/* A driver for n unknowns; lband < 0: dense Newton matrix; explicit: CVODE on x' = f(x) (id
+   unused). NULL on failure. */
 void *ancf_ida_create(int n, int lband, int uband, double rtol, const double *atol,
-                      const double *id, int maxord, long maxsteps, int np) {
+                      const double *id, int maxord, long maxsteps, int np, int explicit) {
   casadi_int sz[2][4];
   Driver *d = (Driver *)calloc(1, sizeof(Driver));
   const casadi_int *sp = ancf_implicit_newton_sparsity_out(0);
@@ -130,6 +182,7 @@ void *ancf_ida_create(int n, int lband, int uband, double rtol, const double *at
   SUNContext_ClearErrHandlers(d->ctx); /* failures come back as flags, not as stderr text */
   d->n = n;
   d->banded = lband >= 0;
+  d->explicit = explicit;
   ancf_implicit_residual_work(&sz[0][0], &sz[0][1], &sz[0][2], &sz[0][3]);
   ancf_implicit_newton_work(&sz[1][0], &sz[1][1], &sz[1][2], &sz[1][3]);
   for (i = 0; i < 4; ++i) sz[0][i] = sz[0][i] > sz[1][i] ? sz[0][i] : sz[1][i];
@@ -147,11 +200,22 @@ void *ancf_ida_create(int n, int lband, int uband, double rtol, const double *at
   d->id = N_VNew_Serial(n, d->ctx);
   memcpy(N_VGetArrayPointer(d->atol), atol, n * sizeof(double));
   memcpy(N_VGetArrayPointer(d->id), id, n * sizeof(double));
+  d->A = d->banded ? SUNBandMatrix(n, uband, lband, d->ctx) : SUNDenseMatrix(n, n, d->ctx);
+  d->LS = d->banded ? SUNLinSol_Band(d->y, d->A, d->ctx) : SUNLinSol_Dense(d->y, d->A, d->ctx);
+  if (explicit) {
+    d->mem = CVodeCreate(CV_BDF, d->ctx);
+    flag |= CVodeInit(d->mem, rhs, 0.0, d->y);
+    flag |= CVodeSVtolerances(d->mem, rtol, d->atol);
+    flag |= CVodeSetLinearSolver(d->mem, d->LS, d->A);
+    flag |= CVodeSetJacFn(d->mem, ode_jacobian);
+    flag |= CVodeSetUserData(d->mem, d);
+    flag |= CVodeSetMaxOrd(d->mem, maxord);
+    flag |= CVodeSetMaxNumSteps(d->mem, maxsteps);
+    return flag ? NULL : d;
+  }
   d->mem = IDACreate(d->ctx);
   flag |= IDAInit(d->mem, residual, 0.0, d->y, d->yp);
   flag |= IDASVtolerances(d->mem, rtol, d->atol);
-  d->A = d->banded ? SUNBandMatrix(n, uband, lband, d->ctx) : SUNDenseMatrix(n, n, d->ctx);
-  d->LS = d->banded ? SUNLinSol_Band(d->y, d->A, d->ctx) : SUNLinSol_Dense(d->y, d->A, d->ctx);
   flag |= IDASetLinearSolver(d->mem, d->LS, d->A);
   flag |= IDASetJacFn(d->mem, newton);
   flag |= IDASetUserData(d->mem, d);
@@ -169,7 +233,7 @@ int ancf_ida_init(void *h, double t0, const double *y0, const double *yp0) {
   Driver *d = (Driver *)h;
   memcpy(N_VGetArrayPointer(d->y), y0, d->n * sizeof(double));
   memcpy(N_VGetArrayPointer(d->yp), yp0, d->n * sizeof(double));
-  return IDAReInit(d->mem, t0, d->y, d->yp);
+  return d->explicit ? CVodeReInit(d->mem, t0, d->y) : IDAReInit(d->mem, t0, d->y, d->yp);
 }
 
 /* Advance to tout (interpolated when IDA stepped past it); land exactly on tout if land != 0.
@@ -177,9 +241,16 @@ int ancf_ida_init(void *h, double t0, const double *y0, const double *yp0) {
 int ancf_ida_solve(void *h, double tout, int land, double *tret, double *y, double *yp) {
   Driver *d = (Driver *)h;
   int flag;
-  if (land) IDASetStopTime(d->mem, tout);
-  flag = IDASolve(d->mem, tout, tret, d->y, d->yp, IDA_NORMAL);
-  if (land) IDAClearStopTime(d->mem);
+  if (d->explicit) {
+    if (land) CVodeSetStopTime(d->mem, tout);
+    flag = CVode(d->mem, tout, d->y, tret, IDA_NORMAL);  /* CV_NORMAL == IDA_NORMAL == 1 */
+    if (land) CVodeClearStopTime(d->mem);
+    if (flag >= 0) CVodeGetDky(d->mem, *tret, 1, d->yp);
+  } else {
+    if (land) IDASetStopTime(d->mem, tout);
+    flag = IDASolve(d->mem, tout, tret, d->y, d->yp, IDA_NORMAL);
+    if (land) IDAClearStopTime(d->mem);
+  }
   memcpy(y, N_VGetArrayPointer(d->y), d->n * sizeof(double));
   memcpy(yp, N_VGetArrayPointer(d->yp), d->n * sizeof(double));
   return flag;
@@ -189,6 +260,14 @@ int ancf_ida_solve(void *h, double tout, int land, double *tret, double *y, doub
    convergence failures. */
 void ancf_ida_stats(void *h, long *out) {
   Driver *d = (Driver *)h;
+  if (d->explicit) {
+    CVodeGetNumSteps(d->mem, out);
+    CVodeGetNumRhsEvals(d->mem, out + 1);
+    CVodeGetNumLinSolvSetups(d->mem, out + 2);
+    CVodeGetNumErrTestFails(d->mem, out + 3);
+    CVodeGetNumNonlinSolvConvFails(d->mem, out + 4);
+    return;
+  }
   IDAGetNumSteps(d->mem, out);
   IDAGetNumResEvals(d->mem, out + 1);
   IDAGetNumLinSolvSetups(d->mem, out + 2);
@@ -199,7 +278,7 @@ void ancf_ida_stats(void *h, long *out) {
 void ancf_ida_free(void *h) {
   Driver *d = (Driver *)h;
   if (!d) return;
-  IDAFree(&d->mem);
+  if (d->explicit) CVodeFree(&d->mem); else IDAFree(&d->mem);
   SUNLinSolFree(d->LS);
   SUNMatDestroy(d->A);
   N_VDestroy(d->y);

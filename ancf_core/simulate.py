@@ -7,10 +7,10 @@ import time
 
 import numpy as np
 
-from casadi_models.dae import build_dae
 from ancf_core import codecache
-from ancf_core.compiled import dae_request, outputs_function, outputs_request, prepare
-from ancf_core.integrate import METHOD_FORMS, IntegrationError, chunk_dae, integrate
+from ancf_core.compiled import outputs_function, outputs_request, prepare
+from ancf_core.integrate import METHOD_FORMS, IntegrationError, integrate
+from ancf_core.stepper import engine_request
 from ancf_core.model import SceneModel, build_model
 from ancf_core.results import Results, structured
 
@@ -54,8 +54,7 @@ def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
     compiled = scene.solver.compiled if compiled is None else compiled
     wall = time.perf_counter()
     if codecache.use_compiled(compiled):  # a first run compiles both libraries side by side
-        dae = build_dae(model.system, form, scene.solver.baumgarte)
-        prepare(dae_request(model, dae, "chunk", chunk_dae), outputs_request(model),
+        prepare(engine_request(model, form, scene.solver), outputs_request(model),
                 compiled=compiled)
     prepared = time.perf_counter() - wall
     traj = integrate(model, form=form, compiled=compiled, progress=progress)

@@ -37,10 +37,22 @@ from pathlib import Path
 from casadi_models.implicit import MULTIPLIER, VELOCITY, ImplicitDae, implicit_dae
 from ancf_core import codecache
 from ancf_core.compiled import outputs_function
-from ancf_core.integrate import METHOD_FORMS, IntegrationError
 from ancf_core.model import PIVOT_STATE, SceneModel
 
 log = logging.getLogger(__name__)
+
+METHOD_FORMS = {"index1": "index1", "ggl": "ggl", "eliminate": "eliminated"}
+"""The scene's ``solver.method`` -> the DAE form."""
+
+
+class IntegrationError(RuntimeError):
+    """IDA stopped before the end time; ``results`` holds every output computed before that."""
+
+    def __init__(self, message: str, t_reached: float, reason: str, results=None):
+        super().__init__(message)
+        self.t_reached = t_reached
+        self.reason = reason
+        self.results = results
 
 RESIDUAL, NEWTON = "ancf_implicit_residual", "ancf_implicit_newton"
 DRIVER = Path(__file__).with_name("ida_driver.c")
@@ -92,6 +104,7 @@ class Settings:
     max_order: int
     max_steps: int
     band: tuple[int, int] | None
+    explicit: bool = False
 
     @classmethod
     def of(cls, solver, dae: ImplicitDae) -> "Settings":
@@ -102,7 +115,7 @@ class Settings:
         lower, upper = dae.band
         banded = lower + upper + 1 <= DENSE_SHARE * dae.size
         return cls(solver.rtol, atol, dae.algebraic, int(solver.max_order),
-                   int(solver.max_steps), (lower, upper) if banded else None)
+                   int(solver.max_steps), (lower, upper) if banded else None, dae.explicit)
 
 
 class _CompiledIda:
@@ -113,7 +126,7 @@ class _CompiledIda:
         dbl, ptr = ctypes.c_double, ctypes.c_void_p
         lib.ancf_ida_create.restype = ptr
         lib.ancf_ida_create.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int, dbl, ptr, ptr,
-                                        ctypes.c_int, ctypes.c_long, ctypes.c_int]
+                                        ctypes.c_int, ctypes.c_long, ctypes.c_int, ctypes.c_int]
         lib.ancf_ida_init.argtypes = [ptr, dbl, ptr, ptr]
         lib.ancf_ida_solve.argtypes = [ptr, dbl, ctypes.c_int, ptr, ptr, ptr]
         lib.ancf_ida_set_p.argtypes = [ptr, ptr, ctypes.c_int]
@@ -128,7 +141,7 @@ class _CompiledIda:
         lower, upper = settings.band or (-1, -1)
         self._h = lib.ancf_ida_create(n, lower, upper, settings.rtol, atol.ctypes.data,
                                       ident.ctypes.data, settings.max_order, settings.max_steps,
-                                      n_p)
+                                      n_p, int(settings.explicit))
         if not self._h:
             raise RuntimeError("the IDA driver could not be created")
         self._free = lib.ancf_ida_free
@@ -208,6 +221,52 @@ class _PythonIda:
         return {"nfevals": int(self._nfev), "nlinsetups": int(self._njev)}
 
 
+class _PythonCvode:
+    """CVODE through scikit-sundae on the explicit ODE (the eliminated form), Python callbacks."""
+
+    def __init__(self, rhs: ca.Function, jacobian: ca.Function, settings: Settings):
+        from sksundae.cvode import CVODE
+
+        self._rhs, self._jac = _Call(rhs), _Call(jacobian)
+        rows, cols = jacobian.sparsity_out(0).get_triplet()
+        self._rows, self._cols = np.array(rows), np.array(cols)
+        self._cvode = CVODE(self._f, method="BDF", jacfn=self._jacobian, rtol=settings.rtol,
+                            atol=settings.atol, max_order=settings.max_order,
+                            max_num_steps=settings.max_steps, linsolver="dense")
+        self._nfev = self._njev = 0
+        self._last = None
+
+    def _f(self, t, x, xdot) -> None:
+        r = self._rhs.args
+        r[0][0] = t
+        r[1][:] = x
+        xdot[:] = self._rhs()
+
+    def _jacobian(self, t, x, fx, JJ) -> None:
+        a = self._jac.args
+        a[0][0] = t
+        a[1][:] = x
+        JJ[self._rows, self._cols] = self._jac()
+
+    def set_p(self, u: np.ndarray) -> None:
+        self._rhs.args[2][:] = u
+        self._jac.args[2][:] = u
+
+    def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:
+        out = self._cvode.init_step(t, y)
+        return 0 if out.success else out.status
+
+    def solve(self, tout: float, land: bool):
+        out = self._cvode.step(tout, tstop=tout if land else None)
+        self._nfev, self._njev = out.nfev, out.njev
+        xdot = np.zeros_like(out.y)
+        self._f(out.t, out.y, xdot)
+        return (0 if out.success else out.status), out.t, out.y, xdot
+
+    def stats(self) -> dict:
+        return {"nfevals": int(self._nfev), "nlinsetups": int(self._njev)}
+
+
 STAT_NAMES = ("nsteps", "nfevals", "nlinsetups", "netfails", "nncfails")
 
 
@@ -254,6 +313,7 @@ class Stepper:
         self._n_in = len(model.inputs)
         self._land = self._n_in > 0
         self.restarts = 0
+        self.retries = 0  # steps that failed going on from IDA's memory and passed restarted
         self.reset()
 
     def reset(self) -> None:
@@ -265,7 +325,8 @@ class Stepper:
         self.steps = 0
 
     def _set_coordinates(self, e, v) -> None:
-        """y, y' exactly consistent at (e, v, t) with the current u; a restart follows."""
+        """y, y' exactly consistent at (e, v, t) with the current u; a restart follows, which
+        makes them consistent again with the inputs it starts with."""
         y, yp = self.dae.consistent(e, v, self.t, self._u)
         self._y, self._yp = np.array(y).ravel(), np.array(yp).ravel()
         self._fresh = True
@@ -315,20 +376,19 @@ class Stepper:
     def advance(self, t_target: float, land: bool = False) -> None:
         """Integrate to ``t_target`` (s) with the current inputs; IDA may step past it and
         interpolate unless ``land`` (then it stops exactly there, as it must before an input
-        may change). Raises :class:`IntegrationError` as :meth:`step`."""
+        may change). A step that fails while IDA goes on from its memory (typically at a large
+        input jump, whose kink its history cannot absorb) is retried once from a restart at
+        ``t``. Raises :class:`IntegrationError` as :meth:`step`."""
         h = t_target - self.t
         self._ida.set_p(self._u)
-        if self._fresh:
-            flag = self._ida.init(self.t, self._y, self._yp)
-            if flag < 0:
-                raise IntegrationError(f"IDA could not start at t = {self.t:.9g} s: "
-                                       f"{_flag_text(flag)}", self.t, _flag_text(flag))
-            self._fresh = False
-            self.restarts += 1
-        flag, _, y, yp = self._ida.solve(t_target, land)
+        continued = not self._fresh
+        flag, y, yp = self._solve(t_target, land)
+        if flag < 0 and continued:
+            self.retries += 1
+            self._set_coordinates(*self.coordinates())
+            flag, y, yp = self._solve(t_target, land)
         if flag < 0:
-            e, v = self.coordinates()
-            self._set_coordinates(e, v)  # IDA's memory is spoilt: restart from the last state
+            self._set_coordinates(*self.coordinates())  # IDA's memory is spoilt: restart at t
             reason = _flag_text(flag)
             raise IntegrationError(f"step from t = {self.t:.9g} s by h = {h:g} s failed: "
                                    f"{reason}", self.t, reason)
@@ -337,9 +397,21 @@ class Stepper:
             self._advance_pivot(h)
         self.t = t_target
 
+    def _solve(self, t_target: float, land: bool):
+        """(flag, y, yp) of one integrator call to ``t_target``, (re)starting first if due."""
+        if self._fresh:
+            self._set_coordinates(*self.coordinates())  # consistent with this step's inputs
+            flag = self._ida.init(self.t, self._y, self._yp)
+            if flag < 0:
+                return flag, None, None
+            self._fresh = False
+            self.restarts += 1
+        flag, _, y, yp = self._ida.solve(t_target, land)
+        return flag, y, yp
+
     def stats(self) -> dict:
         """IDA's counters since the stepper was made (steps, residuals, Newton matrices, ...)."""
-        return {**self._ida.stats(), "restarts": self.restarts}
+        return {**self._ida.stats(), "restarts": self.restarts, "retries": self.retries}
 
     def _advance_pivot(self, h: float) -> None:
         """The pivot's ground point and velocity at the step's end, the start of the next one.
@@ -389,7 +461,14 @@ def _integrator(model: SceneModel, dae: ImplicitDae, baumgarte: float, settings:
             if compiled is True:
                 raise codecache.CompileError(str(err)) from err
             log.warning("compiled model code unavailable, running interpreted: %s", err)
-    return _PythonIda(dae.residual, dae.newton_matrix, settings), False
+    backend = _PythonCvode if dae.explicit else _PythonIda
+    return backend(dae.residual, dae.newton_matrix, settings), False
+
+
+def engine_request(model: SceneModel, form: str, solver) -> codecache.Request:
+    """The library a :class:`Stepper` of ``model`` in ``form`` loads (to compile it ahead)."""
+    baumgarte = solver.baumgarte if form == "index1" else 0.0
+    return _library_request(model, implicit_dae(model.system, form, baumgarte), baumgarte)
 
 
 def _library_request(model: SceneModel, dae: ImplicitDae, baumgarte: float) -> codecache.Request:
@@ -412,7 +491,7 @@ def sundials_libraries() -> tuple[Path, tuple[str, ...]]:
 
     folder = Path(sksundae.ida.__file__).resolve().parents[2] / "scikit_sundae.libs"
     names = []
-    for part in ("core", "ida", "nvecserial", "sunmatrixband", "sunmatrixdense",
+    for part in ("core", "ida", "cvode", "nvecserial", "sunmatrixband", "sunmatrixdense",
                  "sunlinsolband", "sunlinsoldense"):
         found = sorted(folder.glob(f"libsundials_{part}-*.so*"))
         if not found:

@@ -10,8 +10,11 @@ N'MN on the left instead of its dense inverse on the right.
   C_e v' + (C'' - C_e e'') (+ 2 alpha C' + alpha^2 C) = 0.
 - ``ggl``: y = [v, e, lambda, mu]; M v' - Q - C_e' lambda = 0, e' - v - C_e' mu = 0, C = 0,
   C' = 0 (Gear, Gupta & Leimkuhler 1985).
-- ``eliminated``: y = [w, q]; N'MN w' - N'(Q - M e_p'') = 0, q' - w = 0
-  (:class:`casadi_models.dae.Partition`).
+- ``eliminated``: the explicit ODE x' = f(x) of :func:`casadi_models.dae.eliminated`, for
+  CVODE, not IDA: on the slider-crank both IDA versions measured (CasADi's and
+  scikit-sundae's SUNDIALS 7.9) fail the error test on ~half their steps with this ODE in any
+  form (187 289 steps, 52 s, against CVODE's 40 543 steps, 4 s; IDA on the explicit form to
+  0.03 s: 243 361 residuals against CVODE's 4 695).
 
 The unknowns are then renumbered by reverse Cuthill-McKee so that the Newton matrix is a narrow
 band (half-bandwidth about 22 for 12 shear elements, whatever the mesh size): a banded LU is the
@@ -25,7 +28,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from casadi_models.dae import FORMS, MechanicalSystem, partition
+from casadi_models.dae import FORMS, MechanicalSystem, build_dae
 from casadi_models.linear_maps import constant_times
 
 
@@ -52,6 +55,9 @@ class ImplicitDae:
     kinds : numpy.ndarray
         What each unknown of y is: :data:`POSITION` (m, 1), :data:`VELOCITY` or
         :data:`MULTIPLIER` (N, ...; algebraic, to keep out of IDA's error test).
+    explicit : bool
+        An ODE for CVODE: ``residual`` is (t, x, p) -> x' and ``newton_matrix`` (t, x, p) ->
+        dx'/dx.
     rows : (numpy.ndarray, numpy.ndarray) or None
         Where e and v are in y when y holds them (index-1, GGL): ``e = y[rows[0]]``,
         ``v = y[rows[1]]``; None when they are computed (eliminated: use ``coordinates``).
@@ -65,6 +71,7 @@ class ImplicitDae:
     coordinates: ca.Function
     consistent: ca.Function
     kinds: np.ndarray
+    explicit: bool
     rows: tuple[np.ndarray, np.ndarray] | None
     band: tuple[int, int]
 
@@ -92,32 +99,30 @@ def implicit_dae(system: MechanicalSystem, form: str, baumgarte: float = 0.0) ->
 
 
 def _build(s: MechanicalSystem, form: str, baumgarte: float) -> ImplicitDae:
+    if form == "eliminated":
+        return _explicit_ode(s)
     n, m = s.n, s.m
     vd, ed = ca.MX.sym("vd", n), ca.MX.sym("ed", n)
     e, v = ca.MX.sym("e0", n), ca.MX.sym("v0", n)
     a, lam = s.accelerations_function()(e, v, s.t, s.u)
-    if form == "eliminated":
-        y, yp, F, coords, y0, yp0, n_alg = _eliminated(s, e, v, a)
-        n_pos = y[1].numel()
+    Ce, Cd, Cdd_rest = s.constraint_derivatives()
+    lam_s = ca.MX.sym("lam", m)
+    y, yp = [s.v, s.e, lam_s], [vd, ed, ca.MX.sym("lamd", m)]
+    dynamics = constant_times(s.M, vd) - s.Q - constant_times(Ce.T, lam_s)
+    if form == "index1":
+        accel = constant_times(Ce, vd) + Cdd_rest
+        if baumgarte > 0:
+            accel = accel + 2 * baumgarte * Cd + baumgarte**2 * s.C
+        F = [dynamics, ed - s.v, accel]
+        y0, yp0, n_alg = [v, e, lam], [a, v, ca.MX.zeros(m)], m
     else:
-        Ce, Cd, Cdd_rest = s.constraint_derivatives()
-        lam_s = ca.MX.sym("lam", m)
-        y, yp = [s.v, s.e, lam_s], [vd, ed, ca.MX.sym("lamd", m)]
-        dynamics = constant_times(s.M, vd) - s.Q - constant_times(Ce.T, lam_s)
-        if form == "index1":
-            accel = constant_times(Ce, vd) + Cdd_rest
-            if baumgarte > 0:
-                accel = accel + 2 * baumgarte * Cd + baumgarte**2 * s.C
-            F = [dynamics, ed - s.v, accel]
-            y0, yp0, n_alg = [v, e, lam], [a, v, ca.MX.zeros(m)], m
-        else:
-            mu = ca.MX.sym("mu", m)
-            y.append(mu)
-            yp.append(ca.MX.sym("mud", m))
-            F = [dynamics, ed - s.v - constant_times(Ce.T, mu), s.C, Cd]
-            y0, yp0, n_alg = [v, e, lam, ca.MX.zeros(m)], [a, v, ca.MX.zeros(2 * m)], 2 * m
-        coords = (s.e, s.v)
-        n_pos = n
+        mu = ca.MX.sym("mu", m)
+        y.append(mu)
+        yp.append(ca.MX.sym("mud", m))
+        F = [dynamics, ed - s.v - constant_times(Ce.T, mu), s.C, Cd]
+        y0, yp0, n_alg = [v, e, lam, ca.MX.zeros(m)], [a, v, ca.MX.zeros(2 * m)], 2 * m
+    coords = (s.e, s.v)
+    n_pos = n
     y, yp, F = ca.vertcat(*y), ca.vertcat(*yp), ca.vertcat(*F)
     N = y.numel()
     kinds = np.array([VELOCITY] * n_pos + [POSITION] * n_pos + [MULTIPLIER] * n_alg)
@@ -143,26 +148,33 @@ def _build(s: MechanicalSystem, form: str, baumgarte: float) -> ImplicitDae:
                                [ca.vertcat(*y0)[order.tolist()], ca.vertcat(*yp0)[order.tolist()]],
                                ["e", "v", "t", "p"], ["y", "yp"]),
         kinds=kinds[order],
-        rows=None if form == "eliminated" else (inverse[n : 2 * n], inverse[:n]),
+        explicit=False,
+        rows=(inverse[n : 2 * n], inverse[:n]),
         band=band,
     )
 
 
-def _eliminated(s: MechanicalSystem, e, v, a):
-    part = partition(s)
-    ind, Nd = part.ind.tolist(), part.N
-    k = len(ind)
-    q, w = ca.MX.sym("q", k), ca.MX.sym("w", k)
-    qd, wd = ca.MX.sym("qd", k), ca.MX.sym("wd", k)
-    e_of_q = part.e_p + ca.mtimes(Nd, q)
-    v_of_w = part.e_p_dot + ca.mtimes(Nd, w)
-    Q = ca.substitute([s.Q], [s.e, s.v], [e_of_q, v_of_w])[0]
-    Mr = ca.DM(ca.sparsify(ca.DM(part.reduced_mass(s.M))))
-    rhs = ca.mtimes(Nd.T, Q - ca.mtimes(s.M, part.e_p_ddot))
-    F = [constant_times(Mr, wd) - rhs, qd - w]
-    # e_p is zero in the independent rows (it lives in the dependent ones), so q = e[ind] and
-    # w' = e''[ind]
-    return ([w, q], [wd, qd], F, (e_of_q, v_of_w), [v[ind], e[ind]], [a[ind], v[ind]], 0)
+def _explicit_ode(s: MechanicalSystem) -> ImplicitDae:
+    d = build_dae(s, "eliminated")
+    k = d.x.numel() // 2
+    e, v = ca.MX.sym("e0", s.n), ca.MX.sym("v0", s.n)
+    x0 = d.state(e, v)
+    xdot0 = ca.substitute(d.ode, ca.vertcat(d.x), x0)
+    J = ca.jacobian(d.ode, d.x)
+    return ImplicitDae(
+        form="eliminated",
+        residual=ca.Function("explicit_rhs", [d.t, d.x, d.p], [d.ode], ["t", "x", "p"], ["ode"]),
+        newton_matrix=ca.Function("explicit_jacobian", [d.t, d.x, d.p], [J],
+                                  ["t", "x", "p"], ["J"]),
+        coordinates=ca.Function("explicit_coordinates", [d.x, d.t, d.p],
+                                list(d.coordinates(d.x, d.t, d.p)), ["y", "t", "p"], ["e", "v"]),
+        consistent=ca.Function("explicit_consistent", [e, v, d.t, d.p], [x0, xdot0],
+                               ["e", "v", "t", "p"], ["y", "yp"]),
+        kinds=np.array([POSITION] * k + [VELOCITY] * k),
+        explicit=True,
+        rows=None,
+        band=(2 * k - 1, 2 * k - 1),  # dense: the reduced mass matrix's inverse couples all
+    )
 
 
 def _banded_order(pattern: ca.Sparsity) -> np.ndarray:
