@@ -170,6 +170,9 @@ static int newton(sunrealtype t, sunrealtype cj, N_Vector yy, N_Vector yp, N_Vec
   return 0;
 }
 
+/* Rows of the compiled Newton matrix: the number of unknowns this library was generated for. */
+int ancf_ida_size(void) { return (int)ancf_implicit_newton_sparsity_out(0)[0]; }
+
 /* A driver for n unknowns; lband < 0: dense Newton matrix; explicit: CVODE on x' = f(x) (id
    unused). NULL on failure. */
 void *ancf_ida_create(int n, int lband, int uband, double rtol, const double *atol,

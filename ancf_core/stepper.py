@@ -123,6 +123,9 @@ class _CompiledIda:
 
     def __init__(self, library: str, settings: Settings, n: int, n_p: int):
         self._lib = lib = ctypes.CDLL(library)
+        if lib.ancf_ida_size() != n:  # a foreign library under this key: never integrate it
+            raise codecache.CompileError(f"library {library} does not match the model: "
+                                         f"{lib.ancf_ida_size()} unknowns against {n}")
         dbl, ptr = ctypes.c_double, ctypes.c_void_p
         lib.ancf_ida_create.restype = ptr
         lib.ancf_ida_create.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int, dbl, ptr, ptr,
@@ -459,7 +462,8 @@ def _integrator(model: SceneModel, dae: ImplicitDae, baumgarte: float, settings:
             return _CompiledIda(str(path), settings, dae.size, model.system.u.numel()), True
         except (codecache.CompileError, OSError, RuntimeError) as err:
             if compiled is True:
-                raise codecache.CompileError(str(err)) from err
+                raise err if isinstance(err, codecache.CompileError) else \
+                    codecache.CompileError(str(err)) from err
             log.warning("compiled model code unavailable, running interpreted: %s", err)
     backend = _PythonCvode if dae.explicit else _PythonIda
     return backend(dae.residual, dae.newton_matrix, settings), False

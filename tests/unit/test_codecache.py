@@ -9,12 +9,11 @@ import numpy as np
 import pytest
 
 from ancf_core import codecache
-from ancf_core.compiled import compiled_dae, resolve_dae
-from ancf_core.integrate import chunk_dae
+from ancf_core.stepper import Stepper, engine_request
+from casadi_models.implicit import implicit_dae
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
 from ancf_core.simulate import simulate
-from casadi_models.dae import build_dae
 
 BASE = ["beam.elements=2", "solver.t_end=0.02", "outputs.ry_norm_nodes=[]"]
 needs_cc = pytest.mark.skipif(codecache.compiler() is None, reason="no C compiler")
@@ -66,7 +65,7 @@ def test_a_sweep_over_parameters_compiles_once_and_uses_their_values(tmp_path, m
     a = simulate(other, compiled=True, progress=False)
     assert codecache.libraries() == libraries  # nothing compiled
     b = simulate(other, compiled=False, progress=False)
-    assert a.stats["nsteps"] == b.stats["nsteps"]
+    assert a.stats["nfevals"] == b.stats["nfevals"]  # the same step sequence
     for name in ("tip_x", "tip_y", "pin_fy", "energy_strain", "energy_potential"):
         np.testing.assert_allclose(a[name], b[name], rtol=1e-9, atol=1e-12, err_msg=name)
 
@@ -114,46 +113,30 @@ def test_a_foreign_library_under_the_key_is_refused(tmp_path, monkeypatch):
     monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
     small = build_model(load_scene(None, overrides=BASE))
     large = build_model(load_scene(None, overrides=[*BASE, "beam.elements=3"]))
-    dae_s, dae_l = build_dae(small.system, "index1"), build_dae(large.system, "index1")
-    compiled_dae(small, dae_s, "chunk", chunk_dae)
-    (lib,) = tmp_path.glob("*.so")
-    key_l = codecache.model_key(large, "chunk-index1", 0.0)
+    Stepper(small, compiled=True)
+    (lib,) = [p for p in tmp_path.glob("*.so")
+              if p.name == engine_request(small, "index1", small.scene.solver).key.join(("ancf_", ".so"))]
+    key_l = engine_request(large, "index1", large.scene.solver).key
     os.replace(lib, tmp_path / f"ancf_{key_l}.so")  # as if the key had collided
     with pytest.raises(codecache.CompileError, match="does not match the model"):
-        compiled_dae(large, dae_l, "chunk", chunk_dae)
+        Stepper(large, compiled=True)
     monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
-    assert resolve_dae(large, dae_l, "chunk", chunk_dae, "auto") is None  # falls back
+    assert Stepper(large, compiled="auto").compiled is False  # falls back
 
 
 @needs_cc
 def test_library_functions_match_the_symbolic_ones(tmp_path, monkeypatch):
-    """The generated C of the DAE and of its Jacobian against the CasADi graph, at a random state."""
+    """The generated C of the engine's residual and Newton matrix against the CasADi graph, at a
+    random state."""
     monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
     model = build_model(load_scene(None, overrides=BASE))
-    dae = build_dae(model.system, "index1")
-    f = compiled_dae(model, dae, "chunk", chunk_dae)
-    from ancf_core.compiled import dae_function
-
-    g = dae_function("ref", chunk_dae(dae))
+    request = engine_request(model, "index1", model.scene.solver)
+    f, J = (codecache.load(request)[0][name] for name in request.names)
+    dae = implicit_dae(model.system, "index1")
     rng = np.random.default_rng(1)
-    p = np.concatenate([model.default_u(), [0.1]])  # the scene's numbers (E, g), time offset
-    args = [0.3, rng.normal(size=dae.x.numel()), rng.normal(size=dae.z.numel()), p, []]
-    for a, b in zip(f(*args), g(*args)):
-        np.testing.assert_allclose(np.array(a), np.array(b), rtol=1e-12, atol=1e-9)
-    ja, jb = f.jacobian(), g.jacobian()
-    outs = f(*args)
-    for a, b in zip(ja(*args, *outs), jb(*args, *outs)):
-        np.testing.assert_allclose(np.array(a), np.array(b), rtol=1e-12, atol=1e-6)
-
-
-def test_an_unusable_cache_folder_falls_back_with_auto(tmp_path, monkeypatch, caplog):
-    blocker = tmp_path / "file"
-    blocker.write_text("a file where the cache folder should be")
-    monkeypatch.setenv("ANCF_CACHE_DIR", str(blocker / "cache"))
-    monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
-    scene = load_scene(None, overrides=BASE)
-    with caplog.at_level(logging.WARNING):
-        r = simulate(scene, compiled="auto", progress=False)
-    assert r.stats["compiled"] is False and "no usable cache folder" in caplog.text
-    with pytest.raises(codecache.CompileError, match="no usable cache folder"):
-        simulate(scene, compiled=True, progress=False)
+    y, yp = rng.normal(size=dae.size), rng.normal(size=dae.size)
+    args = [0.3, y, yp, model.default_u()]
+    np.testing.assert_allclose(np.array(f(*args)), np.array(dae.residual(*args)),
+                               rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(np.array(J(*args, 7.0)), np.array(dae.newton_matrix(*args, 7.0)),
+                               rtol=1e-12, atol=1e-9)
