@@ -62,7 +62,7 @@ def _parser() -> argparse.ArgumentParser:
     fmu = sub.add_parser("fmu", help="FMI 2.0 co-simulation FMU of a scene")
     fmu_sub = fmu.add_subparsers(dest="fmu_command", required=True)
     build = fmu_sub.add_parser("build", help="build the FMU (scene and project code bundled)")
-    build.add_argument("scene", nargs="?", default=None, help="scene TOML (default: embedded pendulum)")
+    _scene_args(build)
     build.add_argument("--out", default="ancf_beam.fmu", help="FMU file to write")
     build.set_defaults(func=_fmu_build)
     cache = sub.add_parser("cache", help="the compiled model libraries: folder, count, size")
@@ -141,7 +141,7 @@ def _fmu_build(args) -> int:
     # fmu sits above ancf_core; the command loads it only when asked (nothing else imports it)
     from fmu.build import build_fmu
 
-    path = build_fmu(args.scene, args.out)
+    path = build_fmu(args.scene, args.out, overrides=args.overrides)
     print(f"wrote {path}")
     return 0
 

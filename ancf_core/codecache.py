@@ -43,6 +43,12 @@ FORMAT = "ancf-lib-1"  # bump when the layout of the libraries changes
 PACKAGES = ("casadi_models", "ancf_core")
 
 
+SHIPPED: list[Path] = []
+"""Read-only folders searched before the cache, e.g. an FMU's resources/lib: libraries compiled
+when the FMU was built, used when their key (model, sources, CasADi, NumPy, SUNDIALS build)
+matches."""
+
+
 class CompileError(RuntimeError):
     """The C compiler failed on generated model code."""
 
@@ -160,7 +166,8 @@ def ensure(*requests: Request) -> list[Path]:
         folder = cache_dir()
     except OSError as err:  # e.g. a read-only home: a reason to run interpreted, not to fail
         raise CompileError(f"no usable cache folder for compiled model code: {err}") from None
-    paths = [folder / f"ancf_{r.key}.so" for r in requests]
+    paths = [next((d / f"ancf_{r.key}.so" for d in SHIPPED if (d / f"ancf_{r.key}.so").exists()),
+                  folder / f"ancf_{r.key}.so") for r in requests]
     missing = [(r, p) for r, p in zip(requests, paths) if not p.exists()]
     if missing:
         try:

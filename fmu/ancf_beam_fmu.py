@@ -98,7 +98,9 @@ def guard_exit_crash(resources: str | None, model_identifier: str) -> None:
     """
     if not (resources and sys.platform.startswith("linux") and getattr(sys, "orig_argv", None)):
         return
-    library = str(Path(resources).parent / "binaries" / "linux64" / f"{model_identifier}.so")
+    folder = Path(resources).parent / "binaries" / "linux64"
+    wrapped = folder / f"{model_identifier}_pythonfmu.so"  # behind fmu/status_shim.c
+    library = str(wrapped if wrapped.exists() else folder / f"{model_identifier}.so")
     if library in _EXIT_GUARDS:
         return
     _EXIT_GUARDS.add(library)
@@ -140,7 +142,8 @@ class AncfBeam(Fmi2Slave):
     """A flexible planar ANCF beam (Omar & Shabana 2001), the scene bundled in the FMU."""
 
     author = "ancf-beam"
-    description = "Planar shear-deformable ANCF beam (Omar & Shabana 2001) on SUNDIALS"
+    description = ("Planar shear-deformable ANCF beam (Omar & Shabana 2001) on SUNDIALS; runs in "
+                   "the host's Python >= 3.11 with the packages of resources/requirements.txt")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -151,6 +154,10 @@ class AncfBeam(Fmi2Slave):
         self.default_experiment = DefaultExperiment(0.0, solver.t_end, solver.dt_out, solver.rtol)
         self.values = {}
         self.units = {}
+        self._causality = {}
+        self._stage = "instantiated"  # -> initialising -> stepping -> terminated
+        self._failure = None  # why the model could not be built (initialisation failed)
+        self._inputs_changed = True
         self.stepper = None
         self._built_from = None  # the configured scene the stepper was built from
         self._initializing = False
@@ -164,11 +171,58 @@ class AncfBeam(Fmi2Slave):
     def _add(self, kind, name, start, unit, description, causality, variability, settable=False):
         self.values[name] = start
         self.units[name] = unit
-        setter = (lambda v, n=name: self.values.__setitem__(n, v)) if settable else None
+        self._causality[name] = causality
+        setter = (lambda v, n=name: self._set(n, v)) if settable else None
         getter = (lambda n=name: self.values[n]) if settable else (lambda n=name: self._output(n))
         self.register_variable(kind(name, causality=causality, variability=variability,
                                     description=description, start=start if settable else None,
                                     getter=getter, setter=setter))
+
+    def _set(self, name: str, value) -> None:
+        self.values[name] = value
+        if self._causality[name] == Fmi2Causality.input:
+            self._inputs_changed = True
+
+    def _refuse(self, vrs, values) -> str | None:
+        """Why a set of these variables must be refused now (FMI 2.0, 4.2.4), or None."""
+        import math
+
+        for vr, value in zip(vrs, values):
+            var = self.vars.get(vr)
+            if var is None:
+                return f"no variable has value reference {vr}"
+            causality = self._causality.get(var.name)
+            if causality == Fmi2Causality.output or var.setter is None:
+                return f"{var.name} is an output: it cannot be set"
+            if causality == Fmi2Causality.parameter and self._stage not in ("instantiated",
+                                                                          "initialising"):
+                return (f"{var.name} is a fixed parameter: it can only be set before "
+                        f"initialisation ends (now: {self._stage})")
+            if isinstance(value, float) and not math.isfinite(value):
+                return f"{var.name} = {value!r}: not a finite number"
+        return None
+
+    def _guarded_set(self, kind: str, vrs, values) -> None:
+        reason = self._refuse(vrs, values)
+        if reason:
+            self.log(f"set{kind} refused, nothing set: {reason}", Fmi2Status.error)
+            return
+        try:
+            getattr(super(), f"set_{kind.lower()}")(vrs, values)
+        except Exception as err:  # noqa: BLE001 - a type mismatch: an error, never Fatal
+            self.log(f"set{kind} refused: {err}", Fmi2Status.error)
+
+    def set_real(self, vrs, values):
+        self._guarded_set("Real", vrs, values)
+
+    def set_integer(self, vrs, values):
+        self._guarded_set("Integer", vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._guarded_set("Boolean", vrs, values)
+
+    def set_string(self, vrs, values):
+        self._guarded_set("String", vrs, values)
 
     def _output(self, name: str) -> float:
         """An output's value; in initialisation mode the initial state's (model built on demand).
@@ -178,13 +232,13 @@ class AncfBeam(Fmi2Slave):
         initialisation ends). Parameters set afterwards still count: the model is rebuilt at
         the end of initialisation if they changed.
         """
-        if self._initializing:
-            try:
-                if self.configured_scene() != self._built_from:
-                    self._build()
-            except Exception as err:  # noqa: BLE001
-                self._log_build_error(err)
-                raise
+        try:
+            if self._initializing and self.configured_scene() != self._built_from:
+                self._build()
+            if self._inputs_changed and self.stepper is not None:
+                self._publish()  # the reactions are algebraic in the inputs: feedthrough
+        except Exception as err:  # noqa: BLE001 - logged as an error, never raised (Fatal)
+            self._log_build_error(err)
         return self.values[name]
 
     def _register_parameters(self) -> None:
@@ -232,17 +286,18 @@ class AncfBeam(Fmi2Slave):
     def enter_initialization_mode(self):
         self._release_sys_path()
         self._initializing = True
+        self._stage = "initialising"
 
     def exit_initialization_mode(self):
         self._initializing = False
+        self._stage = "stepping"
         try:
             if self.configured_scene() != self._built_from:
                 self._build()
         except Exception as err:  # noqa: BLE001 - the host must get a status, not a crash
+            # logged at the error category: the FMU's binary (fmu/status_shim.c) returns
+            # fmi2Error for this call, and every doStep refuses with the same reason
             self._log_build_error(err)
-            # pythonfmu 0.7 turns any exception into fmi2Fatal and ignores a False return here;
-            # raising is the only way to stop the master from stepping an unbuilt model.
-            raise
         return True
 
     def _log_build_error(self, err: Exception) -> None:
@@ -250,14 +305,20 @@ class AncfBeam(Fmi2Slave):
         names = [key for table, key, _, _ in PARAMETERS if f"{table}.{key} =" in str(err)]
         names += [k for k in ("elements", "element") if f"beam.{k} =" in str(err)]
         where = f" (FMU parameter(s) {', '.join(names)})" if names else ""
-        self.log(f"initialisation failed{where}: {err}", Fmi2Status.error)
+        self._failure = f"initialisation failed{where}: {err}"
+        self.log(self._failure, Fmi2Status.error)
 
     def _build(self) -> None:
         """Build model and step engine from the configured scene; outputs at the initial state."""
         scene = self.configured_scene()
         self.stepper = None
         self._built_from = None
+        self._failure = None
         with _bundle_in_use():
+            shipped = Path(self.resources or ".") / "lib"  # compiled at `ancf fmu build`
+            codecache = _MODS["ancf_core.codecache"]
+            if shipped.is_dir() and shipped not in codecache.SHIPPED:
+                codecache.SHIPPED.append(shipped)
             model = _MODS["ancf_core.model"].build_model(scene)
             registered = [d.name for d in _outputs.output_table(self.scene)]
             if list(model.output_names) != registered:
@@ -270,51 +331,78 @@ class AncfBeam(Fmi2Slave):
             self._publish()
 
     def do_step(self, current_time: float, step_size: float) -> bool:
+        """One communication step. Refusals are logged as errors (fmi2Error through the FMU's
+        binary); an integration failure is fmi2Discard: the FMU stays at the last
+        communication point, from which a smaller step may be tried."""
+        refusal = self._step_refusal(current_time, step_size)
+        if refusal:
+            self.log(f"doStep refused: {refusal}", Fmi2Status.error)
+            return True
         try:
-            if abs(current_time - self.stepper.t) > 1e-9 * max(1.0, abs(current_time)):
-                raise RuntimeError(f"doStep at t = {current_time} but the FMU is at t = {self.stepper.t}")
-            inputs = [self.values[d.name] for d in self.stepper.model.inputs]
             with _bundle_in_use():
-                self.stepper.step(step_size, inputs)
+                self.stepper.step(step_size, self._inputs())
                 self._publish()
-        except Exception as err:  # noqa: BLE001
-            self.log(f"doStep failed: {err}", Fmi2Status.error)
+        except Exception as err:  # noqa: BLE001 - Discard, never Fatal
+            self.log(f"doStep from t = {current_time} by {step_size} s failed: {err}",
+                     Fmi2Status.discard)
             return False
         return True
 
+    def _step_refusal(self, current_time: float, step_size: float) -> str | None:
+        if self._stage == "terminated":
+            return "the FMU was terminated (fmi2Terminate); reset or free it"
+        if self._stage != "stepping":
+            return "initialisation has not ended (fmi2ExitInitializationMode)"
+        if self._failure or self.stepper is None:
+            return self._failure or "the model was not built"
+        if not step_size > 0:
+            return f"communicationStepSize = {step_size!r} must be > 0"
+        if abs(current_time - self.stepper.t) > 1e-9 * max(1.0, abs(current_time)):
+            return f"currentCommunicationPoint = {current_time} but the FMU is at t = {self.stepper.t}"
+        return None
+
+    def _inputs(self) -> list[float]:
+        return [float(self.values[d.name]) for d in self.stepper.model.inputs]
+
     def _publish(self) -> None:
-        y = self.stepper.outputs()
+        """Outputs at the current state with the inputs set now."""
+        with _bundle_in_use():
+            self.stepper.set_inputs(self._inputs())
+            y = self.stepper.outputs()
         for name, value in zip(self.stepper.model.output_names[1:], y[1:]):
             self.values[name] = float(value)
+        self._inputs_changed = False
 
     def terminate(self):
         # Release the model and integrator now, on the thread of the FMI calls, not at the
         # interpreter's finalisation (docs/fmu.md, "Non-Python hosts").
         self.stepper = None
         self._built_from = None
+        self._stage = "terminated"
 
     def _get_fmu_state(self):
         state = {"values": dict(self.values)}
         if self.stepper is not None:
             st = self.stepper.get_state()
             state["stepper"] = {k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in st.items()}
+        state["stage"] = self._stage
         return state
 
     def _set_fmu_state(self, state):
         """Restore values and integration state; the state carries its parameter values, so
         the model is rebuilt first if they differ from those this instance was built with
         (e.g. a state serialised by an instance with another E)."""
-        import numpy as np
-
-        self.values.update(state["values"])
-        if "stepper" in state:
-            if self.stepper is None or self.configured_scene() != self._built_from:
-                self._build()
-                self.values.update(state["values"])  # _build published the initial outputs
-            st = dict(state["stepper"])
-            for k in ("x", "z", "u"):
-                st[k] = np.asarray(st[k], float)
-            self.stepper.set_state(st)
+        try:
+            self.values.update(state["values"])
+            if "stepper" in state:
+                if self.stepper is None or self.configured_scene() != self._built_from:
+                    self._build()
+                    self.values.update(state["values"])  # _build published the initial outputs
+                self.stepper.set_state(state["stepper"])
+            self._stage = state.get("stage", self._stage)
+            self._inputs_changed = True
+        except Exception as err:  # noqa: BLE001
+            self.log(f"setFMUstate failed: {err}", Fmi2Status.error)
 
     @staticmethod
     def _fmu_state_to_bytes(state) -> bytes:

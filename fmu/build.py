@@ -4,7 +4,9 @@ neither, and fmpy's validation requires the latter)."""
 
 from __future__ import annotations
 
+import logging
 import shutil
+import subprocess
 import tempfile
 import zipfile
 from pathlib import Path
@@ -14,9 +16,13 @@ import ancf_core
 import casadi_models
 from ancf_core.scene import dump_scene, load_scene
 
+log = logging.getLogger(__name__)
 SLAVE = Path(__file__).with_name("ancf_beam_fmu.py")
-REQUIREMENTS = "casadi>=3.8.2\nnumpy>=1.26\nscipy>=1.11\ntqdm>=4.66\n"
-"""What the importing Python needs (pythonfmu bundles no interpreter): see docs/fmu.md."""
+MODEL_IDENTIFIER = "ancf_beam"  # the slave's modelName
+REQUIREMENTS = ("casadi>=3.8.2\nnumpy>=1.26\nscipy>=1.11\ntqdm>=4.66\n"
+                "scikit-sundae>=1.2.0,<1.3\n")
+"""What the importing Python (>= 3.11) needs (pythonfmu bundles no interpreter): docs/fmu.md."""
+SHIM = Path(__file__).with_name("status_shim.c")
 
 # FMI 2.0 base-unit exponents of the units the variables use
 BASE_UNITS = {
@@ -50,11 +56,76 @@ def build_fmu(scene_path=None, out="ancf_beam.fmu", overrides=()) -> Path:
             dst = tmp / src.name
             shutil.copytree(src, dst, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
             packages.append(dst)
+        lib = tmp / "lib"
+        lib.mkdir()
+        for path in _compiled_libraries(scene):
+            shutil.copy2(path, lib / path.name)
         built = FmuBuilder.build_FMU(SLAVE, dest=out, project_files=[tmp / "scene.toml",
-                                     tmp / "requirements.txt", *packages],
+                                     tmp / "requirements.txt", lib, *packages],
                                      canGetAndSetFMUstate=True, canSerializeFMUstate=True)
-    complete_model_description(Path(built), _units(scene))
+    complete_model_description(Path(built), _units(scene), _dependencies(scene))
+    _install_status_shim(Path(built))
     return Path(built)
+
+
+def _compiled_libraries(scene) -> list[Path]:
+    """The engine's and the outputs' libraries of ``scene`` for this platform (compiled now if
+    missing), shipped in ``resources/lib`` so that a first instantiation need not compile;
+    none when the scene runs interpreted or there is no compiler."""
+    from ancf_core import codecache
+    from ancf_core.compiled import outputs_request
+    from ancf_core.model import build_model
+    from ancf_core.stepper import METHOD_FORMS, engine_request
+
+    if not codecache.use_compiled(scene.solver.compiled):
+        return []
+    model = build_model(scene)
+    try:
+        return codecache.ensure(engine_request(model, METHOD_FORMS[scene.solver.method],
+                                               scene.solver), outputs_request(model))
+    except codecache.CompileError as err:
+        log.warning("the FMU ships no compiled model code (it compiles on first use): %s", err)
+        return []
+
+
+def _install_status_shim(fmu_path: Path) -> None:
+    """Put fmu/status_shim.c, compiled, in front of pythonfmu's Linux binary (renamed
+    <model>_pythonfmu.so): the FMI statuses of docs/fmu.md, "Errors"."""
+    import fmpy
+    from ancf_core import codecache
+
+    cc = codecache.compiler()
+    name = f"binaries/linux64/{MODEL_IDENTIFIER}.so"
+    if cc is None:
+        log.warning("no C compiler: the FMU keeps pythonfmu's statuses (errors are fmi2Fatal)")
+        return
+    with zipfile.ZipFile(fmu_path) as z:
+        files = {n: z.read(n) for n in z.namelist()}
+    with tempfile.TemporaryDirectory(prefix="ancf_shim_") as tmp:
+        target = Path(tmp) / "shim.so"
+        headers = Path(fmpy.__file__).parent / "c-code"
+        subprocess.run([cc, "-O1", "-fPIC", "-shared", f"-I{headers}", str(SHIM), "-o",
+                        str(target), "-ldl"], check=True, capture_output=True, text=True)
+        files[name.replace(".so", "_pythonfmu.so")] = files[name]
+        files[name] = target.read_bytes()
+    _write_zip(fmu_path, files)
+
+
+def _dependencies(scene) -> dict[str, list[str]]:
+    """The inputs each output depends on directly (feedthrough), from the outputs' symbolic
+    Jacobian: the reactions are algebraic in the loads; positions and energies are not."""
+    import casadi as ca
+    from ancf_core.compiled import state_outputs
+    from ancf_core.model import build_model
+
+    model = build_model(scene)
+    if not model.inputs:
+        return {}
+    f = state_outputs(model)
+    pattern = ca.jacobian(f.call(f.mx_in())[0], f.mx_in()[3]).sparsity()
+    names = model.output_names[1:]
+    return {names[i]: [d.name for k, d in enumerate(model.inputs) if pattern.has_nz(i, k)]
+            for i in range(len(names))}
 
 
 def _units(scene) -> dict[str, str]:
@@ -66,8 +137,10 @@ def _units(scene) -> dict[str, str]:
     return units
 
 
-def complete_model_description(fmu_path: Path, units: dict[str, str]) -> None:
-    """Add UnitDefinitions, ``unit`` attributes and ModelStructure/InitialUnknowns in place."""
+def complete_model_description(fmu_path: Path, units: dict[str, str],
+                               dependencies: dict[str, list[str]] | None = None) -> None:
+    """Add UnitDefinitions, ``unit`` attributes, ModelStructure/InitialUnknowns and the outputs'
+    direct dependencies on the inputs in place."""
     with zipfile.ZipFile(fmu_path) as z:
         files = {n: z.read(n) for n in z.namelist()}
     root = ET.fromstring(files["modelDescription.xml"])
@@ -86,12 +159,22 @@ def complete_model_description(fmu_path: Path, units: dict[str, str]) -> None:
     root.insert(position, defs)
     structure = root.find("ModelStructure")
     outputs = [i + 1 for i, sv in enumerate(variables) if sv.get("causality") == "output"]
+    index = {sv.get("name"): str(i + 1) for i, sv in enumerate(variables)}
+    name_of = {v: k for k, v in index.items()}
+    if dependencies is not None and structure.find("Outputs") is not None:
+        for unknown in structure.find("Outputs"):
+            on = dependencies.get(name_of[unknown.get("index")], [])
+            unknown.set("dependencies", " ".join(index[n] for n in on))
     if structure.find("InitialUnknowns") is None:
         initial = ET.SubElement(structure, "InitialUnknowns")
         for index in outputs:
             ET.SubElement(initial, "Unknown", index=str(index))
     ET.indent(root)
     files["modelDescription.xml"] = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+    _write_zip(fmu_path, files)
+
+
+def _write_zip(fmu_path: Path, files: dict[str, bytes]) -> None:
     with zipfile.ZipFile(fmu_path, "w", zipfile.ZIP_DEFLATED) as z:
         for name, data in files.items():
             z.writestr(name, data)

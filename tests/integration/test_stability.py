@@ -17,12 +17,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ancf_core import integrate
-from ancf_core.integrate import _advance, _restart, build_integrator
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
 from ancf_core.simulate import simulate
-from casadi_models.dae import build_dae
+from ancf_core.stepper import Stepper
 
 from .test_rigid_limit import pin_inertia, rigid_pendulum
 
@@ -201,31 +199,13 @@ def test_slender_shear_element_moves_like_the_cable(slender_runs):
     assert _distance(slender_runs["1/500", "shear"], slender_runs["1/500", "cable"]) < CABLE_LIKE
 
 
-@pytest.mark.parametrize("z_floor", [integrate.Z_ATOL_FLOOR, 0.0])
-def test_a_restart_from_a_fast_state_is_initialised(monkeypatch, z_floor):
-    """The state at t = 19 s of the 20 s run (Baumgarte 10/s, rtol 1e-7) where IDACalcIC failed.
-
-    It failed with the 1 ms trial step while IDAS held z = [e'', lambda] to the scene's atol
-    (1e-9) in its Newton test; with the floor integrate.Z_ATOL_FLOOR (1e-8) it initialises at
-    once. The retry with RESTART_FIRST_TIME stays as the fallback: with z at atol again
-    (z_floor = 0) the first try fails and the retry goes on.
-    """
-    monkeypatch.setattr(integrate, "Z_ATOL_FLOOR", z_floor)
+def test_a_restart_from_a_fast_state_starts():
+    """The state at t = 19 s of the 20 s run (Baumgarte 10/s, rtol 1e-7), velocities up to
+    290 1/s, where CasADi's IDACalcIC once failed at a restart. The engine restarts from exactly
+    consistent values (KKT accelerations and multipliers), without IDACalcIC, and steps on."""
     e, v = np.loadtxt(RESTART_STATE, delimiter=",", comments="#", skiprows=5).T
     scene = load_scene(None, overrides=["solver.rtol=1e-7", "solver.atol=1e-9"])
-    model = build_model(scene)
-    dae = build_dae(model.system, "index1")
-    grid = np.array([0.01])  # s, one output
-
-    def chunk(n, first_time=None):
-        return build_integrator(dae, grid[:n], scene.solver, False, first_time)
-
-    x, t, u = np.array(dae.state(e, v)).ravel(), 19.0, model.default_u()
-    stats = {"nsteps": 0, "nfevals": 0, "nlinsetups": 0, "netfails": 0}
-    _, failure = _advance(chunk(1), dae, model.system, x, t, u, stats)
-    if z_floor:
-        assert failure is None
-    else:
-        assert failure is not None and "IDACalcIC" in failure
-    xs, failure = _restart(chunk, 1, dae, model.system, x, t, u, stats)
-    assert failure is None and len(xs) == 1
+    stepper = Stepper(build_model(scene), compiled=False)
+    stepper.set_state({"t": 19.0, "e": e, "v": v, "u": stepper.model.default_u(), "steps": 0})
+    stepper.step(0.01)
+    assert stepper.t == pytest.approx(19.01) and stepper.restarts == 1
