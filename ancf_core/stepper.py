@@ -56,7 +56,7 @@ class IntegrationError(RuntimeError):
 
 RESIDUAL, NEWTON = "ancf_implicit_residual", "ancf_implicit_newton"
 DRIVER = Path(__file__).with_name("ida_driver.c")
-# Absolute tolerance of the multipliers (N, N m, m/s for GGL's mu). scikit-sundae does not expose
+# Absolute tolerance of the multipliers lambda (N, N m). scikit-sundae does not expose
 # IDASetSuppressAlg; an absolute tolerance this large gives the multipliers a weight of ~1e-12
 # in IDA's error test and Newton norm, which is what suppressing them does to the error test:
 # they are linear in the accelerations and follow the differential unknowns (the accuracy is
@@ -112,6 +112,9 @@ class Settings:
         atol_v = solver.atol_v if solver.atol_v > 0 else solver.atol
         atol = np.where(dae.kinds == VELOCITY, atol_v, solver.atol)
         atol[dae.kinds == MULTIPLIER] = MULTIPLIER_ATOL
+        # GGL's mu is zero on the exact solution and carries the position constraint: in the
+        # error and Newton tests at the positions' atol it keeps C at rounding level (with
+        # MULTIPLIER_ATOL the Newton test let C reach 9e-8 m on the g = 50 pendulum)
         lower, upper = dae.band
         banded = lower + upper + 1 <= DENSE_SHARE * dae.size
         return cls(solver.rtol, atol, dae.algebraic, int(solver.max_order),
@@ -190,7 +193,8 @@ class _PythonIda:
         if settings.band:
             options.update(linsolver="band", lband=settings.band[0], uband=settings.band[1])
         self._ida = IDA(self._residual, **options)
-        self._nfev = self._njev = 0
+        self._nfev = self._njev = self._nsteps = 0
+        self._max_steps = settings.max_steps
 
     def _residual(self, t, y, yp, res) -> None:
         r = self._res.args
@@ -216,12 +220,13 @@ class _PythonIda:
         return 0 if out.success else out.status
 
     def solve(self, tout: float, land: bool):
-        out = self._ida.step(tout, tstop=tout if land else None)
+        out, self._nsteps = _one_step_at_a_time(self._ida, tout, land, self._nsteps,
+                                                self._max_steps)
         self._nfev, self._njev = out.nfev, out.njev
         return (0 if out.success else out.status), out.t, out.y, out.yp
 
     def stats(self) -> dict:
-        return {"nfevals": int(self._nfev), "nlinsetups": int(self._njev)}
+        return {"nsteps": self._nsteps, "nfevals": int(self._nfev), "nlinsetups": int(self._njev)}
 
 
 class _PythonCvode:
@@ -236,8 +241,8 @@ class _PythonCvode:
         self._cvode = CVODE(self._f, method="BDF", jacfn=self._jacobian, rtol=settings.rtol,
                             atol=settings.atol, max_order=settings.max_order,
                             max_num_steps=settings.max_steps, linsolver="dense")
-        self._nfev = self._njev = 0
-        self._last = None
+        self._nfev = self._njev = self._nsteps = 0
+        self._max_steps = settings.max_steps
 
     def _f(self, t, x, xdot) -> None:
         r = self._rhs.args
@@ -260,14 +265,43 @@ class _PythonCvode:
         return 0 if out.success else out.status
 
     def solve(self, tout: float, land: bool):
-        out = self._cvode.step(tout, tstop=tout if land else None)
+        out, self._nsteps = _one_step_at_a_time(self._cvode, tout, land, self._nsteps,
+                                                self._max_steps)
         self._nfev, self._njev = out.nfev, out.njev
         xdot = np.zeros_like(out.y)
         self._f(out.t, out.y, xdot)
         return (0 if out.success else out.status), out.t, out.y, xdot
 
     def stats(self) -> dict:
-        return {"nfevals": int(self._nfev), "nlinsetups": int(self._njev)}
+        return {"nsteps": self._nsteps, "nfevals": int(self._nfev), "nlinsetups": int(self._njev)}
+
+
+def _one_step_at_a_time(solver, tout: float, land: bool, nsteps: int, max_steps: int):
+    """scikit-sundae's step to ``tout`` as IDA/CVODE's one-step mode, to count the steps (its
+    results carry no step count): (result at tout, steps so far). More than ``max_steps`` steps
+    fail as IDA_TOO_MUCH_WORK, as the normal mode's limit does."""
+    tstop = tout if land else None
+    for _ in range(max_steps + 1):
+        out = solver.step(tout, method="onestep", tstop=tstop)
+        if not out.success:
+            return out, nsteps
+        nsteps += 1
+        if out.t >= tout:
+            break
+    else:
+        return _TooMuchWork(out), nsteps
+    if out.t > tout:  # stepped past: interpolate, as the normal mode does
+        out = solver.step(tout)
+    return out, nsteps
+
+
+class _TooMuchWork:
+    """A failed result: more than max_steps steps to the output (IDA_TOO_MUCH_WORK)."""
+
+    success, status = False, -1
+
+    def __init__(self, last):
+        self.t, self.y, self.yp, self.nfev, self.njev = last.t, last.y, last.yp, last.nfev, last.njev
 
 
 STAT_NAMES = ("nsteps", "nfevals", "nlinsetups", "netfails", "nncfails")

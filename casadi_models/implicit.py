@@ -32,7 +32,8 @@ from casadi_models.dae import FORMS, MechanicalSystem, build_dae
 from casadi_models.linear_maps import constant_times
 
 
-POSITION, VELOCITY, MULTIPLIER = 0, 1, 2
+POSITION, VELOCITY, MULTIPLIER, CORRECTION = 0, 1, 2, 3
+"""Kinds of unknowns: e (m, 1), v, lambda (N, N m) and GGL's velocity-level multiplier mu."""
 
 
 @dataclass(frozen=True)
@@ -78,7 +79,7 @@ class ImplicitDae:
     @property
     def algebraic(self) -> np.ndarray:
         """Indices of the algebraic unknowns of y."""
-        return np.flatnonzero(self.kinds == MULTIPLIER)
+        return np.flatnonzero((self.kinds == MULTIPLIER) | (self.kinds == CORRECTION))
 
     @property
     def size(self) -> int:
@@ -120,12 +121,12 @@ def _build(s: MechanicalSystem, form: str, baumgarte: float) -> ImplicitDae:
         y.append(mu)
         yp.append(ca.MX.sym("mud", m))
         F = [dynamics, ed - s.v - constant_times(Ce.T, mu), s.C, Cd]
-        y0, yp0, n_alg = [v, e, lam, ca.MX.zeros(m)], [a, v, ca.MX.zeros(2 * m)], 2 * m
+        y0, yp0, n_alg = [v, e, lam, ca.MX.zeros(m)], [a, v, ca.MX.zeros(2 * m)], m
     coords = (s.e, s.v)
-    n_pos = n
     y, yp, F = ca.vertcat(*y), ca.vertcat(*yp), ca.vertcat(*F)
     N = y.numel()
-    kinds = np.array([VELOCITY] * n_pos + [POSITION] * n_pos + [MULTIPLIER] * n_alg)
+    kinds = np.array([VELOCITY] * n + [POSITION] * n + [MULTIPLIER] * m
+                     + [CORRECTION] * (m if form == "ggl" else 0))
     order = _banded_order(ca.jacobian(F, y).sparsity() + ca.jacobian(F, yp).sparsity())
     inverse = np.argsort(order)
     yb, ypb = ca.MX.sym("y", N), ca.MX.sym("yp", N)

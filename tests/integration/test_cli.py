@@ -23,9 +23,10 @@ PLOTS = ("tip_position.png", "energy.png", "configurations.png", "ry_norm.png")
 # Measured: the first interval needs more than 60 steps, later chunks of this soft pendulum more
 # than 70-90 (the run fails at t = 2 s with max_steps 65-90, and passes with 100 or more).
 FAILING = ["--set", "beam.elements=4", "--set", "outputs.ry_norm_nodes=[]",
-           "--set", "solver.t_end=3.0", "--set", "solver.max_steps=70",
+           "--set", "solver.t_end=3.0", "--set", "solver.max_steps=90",
            "--set", "solver.compiled=false",
-           # the step counts behind max_steps = 70 were measured at these tolerances
+           # steps per 0.01 s output at these tolerances, measured: at most 71 up to 0.5 s (the
+           # start at order 1), 107 between 2.5 and 3 s: max_steps = 90 stops after 0.5 s
            "--set", "solver.rtol=1e-6", "--set", "solver.atol=1e-8"]
 CSV_DIGITS = 1e-10  # results.csv is written with 12 significant digits; values are O(1-100)
 
@@ -107,7 +108,7 @@ def test_failing_integration_reports_and_keeps_the_rows_before(tmp_path, capsys)
     assert "Traceback" not in captured.err
     header, rows = _csv(tmp_path / "results.csv")
     t_reached = rows[-1, 0]
-    assert 1.0 <= t_reached < 3.0  # at least the first chunk is kept, the run did not finish
+    assert 0.0 < t_reached < 3.0  # the outputs before the failure are kept, the run did not finish
     assert f"after t = {t_reached:g} s" in captured.err
     assert "IDA_TOO_MUCH_WORK" in captured.err  # the solver's reason
     info = json.loads((tmp_path / "run.json").read_text())

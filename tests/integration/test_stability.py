@@ -28,7 +28,9 @@ pytestmark = pytest.mark.integration
 
 SCENES = Path(__file__).resolve().parents[2] / "examples" / "scenes"
 RESTART_STATE = Path(__file__).resolve().parent / "data" / "restart_state_t19.csv"
-RESIDUAL = 1e-12  # m and m/s: measured 1e-24 - 2e-16 in every run here; drift would be >= 1e-10
+# m and m/s: measured 1e-24 - 2e-16 in every index-1 and eliminated run here, 5e-12 with GGL
+# (C = 0 holds to IDA's Newton tolerance on mu); drift would be >= 1e-10
+RESIDUAL = 2e-11
 ATOL_PER_RTOL = 1e-2  # atol = 1e-2 rtol: states are O(0.1-1) (m, -, m/s), so rtol governs
 # The tolerances the runs that rely on the scene defaults were measured at (the package defaults
 # then); pinned so that a change of the defaults does not move what the bounds mean.
