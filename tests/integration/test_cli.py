@@ -115,7 +115,7 @@ def test_failing_integration_reports_and_keeps_the_rows_before(tmp_path, capsys)
     assert info["status"] == "failed" and info["t_reached"] == pytest.approx(t_reached)
     # The kept rows are those of the same run without the step limit.
     full = tmp_path / "full"
-    overrides = [a if a != "solver.max_steps=70" else "solver.max_steps=100000" for a in FAILING]
+    overrides = [a if a != "solver.max_steps=90" else "solver.max_steps=100000" for a in FAILING]
     assert main(["run", "--out", str(full), "--no-plots", *overrides]) == 0
     _, reference = _csv(full / "results.csv")
     assert np.abs(rows - reference[: len(rows)]).max() < CSV_DIGITS * np.abs(reference).max()
