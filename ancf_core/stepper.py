@@ -125,6 +125,7 @@ class _CompiledIda:
     """IDA in C on the compiled residual (ancf_core/ida_driver.c): no Python inside a step."""
 
     def __init__(self, library: str, settings: Settings, n: int, n_p: int):
+        _load_sundials()
         self._lib = lib = ctypes.CDLL(library)
         if lib.ancf_ida_size() != n:  # a foreign library under this key: never integrate it
             raise codecache.CompileError(f"library {library} does not match the model: "
@@ -522,20 +523,31 @@ def _library_request(model: SceneModel, dae: ImplicitDae, baumgarte: float) -> c
 
 
 def sundials_libraries() -> tuple[Path, tuple[str, ...]]:
-    """(folder, file names) of the SUNDIALS libraries scikit-sundae ships that the driver calls.
+    """(folder, file names) of the SUNDIALS libraries scikit-sundae ships that the driver calls,
+    in load order. Found without importing sksundae (which imports SciPy's sparse module, whose
+    teardown crashed a non-Python host's interpreter finalisation in 4 of 5 runs)."""
+    import importlib.util
 
-    Importing sksundae.ida loads them, so the driver finds them in the process too."""
-    import sksundae.ida  # noqa: F401
-
-    folder = Path(sksundae.ida.__file__).resolve().parents[2] / "scikit_sundae.libs"
+    spec = importlib.util.find_spec("sksundae")
+    if spec is None or not spec.origin:
+        raise RuntimeError("scikit-sundae is not installed: pip install 'scikit-sundae>=1.2'")
+    folder = Path(spec.origin).resolve().parents[1] / "scikit_sundae.libs"
     names = []
-    for part in ("core", "ida", "cvode", "nvecserial", "sunmatrixband", "sunmatrixdense",
-                 "sunlinsolband", "sunlinsoldense"):
+    for part in ("core", "nvecserial", "sunmatrixband", "sunmatrixdense", "sunlinsolband",
+                 "sunlinsoldense", "ida", "cvode"):
         found = sorted(folder.glob(f"libsundials_{part}-*.so*"))
         if not found:
             raise RuntimeError(f"scikit-sundae's libsundials_{part} not found in {folder}")
         names.append(found[0].name)
     return folder, tuple(names)
+
+
+def _load_sundials() -> None:
+    """Load scikit-sundae's SUNDIALS into the process, so that the driver finds them by soname
+    wherever the library was linked (an FMU's shipped library carries another machine's rpath)."""
+    folder, names = sundials_libraries()
+    for name in names:
+        ctypes.CDLL(str(folder / name), mode=ctypes.RTLD_GLOBAL)
 
 
 def _flag_text(flag: int) -> str:

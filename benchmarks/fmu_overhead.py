@@ -1,143 +1,206 @@
-"""What co-simulating through the FMU costs: 1 s of the default pendulum, three ways.
+"""What co-simulating through the FMU costs, and what it costs in accuracy, side by side in one
+process: 1 s of the default pendulum (and its 6- and 24-element meshes).
 
 ::
 
     pin  o===========================================o  tip     the embedded default scene:
        root (0, 0)   12 shear elements, L = 1.2 m                 E = 0.7 MPa, released from rest
 
-1. ``direct``: :func:`ancf_core.simulate.simulate`, the scene's method (index-1 DAE on IDAS) in
-   one integration with outputs every dt_out = 0.01 s;
-2. ``stepper``: :class:`ancf_core.stepper.Stepper` in this process, one call per communication
-   step: the FMU's step engine (eliminated-constraint ODE on CVODES) and its restarts, without
-   FMI;
-3. ``fmu``: the FMU built from the scene, driven by an fmpy ``FMU2Slave`` loop (doStep and a
-   getReal of every output per step): (2) plus pythonfmu's C wrapper and the FMI calls.
+Modes, each timed in process CPU (``time.process_time``) around the time stepping only:
 
-each at communication steps of 1e-3 s and 1e-2 s (the direct run has no communication step).
-Wall times in seconds of the time stepping only: building the model and the integrator (the
-FMU's initialisation) is reported separately as ``setup``. The difference (3) - (2) is the FMI
-overhead, (2) - (1) that of restarting the integrator at every communication point (plus the
-change of DAE form and solver).
+1. ``direct``: :func:`ancf_core.simulate.simulate` (outputs every dt_out = 0.01 s);
+2. ``stepper``: :class:`ancf_core.stepper.Stepper` in this process, a step and the outputs per
+   communication step: the FMU's engine without FMI;
+3. ``fmu``: the FMU built from the scene, driven by :mod:`fmu.master` (doStep and a getReal of
+   every output per step): (2) plus pythonfmu's wrapper, the status shim and the FMI calls.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/fmu_overhead.py [--steps 1e-3 1e-2] [--t-end 1]
-[--rtol R --atol A]`` (default: the scene's tolerances);
-about 3 minutes on two cores, most of it the 1e-3 s runs. Prints a Markdown table; its numbers
-are quoted in ``docs/fmu.md``.
+Accuracy at every communication point against a direct run at rtol 1e-10, atol 1e-12 with
+outputs every 1 ms: the tip (m) and the pin force in units of the beam's weight m g.
+
+A second table: the flexible arm (``examples/scenes/flexible_arm.toml``) driven by a root torque
+that changes at every 1 ms step (zero-order hold of 2 sin(2 pi 3 t) N m), integrated through
+the input jumps (the engine's default) and with a restart at each jump, against the same inputs
+at rtol 1e-10.
+
+Run: ``python -m benchmarks.fmu_overhead [--elements 6 12 24] [--steps 1e-3 1e-2]`` (about 2
+minutes). Prints Markdown tables and writes ``benchmarks/data/fmu_overhead.json``; the tables
+are in ``docs/fmu.md``, "Cost".
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import platform
-import shutil
+import subprocess
 import tempfile
 import time
 from pathlib import Path
 
 import casadi
 import numpy as np
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
 
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
 from ancf_core.simulate import simulate
 from ancf_core.stepper import Stepper
 from fmu.build import build_fmu
+from fmu.master import Unpacked
+
+DATA = Path(__file__).resolve().parent / "data" / "fmu_overhead.json"
+REFERENCE = ("solver.rtol=1e-10", "solver.atol=1e-12", "solver.dt_out=0.001")
+ARM = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "flexible_arm.toml"
+
+
+def weight(scene) -> float:
+    """m g (N) of the beam."""
+    b = scene.beam
+    return scene.material.rho * b.width * b.height * b.length * scene.gravity.g
+
+
+def errors(t, tip, pin, reference, scene) -> tuple[float, float]:
+    """(largest tip distance (m), largest pin-force difference (m g)) against ``reference``."""
+    k = np.rint(np.asarray(t) / 0.001).astype(int)
+    ref_tip = np.column_stack([reference["tip_x"][k], reference["tip_y"][k]])
+    ref_pin = np.column_stack([reference["pin_fx"][k], reference["pin_fy"][k]])
+    return (float(np.max(np.linalg.norm(np.asarray(tip) - ref_tip, axis=1))),
+            float(np.max(np.linalg.norm(np.asarray(pin) - ref_pin, axis=1)) / weight(scene)))
 
 
 def run_direct(scene) -> dict:
-    start = time.perf_counter()
     model = build_model(scene)
-    built = time.perf_counter()
-    results = simulate(scene, model=model, progress=False)
-    done = time.perf_counter()
-    s = results.stats
-    return {"setup": built - start + s.get("build_cpu_time", 0.0),
-            "run": done - built - s.get("build_cpu_time", 0.0),
-            "tip": (results["tip_x"][-1], results["tip_y"][-1]), "steps": None}
+    simulate(scene, model=model, progress=False)  # loads (or compiles) the libraries
+    cpu = time.process_time()
+    r = simulate(scene, model=model, progress=False)
+    cpu = time.process_time() - cpu
+    tip = np.column_stack([r["tip_x"], r["tip_y"]])
+    pin = np.column_stack([r["pin_fx"], r["pin_fy"]])
+    return {"cpu": cpu, "t": r["time"], "tip": tip, "pin": pin, "steps": r.stats["nsteps"]}
 
 
 def run_stepper(scene, h: float) -> dict:
-    start = time.perf_counter()
     stepper = Stepper(build_model(scene))
-    built = time.perf_counter()
+    names = stepper.model.output_names
+    cols = [names.index(n) for n in ("tip_x", "tip_y", "pin_fx", "pin_fy")]
+    rows = [stepper.outputs()[cols]]
+    cpu = time.process_time()
     for _ in range(int(round(scene.solver.t_end / h))):
         stepper.step(h)
-        stepper.outputs()
-    done = time.perf_counter()
-    y = stepper.outputs()
-    names = stepper.model.output_names
-    return {"setup": built - start, "run": done - built, "steps": stepper.steps,
-            "tip": (y[names.index("tip_x")], y[names.index("tip_y")])}
+        rows.append(stepper.outputs()[cols])
+    cpu = time.process_time() - cpu
+    rows = np.array(rows)
+    t = h * np.arange(len(rows))
+    return {"cpu": cpu, "t": t, "tip": rows[:, :2], "pin": rows[:, 2:],
+            "steps": stepper.stats()["nsteps"], "restarts": stepper.restarts}
 
 
 def run_fmu(path: Path, t_end: float, h: float) -> dict:
-    md = read_model_description(str(path))
-    folder = extract(str(path))
-    outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
-    names = [v.name for v in md.modelVariables if v.causality == "output"]
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=folder, instanceName="beam",
-                    modelIdentifier=md.coSimulation.modelIdentifier)
+    fmu = Unpacked(path)
     try:
-        start = time.perf_counter()
-        fmu.instantiate()
-        fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-        fmu.exitInitializationMode()
-        built = time.perf_counter()
-        n = int(round(t_end / h))
-        for k in range(n):
-            fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
-            y = fmu.getReal(outputs)
-        done = time.perf_counter()
-        fmu.terminate()
+        beam = fmu.instance("beam", logging=False)
+        beam.initialize()
+        cpu = time.process_time()
+        out = beam.run(t_end, h)
+        cpu = time.process_time() - cpu
+        beam.free()
     finally:
-        fmu.freeInstance()
-        shutil.rmtree(folder, ignore_errors=True)
-    return {"setup": built - start, "run": done - built, "steps": n,
-            "tip": (y[names.index("tip_x")], y[names.index("tip_y")])}
+        fmu.close()
+    return {"cpu": cpu, "t": out["time"], "tip": np.column_stack([out["tip_x"], out["tip_y"]]),
+            "pin": np.column_stack([out["pin_fx"], out["pin_fy"]])}
 
 
-def main(argv=None) -> list[dict]:
+def overhead(elements: int, steps, tmp: Path) -> list[dict]:
+    overrides = [f"beam.elements={elements}", "outputs.ry_norm_nodes=[]"]
+    scene = load_scene(None, overrides=overrides)
+    reference = simulate(load_scene(None, overrides=[*overrides, *REFERENCE]), progress=False)
+    path = build_fmu(None, tmp / f"pendulum_{elements}.fmu", overrides=overrides)
+    direct = run_direct(scene)
+    rows = [{"elements": elements, "mode": "direct", "h": None, "cpu": direct["cpu"],
+             "ratio": 1.0, "steps": direct["steps"],
+             **dict(zip(("tip_error", "pin_error"),
+                        errors(direct["t"], direct["tip"], direct["pin"], reference, scene)))}]
+    for h in steps:
+        for mode, run in (("stepper", lambda: run_stepper(scene, h)),
+                          ("fmu", lambda: run_fmu(path, scene.solver.t_end, h))):
+            run()  # warm: the first instance of a process loads the libraries
+            r = run()
+            tip_error, pin_error = errors(r["t"], r["tip"], r["pin"], reference, scene)
+            rows.append({"elements": elements, "mode": mode, "h": h, "cpu": r["cpu"],
+                         "ratio": r["cpu"] / direct["cpu"], "steps": r.get("steps"),
+                         "restarts": r.get("restarts"), "tip_error": tip_error,
+                         "pin_error": pin_error})
+    return rows
+
+
+def torque(t: float) -> float:
+    """The arm's root torque (N m) held over the step from t (s)."""
+    return 2.0 * math.sin(2 * math.pi * 3.0 * t)
+
+
+def arm_run(overrides, h: float, restart: bool) -> dict:
+    scene = load_scene(ARM, overrides=overrides)
+    stepper = Stepper(build_model(scene), restart_on_input_change=restart)
+    names = stepper.model.output_names
+    cols = [names.index("tip_x"), names.index("tip_y")]
+    tips = [stepper.outputs()[cols]]
+    cpu = time.process_time()
+    for k in range(int(round(scene.solver.t_end / h))):
+        stepper.step(h, [torque(k * h)])
+        tips.append(stepper.outputs()[cols])
+    return {"cpu": time.process_time() - cpu, "tip": np.array(tips),
+            "steps": stepper.stats()["nsteps"], "restarts": stepper.restarts,
+            "retries": stepper.retries}
+
+
+def input_jumps(h: float = 1e-3) -> list[dict]:
+    reference = arm_run(["solver.rtol=1e-10", "solver.atol=1e-12"], h, restart=False)
+    rows = []
+    for restart in (False, True):
+        arm_run([], h, restart)  # warm
+        r = arm_run([], h, restart)
+        error = float(np.max(np.linalg.norm(r["tip"] - reference["tip"], axis=1)))
+        rows.append({"policy": "restart" if restart else "integrate through", "cpu": r["cpu"],
+                     "steps": r["steps"], "restarts": r["restarts"], "retries": r["retries"],
+                     "tip_error": error})
+    return rows
+
+
+def provenance() -> dict:
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                            text=True).stdout.strip()
+    return {"commit": commit, "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            "machine": platform.processor() or platform.machine(),
+            "load": list(np.round(np.array(__import__("os").getloadavg()), 2)),
+            "python": platform.python_version(), "casadi": casadi.__version__}
+
+
+def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--elements", type=int, nargs="+", default=[6, 12, 24])
     parser.add_argument("--steps", type=float, nargs="+", default=[1e-3, 1e-2],
                         help="communication steps (s)")
-    parser.add_argument("--t-end", type=float, default=1.0, help="simulated time (s)")
-    parser.add_argument("--rtol", type=float, default=None, help="default: the scene's")
-    parser.add_argument("--atol", type=float, default=None, help="default: the scene's")
     args = parser.parse_args(argv)
-    overrides = [f"solver.t_end={args.t_end}"]
-    overrides += [f"solver.{k}={v}" for k, v in (("rtol", args.rtol), ("atol", args.atol)) if v]
-    scene = load_scene(None, overrides=overrides)
     with tempfile.TemporaryDirectory(prefix="fmu_overhead_") as tmp:
-        fmu_path = build_fmu(None, Path(tmp) / "pendulum.fmu", overrides=overrides)
-        # warm-up: a first run of a structure compiles its libraries (solver.compiled = "auto");
-        # that one-off cost is not the cost of co-simulating, so every mode runs once before
-        short = load_scene(None, overrides=[*overrides, "solver.t_end=0.01"])
-        first = time.perf_counter()
-        run_direct(short), run_stepper(short, 0.01), run_fmu(fmu_path, 0.01, 0.01)
-        print(f"warm-up (compiles each library on a first run): {time.perf_counter() - first:.2f} s")
-        rows = [{"mode": "direct", "h": None, **run_direct(scene)}]
-        for h in args.steps:
-            rows.append({"mode": "stepper", "h": h, **run_stepper(scene, h)})
-            rows.append({"mode": "fmu", "h": h, **run_fmu(fmu_path, args.t_end, h)})
-    direct = rows[0]["run"]
-    print(f"{scene.beam.elements} {scene.beam.element} elements, {args.t_end:g} s simulated, "
-          f"rtol {scene.solver.rtol:g}, atol {scene.solver.atol:g}; casadi {casadi.__version__}, "
-          f"Python {platform.python_version()}, {platform.machine()}\n")
-    print("| mode | communication step (s) | setup (s) | time stepping (s) | per step (ms) "
-          "| x direct | tip at t_end (m) |")
+        rows = [row for n in args.elements for row in overhead(n, args.steps, Path(tmp))]
+    jumps = input_jumps()
+    result = {"provenance": provenance(), "overhead": rows, "input_jumps": jumps}
+    DATA.parent.mkdir(parents=True, exist_ok=True)
+    DATA.write_text(json.dumps(result, indent=1, default=float))
+    print("| elements | mode | communication step (s) | CPU (s) | x direct | tip error (m) "
+          "| pin force error (m g) |")
     print("|---|---|---|---|---|---|---|")
     for r in rows:
-        per = f"{1e3 * r['run'] / r['steps']:.1f}" if r["steps"] else "-"
         h = f"{r['h']:g}" if r["h"] else "-"
-        tip = f"({r['tip'][0]:.6f}, {r['tip'][1]:.6f})"
-        print(f"| {r['mode']} | {h} | {r['setup']:.2f} | {r['run']:.2f} | {per} "
-              f"| {r['run'] / direct:.1f} | {tip} |")
-    tips = np.array([r["tip"] for r in rows])
-    print(f"\nlargest tip difference to the direct run: {np.max(np.abs(tips - tips[0])):.2e} m")
-    return rows
+        print(f"| {r['elements']} | {r['mode']} | {h} | {r['cpu']:.3f} | {r['ratio']:.2f} "
+              f"| {r['tip_error']:.1e} | {r['pin_error']:.1e} |")
+    print("\n| at an input jump | CPU (s) | IDA steps | restarts | retries | tip error (m) |")
+    print("|---|---|---|---|---|---|")
+    for r in jumps:
+        print(f"| {r['policy']} | {r['cpu']:.3f} | {r['steps']} | {r['restarts']} "
+              f"| {r['retries']} | {r['tip_error']:.1e} |")
+    print(f"\n{result['provenance']}")
+    return result
 
 
 if __name__ == "__main__":

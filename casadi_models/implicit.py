@@ -179,10 +179,29 @@ def _explicit_ode(s: MechanicalSystem) -> ImplicitDae:
 
 
 def _banded_order(pattern: ca.Sparsity) -> np.ndarray:
-    """Reverse Cuthill-McKee order of a square pattern's symmetrised graph."""
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import reverse_cuthill_mckee
-
+    """Reverse Cuthill-McKee order of a square pattern's symmetrised graph: breadth first from a
+    vertex of least degree, neighbours by increasing degree, reversed. (Written out: SciPy's
+    csgraph would load SciPy's sparse module into every model's process for 20 lines.)"""
+    n = pattern.size1()
     rows, cols = pattern.get_triplet()
-    A = csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(pattern.size1(), pattern.size2()))
-    return np.asarray(reverse_cuthill_mckee((A + A.T).tocsr(), symmetric_mode=True), int)
+    neighbours = [set() for _ in range(n)]
+    for i, j in zip(rows, cols):
+        if i != j:
+            neighbours[i].add(j)
+            neighbours[j].add(i)
+    degree = [len(s) for s in neighbours]
+    seen, order = [False] * n, []
+    for start in sorted(range(n), key=degree.__getitem__):
+        if seen[start]:
+            continue
+        seen[start] = True
+        queue, head = [start], 0
+        while head < len(queue):
+            vertex = queue[head]
+            head += 1
+            for w in sorted(neighbours[vertex], key=degree.__getitem__):
+                if not seen[w]:
+                    seen[w] = True
+                    queue.append(w)
+        order.extend(queue)
+    return np.array(order[::-1], int)

@@ -376,9 +376,12 @@ class AncfBeam(Fmi2Slave):
     def terminate(self):
         # Release the model and integrator now, on the thread of the FMI calls, not at the
         # interpreter's finalisation (docs/fmu.md, "Non-Python hosts").
+        import gc
+
         self.stepper = None
         self._built_from = None
         self._stage = "terminated"
+        gc.collect()  # the engine's CasADi buffers in cycles go now, not at finalisation
 
     def _get_fmu_state(self):
         state = {"values": dict(self.values)}

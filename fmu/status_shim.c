@@ -67,13 +67,26 @@ typedef struct {
 #undef F
 } Shim;
 
+/* a message as a format without arguments: '%' doubled, for masters that format it and those
+   that print it as it is (fmpy) alike */
+static void tell(const fmi2CallbackFunctions *to, fmi2String instance, fmi2Status status,
+                 fmi2String category, const char *message) {
+  char text[8192];
+  size_t i, j = 0;
+  for (i = 0; message[i] && j + 2 < sizeof text; ++i) {
+    if (message[i] == '%') text[j++] = '%';
+    text[j++] = message[i];
+  }
+  text[j] = 0;
+  to->logger(to->componentEnvironment, instance, status, category, text);
+}
+
 static void relay(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
                   fmi2String category, fmi2String message, ...) {
   Shim *s = (Shim *)env;
   if (status > s->worst) s->worst = status;
-  if (!s->master.logger) return;
-  if (status >= fmi2Warning || s->debug)
-    s->master.logger(s->master.componentEnvironment, instance, status, category, "%s", message);
+  if (s->master.logger && message && (status >= fmi2Warning || s->debug))
+    tell(&s->master, instance, status, category, message);
 }
 
 static fmi2Status settle(Shim *s, fmi2Status status) {
@@ -99,9 +112,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
   s->name = instanceName;
   s->lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
   if (!s->lib) {
-    if (functions->logger)
-      functions->logger(functions->componentEnvironment, instanceName, fmi2Fatal, "logStatusFatal",
-                        "cannot load %s: %s", path, dlerror());
+    char text[6000];
+    snprintf(text, sizeof text, "cannot load %s: %s", path, dlerror());
+    if (functions->logger) tell(functions, instanceName, fmi2Fatal, "logStatusFatal", text);
     free(s);
     return NULL;
   }
@@ -125,7 +138,7 @@ void fmi2FreeInstance(fmi2Component c) {
   Shim *s = (Shim *)c;
   if (!s) return;
   s->fmi2FreeInstance(s->inner);
-  /* the wrapper keeps its interpreter for the process: never unload it */
+  dlclose(s->lib); /* one dlopen per instance: the wrapper unloads with the last, as unwrapped */
   free(s);
 }
 

@@ -99,9 +99,11 @@ def fmpy_run(beam_fmu: str, controller_fmu: str) -> dict[str, np.ndarray]:
             beam.doStep(currentCommunicationPoint=k * DT, communicationStepSize=DT)
             ctrl.doStep(currentCommunicationPoint=k * DT, communicationStepSize=DT)
             torque = ctrl.getReal([vc["root_torque"]])  # read after its step, before the transfer
+            # the beam's outputs after its step, before the new torque (libcosim reads them
+            # there; the reactions feed through from the torque)
+            rows.append(beam.getReal([vb[n] for n in OBSERVED]))
             ctrl.setReal([vc[n] for n in TIP], beam.getReal([vb[n] for n in TIP]))
             beam.setReal([vb["root_torque"]], torque)
-            rows.append(beam.getReal([vb[n] for n in OBSERVED]))
         for fmu, _ in slaves:
             fmu.terminate()
     finally:

@@ -10,7 +10,7 @@ All on the 6-element pendulum of Omar & Shabana (2001)::
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import fmi2Discard, fmi2Fatal
+from fmpy.fmi2 import fmi2Discard, fmi2Error, fmi2Fatal
 
 from fmu_support import PENDULUM_6EL, Unpacked, build, direct, unit_scales
 
@@ -124,14 +124,15 @@ def test_bad_parameter_fails_initialisation_naming_it_and_the_process_goes_on(fm
     bad = fmu.instance("bad")
     with pytest.raises(FMICallException) as failure:
         bad.initialize(E=-1.0)
-    # pythonfmu 0.7 turns the Python exception into fmi2Fatal (docs/fmu.md, "Errors")
+    # fmi2Error, not Fatal (pythonfmu alone gives Fatal: fmu/status_shim.c, docs/fmu.md "Errors")
     assert failure.value.function == "fmi2ExitInitializationMode"
-    assert failure.value.status == fmi2Fatal
-    assert any("FMU parameter(s) E" in text and "material.E = -1.0" in text
-               for _, text in bad.messages), bad.messages
-    # The failed instance is not freed: after fmi2Fatal FMI 2.0 allows no further call, and
-    # pythonfmu 0.7 releases its Python objects a second time in fmi2FreeInstance (a crash in
-    # about half of the runs). A new instance of the same FMU works:
+    assert failure.value.status == fmi2Error
+    assert any(status == fmi2Error and "FMU parameter(s) E" in text and "material.E = -1.0" in text
+               for status, text in bad.messages), bad.messages
+    with pytest.raises(FMICallException) as refused:  # and every step refuses, saying why
+        bad.slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=H)
+    assert refused.value.status == fmi2Error
+    bad.free()  # an instance after fmi2Error can be freed
     good = fmu.instance("good")
     try:
         good.initialize()
@@ -185,18 +186,18 @@ def test_remeshing_that_would_change_the_outputs_fails_initialisation(
             assert f"FMU parameter(s) {named}" in text
         else:
             assert "build the FMU from a scene with that mesh" in text
-        # not freed: see test_bad_parameter_fails_initialisation_naming_it_and_the_process_goes_on
+        bad.free()
     finally:
         unpacked.close()
 
 
-def test_a_failing_step_is_discarded_and_the_instance_goes_on(beam):
-    """A doStep from the wrong time is refused with fmi2Discard, not fmi2Fatal: do_step returns
-    False (no exception reaches pythonfmu), the state stays where it was."""
+def test_a_step_from_the_wrong_time_is_refused_and_the_instance_goes_on(beam):
+    """A doStep from the wrong time is refused with fmi2Error, not fmi2Fatal, the reason logged;
+    the state stays where it was."""
     with pytest.raises(FMICallException) as failure:
         beam.slave.doStep(currentCommunicationPoint=0.5, communicationStepSize=H)
-    assert failure.value.status == fmi2Discard
-    assert any(status == 3 and "doStep failed" in text and "t = 0.5" in text
+    assert failure.value.status == fmi2Error
+    assert any(status == 3 and "doStep refused" in text and "= 0.5" in text
                for status, text in beam.messages), beam.messages
     out = beam.run(2 * H, H)  # from t = 0, as if nothing had happened
     assert out["tip_y"][0] == 0.0 and out["tip_y"][-1] < 0.0
