@@ -11,9 +11,9 @@ What the engine does between two steps:
 - **no inputs** (nothing can change between steps): IDA steps past the communication point as
   it likes and the outputs are interpolated there, so the step sequence is the direct run's;
 - **inputs**: IDA lands on every communication point (``tstop``), because the inputs held over
-  the next step are not known yet. A new input value is taken up there *without* a restart: IDA
-  keeps its history, and its error test sees the jump in the accelerations (the multipliers,
-  algebraic, just follow). ``restart_on_input_change=True`` re-initialises instead;
+  the next step are not known yet. While they stay the same it goes on from its memory; a new
+  value restarts it there (``restart_on_input_change``, default True: integrating through the
+  jump from the history was measured to fail or to lose accuracy, see :class:`Stepper`);
 - **a restart** (first step, after ``reset``, ``set_state`` or ``get_state``) starts IDA at
   order 1 from exactly consistent values (the KKT system of the exact constraints), never from
   IDACalcIC.
@@ -141,6 +141,10 @@ class _CompiledIda:
         lib.ancf_ida_free.argtypes = [ptr]
         self._n, self._np = n, n_p
         self._y, self._yp, self._t = np.zeros(n), np.zeros(n), ctypes.c_double()
+        # addresses taken once: numpy's .ctypes costs ~5 us a call, a step at 1 ms ~75 us
+        self._y_ptr, self._yp_ptr = self._y.ctypes.data, self._yp.ctypes.data
+        self._t_ref = ctypes.byref(self._t)
+        self._solve = lib.ancf_ida_solve
         self._counts = np.zeros(5, dtype=np.int_)
         ident = np.ones(n)
         ident[settings.algebraic] = 0.0
@@ -168,8 +172,7 @@ class _CompiledIda:
 
     def solve(self, tout: float, land: bool):
         """(flag, t, y, yp) at ``tout``."""
-        flag = self._lib.ancf_ida_solve(self._h, tout, int(land), ctypes.byref(self._t),
-                                        self._y.ctypes.data, self._yp.ctypes.data)
+        flag = self._solve(self._h, tout, int(land), self._t_ref, self._y_ptr, self._yp_ptr)
         return flag, self._t.value, self._y.copy(), self._yp.copy()
 
     def stats(self) -> dict:
@@ -322,7 +325,12 @@ class Stepper:
         Run IDA in C on the compiled model from the code cache (default: ``solver.compiled``);
         otherwise through scikit-sundae with Python callbacks.
     restart_on_input_change : bool
-        Re-initialise IDA when an input changes instead of integrating through the jump.
+        Re-initialise the integrator when an input changes (default), or integrate through the
+        jump from its memory (False): measured on the flexible arm with a torque changing at
+        every 1 ms step, integrating through failed the error test at 485 of 500 jumps (then
+        retried from a restart) and, where it passed, left the tip 6.6e-7 m off against 1.3e-9
+        m restarted (rtol 1e-8; ``python -m benchmarks.fmu_overhead``): a BDF error estimate
+        assumes a smooth solution, and a jump in the forces breaks that.
     solver : SolverSpec, optional
         Tolerances, order and step limit (default: the scene's ``[solver]`` table).
 
@@ -337,7 +345,7 @@ class Stepper:
     """
 
     def __init__(self, model: SceneModel, form: str | None = None, compiled: bool | None = None,
-                 restart_on_input_change: bool = False, solver=None):
+                 restart_on_input_change: bool = True, solver=None):
         solver = solver or model.scene.solver
         self.model = model
         self.form = form or METHOD_FORMS[solver.method]
@@ -358,6 +366,7 @@ class Stepper:
         """Back to rest in the reference configuration at t = 0 (s)."""
         m = self.model
         self._u = m.default_u()
+        self._u_dirty = True
         self.t = 0.0
         self._set_coordinates(m.beam.e0, np.zeros(m.beam.n))
         self.steps = 0
@@ -396,6 +405,7 @@ class Stepper:
                 self._u[: self._n_in] = inputs
                 self._set_coordinates(e, v)
             self._u[: self._n_in] = inputs
+            self._u_dirty = True
 
     def step(self, h: float, inputs=None) -> None:
         """Advance by ``h`` (s) with the inputs (units of ``model.inputs``; default: those set
@@ -418,7 +428,9 @@ class Stepper:
         input jump, whose kink its history cannot absorb) is retried once from a restart at
         ``t``. Raises :class:`IntegrationError` as :meth:`step`."""
         h = t_target - self.t
-        self._ida.set_p(self._u)
+        if self._u_dirty:  # inputs or the pivot's start moved since the integrator got u
+            self._ida.set_p(self._u)
+            self._u_dirty = False
         continued = not self._fresh
         flag, y, yp = self._solve(t_target, land)
         if flag < 0 and continued:
@@ -463,6 +475,7 @@ class Stepper:
         u[i : i + 2] = p0 + w0 * h + 0.5 * a * h**2
         u[i + 2 : i + 4] = w0 + a * h
         u[i + 4] = self.t + h
+        self._u_dirty = True
 
     def outputs(self) -> np.ndarray:
         """Current values of ``model.outputs`` (time first), SI units, with the inputs set now."""
@@ -482,7 +495,8 @@ class Stepper:
     def set_state(self, state: dict) -> None:
         """Restore a state from :meth:`get_state`."""
         state = copy.deepcopy(state)
-        self.t, self._u, self.steps = float(state["t"]), np.asarray(state["u"], float), state["steps"]
+        self.t, self._u, self.steps = float(state["t"]), np.array(state["u"], float), state["steps"]
+        self._u_dirty = True
         self._set_coordinates(np.asarray(state["e"], float), np.asarray(state["v"], float))
 
 

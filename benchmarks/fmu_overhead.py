@@ -22,8 +22,8 @@ that changes at every 1 ms step (zero-order hold of 2 sin(2 pi 3 t) N m), integr
 the input jumps (the engine's default) and with a restart at each jump, against the same inputs
 at rtol 1e-10.
 
-Run: ``python -m benchmarks.fmu_overhead [--elements 6 12 24] [--steps 1e-3 1e-2]`` (about 2
-minutes). Prints Markdown tables and writes ``benchmarks/data/fmu_overhead.json``; the tables
+Each CPU time is the least of 5 runs. Run: ``python -m benchmarks.fmu_overhead [--elements 6 12
+24] [--steps 1e-3 1e-2]`` (about 5 minutes). Prints Markdown tables and writes ``benchmarks/data/fmu_overhead.json``; the tables
 are in ``docs/fmu.md``, "Cost".
 """
 
@@ -68,9 +68,17 @@ def errors(t, tip, pin, reference, scene) -> tuple[float, float]:
             float(np.max(np.linalg.norm(np.asarray(pin) - ref_pin, axis=1)) / weight(scene)))
 
 
+REPEATS = 5  # each timing is the least of this many runs: the machine's noise is one-sided
+
+
+def least(run) -> dict:
+    """The run of least CPU time among :data:`REPEATS` (after one to load the libraries)."""
+    run()
+    return min((run() for _ in range(REPEATS)), key=lambda r: r["cpu"])
+
+
 def run_direct(scene) -> dict:
     model = build_model(scene)
-    simulate(scene, model=model, progress=False)  # loads (or compiles) the libraries
     cpu = time.process_time()
     r = simulate(scene, model=model, progress=False)
     cpu = time.process_time() - cpu
@@ -115,7 +123,7 @@ def overhead(elements: int, steps, tmp: Path) -> list[dict]:
     scene = load_scene(None, overrides=overrides)
     reference = simulate(load_scene(None, overrides=[*overrides, *REFERENCE]), progress=False)
     path = build_fmu(None, tmp / f"pendulum_{elements}.fmu", overrides=overrides)
-    direct = run_direct(scene)
+    direct = least(lambda: run_direct(scene))
     rows = [{"elements": elements, "mode": "direct", "h": None, "cpu": direct["cpu"],
              "ratio": 1.0, "steps": direct["steps"],
              **dict(zip(("tip_error", "pin_error"),
@@ -123,8 +131,7 @@ def overhead(elements: int, steps, tmp: Path) -> list[dict]:
     for h in steps:
         for mode, run in (("stepper", lambda: run_stepper(scene, h)),
                           ("fmu", lambda: run_fmu(path, scene.solver.t_end, h))):
-            run()  # warm: the first instance of a process loads the libraries
-            r = run()
+            r = least(run)
             tip_error, pin_error = errors(r["t"], r["tip"], r["pin"], reference, scene)
             rows.append({"elements": elements, "mode": mode, "h": h, "cpu": r["cpu"],
                          "ratio": r["cpu"] / direct["cpu"], "steps": r.get("steps"),
@@ -157,8 +164,7 @@ def input_jumps(h: float = 1e-3) -> list[dict]:
     reference = arm_run(["solver.rtol=1e-10", "solver.atol=1e-12"], h, restart=False)
     rows = []
     for restart in (False, True):
-        arm_run([], h, restart)  # warm
-        r = arm_run([], h, restart)
+        r = least(lambda: arm_run([], h, restart))
         error = float(np.max(np.linalg.norm(r["tip"] - reference["tip"], axis=1)))
         rows.append({"policy": "restart" if restart else "integrate through", "cpu": r["cpu"],
                      "steps": r["steps"], "restarts": r["restarts"], "retries": r["retries"],

@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import shutil
 import time
 from pathlib import Path
 
@@ -47,10 +46,9 @@ _BACKEND = matplotlib.get_backend()  # the interactive one, before switching to 
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
-from fmpy import extract, read_model_description  # noqa: E402
-from fmpy.fmi2 import FMU2Slave  # noqa: E402
 
 from fmu.build import build_fmu  # noqa: E402
+from fmu.master import Unpacked  # noqa: E402
 
 SCENE = Path(__file__).resolve().parent / "scenes" / "pendulum_6el.toml"
 PARAMETERS = {"element": "cable", "E": 1e8, "damping": 1e-2}  # -, Pa, s: FMU parameters
@@ -71,41 +69,24 @@ def pd_torque(x: float, y: float, vx: float, vy: float, k: float, c: float) -> f
 
 
 def cosimulate(fmu_path: Path, k: float, c: float) -> dict[str, np.ndarray]:
-    """The master loop: one FMU instance, the PD law in Python, steps of :data:`DT`.
+    """The master loop (:mod:`fmu.master`): one FMU instance, the PD law in Python before every
+    step of :data:`DT`.
 
     Returns the tip outputs, the applied torque (held over the step that starts at each time)
     and ``time`` (s), one entry per communication point.
     """
-    md = read_model_description(str(fmu_path))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    folder = extract(str(fmu_path))
-    beam = FMU2Slave(guid=md.guid, unzipDirectory=folder, instanceName="beam",
-                     modelIdentifier=md.coSimulation.modelIdentifier)
-    rows = []
+    fmu = Unpacked(fmu_path)
     try:
-        beam.instantiate()
-        beam.setupExperiment(startTime=0.0)
-        beam.setString([vr["element"]], [PARAMETERS["element"]])
-        beam.setReal([vr["E"], vr["damping"]], [PARAMETERS["E"], PARAMETERS["damping"]])
-        beam.enterInitializationMode()
-        beam.exitInitializationMode()
-        t = 0.0
-        for step in range(int(round(T_END / DT)) + 1):
-            tip = beam.getReal([vr[n] for n in TIP])
-            torque = pd_torque(*tip, k, c)
-            rows.append((t, *tip, torque))
-            if step * DT >= T_END - 1e-12:
-                break
-            beam.setReal([vr["root_torque"]], [torque])
-            beam.doStep(currentCommunicationPoint=t, communicationStepSize=DT)
-            t = (step + 1) * DT
-        beam.terminate()
+        beam = fmu.instance("beam", logging=False)
+        beam.initialize(**PARAMETERS)
+        out = beam.run(T_END, DT, controller=lambda t, y: {
+            "root_torque": pd_torque(*(y[n] for n in TIP), k, c)})
+        beam.free()
     finally:
-        beam.freeInstance()
-        shutil.rmtree(folder, ignore_errors=True)
-    table = np.array(rows)
-    names = ("time", *TIP, "root_torque")
-    return {n: table[:, i] for i, n in enumerate(names)}
+        fmu.close()
+    runs = {n: out[n] for n in ("time", *TIP)}
+    runs["root_torque"] = np.array([pd_torque(*tip, k, c) for tip in zip(*(out[n] for n in TIP))])
+    return runs
 
 
 def plot(runs: dict, path: Path) -> Path:

@@ -117,8 +117,23 @@ def guard_exit_crash(resources: str | None, model_identifier: str) -> None:
     atexit.register(reset_interpreter_guard)
 
 
+def _requirements_error(err: ModuleNotFoundError) -> ModuleNotFoundError:
+    """The import failure as the importer needs it: which package, which Python, which pip."""
+    here = Path(__file__).resolve().parent
+    return ModuleNotFoundError(
+        f"the ancf-beam FMU runs in the host's Python ({sys.version.split()[0]} at "
+        f"{sys.executable}) and needs the package {err.name!r} there: "
+        f"{sys.executable} -m pip install -r {here / 'requirements.txt'}")
+
+
 if "_MODS" not in globals():  # see the module docstring: this file is executed again per instance
-    _MODS, _ISOLATED = _bundled(Path(__file__).resolve().parent)
+    if sys.version_info < (3, 11):
+        raise RuntimeError(f"the ancf-beam FMU needs Python >= 3.11 in its host; this host runs "
+                           f"Python {sys.version.split()[0]} ({sys.executable})")
+    try:
+        _MODS, _ISOLATED = _bundled(Path(__file__).resolve().parent)
+    except ModuleNotFoundError as _err:
+        raise _requirements_error(_err) from None
     _EXIT_GUARDS: set[str] = set()
 _scene = _MODS["ancf_core.scene"]
 _outputs = _MODS["ancf_core.outputs"]
@@ -340,7 +355,8 @@ class AncfBeam(Fmi2Slave):
             return True
         try:
             with _bundle_in_use():
-                self.stepper.step(step_size, self._inputs())
+                self.stepper.step(step_size, self._inputs() if self._inputs_changed else None)
+                self._inputs_changed = False
                 self._publish()
         except Exception as err:  # noqa: BLE001 - Discard, never Fatal
             self.log(f"doStep from t = {current_time} by {step_size} s failed: {err}",
@@ -367,7 +383,8 @@ class AncfBeam(Fmi2Slave):
     def _publish(self) -> None:
         """Outputs at the current state with the inputs set now."""
         with _bundle_in_use():
-            self.stepper.set_inputs(self._inputs())
+            if self._inputs_changed:
+                self.stepper.set_inputs(self._inputs())
             y = self.stepper.outputs()
         for name, value in zip(self.stepper.model.output_names[1:], y[1:]):
             self.values[name] = float(value)
