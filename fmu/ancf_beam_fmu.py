@@ -157,6 +157,8 @@ class AncfBeam(Fmi2Slave):
     """A flexible planar ANCF beam (Omar & Shabana 2001), the scene bundled in the FMU."""
 
     author = "ancf-beam"
+    log_categories = {**Fmi2Slave.log_categories,
+                      "logRestarts": "the integrator's (re)starts, one message each"}
     description = ("Planar shear-deformable ANCF beam (Omar & Shabana 2001) on SUNDIALS; runs in "
                    "the host's Python >= 3.11 with the packages of resources/requirements.txt")
 
@@ -355,9 +357,13 @@ class AncfBeam(Fmi2Slave):
             return True
         try:
             with _bundle_in_use():
+                restarts = self.stepper.restarts
                 self.stepper.step(step_size, self._inputs() if self._inputs_changed else None)
                 self._inputs_changed = False
                 self._publish()
+            if self.stepper.restarts != restarts:
+                self.log(f"integrator (re)started at t = {current_time}", Fmi2Status.ok,
+                         "logRestarts")
         except Exception as err:  # noqa: BLE001 - Discard, never Fatal
             self.log(f"doStep from t = {current_time} by {step_size} s failed: {err}",
                      Fmi2Status.discard)

@@ -1,0 +1,192 @@
+"""The FMU as a co-simulation component: its engine keeps IDA's memory between steps, its statuses
+are FMI's (fmi2Error with the reason logged, never Fatal), its outputs feed through from the
+inputs set since the last step, its rollback is exact, and 1 ms steps keep the direct run's
+accuracy.
+
+    pin  o=====================================o  tip     6 elements, released from rest;
+      ^  root_torque (input)                              the default pendulum for accuracy
+"""
+
+import json
+
+import numpy as np
+import pytest
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2Error, fmi2OK
+
+from ancf_core.model import build_model
+from ancf_core.simulate import simulate
+from ancf_core.stepper import Stepper
+from fmu_support import PENDULUM_6EL, Unpacked, build, scene_of
+
+pytestmark = pytest.mark.fmu
+
+INPUTS = ["fmu.inputs=['root_torque', 'tip_force_y']"]
+H = 1e-3  # s
+TORQUE = 3.0  # N m
+KICK = 30.0  # N m at the root: its reaction at the pin is instantaneous through the consistent
+# mass matrix (+0.0138 N of 1.26 N at t = 0); a tip force's is zero there (measured)
+
+
+@pytest.fixture(scope="module")
+def fmu(tmp_path_factory):
+    unpacked = Unpacked(build(tmp_path_factory, "torque", PENDULUM_6EL, INPUTS))
+    yield unpacked
+    unpacked.close()
+
+
+@pytest.fixture
+def quiet(fmu):
+    """An instance without debug logging: errors must reach the master anyway."""
+    instance = fmu.instance("quiet", logging=False)
+    instance.initialize()
+    yield instance
+    instance.free()
+
+
+def _refused(call, text: str, instance) -> None:
+    with pytest.raises(FMICallException) as failure:
+        call()
+    assert failure.value.status == fmi2Error, failure.value
+    assert any(status == fmi2Error and text in message for status, message in instance.messages), \
+        instance.messages
+
+
+def test_set_on_an_output_is_an_error_and_the_instance_goes_on(quiet):
+    _refused(lambda: quiet.set(tip_x=1.0), "tip_x is an output", quiet)
+    out = quiet.run(2 * H, H)
+    assert out["tip_y"][-1] < 0.0  # it falls, nothing was set
+
+
+def test_set_on_a_fixed_parameter_after_initialisation_is_an_error(quiet):
+    _refused(lambda: quiet.set(E=2e6), "E is a fixed parameter", quiet)
+
+
+def test_a_non_finite_input_is_an_error(quiet):
+    _refused(lambda: quiet.set(root_torque=float("nan")), "not a finite number", quiet)
+
+
+def test_do_step_after_terminate_is_an_error_and_free_works(fmu):
+    instance = fmu.instance("done", logging=False)
+    instance.initialize()
+    instance.run(H, H)
+    instance.slave.terminate()
+    _refused(lambda: instance.slave.doStep(currentCommunicationPoint=H, communicationStepSize=H),
+             "terminated", instance)
+    instance.slave.freeInstance()
+
+
+def test_a_hundred_steps_with_constant_inputs_start_the_integrator_once(fmu):
+    instance = fmu.instance("count")  # debug logging on: the restarts are logged
+    instance.initialize(root_torque=TORQUE)
+    instance.run(100 * H, H)
+    restarts = [m for _, m in instance.messages if "integrator (re)started" in m]
+    instance.set(root_torque=-TORQUE)  # an input change restarts it once more
+    instance.run(110 * H, H)
+    again = [m for _, m in instance.messages if "integrator (re)started" in m]
+    instance.free()
+    assert len(restarts) == 1 and len(again) == 2, again
+
+
+def test_outputs_feed_through_from_the_inputs_at_t0_and_between_steps(fmu):
+    """The pin reaction is algebraic in the root torque: it shows the torque set in
+    initialisation mode at t = 0 and a torque set between steps before the next step."""
+    model = build_model(scene_of(PENDULUM_6EL, INPUTS))
+    stepper = Stepper(model)
+    names = list(model.output_names)
+
+    order = [d.name for d in model.inputs]
+
+    def values(force):
+        return [{"root_torque": force, "tip_force_y": 0.0}[n] for n in order]
+
+    def reaction(force):
+        stepper.set_inputs(values(force))
+        return stepper.outputs()[names.index("pin_fy")]
+
+    instance = fmu.instance("feed", logging=False)
+    instance.slave.setupExperiment(startTime=0.0)
+    instance.slave.enterInitializationMode()
+    instance.set(root_torque=KICK)
+    at_init = instance.get(["pin_fy"])[0]
+    instance.slave.exitInitializationMode()
+    assert at_init == pytest.approx(reaction(KICK), rel=1e-12)
+    assert at_init != pytest.approx(reaction(0.0), rel=1e-3)
+    instance.run(5 * H, H)
+    stepper.set_inputs(values(KICK))
+    for _ in range(5):
+        stepper.step(H)  # the same steps as the FMU's
+    before = instance.get(["pin_fy"])[0]
+    instance.set(root_torque=-KICK)
+    after = instance.get(["pin_fy"])[0]
+    instance.free()
+    assert before == pytest.approx(reaction(KICK), rel=1e-9)
+    assert after == pytest.approx(reaction(-KICK), rel=1e-9)
+    assert after != pytest.approx(before, rel=1e-3)
+
+
+def test_model_description_declares_what_feeds_through(fmu):
+    index = {v.name: str(i + 1) for i, v in enumerate(fmu.md.modelVariables)}
+    deps = {u.variable.name: [d.name for d in (u.dependencies or [])] for u in fmu.md.outputs}
+    assert sorted(deps["pin_fy"]) == ["root_torque", "tip_force_y"]
+    assert deps["tip_x"] == [] and deps["energy_total"] == []
+    assert index  # every output is listed
+    assert set(deps) == {v.name for v in fmu.md.modelVariables if v.causality == "output"}
+
+
+def test_rollback_and_serialised_state_repeat_the_run_bit_for_bit(fmu):
+    """A state capture is a restart point of the persistent engine, on both paths."""
+    a = fmu.instance("a", logging=False)
+    a.initialize(root_torque=TORQUE)
+    a.run(20 * H, H)
+    state = a.slave.getFMUstate()
+    data = a.slave.serializeFMUstate(state)
+    first = a.run(40 * H, H)
+    a.slave.setFMUstate(state)
+    a.t = 20 * H
+    again = a.run(40 * H, H)
+    a.slave.freeFMUstate(state)
+    b = fmu.instance("b", logging=False)
+    b.initialize()
+    restored = b.slave.deSerializeFMUstate(data)
+    b.slave.setFMUstate(restored)
+    b.slave.freeFMUstate(restored)
+    b.t = 20 * H
+    elsewhere = b.run(40 * H, H)
+    a.free()
+    b.free()
+    np.testing.assert_allclose(again["time"], first["time"], rtol=1e-12)  # the master's sums
+    for name in first.dtype.names[1:]:
+        np.testing.assert_array_equal(again[name], first[name])
+        np.testing.assert_array_equal(elsewhere[name], first[name])
+
+
+# The issue's targets at 1 ms with the FMU's default settings (the scene's rtol 1e-5, atol
+# 1e-7): tip within 1e-6 m and the pin force within 2e-4 m g of a run at rtol 1e-10; measured
+# over 1 s of the default pendulum 1.5e-7 m and 1.4e-4 m g (benchmarks/fmu_overhead.py). Here
+# over 0.3 s, where both are smaller.
+TIP_TARGET = 1e-6  # m
+PIN_TARGET = 2e-4  # m g
+
+
+def test_one_millisecond_steps_keep_the_direct_runs_accuracy(tmp_path_factory):
+    overrides = ["solver.t_end=0.3", "solver.dt_out=0.001"]
+    path = build(tmp_path_factory, "pendulum", None, [])
+    reference = simulate(scene_of(None, [*overrides, "solver.rtol=1e-10", "solver.atol=1e-12"]),
+                         progress=False)
+    scene = scene_of(None, overrides)
+    weight = (scene.material.rho * scene.beam.width * scene.beam.height * scene.beam.length
+              * scene.gravity.g)
+    unpacked = Unpacked(path)
+    try:
+        beam = unpacked.instance("beam", logging=False)
+        beam.initialize(rtol=1e-5, atol=1e-7)  # the default scene's settings
+        out = beam.run(0.3, H)
+        beam.free()
+    finally:
+        unpacked.close()
+    tip = np.hypot(out["tip_x"] - reference["tip_x"], out["tip_y"] - reference["tip_y"])
+    pin = np.hypot(out["pin_fx"] - reference["pin_fx"], out["pin_fy"] - reference["pin_fy"])
+    assert tip.max() < TIP_TARGET, tip.max()
+    assert pin.max() / weight < PIN_TARGET, pin.max() / weight
+    assert fmi2OK == 0

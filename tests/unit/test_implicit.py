@@ -1,0 +1,78 @@
+"""The implicit DAE forms the engine integrates (casadi_models/implicit.py): consistent values
+solve the residual, the Newton matrix is the residual's derivative, the band holds its pattern.
+
+    pin  o=====o=====o  tip      the pendulum of Omar & Shabana (2001), 2 elements
+    crank o~~~~~~~~~~~[] slider  the flexible slider-crank (rheonomic joints at both ends)
+"""
+
+import numpy as np
+import pytest
+
+from ancf_core.model import build_model
+from ancf_core.scene import load_scene
+from casadi_models.implicit import MULTIPLIER, implicit_dae
+
+pytestmark = pytest.mark.unit
+
+SCENES = [(None, ["beam.elements=2", "outputs.ry_norm_nodes=[]"]),
+          ("examples/scenes/slider_crank.toml", ["beam.elements=2", "outputs.midspan_deflection=false"])]
+FORMS = ["index1", "ggl", "eliminated"]
+# Exact consistency leaves round-off only: ~1e-14 relative to the forces the residual balances
+# (up to 1e7 N in the slider-crank's stiff rows; measured 2.5e-7 N absolute there)
+ROUNDOFF = 1e-12
+# Central differences with step 1e-6 in coordinates of size O(1): truncation ~1e-12 relative,
+# cancellation ~1e-10 relative to the entries (up to 1e7 in the stiff rows)
+FD_REL = 1e-6
+
+
+@pytest.fixture(scope="module", params=SCENES, ids=["pendulum", "slider_crank"])
+def model(request):
+    scene, overrides = request.param
+    return build_model(load_scene(scene, overrides=overrides))
+
+
+def _state(model, t):
+    rng = np.random.default_rng(3)
+    e, v = model.beam.e0.copy(), 0.1 * rng.standard_normal(model.system.n)
+    return model.system.projection_function()(e, v, t, model.default_u())
+
+
+@pytest.mark.parametrize("form", FORMS)
+def test_consistent_values_solve_the_residual(model, form):
+    dae, u, t = implicit_dae(model.system, form), model.default_u(), 0.03
+    e, v = (np.array(x).ravel() for x in _state(model, t))
+    y, yp = dae.consistent(e, v, t, u)
+    args = (t, y, yp, u) if not dae.explicit else None
+    if dae.explicit:  # x' = f(x): the consistent x' is f itself
+        np.testing.assert_allclose(np.array(dae.residual(t, y, u)), np.array(yp), rtol=1e-12)
+    else:
+        forces = np.abs(np.array(dae.residual(t, y, 0 * np.array(yp), u))).max()
+        assert np.abs(np.array(dae.residual(*args))).max() < ROUNDOFF * forces
+    e2, v2 = dae.coordinates(y, t, u)
+    np.testing.assert_allclose(np.array(e2).ravel(), e, atol=1e-12)
+    np.testing.assert_allclose(np.array(v2).ravel(), v, atol=1e-12)
+
+
+@pytest.mark.parametrize("form", FORMS)
+def test_newton_matrix_is_the_residuals_derivative_within_the_band(model, form):
+    dae, u, t = implicit_dae(model.system, form), model.default_u(), 0.03
+    y, yp = (np.array(x).ravel() for x in dae.consistent(*_state(model, t), t, u))
+    cj, h, N = 250.0, 1e-6, dae.size
+    if dae.explicit:
+        J = np.array(dae.newton_matrix(t, y, u))
+        F = lambda dy: np.array(dae.residual(t, y + dy, u)).ravel()  # noqa: E731
+    else:
+        J = np.array(dae.newton_matrix(t, y, yp, u, cj))
+        F = lambda dy: np.array(dae.residual(t, y + dy, yp + cj * dy, u)).ravel()  # noqa: E731
+    fd = np.column_stack([(F(h * np.eye(N)[j]) - F(-h * np.eye(N)[j])) / (2 * h)
+                          for j in range(N)])
+    assert np.abs(J - fd).max() <= FD_REL * np.abs(J).max()
+    rows, cols = np.nonzero(J)
+    lower, upper = dae.band
+    assert (rows - cols).max() <= lower and (cols - rows).max() <= upper
+
+
+def test_only_the_multipliers_are_algebraic(model):
+    dae = implicit_dae(model.system, "index1")
+    assert set(dae.algebraic) == set(np.flatnonzero(dae.kinds == MULTIPLIER))
+    assert len(dae.algebraic) == model.system.m
