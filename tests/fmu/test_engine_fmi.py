@@ -190,3 +190,37 @@ def test_one_millisecond_steps_keep_the_direct_runs_accuracy(tmp_path_factory):
     assert tip.max() < TIP_TARGET, tip.max()
     assert pin.max() / weight < PIN_TARGET, pin.max() / weight
     assert fmi2OK == 0
+
+
+HOST_WITHOUT_CASADI = r"""
+import sys
+class Block:
+    def find_spec(self, name, path=None, target=None):
+        if name == "casadi" or name.startswith("casadi."):
+            raise ModuleNotFoundError("No module named 'casadi'", name="casadi")
+sys.meta_path.insert(0, Block())
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+md = read_model_description(sys.argv[1])
+messages = []
+callbacks = fmi2CallbackFunctions()
+callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, cat, msg: messages.append(msg.decode()))
+slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(sys.argv[1]), instanceName="b",
+                  modelIdentifier=md.coSimulation.modelIdentifier)
+try:
+    slave.instantiate(callbacks=callbacks, loggingOn=False)
+except Exception:
+    pass
+print("\n".join(messages))
+"""
+
+
+def test_a_host_without_a_required_package_is_told_which_and_how_to_install_it(fmu):
+    """One logged error, without debug logging, naming the package and the pip command."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", HOST_WITHOUT_CASADI, str(fmu.path)],
+                         capture_output=True, text=True, timeout=120)
+    assert "needs the package 'casadi'" in out.stdout, (out.stdout, out.stderr)
+    assert "-m pip install -r" in out.stdout and "requirements.txt" in out.stdout
