@@ -36,7 +36,6 @@ import scipy.sparse as sp
 
 from ancf_core.baselines import compiled_ode_functions, output_times
 from ancf_core.compiled import resolve_dae
-from ancf_core.integrate import chunk_dae
 from ancf_core.model import build_model
 from ancf_core.scene import default_scene
 from ancf_core.simulate import evaluate_outputs
@@ -80,6 +79,19 @@ def _per_call(f, repeats: int) -> float:
     for _ in range(repeats):
         f()
     return (time.perf_counter() - t) / repeats
+
+
+def chunk_dae(dae) -> dict:
+    """The semi-explicit DAE dict with p = [inputs; time offset (s)] (the layout this study's
+    unit costs were first measured on: the model's u, then a time shift)."""
+    t_off = ca.MX.sym("t_offset")
+    ode, alg = ca.substitute([dae.ode, dae.alg], [dae.t], [dae.t + t_off])
+    d = dae.casadi_dict()
+    d["ode"] = ode
+    if "alg" in d:
+        d["alg"] = alg
+    d["p"] = ca.vertcat(dae.p, t_off)
+    return d
 
 
 def unit_costs(model, h: float = 1e-2) -> dict:

@@ -130,10 +130,11 @@ def _dependencies(scene) -> dict[str, list[str]]:
 
 def _units(scene) -> dict[str, str]:
     from ancf_core.outputs import INPUTS, output_table
-    from fmu.ancf_beam_fmu import PARAMETERS
+    from fmu.ancf_beam_fmu import PARAMETERS, load_parameters
 
     units = {d.name: d.unit for d in (*output_table(scene), *INPUTS)}
     units.update({key: unit for _, key, unit, _ in PARAMETERS})
+    units.update({name: unit for name, _, unit, _ in load_parameters(scene)})
     return units
 
 

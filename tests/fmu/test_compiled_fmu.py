@@ -1,6 +1,7 @@
-"""The FMU runs its model as compiled C when the importing machine has a C compiler
-(``solver.compiled = "auto"``): the first instantiation compiles the step engine's libraries into
-the cache, later ones load them, and the outputs are those of the interpreted FMU.
+"""The FMU runs its model as compiled C (``solver.compiled = "auto"``): built where a C compiler is,
+it ships the engine's and the outputs' libraries, so an instantiation on a machine of the same
+platform and versions compiles nothing; an FMU built without them compiles them into the cache at
+its first instantiation and loads them later. The outputs are those of the interpreted FMU.
 
 The rest of tests/fmu runs interpreted (tests/conftest.py sets ``ANCF_DISABLE_COMPILE=1``);
 this test turns compilation on for its own runs. Skipped without a C compiler.
@@ -33,7 +34,7 @@ def test_fmu_compiles_its_model_once_and_matches_the_interpreted_fmu(tmp_path_fa
     monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
     compiled = simulate_fmu(fmu, stop_time=0.1, output_interval=0.01)
     libraries = sorted(p.name for p in cache.glob("ancf_*.so"))
-    assert len(libraries) == 2  # the step DAE with its Jacobian, and the outputs
+    assert len(libraries) == 2  # the engine (residual, Newton matrix, driver), the outputs
     again = simulate_fmu(fmu, stop_time=0.1, output_interval=0.01)
     assert sorted(p.name for p in cache.glob("ancf_*.so")) == libraries  # loaded, not rebuilt
     monkeypatch.setenv("ANCF_DISABLE_COMPILE", "1")
@@ -43,3 +44,14 @@ def test_fmu_compiles_its_model_once_and_matches_the_interpreted_fmu(tmp_path_fa
         scale = np.abs(plain[name]).max()
         assert np.abs(compiled[name] - plain[name]).max() <= SAME * scale, name
         assert np.array_equal(compiled[name], again[name]), name
+
+
+def test_fmu_built_with_a_compiler_ships_its_libraries(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path_factory.mktemp("build_cache")))
+    monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
+    fmu = str(build(tmp_path_factory, "shipped", PENDULUM_6EL, OVERRIDES))
+    fresh = tmp_path_factory.mktemp("fresh_cache")
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(fresh))
+    out = simulate_fmu(fmu, stop_time=0.1, output_interval=0.01)
+    assert abs(out["tip_y"][-1]) > 1e-3
+    assert not list(fresh.glob("*.so"))  # nothing compiled: resources/lib served

@@ -224,3 +224,25 @@ def test_a_host_without_a_required_package_is_told_which_and_how_to_install_it(f
                          capture_output=True, text=True, timeout=120)
     assert "needs the package 'casadi'" in out.stdout, (out.stdout, out.stderr)
     assert "-m pip install -r" in out.stdout and "requirements.txt" in out.stdout
+
+
+def test_load_values_are_parameters_that_act_like_the_scene_key(tmp_path_factory):
+    """``load0_fy`` of the cantilever's tip force, set before initialisation, gives the run of
+    the scene with that load (a runtime number of the model: nothing is rebuilt differently)."""
+    from fmu_support import CANTILEVER
+
+    overrides = ["solver.t_end=0.005", "solver.dt_out=0.001"]
+    unpacked = Unpacked(build(tmp_path_factory, "cantilever", CANTILEVER, overrides))
+    try:
+        names = {v.name: v for v in unpacked.md.modelVariables}
+        assert names["load0_fy"].unit == "N" and names["load0_fy"].causality == "parameter"
+        beam = unpacked.instance("beam", logging=False)
+        beam.initialize(load0_fy=-350.0)
+        out = beam.run(0.005, 0.001)
+        beam.free()
+    finally:
+        unpacked.close()
+    direct = simulate(scene_of(CANTILEVER, [*overrides, "loads[0].value=[0.0, -350.0]"]),
+                      progress=False)
+    # the same model and steps but the restarts' round-off: rtol-level agreement (1e-6)
+    np.testing.assert_allclose(out["tip_y"], direct["tip_y"], rtol=1e-5, atol=1e-10)
