@@ -56,7 +56,10 @@ OWN_INERTIA_FACTOR = 2.0
 # The tolerances the numbers above were measured at (the defaults until they became rtol 1e-5 /
 # atol 1e-7): the 1/E rate needs the integration error well below the 1e-3 m flexibility at
 # E = 1e9 Pa; at rtol 1e-5 the cable's stiff case is 1.9e-3 m off (rate 6.2, rotary test fails).
-TOLERANCES = ("solver.rtol=1e-6", "solver.atol=1e-8")
+# atol_v = 100 atol: with the velocities at atol the damped stiff beams were in a failure cycle
+# (shear at E = 1e9 Pa: 477 of 1490 steps failed the error test, 1.9 s compiled); at 1e-6 m/s
+# 133 of 1153 (0.54 s), the tip within 4e-6 m of that run, against bounds of order 1e-3 m.
+TOLERANCES = ("solver.rtol=1e-6", "solver.atol=1e-8", "solver.atol_v=1e-6")
 
 
 def _scene(element, E):
