@@ -1,11 +1,11 @@
 """Work-precision study: CPU seconds of the whole integration against the tip-position error.
 
-For the default pendulum (12 shear elements, t in [0, 1] s) and every solver path: IDAS on the
-index-1 and GGL DAEs, the eliminated-constraint ODE (CVODES), each with and without compiled
+For the default pendulum (12 shear elements, t in [0, 1] s) and every solver path: IDA (the project's engine) on the
+index-1 and GGL DAEs, the eliminated-constraint ODE (CVODE), each with and without compiled
 model code, and scipy's Radau/BDF on the eliminated ODE with the CasADi Jacobian. The error is
 the largest tip-position distance (m) over the output times from a converged reference of the
 same model (index-1, rtol 5e-11, checked against rtol 1e-10; at rtol 1e-11 the start-up failed).
-A last IDAS path limits the BDF order to 2 with a loose velocity tolerance (``BDF2_SOLVER``), for
+A last IDA path limits the BDF order to 2 with a loose velocity tolerance (``BDF2_SOLVER``), for
 errors of 1e-4 m and more. CPU is the solve call on a model built beforehand (the model build is
 recorded apart), the least of ``--repeats`` interleaved rounds. Writes the rows (JSON) and a PNG.
 
@@ -33,19 +33,19 @@ from ancf_core.simulate import simulate
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the sibling pareto module
 
 HERE = Path(__file__).resolve().parent
-# BDF order <= 2 (A-stable) and velocities held to 1e-3 m/s absolute: IDAS steps over the
+# BDF order <= 2 (A-stable) and velocities held to 1e-3 m/s absolute: IDA steps over the
 # undamped fast vibrations instead of resolving them (docs/performance.md, loose tolerances).
 BDF2_SOLVER = {"max_order": 2, "atol_v": 1e-3}
 # BDF order <= 5 with velocities to 1e-2 m/s absolute (the tip moves at up to 8 m/s): measured
 # on 2026-12-17 the cheapest run within 1e-4 m (rtol 1e-4, 8.5e-5 m, 1973 steps against 2614).
 LOOSE_V_SOLVER = {"atol_v": 1e-2}
 PATHS = [  # (label, form, compiled, solver overrides)
-    ("IDAS index-1", "index1", False, {}), ("IDAS index-1, compiled", "index1", True, {}),
-    ("IDAS GGL", "ggl", False, {}), ("IDAS GGL, compiled", "ggl", True, {}),
-    ("CVODES eliminated", "eliminated", False, {}),
-    ("CVODES eliminated, compiled", "eliminated", True, {}),
-    ("IDAS index-1, compiled, BDF-2, atol_v 1e-3", "index1", True, BDF2_SOLVER),
-    ("IDAS index-1, compiled, atol_v 1e-2", "index1", True, LOOSE_V_SOLVER),
+    ("IDA index-1", "index1", False, {}), ("IDA index-1, compiled", "index1", True, {}),
+    ("IDA GGL", "ggl", False, {}), ("IDA GGL, compiled", "ggl", True, {}),
+    ("CVODE eliminated", "eliminated", False, {}),
+    ("CVODE eliminated, compiled", "eliminated", True, {}),
+    ("IDA index-1, compiled, BDF-2, atol_v 1e-3", "index1", True, BDF2_SOLVER),
+    ("IDA index-1, compiled, atol_v 1e-2", "index1", True, LOOSE_V_SOLVER),
 ]
 # rtol; 1e-2 added: Radau's error is ~1e-6 m at 1e-3; 1e-1 added on 2026-12-17: at 1e-2 it is
 # already 4.8e-5 m, so Radau's cost at 1e-4 m was only bounded, not measured
@@ -84,7 +84,7 @@ def run(scene, label, form, compiled, rtol, ref, solver=None):
     """(label, rtol, CPU s, error m, steps) of one run; scipy labels use ancf_core.baselines.
 
     CPU is the solve call on a model built beforehand (``build_cpu_s``, the same for every path
-    of one scene): IDAS's ``simulate`` (integrator construction, integration, outputs) and scipy's
+    of one scene): ``simulate`` (integrator construction, integration, outputs) and scipy's
     ``simulate_scipy`` (its ODE Functions, ``solve_ivp``, outputs).
     """
     s = with_tolerance(scene, rtol, **(solver or {}))
@@ -113,7 +113,7 @@ LEVELS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)  # m, tip errors at which the paths are 
 
 def summarise(rows: list[dict]) -> dict:
     """CPU (s) of every path at each error level (log-log on its Pareto front, as the Exudyn
-    study), the fastest IDAS/CVODES path there, and each scipy path's CPU over it."""
+    study), the fastest IDA/CVODE path there, and each scipy path's CPU over it."""
     from pareto import cpu_at_error
 
     paths = {}
