@@ -12,3 +12,18 @@ import tempfile
 
 os.environ["ANCF_DISABLE_COMPILE"] = "1"  # before any import of ancf_core: subprocesses inherit it
 os.environ["ANCF_CACHE_DIR"] = tempfile.mkdtemp(prefix="ancf_test_cache_")
+
+
+FOLDER_MARKERS = ("unit", "integration", "regression", "fmu")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Markers from folders: tests/unit/... is ``unit`` and so on; the examples and the README
+    at tests/ are ``examples``. ``-m unit`` then selects the whole folder."""
+    from pathlib import Path
+
+    import pytest
+
+    for item in items:
+        folder = Path(str(item.fspath)).parent.name
+        item.add_marker(getattr(pytest.mark, folder if folder in FOLDER_MARKERS else "examples"))

@@ -12,7 +12,7 @@ from fmpy.validation import validate_fmu
 
 from ancf_core.cli import main as ancf_main
 from ancf_core.outputs import INPUTS, output_table
-from fmu.ancf_beam_fmu import PARAMETERS
+from fmu.ancf_beam_fmu import PARAMETERS, load_parameters
 from fmu_support import CANTILEVER, PENDULUM_6EL, build, scene_of
 
 pytestmark = pytest.mark.fmu
@@ -45,7 +45,9 @@ def test_variables_are_the_output_table_the_inputs_and_the_parameters(built):
         by_causality.setdefault(v.causality, []).append(v.name)
     assert by_causality["output"] == [d.name for d in output_table(scene) if d.name != "time"]
     assert by_causality.get("input", []) == [n for n in ALL_INPUTS if n in scene.fmu.inputs]
-    assert by_causality["parameter"] == [key for _, key, _, _ in PARAMETERS] + list(STRUCTURAL)
+    loads = [name for name, _, _, _ in load_parameters(scene)]
+    assert by_causality["parameter"] == [key for _, key, _, _ in PARAMETERS] + loads + \
+        list(STRUCTURAL)
 
 
 def test_every_variable_is_described_and_every_real_has_a_declared_unit(built):
@@ -54,6 +56,7 @@ def test_every_variable_is_described_and_every_real_has_a_declared_unit(built):
     declared = {u.name for u in md.unitDefinitions}
     expected = {d.name: d.unit for d in (*output_table(scene), *INPUTS)}
     expected.update({key: unit for _, key, unit, _ in PARAMETERS})
+    expected.update({name: unit for name, _, unit, _ in load_parameters(scene)})
     for v in md.modelVariables:
         assert v.description, v.name
         if v.name in STRUCTURAL:

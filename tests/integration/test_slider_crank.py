@@ -19,7 +19,7 @@ from scipy.integrate import cumulative_trapezoid
 
 from ancf_core.scene import load_scene
 from ancf_core.simulate import simulate
-from tests.integration.slider_crank_reference import (
+from .slider_crank_reference import (
     crank_motion, quasi_static_midspan, rigid_slider_crank,
 )
 
