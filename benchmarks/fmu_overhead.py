@@ -12,7 +12,9 @@ Modes, each timed in process CPU (``time.process_time``) around the time steppin
 2. ``stepper``: :class:`ancf_core.stepper.Stepper` in this process, a step and the outputs per
    communication step: the FMU's engine without FMI;
 3. ``fmu``: the FMU built from the scene, driven by :mod:`fmu.master` (doStep and a getReal of
-   every output per step): (2) plus pythonfmu's wrapper, the status shim and the FMI calls.
+   every output per step) in a fresh Python process that has not imported this project, as an
+   importer runs it (the FMU then runs its bundled code): (2) plus pythonfmu's wrapper, the
+   status shim, the bundle's module isolation and the FMI calls.
 
 Accuracy at every communication point against a direct run at rtol 1e-10, atol 1e-12 with
 outputs every 1 ms: the tip (m) and the pin force in units of the beam's weight m g.
@@ -34,6 +36,7 @@ import json
 import math
 import platform
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -46,7 +49,6 @@ from ancf_core.scene import load_scene
 from ancf_core.simulate import simulate
 from ancf_core.stepper import Stepper
 from fmu.build import build_fmu
-from fmu.master import Unpacked
 
 DATA = Path(__file__).resolve().parent / "data" / "fmu_overhead.json"
 REFERENCE = ("solver.rtol=1e-10", "solver.atol=1e-12", "solver.dt_out=0.001")
@@ -103,19 +105,37 @@ def run_stepper(scene, h: float) -> dict:
             "steps": stepper.stats()["nsteps"], "restarts": stepper.restarts}
 
 
+FMU_HOST = r"""
+import json, sys, time
+
+path, t_end, h, repeats = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4])
+fmu = Unpacked(path)
+best = None
+for k in range(repeats + 1):  # the first loads the libraries
+    beam = fmu.instance("beam", logging=False)
+    beam.initialize()
+    cpu = time.process_time()
+    out = beam.run(t_end, h)
+    cpu = time.process_time() - cpu
+    beam.free()
+    if k and (best is None or cpu < best[0]):
+        best = (cpu, out)
+fmu.close()
+cpu, out = best
+print(json.dumps({"cpu": cpu, **{n: out[n].tolist() for n in
+                                 ("time", "tip_x", "tip_y", "pin_fx", "pin_fy")}}))
+"""
+
+
 def run_fmu(path: Path, t_end: float, h: float) -> dict:
-    fmu = Unpacked(path)
-    try:
-        beam = fmu.instance("beam", logging=False)
-        beam.initialize()
-        cpu = time.process_time()
-        out = beam.run(t_end, h)
-        cpu = time.process_time() - cpu
-        beam.free()
-    finally:
-        fmu.close()
-    return {"cpu": cpu, "t": out["time"], "tip": np.column_stack([out["tip_x"], out["tip_y"]]),
-            "pin": np.column_stack([out["pin_fx"], out["pin_fy"]])}
+    """The FMU in a fresh Python process, as an importer runs it: a process that has not imported
+    this project, so the FMU runs its bundled code (in this process it would run ours)."""
+    done = subprocess.run([sys.executable, "-c", FMU_HOST, str(path), str(t_end), str(h),
+                           str(REPEATS)], capture_output=True, text=True, check=True)
+    r = json.loads(done.stdout.strip().splitlines()[-1])
+    return {"cpu": r["cpu"], "t": np.array(r["time"]),
+            "tip": np.column_stack([r["tip_x"], r["tip_y"]]),
+            "pin": np.column_stack([r["pin_fx"], r["pin_fy"]])}
 
 
 def overhead(elements: int, steps, tmp: Path) -> list[dict]:
@@ -129,9 +149,9 @@ def overhead(elements: int, steps, tmp: Path) -> list[dict]:
              **dict(zip(("tip_error", "pin_error"),
                         errors(direct["t"], direct["tip"], direct["pin"], reference, scene)))}]
     for h in steps:
-        for mode, run in (("stepper", lambda: run_stepper(scene, h)),
+        for mode, run in (("stepper", lambda: least(lambda: run_stepper(scene, h))),
                           ("fmu", lambda: run_fmu(path, scene.solver.t_end, h))):
-            r = least(run)
+            r = run()
             tip_error, pin_error = errors(r["t"], r["tip"], r["pin"], reference, scene)
             rows.append({"elements": elements, "mode": mode, "h": h, "cpu": r["cpu"],
                          "ratio": r["cpu"] / direct["cpu"], "steps": r.get("steps"),

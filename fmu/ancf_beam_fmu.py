@@ -58,6 +58,10 @@ def _bundled(folder: Path) -> tuple[dict, bool]:
         sys.modules.update(saved)
 
 
+def _ours(names) -> list[str]:
+    return [k for k in names if k.split(".")[0] in PACKAGES]
+
+
 @contextlib.contextmanager
 def _bundle_in_use():
     """The bundled packages in ``sys.modules`` for the duration of a callback.
@@ -67,19 +71,32 @@ def _bundle_in_use():
     and leave it in the host's ``sys.modules``. Modules first imported during the callback are
     kept with the bundle. (Not thread-safe against other Python code importing the same
     packages at the same moment; pythonfmu holds the GIL per call, not per callback.)
+
+    Scanning all of ``sys.modules`` cost 0.25 ms a call, twice a step: 1 ms steps then cost 8x
+    the stepping in a fresh host. The host's modules of our packages are looked up again only
+    when the host imported something since the last callback, and the modules a callback
+    imported are looked for only when ``sys.modules`` grew during it.
     """
-    if not _ISOLATED:
+    if not _ISOLATED or _SCAN["depth"]:  # not a bundle, or already in use (nested callbacks)
         yield
         return
-    saved = {k: sys.modules.pop(k) for k in list(sys.modules) if k.split(".")[0] in PACKAGES}
+    _SCAN["depth"] += 1
+    if len(sys.modules) != _SCAN["size"]:  # the host imported something since: look again
+        _SCAN["host"] = [k for k in _ours(sys.modules) if sys.modules[k] is not _MODS.get(k)]
+    saved = {k: sys.modules.pop(k) for k in _SCAN["host"] if k in sys.modules}
     sys.modules.update(_MODS)
+    size = len(sys.modules)
     try:
         yield
     finally:
-        for k in [k for k in sys.modules if k.split(".")[0] in PACKAGES]:
-            _MODS.setdefault(k, sys.modules[k])
-            del sys.modules[k]
+        if len(sys.modules) != size:  # imported during the callback: keep with the bundle
+            for k in _ours(sys.modules):
+                _MODS.setdefault(k, sys.modules[k])
+        for k in _MODS:
+            sys.modules.pop(k, None)
         sys.modules.update(saved)
+        _SCAN["size"] = len(sys.modules)
+        _SCAN["depth"] -= 1
 
 
 def guard_exit_crash(resources: str | None, model_identifier: str) -> None:
@@ -135,6 +152,7 @@ if "_MODS" not in globals():  # see the module docstring: this file is executed 
     except ModuleNotFoundError as _err:
         raise _requirements_error(_err) from None
     _EXIT_GUARDS: set[str] = set()
+    _SCAN = {"size": -1, "host": [], "depth": 0}  # _bundle_in_use's view of the host's modules
 _scene = _MODS["ancf_core.scene"]
 _outputs = _MODS["ancf_core.outputs"]
 
