@@ -246,3 +246,33 @@ def test_load_values_are_parameters_that_act_like_the_scene_key(tmp_path_factory
                       progress=False)
     # the same model and steps but the restarts' round-off: rtol-level agreement (1e-6)
     np.testing.assert_allclose(out["tip_y"], direct["tip_y"], rtol=1e-5, atol=1e-10)
+
+
+HOST_WITH_ITS_OWN_ANCF = r"""
+import json, sys
+import ancf_core.scene as host_scene  # the host's own copy of the project
+from fmu.master import Unpacked
+fmu = Unpacked(sys.argv[1])
+beam = fmu.instance("b", logging=False)
+beam.initialize()
+out = beam.run(0.005, 0.001)
+same = sys.modules["ancf_core.scene"] is host_scene
+bundled = [k for k in sys.modules if k.startswith("ancf_core.stepper")]
+beam.free()
+fmu.close()
+print(json.dumps({"tip_y": float(out["tip_y"][-1]), "host_kept": same, "stepper_leaked": bundled}))
+"""
+
+
+def test_the_bundle_runs_beside_the_hosts_own_copy_and_leaves_it_in_place(fmu):
+    """Between callbacks the host's ``sys.modules`` holds its own ancf_core, not the bundle's
+    (the bundle is put in place only while a callback runs, nested callbacks included)."""
+    import json
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", HOST_WITH_ITS_OWN_ANCF, str(fmu.path)],
+                          capture_output=True, text=True, timeout=300)
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    assert result["tip_y"] < 0.0 and result["host_kept"]
+    assert result["stepper_leaked"] == []  # the host never imported it; the bundle's went back
