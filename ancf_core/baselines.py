@@ -30,12 +30,11 @@ METHODS = ("Radau", "BDF")
 
 
 def output_times(solver) -> np.ndarray:
-    """Output times (s) of a scene's ``[solver]`` table, as :func:`ancf_core.integrate.integrate`.
+    """Output times (s) of a scene's ``[solver]`` table, those of
+    :func:`ancf_core.integrate.integrate` (:func:`ancf_core.integrate.output_times`)."""
+    from ancf_core.integrate import output_times as times
 
-    ``round(t_end / dt_out) + 1`` equally spaced times from 0, ``dt_out`` (s) apart.
-    """
-    n_out = int(round(solver.t_end / solver.dt_out))
-    return np.linspace(0.0, n_out * solver.dt_out, n_out + 1)
+    return times(solver)
 
 
 def ode_functions(model: SceneModel):

@@ -67,10 +67,21 @@ def failure_cycle_advice(stats: dict, solver) -> str | None:
             f"\"Velocity tolerance on damped steel\")")
 
 
+# Relative slack in t_end / dt_out: 1.0 / 0.01 is 99.99999999999999 in binary, and an output
+# grid that ends one step short of t_end because of it would be wrong
+GRID_SLACK = 1e-9
+
+
 def output_times(solver) -> np.ndarray:
-    """Output times (s) of a ``[solver]`` table: 0, dt_out, ... up to t_end."""
-    n_out = int(round(solver.t_end / solver.dt_out))
-    return np.linspace(0.0, n_out * solver.dt_out, n_out + 1)
+    """Output times (s) of a ``[solver]`` table: 0, dt_out, 2 dt_out, ... and t_end itself, last,
+    when dt_out does not divide it (dt_out = 0.3, t_end = 1: 0, 0.3, 0.6, 0.9, 1.0)."""
+    n_out = int(np.floor(solver.t_end / solver.dt_out * (1 + GRID_SLACK)))
+    times = np.linspace(0.0, n_out * solver.dt_out, n_out + 1)
+    if solver.t_end - times[-1] > GRID_SLACK * solver.t_end:
+        times = np.append(times, solver.t_end)
+    else:
+        times[-1] = solver.t_end
+    return times
 
 
 def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool | None = None,

@@ -221,11 +221,12 @@ class _PythonIda:
 
     def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:
         out = self._ida.init_step(t, y, yp)
+        self._tn = t
         return 0 if out.success else out.status
 
     def solve(self, tout: float, land: bool):
-        out, self._nsteps = _one_step_at_a_time(self._ida, tout, land, self._nsteps,
-                                                self._max_steps)
+        out, self._nsteps, self._tn = _one_step_at_a_time(self._ida, tout, land, self._nsteps,
+                                                          self._max_steps, self._tn)
         self._nfev, self._njev = out.nfev, out.njev
         return (0 if out.success else out.status), out.t, out.y, out.yp
 
@@ -266,11 +267,12 @@ class _PythonCvode:
 
     def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:
         out = self._cvode.init_step(t, y)
+        self._tn = t
         return 0 if out.success else out.status
 
     def solve(self, tout: float, land: bool):
-        out, self._nsteps = _one_step_at_a_time(self._cvode, tout, land, self._nsteps,
-                                                self._max_steps)
+        out, self._nsteps, self._tn = _one_step_at_a_time(self._cvode, tout, land, self._nsteps,
+                                                          self._max_steps, self._tn)
         self._nfev, self._njev = out.nfev, out.njev
         xdot = np.zeros_like(out.y)
         self._f(out.t, out.y, xdot)
@@ -280,23 +282,25 @@ class _PythonCvode:
         return {"nsteps": self._nsteps, "nfevals": int(self._nfev), "nlinsetups": int(self._njev)}
 
 
-def _one_step_at_a_time(solver, tout: float, land: bool, nsteps: int, max_steps: int):
-    """scikit-sundae's step to ``tout`` as IDA/CVODE's one-step mode, to count the steps (its
-    results carry no step count): (result at tout, steps so far). More than ``max_steps`` steps
-    fail as IDA_TOO_MUCH_WORK, as the normal mode's limit does."""
+def _one_step_at_a_time(solver, tout: float, land: bool, nsteps: int, max_steps: int,
+                        tn: float):
+    """scikit-sundae's step to ``tout`` as IDA/CVODE's normal mode does it, one internal step at
+    a time to count them (its results carry no step count): steps while the integrator's time
+    ``tn`` is short of ``tout``, then interpolates. Returns (result at tout, steps so far, tn).
+    More than ``max_steps`` steps fail as IDA_TOO_MUCH_WORK, as the normal mode's limit does."""
     tstop = tout if land else None
-    for _ in range(max_steps + 1):
+    taken = 0
+    while tn < tout:
+        if taken == max_steps:
+            return _TooMuchWork(out), nsteps, tn
         out = solver.step(tout, method="onestep", tstop=tstop)
         if not out.success:
-            return out, nsteps
-        nsteps += 1
-        if out.t >= tout:
-            break
-    else:
-        return _TooMuchWork(out), nsteps
-    if out.t > tout:  # stepped past: interpolate, as the normal mode does
-        out = solver.step(tout)
-    return out, nsteps
+            return out, nsteps, tn
+        if out.t > tn:  # a call can return at tn itself, without a step (after interpolating)
+            nsteps += 1
+        taken, tn = taken + 1, out.t
+    out = solver.step(tout)  # at or inside the last step: interpolates
+    return out, nsteps, tn
 
 
 class _TooMuchWork:

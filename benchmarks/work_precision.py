@@ -135,6 +135,29 @@ def summarise(rows: list[dict]) -> dict:
     return out
 
 
+def markdown(info: dict) -> str:
+    """The docs' tables (docs/performance.md, "Work-precision") from the stored JSON."""
+    rows = info["rows"]
+    paths = list(dict.fromkeys(r["path"] for r in rows))
+    tols = sorted({r["rtol"] for r in rows}, reverse=True)
+    lines = ["| path | " + " | ".join(f"rtol {t:.0e}" for t in tols) + " |",
+             "|---|" + "---|" * len(tols)]
+    for path in paths:
+        cells = {r["rtol"]: r for r in rows if r["path"] == path}
+        lines.append(f"| {path} | " + " | ".join(
+            f"{cells[t]['cpu_s']:.3f} / {cells[t]['error_m']:.1e}"
+            if t in cells and cells[t].get("error_m") else "" for t in tols) + " |")
+    lines += ["", "| tip error | fastest path (CPU s) | Radau | ratio | Radau, compiled | ratio |",
+              "|---|---|---:|---:|---:|---:|"]
+    over = info["summary"]["scipy_over_fastest"]
+    for error, r in over["scipy Radau"].items():
+        c = over["scipy Radau, compiled"].get(error, {})
+        lines.append(f"| {error} | {r['fastest']} ({r['fastest_cpu_s']:.3f}, {r['fastest_bound']}) "
+                     f"| {r['scipy_cpu_s']:.2f} | {r['ratio']:.1f}x "
+                     f"| {c.get('scipy_cpu_s', float('nan')):.2f} | {c.get('ratio', float('nan')):.1f}x |")
+    return "\n".join(lines)
+
+
 def main(argv=None) -> list[dict]:
     """Run the study; print and write the table (Markdown) and the plot."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -144,9 +167,14 @@ def main(argv=None) -> list[dict]:
     p.add_argument("--repeats", type=int, default=3, help="rounds; the least CPU is kept")
     p.add_argument("--summarise", action="store_true",
                    help="only recompute the summary and the plot of the stored JSON (no runs)")
+    p.add_argument("--markdown", action="store_true",
+                   help="only print the docs' tables from the stored JSON (no runs)")
     args = p.parse_args(argv)
     scene = load_scene(args.scene)
     stored = HERE / "data" / f"work_precision_{scene.name}.json"
+    if args.markdown:
+        print(markdown(json.loads(stored.read_text())))
+        return []
     if args.summarise:
         info = json.loads(stored.read_text())
         info["summary"] = summarise(info["rows"])
