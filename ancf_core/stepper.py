@@ -26,16 +26,16 @@ rollback reproduces the continued run bit for bit, in this process or after seri
 from __future__ import annotations
 
 import copy
-import ctypes
 import logging
-from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
-from pathlib import Path
 
-from casadi_models.implicit import MULTIPLIER, VELOCITY, ImplicitDae, implicit_dae
+from casadi_models.implicit import ImplicitDae, implicit_dae
 from ancf_core import codecache
+from ancf_core.ida_backends import (Settings, _Call, _CompiledIda, _PythonCvode, _PythonIda,
+                                    flag_text, sundials_libraries)
 from ancf_core.compiled import outputs_function
 from ancf_core.model import PIVOT_STATE, SceneModel
 
@@ -56,265 +56,6 @@ class IntegrationError(RuntimeError):
 
 RESIDUAL, NEWTON = "ancf_implicit_residual", "ancf_implicit_newton"
 DRIVER = Path(__file__).with_name("ida_driver.c")
-# Absolute tolerance of the multipliers lambda (N, N m). scikit-sundae does not expose
-# IDASetSuppressAlg; an absolute tolerance this large gives the multipliers a weight of ~1e-12
-# in IDA's error test and Newton norm, which is what suppressing them does to the error test:
-# they are linear in the accelerations and follow the differential unknowns (the accuracy is
-# carried by e and v, as in the direct run's suppress_algebraic).
-MULTIPLIER_ATOL = 1e12
-# A band wider than this share of the unknowns is factored as a dense matrix instead.
-DENSE_SHARE = 0.3
-
-
-class _Call:
-    """A CasADi Function called through its buffer: inputs and outputs are fixed NumPy arrays,
-    filled in place (a call costs ~1 us over the function's own work, against ~10-150 us
-    through ``Function.__call__`` with NumPy arguments)."""
-
-    def __init__(self, f: ca.Function):
-        self.args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
-        self.out = np.zeros(f.nnz_out(0))
-        self._buffer, self._eval = f.buffer()
-        for i, a in enumerate(self.args):
-            self._buffer.set_arg(i, memoryview(a))
-        self._buffer.set_res(0, memoryview(self.out))
-
-    def __call__(self) -> np.ndarray:
-        self._eval()
-        return self.out
-
-
-IDA_FLAGS = {-1: "IDA_TOO_MUCH_WORK", -2: "IDA_TOO_MUCH_ACC", -3: "IDA_ERR_FAIL",
-             -4: "IDA_CONV_FAIL", -5: "IDA_LINIT_FAIL", -6: "IDA_LSETUP_FAIL",
-             -7: "IDA_LSOLVE_FAIL", -8: "IDA_RES_FAIL", -9: "IDA_REP_RES_ERR",
-             -12: "IDA_FIRST_RES_FAIL", -14: "IDA_NO_RECOVERY", -22: "IDA_ILL_INPUT",
-             -24: "IDA_BAD_EWT", -26: "IDA_BAD_T"}
-FLAG_ADVICE = {-1: "more than solver.max_steps steps in one step: raise solver.max_steps",
-               -3: "the error test failed repeatedly: tighten or loosen solver.rtol/atol",
-               -4: "Newton did not converge: a smaller step or solver.max_order = 2"}
-
-
-@dataclass
-class Settings:
-    """What IDA is told: tolerances per unknown, which are algebraic, BDF order, step limit."""
-
-    rtol: float
-    atol: np.ndarray
-    algebraic: np.ndarray
-    max_order: int
-    max_steps: int
-    band: tuple[int, int] | None
-    explicit: bool = False
-
-    @classmethod
-    def of(cls, solver, dae: ImplicitDae) -> "Settings":
-        """From the scene's ``[solver]`` table (docs/scenes.md)."""
-        atol_v = solver.atol_v if solver.atol_v > 0 else solver.atol
-        atol = np.where(dae.kinds == VELOCITY, atol_v, solver.atol)
-        atol[dae.kinds == MULTIPLIER] = MULTIPLIER_ATOL
-        # GGL's mu is zero on the exact solution and carries the position constraint: in the
-        # error and Newton tests at the positions' atol it keeps C at rounding level (with
-        # MULTIPLIER_ATOL the Newton test let C reach 9e-8 m on the g = 50 pendulum)
-        lower, upper = dae.band
-        banded = lower + upper + 1 <= DENSE_SHARE * dae.size
-        return cls(solver.rtol, atol, dae.algebraic, int(solver.max_order),
-                   int(solver.max_steps), (lower, upper) if banded else None, dae.explicit)
-
-
-class _CompiledIda:
-    """IDA in C on the compiled residual (ancf_core/ida_driver.c): no Python inside a step."""
-
-    def __init__(self, library: str, settings: Settings, n: int, n_p: int):
-        _load_sundials()
-        self._lib = lib = ctypes.CDLL(library)
-        if lib.ancf_ida_size() != n:  # a foreign library under this key: never integrate it
-            raise codecache.CompileError(f"library {library} does not match the model: "
-                                         f"{lib.ancf_ida_size()} unknowns against {n}")
-        dbl, ptr = ctypes.c_double, ctypes.c_void_p
-        lib.ancf_ida_create.restype = ptr
-        lib.ancf_ida_create.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int, dbl, ptr, ptr,
-                                        ctypes.c_int, ctypes.c_long, ctypes.c_int, ctypes.c_int]
-        lib.ancf_ida_init.argtypes = [ptr, dbl, ptr, ptr]
-        lib.ancf_ida_solve.argtypes = [ptr, dbl, ctypes.c_int, ptr, ptr, ptr]
-        lib.ancf_ida_set_p.argtypes = [ptr, ptr, ctypes.c_int]
-        lib.ancf_ida_stats.argtypes = [ptr, ptr]
-        lib.ancf_ida_free.argtypes = [ptr]
-        self._n, self._np = n, n_p
-        self._y, self._yp, self._t = np.zeros(n), np.zeros(n), ctypes.c_double()
-        # addresses taken once: numpy's .ctypes costs ~5 us a call, a step at 1 ms ~75 us
-        self._y_ptr, self._yp_ptr = self._y.ctypes.data, self._yp.ctypes.data
-        self._t_ref = ctypes.byref(self._t)
-        self._solve = lib.ancf_ida_solve
-        self._counts = np.zeros(5, dtype=np.int_)
-        ident = np.ones(n)
-        ident[settings.algebraic] = 0.0
-        atol = np.ascontiguousarray(settings.atol, float)
-        lower, upper = settings.band or (-1, -1)
-        self._h = lib.ancf_ida_create(n, lower, upper, settings.rtol, atol.ctypes.data,
-                                      ident.ctypes.data, settings.max_order, settings.max_steps,
-                                      n_p, int(settings.explicit))
-        if not self._h:
-            raise RuntimeError("the IDA driver could not be created")
-        self._free = lib.ancf_ida_free
-
-    def __del__(self):
-        if getattr(self, "_h", None):
-            self._free(self._h)
-            self._h = None
-
-    def set_p(self, u: np.ndarray) -> None:
-        u = np.ascontiguousarray(u, float)
-        self._lib.ancf_ida_set_p(self._h, u.ctypes.data, self._np)
-
-    def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:
-        y, yp = np.ascontiguousarray(y, float), np.ascontiguousarray(yp, float)
-        return self._lib.ancf_ida_init(self._h, t, y.ctypes.data, yp.ctypes.data)
-
-    def solve(self, tout: float, land: bool):
-        """(flag, t, y, yp) at ``tout``."""
-        flag = self._solve(self._h, tout, int(land), self._t_ref, self._y_ptr, self._yp_ptr)
-        return flag, self._t.value, self._y.copy(), self._yp.copy()
-
-    def stats(self) -> dict:
-        self._lib.ancf_ida_stats(self._h, self._counts.ctypes.data)
-        return dict(zip(STAT_NAMES, map(int, self._counts)))
-
-
-class _PythonIda:
-    """The same IDA through scikit-sundae with the residual and Newton matrix as Python
-    callbacks on CasADi Functions: the fallback when there is no compiled library (the
-    callbacks cost ~40 % more time per step than the C driver, more when interpreted)."""
-
-    def __init__(self, residual: ca.Function, newton: ca.Function, settings: Settings):
-        from sksundae.ida import IDA
-
-        self._res, self._jac = _Call(residual), _Call(newton)
-        rows, cols = newton.sparsity_out(0).get_triplet()
-        self._rows, self._cols = np.array(rows), np.array(cols)
-        options = dict(rtol=settings.rtol, atol=settings.atol, jacfn=self._newton,
-                       algebraic_idx=settings.algebraic.tolist() or None,
-                       max_order=settings.max_order, max_num_steps=settings.max_steps)
-        if settings.band:
-            options.update(linsolver="band", lband=settings.band[0], uband=settings.band[1])
-        self._ida = IDA(self._residual, **options)
-        self._nfev = self._njev = self._nsteps = 0
-        self._max_steps = settings.max_steps
-
-    def _residual(self, t, y, yp, res) -> None:
-        r = self._res.args
-        r[0][0] = t
-        r[1][:] = y
-        r[2][:] = yp
-        res[:] = self._res()
-
-    def _newton(self, t, y, yp, res, cj, JJ) -> None:
-        a = self._jac.args
-        a[0][0] = t
-        a[1][:] = y
-        a[2][:] = yp
-        a[4][0] = cj
-        JJ[self._rows, self._cols] = self._jac()
-
-    def set_p(self, u: np.ndarray) -> None:
-        self._res.args[3][:] = u
-        self._jac.args[3][:] = u
-
-    def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:
-        out = self._ida.init_step(t, y, yp)
-        self._tn = t
-        return 0 if out.success else out.status
-
-    def solve(self, tout: float, land: bool):
-        out, self._nsteps, self._tn = _one_step_at_a_time(self._ida, tout, land, self._nsteps,
-                                                          self._max_steps, self._tn)
-        self._nfev, self._njev = out.nfev, out.njev
-        return (0 if out.success else out.status), out.t, out.y, out.yp
-
-    def stats(self) -> dict:
-        return {"nsteps": self._nsteps, "nfevals": int(self._nfev), "nlinsetups": int(self._njev)}
-
-
-class _PythonCvode:
-    """CVODE through scikit-sundae on the explicit ODE (the eliminated form), Python callbacks."""
-
-    def __init__(self, rhs: ca.Function, jacobian: ca.Function, settings: Settings):
-        from sksundae.cvode import CVODE
-
-        self._rhs, self._jac = _Call(rhs), _Call(jacobian)
-        rows, cols = jacobian.sparsity_out(0).get_triplet()
-        self._rows, self._cols = np.array(rows), np.array(cols)
-        self._cvode = CVODE(self._f, method="BDF", jacfn=self._jacobian, rtol=settings.rtol,
-                            atol=settings.atol, max_order=settings.max_order,
-                            max_num_steps=settings.max_steps, linsolver="dense")
-        self._nfev = self._njev = self._nsteps = 0
-        self._max_steps = settings.max_steps
-
-    def _f(self, t, x, xdot) -> None:
-        r = self._rhs.args
-        r[0][0] = t
-        r[1][:] = x
-        xdot[:] = self._rhs()
-
-    def _jacobian(self, t, x, fx, JJ) -> None:
-        a = self._jac.args
-        a[0][0] = t
-        a[1][:] = x
-        JJ[self._rows, self._cols] = self._jac()
-
-    def set_p(self, u: np.ndarray) -> None:
-        self._rhs.args[2][:] = u
-        self._jac.args[2][:] = u
-
-    def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:
-        out = self._cvode.init_step(t, y)
-        self._tn = t
-        return 0 if out.success else out.status
-
-    def solve(self, tout: float, land: bool):
-        out, self._nsteps, self._tn = _one_step_at_a_time(self._cvode, tout, land, self._nsteps,
-                                                          self._max_steps, self._tn)
-        self._nfev, self._njev = out.nfev, out.njev
-        xdot = np.zeros_like(out.y)
-        self._f(out.t, out.y, xdot)
-        return (0 if out.success else out.status), out.t, out.y, xdot
-
-    def stats(self) -> dict:
-        return {"nsteps": self._nsteps, "nfevals": int(self._nfev), "nlinsetups": int(self._njev)}
-
-
-def _one_step_at_a_time(solver, tout: float, land: bool, nsteps: int, max_steps: int,
-                        tn: float):
-    """scikit-sundae's step to ``tout`` as IDA/CVODE's normal mode does it, one internal step at
-    a time to count them (its results carry no step count): steps while the integrator's time
-    ``tn`` is short of ``tout``, then interpolates. Returns (result at tout, steps so far, tn).
-    More than ``max_steps`` steps fail as IDA_TOO_MUCH_WORK, as the normal mode's limit does."""
-    tstop = tout if land else None
-    taken = 0
-    while tn < tout:
-        if taken == max_steps:
-            return _TooMuchWork(out), nsteps, tn
-        out = solver.step(tout, method="onestep", tstop=tstop)
-        if not out.success:
-            return out, nsteps, tn
-        if out.t > tn:  # a call can return at tn itself, without a step (after interpolating)
-            nsteps += 1
-        taken, tn = taken + 1, out.t
-    out = solver.step(tout)  # at or inside the last step: interpolates
-    return out, nsteps, tn
-
-
-class _TooMuchWork:
-    """A failed result: more than max_steps steps to the output (IDA_TOO_MUCH_WORK)."""
-
-    success, status = False, -1
-
-    def __init__(self, last):
-        self.t, self.y, self.yp, self.nfev, self.njev = last.t, last.y, last.yp, last.nfev, last.njev
-
-
-STAT_NAMES = ("nsteps", "nfevals", "nlinsetups", "netfails", "nncfails")
-
-
 class Stepper:
     """Step-by-step integration of one :class:`SceneModel` with inputs held over each step.
 
@@ -443,7 +184,7 @@ class Stepper:
             flag, y, yp = self._solve(t_target, land)
         if flag < 0:
             self._set_coordinates(*self.coordinates())  # IDA's memory is spoilt: restart at t
-            reason = _flag_text(flag)
+            reason = flag_text(flag)
             raise IntegrationError(f"step from t = {self.t:.9g} s by h = {h:g} s failed: "
                                    f"{reason}", self.t, reason)
         self._y, self._yp = y, yp
@@ -538,40 +279,6 @@ def _library_request(model: SceneModel, dae: ImplicitDae, baumgarte: float) -> c
         lambda: [_renamed(dae.residual, RESIDUAL), _renamed(dae.newton_matrix, NEWTON)],
         extra_source=DRIVER.read_text(),
         link=(*[str(folder / name) for name in libraries], f"-Wl,-rpath,{folder}"))
-
-
-def sundials_libraries() -> tuple[Path, tuple[str, ...]]:
-    """(folder, file names) of the SUNDIALS libraries scikit-sundae ships that the driver calls,
-    in load order. Found without importing sksundae (which imports SciPy's sparse module, whose
-    teardown crashed a non-Python host's interpreter finalisation in 4 of 5 runs)."""
-    import importlib.util
-
-    spec = importlib.util.find_spec("sksundae")
-    if spec is None or not spec.origin:
-        raise RuntimeError("scikit-sundae is not installed: pip install 'scikit-sundae>=1.2'")
-    folder = Path(spec.origin).resolve().parents[1] / "scikit_sundae.libs"
-    names = []
-    for part in ("core", "nvecserial", "sunmatrixband", "sunmatrixdense", "sunlinsolband",
-                 "sunlinsoldense", "ida", "cvode"):
-        found = sorted(folder.glob(f"libsundials_{part}-*.so*"))
-        if not found:
-            raise RuntimeError(f"scikit-sundae's libsundials_{part} not found in {folder}")
-        names.append(found[0].name)
-    return folder, tuple(names)
-
-
-def _load_sundials() -> None:
-    """Load scikit-sundae's SUNDIALS into the process, so that the driver finds them by soname
-    wherever the library was linked (an FMU's shipped library carries another machine's rpath)."""
-    folder, names = sundials_libraries()
-    for name in names:
-        ctypes.CDLL(str(folder / name), mode=ctypes.RTLD_GLOBAL)
-
-
-def _flag_text(flag: int) -> str:
-    name = IDA_FLAGS.get(flag, f"IDA flag {flag}")
-    advice = FLAG_ADVICE.get(flag)
-    return f"{name} ({advice})" if advice else name
 
 
 def _renamed(f: ca.Function, name: str) -> ca.Function:

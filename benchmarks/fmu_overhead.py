@@ -25,7 +25,7 @@ the input jumps (the engine's default) and with a restart at each jump, against 
 at rtol 1e-10.
 
 Each CPU time is the least of 5 runs. Run: ``python -m benchmarks.fmu_overhead [--elements 6 12
-24] [--steps 1e-3 1e-2]`` (about 5 minutes). Prints Markdown tables and writes ``benchmarks/data/fmu_overhead.json``; the tables
+24] [--steps 1e-3 1e-2]`` (about 5 minutes); ``--markdown`` prints the tables of the stored data. Prints Markdown tables and writes ``benchmarks/data/fmu_overhead.json``; the tables
 are in ``docs/fmu.md``, "Cost".
 """
 
@@ -107,6 +107,7 @@ def run_stepper(scene, h: float) -> dict:
 
 FMU_HOST = r"""
 import json, sys, time
+from fmu.master import Unpacked
 
 path, t_end, h, repeats = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4])
 fmu = Unpacked(path)
@@ -201,30 +202,41 @@ def provenance() -> dict:
             "python": platform.python_version(), "casadi": casadi.__version__}
 
 
+def markdown(result: dict) -> str:
+    """The tables of docs/fmu.md, "Cost", from a result (or the stored JSON)."""
+    lines = ["| elements | mode | communication step (s) | CPU (s) | x direct | tip error (m) "
+             "| pin force error (m g) |", "|---|---|---|---|---|---|---|"]
+    for r in result["overhead"]:
+        h = f"{r['h']:g}" if r["h"] else "-"
+        lines.append(f"| {r['elements']} | {r['mode']} | {h} | {r['cpu']:.3f} | {r['ratio']:.2f} "
+                     f"| {r['tip_error']:.1e} | {r['pin_error']:.1e} |")
+    lines += ["", "| at an input jump | CPU (s) | restarts | retries | tip error (m) |",
+              "|---|---|---|---|---|"]
+    for r in result["input_jumps"]:
+        lines.append(f"| {r['policy']} | {r['cpu']:.2f} | {r['restarts']} | {r['retries']} "
+                     f"| {r['tip_error']:.1e} |")
+    return "\n".join(lines)
+
+
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--elements", type=int, nargs="+", default=[6, 12, 24])
     parser.add_argument("--steps", type=float, nargs="+", default=[1e-3, 1e-2],
                         help="communication steps (s)")
+    parser.add_argument("--markdown", action="store_true",
+                        help="only print the tables of the stored JSON (no runs)")
     args = parser.parse_args(argv)
+    if args.markdown:
+        result = json.loads(DATA.read_text())
+        print(markdown(result))
+        return result
     with tempfile.TemporaryDirectory(prefix="fmu_overhead_") as tmp:
         rows = [row for n in args.elements for row in overhead(n, args.steps, Path(tmp))]
     jumps = input_jumps()
     result = {"provenance": provenance(), "overhead": rows, "input_jumps": jumps}
     DATA.parent.mkdir(parents=True, exist_ok=True)
     DATA.write_text(json.dumps(result, indent=1, default=float))
-    print("| elements | mode | communication step (s) | CPU (s) | x direct | tip error (m) "
-          "| pin force error (m g) |")
-    print("|---|---|---|---|---|---|---|")
-    for r in rows:
-        h = f"{r['h']:g}" if r["h"] else "-"
-        print(f"| {r['elements']} | {r['mode']} | {h} | {r['cpu']:.3f} | {r['ratio']:.2f} "
-              f"| {r['tip_error']:.1e} | {r['pin_error']:.1e} |")
-    print("\n| at an input jump | CPU (s) | IDA steps | restarts | retries | tip error (m) |")
-    print("|---|---|---|---|---|---|")
-    for r in jumps:
-        print(f"| {r['policy']} | {r['cpu']:.3f} | {r['steps']} | {r['restarts']} "
-              f"| {r['retries']} | {r['tip_error']:.1e} |")
+    print(markdown(result))
     print(f"\n{result['provenance']}")
     return result
 
