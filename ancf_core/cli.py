@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
+import signal
 import sys
 from pathlib import Path
 
@@ -32,11 +34,19 @@ def main(argv: list[str] | None = None) -> int:
     root = logging.getLogger("ancf_core")
     root.addHandler(handler)
     root.setLevel(logging.INFO)
+    from ancf_core.outfolder import OutputError
+
     try:
         return args.func(args)
     except SceneError as err:
         print(f"ancf: invalid scene:\n{err}", file=sys.stderr)
         return 2
+    except OutputError as err:
+        print(f"ancf: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("ancf: interrupted before the run started; nothing written", file=sys.stderr)
+        return INTERRUPTED_STATUS
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -86,22 +96,31 @@ def load(args):
     return parse_scene(mapping, name=name)
 
 
+INTERRUPTED_STATUS = 130  # 128 + SIGINT, as a shell reports a command stopped by Ctrl-C
+
+
 def _run(args) -> int:
-    from ancf_core.integrate import IntegrationError
+    from ancf_core.integrate import INTERRUPTED, IntegrationError
     from ancf_core.model import build_model
+    from ancf_core.outfolder import prepare
     from ancf_core.simulate import simulate
 
     scene = load(args)
+    out = prepare(args.out, [args.scene] if args.scene else [])
     model = build_model(scene)
     print(summary(model))
     status = 0
-    try:
-        results = simulate(scene, model=model)
-    except IntegrationError as err:
-        print(f"ancf: {err}", file=sys.stderr)
-        results, status = err.results, 1
-    out = results.write(args.out)
-    if not args.no_plots:
+    with _sigterm_as_interrupt():
+        try:
+            results = simulate(scene, model=model)
+        except IntegrationError as err:
+            print(f"ancf: {err}", file=sys.stderr)
+            results = err.results
+            status = INTERRUPTED_STATUS if err.reason == INTERRUPTED else 1
+    plots = [] if args.no_plots else ["tip_position.png", "energy.png", "configurations.png"]
+    plots += ["ry_norm.png"] if plots and any(n.startswith("ry_norm_") for n in results.names) else []
+    results.write(out, also=plots)
+    if plots:
         from ancf_core.plots import plot_all  # matplotlib: 0.6 s to import, after the run
 
         plot_all(results, model.beam, out)
@@ -115,20 +134,41 @@ def _run(args) -> int:
     return status
 
 
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt, as Ctrl-C does: the run stops at its next output and
+    writes what it computed (a batch system's kill, not only a terminal's)."""
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        previous = signal.signal(signal.SIGTERM, interrupt)
+    except ValueError:  # not the main thread: leave SIGTERM alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def _static(args) -> int:
     from ancf_core.statics import StaticError, solve_static
 
     if args.steps is not None and args.steps < 1:
         print(f"ancf: --steps {args.steps}: must be >= 1", file=sys.stderr)
         return 2
+    from ancf_core.outfolder import prepare
+
     scene = load(args)
+    out = prepare(args.out, [args.scene] if args.scene else [])
     status = 0
     try:
         result = solve_static(scene, steps=args.steps)
     except StaticError as err:
         print(f"ancf: {err}", file=sys.stderr)
         result, status = err.result, 1
-    out = result.write(args.out)
+    result.write(out)
     if len(result.load_factors):
         print(f"load factor {result.load_factors[-1]:g} in {len(result.load_factors)} steps "
               f"({int(result.iterations.sum())} Newton iterations, {result.cuts} cuts); "
@@ -141,6 +181,9 @@ def _fmu_build(args) -> int:
     # fmu sits above ancf_core; the command loads it only when asked (nothing else imports it)
     from fmu.build import build_fmu
 
+    from ancf_core.outfolder import prepare_file
+
+    prepare_file(args.out, ".fmu")
     path = build_fmu(args.scene, args.out, overrides=args.overrides)
     print(f"wrote {path}")
     return 0
@@ -154,6 +197,7 @@ def _cache(args) -> int:
     if args.clear:
         for p in libraries:
             p.unlink(missing_ok=True)
+            codecache.digest_path(p).unlink(missing_ok=True)
         print(f"removed {len(libraries)} libraries ({size:.1f} MB) from {folder}")
     else:
         print(f"{folder}: {len(libraries)} compiled model libraries, {size:.1f} MB")

@@ -54,16 +54,70 @@ class CompileError(RuntimeError):
 
 
 def cache_dir() -> Path:
-    """Folder of the cached shared libraries (created if needed)."""
-    root = os.environ.get("ANCF_CACHE_DIR") or Path.home() / ".cache" / "ancf-beam" / "lib"
-    path = Path(root)
-    path.mkdir(parents=True, exist_ok=True)
+    """Folder of the cached shared libraries, created private (0700) if needed:
+    ``$ANCF_CACHE_DIR`` (made absolute), else ``$XDG_CACHE_HOME/ancf-beam/lib``, else
+    ``~/.cache/ancf-beam/lib``."""
+    root = os.environ.get("ANCF_CACHE_DIR")
+    if not root:
+        base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+        root = Path(base) / "ancf-beam" / "lib"
+    path = Path(root).expanduser().absolute()
+    path.mkdir(mode=0o700, parents=True, exist_ok=True)
     return path
+
+
+def digest_path(library: Path) -> Path:
+    """The file holding a library's SHA-256, written when it was built."""
+    return library.with_suffix(".sha256")
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+@functools.lru_cache(maxsize=256)
+def _matches(path: str, mtime_ns: int, size: int, digest_mtime_ns: int) -> bool:
+    # once per version of the file and of its digest, per process: hashing costs ~0.5 ms
+    p = Path(path)
+    try:
+        return digest_path(p).read_text().strip() == _sha256(p)
+    except OSError:
+        return False
+
+
+def trusted(library: Path) -> bool:
+    """Whether a library may be loaded: its recorded SHA-256 matches (not truncated, not
+    replaced) and nobody but its owner can write it. A library that is not trusted is never
+    loaded: a cached one is rebuilt, a shipped one passed over."""
+    try:
+        st = library.stat()
+    except OSError:
+        return False
+    if st.st_mode & 0o022:
+        log.warning("refusing %s: writable by others than its owner", library)
+        return False
+    try:
+        recorded = digest_path(library).stat().st_mtime_ns
+    except OSError:
+        return False
+    return _matches(str(library), st.st_mtime_ns, st.st_size, recorded)
 
 
 def libraries() -> list[Path]:
     """The cached libraries (one per model structure and use)."""
     return sorted(cache_dir().glob("ancf_*.so"))
+
+
+def _clear_stale(folder: Path) -> None:
+    """Remove half-written libraries (``<name>.<pid>.tmp``) whose compiling process is gone."""
+    for tmp in folder.glob("ancf_*.tmp"):
+        try:
+            pid = int(tmp.suffixes[-2].lstrip("."))
+            os.kill(pid, 0)  # still compiling: leave it
+        except ProcessLookupError:
+            tmp.unlink(missing_ok=True)
+        except (ValueError, IndexError, PermissionError):
+            pass
 
 
 def compiler() -> str | None:
@@ -166,8 +220,13 @@ def ensure(*requests: Request) -> list[Path]:
         folder = cache_dir()
     except OSError as err:  # e.g. a read-only home: a reason to run interpreted, not to fail
         raise CompileError(f"no usable cache folder for compiled model code: {err}") from None
-    paths = [next((d / f"ancf_{r.key}.so" for d in SHIPPED if (d / f"ancf_{r.key}.so").exists()),
+    paths = [next((d / f"ancf_{r.key}.so" for d in SHIPPED if trusted(d / f"ancf_{r.key}.so")),
                   folder / f"ancf_{r.key}.so") for r in requests]
+    for p in paths:
+        if p.parent == folder and p.exists() and not trusted(p):
+            log.warning("rebuilding %s: it does not match the SHA-256 recorded when it was built "
+                        "(truncated or replaced)", p.name)
+            p.unlink(missing_ok=True)
     missing = [(r, p) for r, p in zip(requests, paths) if not p.exists()]
     if missing:
         try:
@@ -200,8 +259,9 @@ def _compile_all(jobs: list[tuple[Request, Path]]) -> None:
     work = Path(tempfile.mkdtemp(prefix="ancf_lib_"))
     log.info("compiling the model's C code once for this structure (cached in %s)",
              jobs[0][1].parent)
+    _clear_stale(jobs[0][1].parent)
+    running = []
     try:
-        running = []
         for request, path in jobs:
             source = _generate(request, work)
             tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp")
@@ -216,10 +276,19 @@ def _compile_all(jobs: list[tuple[Request, Path]]) -> None:
                 errors.append(f"{cc} exited with {proc.returncode} on {path.stem}.c:\n{out[-2000:]}")
                 tmp.unlink(missing_ok=True)
             else:
+                digest = digest_path(path).with_suffix(f".{os.getpid()}.sha")
+                digest.write_text(_sha256(tmp))
+                os.chmod(tmp, 0o755)
+                os.replace(digest, digest_path(path))
                 os.replace(tmp, path)  # atomic: a concurrent run never loads half a library
         if errors:
             raise CompileError("\n".join(errors))
-    finally:
+    finally:  # also on Ctrl-C: no compiler left running, no half library left behind
+        for proc, tmp, _ in running:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+            tmp.unlink(missing_ok=True)
         shutil.rmtree(work, ignore_errors=True)
 
 

@@ -18,9 +18,13 @@ from tqdm import tqdm
 from ancf_core.model import SceneModel
 from ancf_core.stepper import METHOD_FORMS, IntegrationError, Stepper
 
-__all__ = ["METHOD_FORMS", "IntegrationError", "Trajectory", "integrate", "failure_cycle_advice"]
+__all__ = ["METHOD_FORMS", "INTERRUPTED", "IntegrationError", "Trajectory", "integrate",
+           "failure_cycle_advice"]
 
 log = logging.getLogger(__name__)
+
+INTERRUPTED = "interrupted (SIGINT or SIGTERM)"
+"""The failure of a run stopped by the user: it ends at the last output before the signal."""
 
 # Share of IDA steps that fail its error test above which a run is in a failure cycle: the
 # damped steel cantilevers at atol_v = atol failed 50-92 % of their steps (12x the cost of the
@@ -120,6 +124,9 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
             stepper.advance(float(t_out))
         except IntegrationError as err:
             failure = err.reason
+            break
+        except KeyboardInterrupt:  # Ctrl-C (or SIGTERM in the CLI): keep what was computed
+            failure = INTERRUPTED
             break
         e, v = stepper.coordinates()
         E.append(e.copy())

@@ -48,16 +48,23 @@ class Results:
             raise KeyError(f"no output {name!r}; outputs are {self.names}")
         return self.data[name]
 
-    def write(self, out_dir) -> Path:
-        """Write results.csv, scene.toml and run.json into ``out_dir`` (created if needed)."""
+    def write(self, out_dir, also=()) -> Path:
+        """Write results.csv, scene.toml and run.json into ``out_dir`` (created if needed).
+
+        run.json lists the files written (with ``also``, names written beside them, e.g. plots),
+        which a later run into the folder removes first (:mod:`ancf_core.outfolder`).
+        """
         from ancf_core.scene import dump_scene
 
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         write_csv(out / "results.csv", self.data)
+        written = ["results.csv"]
         if self.scene is not None:
             (out / "scene.toml").write_text(dump_scene(self.scene))
-        (out / "run.json").write_text(json.dumps(self.run_info(), indent=2, default=str))
+            written.append("scene.toml")
+        info = {**self.run_info(), "written": [*written, "run.json", *also]}
+        (out / "run.json").write_text(json.dumps(info, indent=2, default=str))
         return out
 
     def run_info(self) -> dict:
@@ -75,7 +82,8 @@ class Results:
             "scipy": scipy.__version__,
             "machine": platform.machine(),
             "processor": platform.processor(),
-            "status": "ok" if self.failure is None else "failed",
+            "status": ("ok" if self.failure is None else "interrupted"
+                       if self.failure.startswith("interrupted") else "failed"),
             "failure": self.failure,
             "t_reached": float(self.data["time"][-1]) if len(self.data) else 0.0,
             "units": self.units,

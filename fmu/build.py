@@ -59,7 +59,10 @@ def build_fmu(scene_path=None, out="ancf_beam.fmu", overrides=()) -> Path:
         lib = tmp / "lib"
         lib.mkdir()
         for path in _compiled_libraries(scene):
+            from ancf_core.codecache import digest_path
+
             shutil.copy2(path, lib / path.name)
+            shutil.copy2(digest_path(path), lib / digest_path(path).name)  # checked at loading
         built = FmuBuilder.build_FMU(SLAVE, dest=out, project_files=[tmp / "scene.toml",
                                      tmp / "requirements.txt", lib, *packages],
                                      canGetAndSetFMUstate=True, canSerializeFMUstate=True)

@@ -19,9 +19,6 @@ pytestmark = pytest.mark.integration
 SHORT = ["--set", "solver.t_end=0.05", "--set", "solver.compiled=false"]  # ~0.3 s
 INVALID = 2  # exit status of a scene that cannot be simulated
 PLOTS = ("tip_position.png", "energy.png", "configurations.png", "ry_norm.png")
-# A run that fails in its third 1 s chunk: 4 elements, max_steps = 70 steps per output interval.
-# Measured: the first interval needs more than 60 steps, later chunks of this soft pendulum more
-# than 70-90 (the run fails at t = 2 s with max_steps 65-90, and passes with 100 or more).
 FAILING = ["--set", "beam.elements=4", "--set", "outputs.ry_norm_nodes=[]",
            "--set", "solver.t_end=3.0", "--set", "solver.max_steps=90",
            "--set", "solver.compiled=false",
@@ -145,3 +142,67 @@ def test_cache_lists_and_clears_the_compiled_libraries(tmp_path, monkeypatch, ca
 def test_run_reports_whether_the_model_ran_compiled(tmp_path, capsys):
     assert _run(tmp_path) == 0  # SHORT sets solver.compiled = false
     assert "(index1, interpreted)" in capsys.readouterr().out
+
+
+# --- the output folder: checked before anything is built, never a file the run did not write
+
+
+def test_a_scene_inside_the_output_folder_is_refused_and_kept(tmp_path, capsys):
+    from pathlib import Path
+
+    scene = tmp_path / "scene.toml"
+    text = "# my commented scene\n" + (Path(__file__).resolve().parents[2] / "examples" /
+                                        "scenes" / "pendulum_6el.toml").read_text()
+    scene.write_text(text)
+    assert main(["run", str(scene), "--out", str(tmp_path), "--no-plots", *SHORT]) == INVALID
+    assert "would overwrite its input" in capsys.readouterr().err
+    assert scene.read_text() == text and not (tmp_path / "results.csv").exists()
+
+
+@pytest.mark.parametrize("out, text", [("", "give a folder name"), ("FILE", "is a file"),
+                                       ("FILE/sub", "needs the folder")])
+def test_an_unusable_output_folder_is_refused_before_the_run(tmp_path, capsys, out, text):
+    (tmp_path / "FILE").write_text("x")
+    out = out.replace("FILE", str(tmp_path / "FILE"))
+    assert main(["run", "--out", out, *SHORT]) == INVALID
+    err = capsys.readouterr()
+    assert text in err.err and "Traceback" not in err.err + err.out
+    assert "elements" not in err.out  # nothing was built (the model summary is not printed)
+
+
+def test_a_reused_folder_holds_no_file_of_the_earlier_run(tmp_path, capsys):
+    (tmp_path / "notes.txt").write_text("mine")
+    assert _run(tmp_path) == 0  # with plots
+    assert all((tmp_path / name).exists() for name in PLOTS)
+    assert _run(tmp_path, "--no-plots") == 0
+    assert not any((tmp_path / name).exists() for name in PLOTS)
+    assert (tmp_path / "notes.txt").read_text() == "mine"
+    assert set(json.loads((tmp_path / "run.json").read_text())["written"]) == \
+        {"results.csv", "scene.toml", "run.json"}
+
+
+# --- interrupts: the first SIGINT or SIGTERM stops at the next output and keeps the results
+INTERRUPT_AFTER = 2.0  # s after the model summary: the 20 s interpreted run is far from done
+
+
+@pytest.mark.parametrize("signum", ["SIGINT", "SIGTERM"])
+def test_a_signal_stops_the_run_at_an_output_and_keeps_it(tmp_path, signum):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    cmd = [sys.executable, "-c", "import sys; from ancf_core.cli import main; sys.exit(main())",
+           "run", "--out", str(tmp_path), "--no-plots", "--set", "solver.t_end=20",
+           "--set", "solver.compiled=false"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc.stdout.readline()  # the model summary: the run has started
+    time.sleep(INTERRUPT_AFTER)
+    proc.send_signal(getattr(signal, signum))
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, (out, err)
+    info = json.loads((tmp_path / "run.json").read_text())
+    assert info["status"] == "interrupted" and 0 < info["t_reached"] < 20
+    _, rows = _csv(tmp_path / "results.csv")
+    assert rows[-1, 0] == pytest.approx(info["t_reached"])
+    assert "Traceback" not in err

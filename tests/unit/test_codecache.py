@@ -117,7 +117,8 @@ def test_a_foreign_library_under_the_key_is_refused(tmp_path, monkeypatch):
     (lib,) = [p for p in tmp_path.glob("*.so")
               if p.name == engine_request(small, "index1", small.scene.solver).key.join(("ancf_", ".so"))]
     key_l = engine_request(large, "index1", large.scene.solver).key
-    os.replace(lib, tmp_path / f"ancf_{key_l}.so")  # as if the key had collided
+    os.replace(lib, tmp_path / f"ancf_{key_l}.so")  # as if the key had collided,
+    os.replace(codecache.digest_path(lib), codecache.digest_path(tmp_path / f"ancf_{key_l}.so"))
     with pytest.raises(codecache.CompileError, match="does not match the model"):
         Stepper(large, compiled=True)
     monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
@@ -140,3 +141,52 @@ def test_library_functions_match_the_symbolic_ones(tmp_path, monkeypatch):
                                rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(np.array(J(*args, 7.0)), np.array(dae.newton_matrix(*args, 7.0)),
                                rtol=1e-12, atol=1e-9)
+
+
+@needs_cc
+@pytest.mark.parametrize("damage", ["truncated", "no_digest", "writable_by_others"])
+def test_a_damaged_cached_library_is_rebuilt_not_loaded(tmp_path, monkeypatch, caplog, damage):
+    """A library is loaded only when its SHA-256, recorded when it was built, matches and only
+    its owner can write it; otherwise it is rebuilt (a truncated one crashed the process)."""
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
+    scene = load_scene(None, overrides=BASE)
+    first = simulate(scene, compiled=True, progress=False)
+    engine = engine_request(build_model(scene), "index1", scene.solver)
+    lib = tmp_path / f"ancf_{engine.key}.so"
+    if damage == "truncated":  # a new file over it: this process has the old one mapped, and
+        # writing a mapped library in place is a bus error in the process that loaded it
+        cut = lib.with_suffix(".cut")
+        cut.write_bytes(lib.read_bytes()[:1000])
+        os.replace(cut, lib)
+    elif damage == "no_digest":
+        codecache.digest_path(lib).unlink()
+    else:
+        lib.chmod(0o777)
+    caplog.set_level(logging.WARNING, logger="ancf_core")
+    again = simulate(scene, compiled=True, progress=False)
+    assert "rebuilding" in caplog.text or "refusing" in caplog.text
+    assert codecache.trusted(lib)
+    np.testing.assert_array_equal(again["tip_y"], first["tip_y"])
+
+
+def test_the_cache_folder_honours_xdg_and_is_absolute(tmp_path, monkeypatch):
+    monkeypatch.delenv("ANCF_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert codecache.cache_dir() == tmp_path / "xdg" / "ancf-beam" / "lib"
+    assert (codecache.cache_dir().stat().st_mode & 0o777) == 0o700
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("ANCF_CACHE_DIR", "relative/cache")
+    assert codecache.cache_dir() == tmp_path / "relative" / "cache"
+
+
+def test_a_half_written_library_of_a_dead_process_is_removed(tmp_path):
+    import subprocess
+
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    stale = tmp_path / f"ancf_0123.{dead.pid}.tmp"
+    stale.write_bytes(b"half")
+    mine = tmp_path / f"ancf_0456.{os.getpid()}.tmp"
+    mine.write_bytes(b"in progress")
+    codecache._clear_stale(tmp_path)
+    assert not stale.exists() and mine.exists()
