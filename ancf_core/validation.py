@@ -198,7 +198,18 @@ def _rule(ok: Callable[[Any], bool], message: str) -> Rule:
 _positive = _rule(lambda v: v > 0, "must be > 0")
 _non_negative = _rule(lambda v: v >= 0, "must be >= 0")
 _non_empty = _rule(lambda v: bool(v.strip()), "must not be empty")
-_nu = _rule(lambda v: -1.0 < v < 0.5, "must lie in (-1, 0.5) (an isotropic solid)")
+# Within 1e-6 of the bounds the plane-strain Lame constant lambda = E nu / ((1 + nu)(1 - 2 nu))
+# exceeds 1e5 E: nu = 0.5 - 1e-16 ran for minutes on stiff volumetric modes (measured)
+NU_MARGIN = 1e-6
+_nu = _rule(lambda v: -1.0 + NU_MARGIN < v < 0.5 - NU_MARGIN,
+            f"must lie in (-1, 0.5) (an isotropic solid), at least {NU_MARGIN:g} from both ends "
+            "(nearer 0.5 the volumetric stiffness is more than 1e5 E)")
+# Young's modulus above 1e15 Pa (1000 times diamond's) overflowed the strain energy's products:
+# E = 1e200 .. 1e300 hung inside one IDAS call (measured); density above osmium's x 40
+E_MAX, RHO_MAX = 1e15, 1e6
+_modulus = _rule(lambda v: 0 < v <= E_MAX,
+                 f"must lie in (0, {E_MAX:g}] Pa (1000 x diamond's; larger values overflow)")
+_density = _rule(lambda v: 0 < v <= RHO_MAX, f"must lie in (0, {RHO_MAX:g}] kg/m^3")
 _non_zero = _rule(lambda v: math.hypot(*v) > 0, "must not be the zero vector")
 
 
@@ -237,9 +248,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "origin": Key(_vec2, "m"),
     },
     "material": {
-        "E": Key(_float, "Pa", True, _positive),
+        "E": Key(_float, "Pa", True, _modulus),
         "nu": Key(_float, "-", True, _nu),
-        "rho": Key(_float, "kg/m^3", True, _positive),
+        "rho": Key(_float, "kg/m^3", True, _density),
         "law": Key(_str, "-", rule=_one_of(LAWS, "law")),
         "damping": Key(_float, "s", rule=_non_negative),
     },

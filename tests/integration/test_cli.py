@@ -61,10 +61,10 @@ def test_run_writes_plots(tmp_path):
 
 BAD_INPUT = {
     "misspelt key": (["beam.elemnts=6"], ["'beam.elemnts'", "did you mean 'beam.elements'?"]),
-    "E = 0": (["material.E=0"], ["material.E = 0: must be > 0"]),
-    "E < 0": (["material.E=-7e5"], ["material.E = -700000.0: must be > 0"]),
-    "rho = 0": (["material.rho=0.0"], ["material.rho = 0.0: must be > 0"]),
-    "rho < 0": (["material.rho=-5540"], ["material.rho = -5540: must be > 0"]),
+    "E = 0": (["material.E=0"], ["material.E = 0: must lie in (0, 1e+15] Pa"]),
+    "E < 0": (["material.E=-7e5"], ["material.E = -700000.0: must lie in (0"]),
+    "rho = 0": (["material.rho=0.0"], ["material.rho = 0.0: must lie in (0, 1e+06]"]),
+    "rho < 0": (["material.rho=-5540"], ["material.rho = -5540: must lie in (0"]),
     "nu = 0.5": (["material.nu=0.5"], ["material.nu = 0.5: must lie in (-1, 0.5)"]),
     "nu = -1": (["material.nu=-1"], ["material.nu = -1: must lie in (-1, 0.5)"]),
     "nu > 0.5": (["material.nu=0.7"], ["material.nu = 0.7: must lie in (-1, 0.5)"]),
