@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import logging
 import time
 
 import numpy as np
@@ -13,6 +14,8 @@ from ancf_core.integrate import METHOD_FORMS, IntegrationError, integrate
 from ancf_core.stepper import engine_request
 from ancf_core.model import SceneModel, build_model
 from ancf_core.results import Results, structured
+
+log = logging.getLogger(__name__)
 
 
 def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
@@ -61,12 +64,43 @@ def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
     traj.stats["compile_wall_time"] = prepared  # finding (or first compiling) the libraries
     results = evaluate_outputs(model, traj.t, traj.e, traj.v, traj.stats, traj.failure,
                                compiled=traj.stats["compiled"])
+    advice = energy_drift_advice(results, scene)
+    if advice:
+        log.warning(advice)
+        results.stats.setdefault("warnings", []).append(advice)
     if traj.failure is not None:
         t_reached = float(traj.t[-1])
         raise IntegrationError(
             f"integration failed after t = {t_reached:.6g} s of {scene.solver.t_end:g} s: "
             f"{traj.failure}", t_reached, traj.failure, results)
     return results
+
+
+ENERGY_DRIFT = 0.01
+"""Share of the energy scale by which T + U + V may leave its start in a conservative scene
+before a run says so: the default pendulum drifts 1e-6 of it at the default tolerances, steel at
+rtol = atol = 1e-2 ended at 2x the scale and reported "ok" (measured)."""
+
+
+def energy_drift_advice(results: Results, scene) -> str | None:
+    """A warning when a conservative scene's total energy drifted by more than ENERGY_DRIFT of
+    its energy scale (the largest kinetic, strain or potential energy change), else None.
+    Conservative: no damping, no driven joint (crank), no inputs (a direct run has none)."""
+    names = results.names
+    if (scene.material.damping > 0 or any(j.kind == "crank" for j in scene.joints)
+            or "energy_total" not in names or len(results.data) < 2):
+        return None
+    E = results["energy_total"]
+    V = results["energy_potential"]
+    scale = max(np.abs(results["energy_kinetic"]).max(), np.abs(results["energy_strain"]).max(),
+                np.abs(V - V[0]).max())
+    drift = float(np.abs(E - E[0]).max())
+    if scale <= 0 or drift <= ENERGY_DRIFT * scale:
+        return None
+    return (f"the total energy drifted by {drift:.3g} J, {100 * drift / scale:.0f} % of the "
+            f"energy scale {scale:.3g} J, in a scene that conserves it: the integration error is "
+            f"large; tighten solver.rtol and solver.atol (now {scene.solver.rtol:g}, "
+            f"{scene.solver.atol:g})")
 
 
 def with_solver_of(model: SceneModel, scene) -> SceneModel:

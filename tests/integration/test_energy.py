@@ -88,3 +88,22 @@ def test_damped_energy_decreases_monotonically():
     energy = r["energy_total"]
     assert np.diff(energy).max() < ENERGY_NOISE
     assert energy[0] - energy[-1] > MIN_LOSS
+
+
+def test_a_conservative_run_that_loses_its_energy_says_so(caplog):
+    """Steel at rtol = atol = 1e-2: T + U + V drifts by 28 % of the energy scale (measured) and
+    the run warns, in the log and in its statistics (run.json); the default pendulum at the
+    default tolerances drifts ~1e-6 of it and stays quiet."""
+    import logging
+
+    from ancf_core.simulate import ENERGY_DRIFT
+
+    caplog.set_level(logging.WARNING, logger="ancf_core")
+    loose = simulate(load_scene("examples/scenes/pendulum_steel.toml", overrides=[
+        "solver.rtol=1e-2", "solver.atol=1e-2", "solver.t_end=0.3", "solver.compiled=false"]),
+        progress=False)
+    assert any("total energy drifted" in w for w in loose.stats["warnings"])
+    assert "total energy drifted" in caplog.text
+    quiet = simulate(load_scene(None, overrides=["solver.t_end=0.3", "solver.compiled=false"]),
+                     progress=False)
+    assert "warnings" not in quiet.stats and ENERGY_DRIFT == 0.01
