@@ -338,11 +338,19 @@ def load_scene_mapping(path: str | PathLike[str] | None = None) -> dict[str, Any
     file = resources.files("ancf_core") / "scenes" / f"{DEFAULT_SCENE}.toml" if path is None \
         else Path(path)
     try:
-        return tomllib.loads(file.read_text(encoding="utf-8"))
+        text = file.read_text(encoding="utf-8-sig")  # a byte-order mark is accepted
     except (OSError, UnicodeDecodeError) as exc:
         raise SceneError([f"cannot read the scene file: {exc}"], _source(path)) from None
+    if not text.strip():
+        raise SceneError(["the file is empty: a scene needs at least [beam] and [material] "
+                          "(docs/scenes.md)"], _source(path))
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError([f"not valid TOML: {exc}"], _source(path)) from None
+    except RecursionError:
+        raise SceneError(["nested too deeply to be a scene (arrays or tables within each other "
+                          "hundreds of levels down)"], _source(path)) from None
 
 
 def _source(path: str | PathLike[str] | None) -> str:

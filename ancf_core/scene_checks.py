@@ -130,6 +130,10 @@ def _check_pivot_joint(clean: dict[str, Any], problems: list[str]) -> None:
     """The pivot inputs move the ground point of the first joint, so it must be a pin or clamp."""
     inputs = clean["fmu"].get("inputs", ())
     first = clean["joints"][0].get("kind") if clean["joints"] else None
+    if any(n.startswith("pivot_") for n in inputs) and not clean["joints"]:
+        problems.append(f"fmu.inputs = {show_value(list(inputs))}: the pivot inputs move the "
+                        "ground point of joints[0], and the scene has no joint; add a pin or a "
+                        "clamp")
     if first in ("crank", "slider") and any(n.startswith("pivot_") for n in inputs):
         problems.append(f"fmu.inputs = {show_value(list(inputs))}: the pivot inputs move the "
                         f"ground point of joints[0], a {show_value(first)}; make joints[0] a "

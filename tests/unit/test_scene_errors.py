@@ -305,3 +305,30 @@ def test_file_problems_name_the_file(tmp_path):
     assert str(info.value).splitlines()[0] == f"{tmp_path / 'bad.toml'}:"
 
 
+
+
+def test_an_empty_file_says_it_is_empty(tmp_path):
+    path = tmp_path / "empty.toml"
+    path.write_text("\n  \n")
+    with pytest.raises(SceneError, match="the file is empty"):
+        load_scene(path)
+
+
+def test_a_byte_order_mark_is_accepted(tmp_path):
+    path = tmp_path / "bom.toml"
+    scenes = Path(__file__).resolve().parents[2] / "examples" / "scenes"
+    path.write_bytes(b"\xef\xbb\xbf" + (scenes / "pendulum_6el.toml").read_bytes())
+    assert load_scene(path).beam.elements == 6
+
+
+def test_deep_nesting_is_one_short_message(tmp_path):
+    path = tmp_path / "deep.toml"
+    path.write_text("x = " + "[" * 5000 + "]" * 5000 + "\n")
+    with pytest.raises(SceneError) as err:
+        load_scene(path)
+    assert "nested too deeply" in str(err.value) and len(str(err.value)) < 300
+
+
+def test_pivot_inputs_without_a_joint_are_a_scene_error():
+    with pytest.raises(SceneError, match="has no joint"):
+        load_scene(None, overrides=["joints=[]", "fmu.inputs=['pivot_ax']"])
