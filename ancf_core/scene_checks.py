@@ -14,6 +14,25 @@ from ancf_core.validation import (CRANK_TOLERANCE, JOINT_KEYS, LOAD_KINDS, NODE_
                                   show_value, suggestion)
 
 
+OUTPUT_BYTES_MAX = 4e9
+"""Largest result a run may hold (B): the output rows, each 8 bytes per coordinate, velocity
+and output; t_end = 1e8 s at dt_out = 0.01 s once exhausted the memory without a word."""
+
+
+def _check_output_size(clean: dict[str, Any], problems: list[str]) -> None:
+    solver, beam = clean["solver"], clean["beam"]
+    if not (solver.get("t_end") and solver.get("dt_out") and beam.get("elements")):
+        return
+    rows = solver["t_end"] / solver["dt_out"] + 1
+    per_node = 4 if beam.get("element") == "cable" else 6
+    columns = 2 * per_node * (beam["elements"] + 1) + 20
+    size = 8 * rows * columns
+    if size > OUTPUT_BYTES_MAX:
+        problems.append(f"solver.t_end / solver.dt_out = {rows - 1:.3g} outputs of "
+                        f"{columns} numbers: about {size / 1e9:.3g} GB of results, more than "
+                        f"{OUTPUT_BYTES_MAX / 1e9:g} GB; raise solver.dt_out or shorten t_end")
+
+
 def cross_checks(clean: dict[str, Any], problems: list[str]) -> None:
     """Append the problems that involve several keys or tables of a checked scene mapping."""
     solver, beam = clean["solver"], clean["beam"]
@@ -30,6 +49,7 @@ def cross_checks(clean: dict[str, Any], problems: list[str]) -> None:
     for i, joint in enumerate(clean["joints"]):
         _check_joint_keys(i, joint, beam, problems)
     _check_pivot_joint(clean, problems)
+    _check_output_size(clean, problems)
     outputs = clean["outputs"].get("ry_norm_nodes", ())
     outputs = [(f"outputs.ry_norm_nodes[{j}]", at) for j, at in enumerate(outputs)]
     _distinct_nodes(outputs, elements, problems, "is already listed")

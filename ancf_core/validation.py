@@ -42,9 +42,15 @@ class SceneError(ValueError):
         self.problems = problems
         self.source = source
 
+    SHOWN = 20
+    """Problems printed at most; a 2 M-entry array once printed 2 M lines."""
+
     def __str__(self) -> str:
         head = [f"{self.source}:"] if self.source else []
-        return "\n".join(head + [f"  - {p}" for p in self.problems])
+        lines = [f"  - {p if len(p) <= 300 else p[:300] + ' ...'}" for p in self.problems[:self.SHOWN]]
+        if len(self.problems) > self.SHOWN:
+            lines.append(f"  ... and {len(self.problems) - self.SHOWN} more problems")
+        return "\n".join(head + lines)
 
 
 _ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f",

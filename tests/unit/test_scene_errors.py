@@ -332,3 +332,17 @@ def test_deep_nesting_is_one_short_message(tmp_path):
 def test_pivot_inputs_without_a_joint_are_a_scene_error():
     with pytest.raises(SceneError, match="has no joint"):
         load_scene(None, overrides=["joints=[]", "fmu.inputs=['pivot_ax']"])
+
+
+def test_a_run_whose_results_would_not_fit_in_memory_is_refused_with_the_estimate():
+    with pytest.raises(SceneError, match=r"about 1\.41e\+04 GB of results") as err:
+        load_scene(None, overrides=["solver.t_end=1e8"])
+    assert "solver.dt_out" in str(err.value)
+
+
+def test_a_huge_array_is_a_short_message():
+    values = "[" + ", ".join(["true"] * 200_000) + "]"
+    with pytest.raises(SceneError) as err:
+        load_scene(None, overrides=[f"outputs.ry_norm_nodes={values}"])
+    text = str(err.value)
+    assert len(text.splitlines()) <= SceneError.SHOWN + 2 and len(text) < 20_000
