@@ -163,11 +163,12 @@ def _static(args) -> int:
     scene = load(args)
     out = prepare(args.out, [args.scene] if args.scene else [])
     status = 0
-    try:
-        result = solve_static(scene, steps=args.steps)
-    except StaticError as err:
-        print(f"ancf: {err}", file=sys.stderr)
-        result, status = err.result, 1
+    with _sigterm_as_interrupt():
+        try:
+            result = solve_static(scene, steps=args.steps)
+        except StaticError as err:
+            print(f"ancf: {err}", file=sys.stderr)
+            result, status = err.result, (INTERRUPTED_STATUS if err.interrupted else 1)
     result.write(out)
     if len(result.load_factors):
         print(f"load factor {result.load_factors[-1]:g} in {len(result.load_factors)} steps "

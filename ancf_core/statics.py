@@ -46,7 +46,8 @@ below that floor could never be met."""
 
 
 class StaticError(RuntimeError):
-    """Newton failed at the smallest increment; ``result`` holds the steps that converged.
+    """Newton failed at the smallest increment, or the user interrupted; ``result`` holds the
+    steps that converged.
 
     Attributes
     ----------
@@ -54,12 +55,16 @@ class StaticError(RuntimeError):
         The last load factor at which equilibrium was found (0 if none).
     result : StaticResult
         Converged steps up to ``load_factor``.
+    interrupted : bool
+        Stopped by SIGINT or SIGTERM rather than by Newton.
     """
 
-    def __init__(self, message: str, load_factor: float, result: "StaticResult") -> None:
+    def __init__(self, message: str, load_factor: float, result: "StaticResult",
+                 interrupted: bool = False) -> None:
         super().__init__(message)
         self.load_factor = load_factor
         self.result = result
+        self.interrupted = interrupted
 
 
 @dataclass(frozen=True)
@@ -171,7 +176,13 @@ def solve_static(scene, *, steps: int | None = None, tol: float = 1e-10, max_ite
     while s < 1.0:
         target = _next_target(s, ds, steps)
         # Newton from the last equilibrium: its first step is the tangent (Euler) predictor
-        x_new, its, reason = _newton(problem, x, target, tol, max_iter)
+        try:
+            x_new, its, reason = _newton(problem, x, target, tol, max_iter)
+        except KeyboardInterrupt:  # Ctrl-C or SIGTERM: keep every converged load step
+            raise StaticError(f"static solution interrupted (SIGINT or SIGTERM) on the way from "
+                              f"load factor {s:.6g} to {target:.6g}; equilibrium reached up to "
+                              f"load factor {s:.6g}", s, _result(model, path, cuts),
+                              interrupted=True) from None
         if x_new is None:
             ds, cuts = 0.5 * (target - s), cuts + 1
             if ds < MIN_INCREMENT:

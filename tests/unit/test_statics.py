@@ -61,3 +61,26 @@ def test_shear_tip_deflection_converges_without_slenderness_locking(law, k):
     assert np.all(errors < 0)  # too stiff, as a displacement element should be
     assert np.all(np.log2(errors[:, :-1] / errors[:, 1:]) > SHEAR_ORDER)
     np.testing.assert_allclose(errors[1], errors[0], rtol=SAME_ERROR)
+
+
+def test_an_interrupt_keeps_the_converged_load_steps(monkeypatch):
+    """Ctrl-C (or SIGTERM in the CLI) during the third increment: the two converged load steps
+    come back in the StaticError, marked interrupted."""
+    from ancf_core import statics
+    from ancf_core.scene import load_scene
+
+    calls, newton = [0], statics._newton
+
+    def interrupted_third(*args, **kwargs):
+        calls[0] += 1
+        if calls[0] == 3:
+            raise KeyboardInterrupt
+        return newton(*args, **kwargs)
+
+    monkeypatch.setattr(statics, "_newton", interrupted_third)
+    scene = load_scene("examples/scenes/cantilever_tip_force.toml",
+                       overrides=["beam.elements=2", "solver.compiled=false"])
+    with pytest.raises(statics.StaticError) as err:
+        statics.solve_static(scene, steps=4)
+    assert err.value.interrupted and len(err.value.result.load_factors) == 2
+    assert err.value.load_factor == pytest.approx(0.5)
