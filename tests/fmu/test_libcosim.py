@@ -76,3 +76,29 @@ def test_libcosim_and_the_fmpy_master_give_the_same_beam_outputs(fmus, libcosim_
             difference = np.max(np.abs(libcosim_result[n] - ours[n][1:]))
             assert difference < MASTERS_AGREE * scale, (n, difference / scale)
     assert set(OBSERVED) <= set(libcosim_result)
+
+
+LIBCOSIM_BAD_PARAMETER = r"""
+import sys
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+from libcosimpy.CosimSlave import CosimLocalSlave
+log_output_level(CosimLogLevel.ERROR)
+ex = CosimExecution.from_step_size(10_000_000)
+beam = ex.add_local_slave(CosimLocalSlave(sys.argv[1], "beam"))
+vb = {v.name.decode(): v.reference for v in ex.slave_variables(beam)}
+ex.real_initial_value(beam, vb["E"], -1.0)
+ex.simulate_until(50_000_000)
+"""
+
+
+def test_libcosim_gets_fmi2error_with_the_reason_for_a_bad_parameter(fmus, tmp_path):
+    """Through libcosim too a bad parameter is fmi2Error (not Fatal) with its reason logged, which
+    libcosim prints. libcosim then ends its own process (an uncaught cosim::error in its worker
+    thread, its behaviour for any FMU error): the reason is what this checks."""
+    pytest.importorskip("libcosimpy", reason="libcosimpy is in the 'test' extra")
+    proc = subprocess.run([sys.executable, "-c", LIBCOSIM_BAD_PARAMETER, fmus[0]],
+                          capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    text = proc.stdout + proc.stderr
+    assert "FMI status=error" in text and "FMI status=fatal" not in text, text[-2000:]
+    assert "FMU parameter(s) E" in text and "material.E = -1.0" in text
