@@ -98,7 +98,7 @@ def simulate_scipy(scene, method: str = "Radau", rtol: float | None = None,
         Outputs on the scene's output grid (``dt_out`` apart, s), with the same names as
         :func:`ancf_core.simulate.simulate`. ``stats`` holds ``nfev``, ``njev``, ``nlu``,
         ``cpu_time`` and ``wall_time`` (s, the integration only), ``build_cpu_time`` (s, building
-        the Functions), ``method``, ``form`` (``"eliminated"``) and ``solver`` (``"scipy"``).
+        the Functions), ``method``, ``form`` (``"eliminate"``) and ``solver`` (``"scipy"``).
 
     Raises
     ------
@@ -131,7 +131,7 @@ def simulate_scipy(scene, method: str = "Radau", rtol: float | None = None,
                                     t_eval=times, rtol=rtol, atol=atol, jac=jacobian)
     stats = {"nfev": int(sol.nfev), "njev": int(sol.njev), "nlu": int(sol.nlu),
              "cpu_time": time.process_time() - cpu1, "wall_time": time.perf_counter() - wall1,
-             "build_cpu_time": build_cpu, "method": method, "form": "eliminated",
+             "build_cpu_time": build_cpu, "method": method, "form": "eliminate",
              "solver": "scipy", "rtol": rtol, "atol": atol, "compiled": compiled}
     X = np.atleast_2d(sol.y)  # t_eval starts at 0, so there is at least the initial state
     N = X.shape[1]

@@ -16,9 +16,9 @@ import numpy as np
 from tqdm import tqdm
 
 from ancf_core.model import SceneModel
-from ancf_core.stepper import METHOD_FORMS, IntegrationError, Stepper
+from ancf_core.stepper import IntegrationError, Stepper
 
-__all__ = ["METHOD_FORMS", "INTERRUPTED", "IntegrationError", "Trajectory", "integrate",
+__all__ = ["INTERRUPTED", "IntegrationError", "Trajectory", "integrate",
            "failure_cycle_advice"]
 
 log = logging.getLogger(__name__)
@@ -100,7 +100,7 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
         Constant inputs: the values of ``model.inputs`` (N, N m, m/s^2), or a whole parameter
         vector (``model.parameters``) whose first entries are those; zeros by default.
     form : str, optional
-        ``"index1"``, ``"ggl"`` or ``"eliminated"``; default from ``solver.method``.
+        ``"index1"``, ``"ggl"`` or ``"eliminate"``; default from ``solver.method``.
     compiled : bool or "auto", optional
         Run compiled C from the code cache (default: ``solver.compiled``).
     progress : bool, optional

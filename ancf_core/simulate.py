@@ -10,7 +10,7 @@ import numpy as np
 
 from ancf_core import codecache
 from ancf_core.compiled import outputs_function, outputs_request, prepare
-from ancf_core.integrate import METHOD_FORMS, IntegrationError, integrate
+from ancf_core.integrate import IntegrationError, integrate
 from ancf_core.stepper import engine_request
 from ancf_core.model import SceneModel, build_model
 from ancf_core.results import Results, structured
@@ -27,7 +27,7 @@ def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
     scene : Scene
         A validated scene (:func:`ancf_core.scene.load_scene`).
     form : str, optional
-        DAE form ``"index1"``, ``"ggl"`` or ``"eliminated"`` (default: ``solver.method``).
+        DAE form ``"index1"``, ``"ggl"`` or ``"eliminate"`` (default: ``solver.method``).
     compiled : bool or "auto", optional
         Run the model as compiled C from the code cache (default: ``solver.compiled``; "auto":
         when a C compiler is found, see :mod:`ancf_core.codecache`).
@@ -53,7 +53,7 @@ def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
         model = build_model(scene)
     elif model.scene != scene:
         model = with_solver_of(model, scene)
-    form = form or METHOD_FORMS[scene.solver.method]
+    form = form or scene.solver.method
     compiled = scene.solver.compiled if compiled is None else compiled
     wall = time.perf_counter()
     if codecache.use_compiled(compiled):  # a first run compiles both libraries side by side

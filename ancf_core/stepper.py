@@ -41,10 +41,6 @@ from ancf_core.model import PIVOT_STATE, SceneModel
 
 log = logging.getLogger(__name__)
 
-METHOD_FORMS = {"index1": "index1", "ggl": "ggl", "eliminate": "eliminated"}
-"""The scene's ``solver.method`` -> the DAE form."""
-
-
 class IntegrationError(RuntimeError):
     """IDA stopped before the end time; ``results`` holds every output computed before that."""
 
@@ -64,7 +60,7 @@ class Stepper:
     model : SceneModel
         The model; its ``inputs`` are the step inputs.
     form : str, optional
-        DAE form ``"index1"``, ``"ggl"`` or ``"eliminated"``; default: the scene's
+        DAE form ``"index1"``, ``"ggl"`` or ``"eliminate"``; default: the scene's
         ``solver.method``, as in the direct run.
     compiled : bool or "auto", optional
         Run IDA in C on the compiled model from the code cache (default: ``solver.compiled``);
@@ -93,7 +89,7 @@ class Stepper:
                  restart_on_input_change: bool = True, solver=None):
         solver = solver or model.scene.solver
         self.model = model
-        self.form = form or METHOD_FORMS[solver.method]
+        self.form = form or solver.method  # one vocabulary: the scene's method is the form
         baumgarte = solver.baumgarte if self.form == "index1" else 0.0
         self.dae = implicit_dae(model.system, self.form, baumgarte)
         compiled = solver.compiled if compiled is None else compiled

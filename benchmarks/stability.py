@@ -196,7 +196,7 @@ def study_drift(quick: bool) -> list[dict]:
     scenes = {"pendulum_g50 (1 s)": load_scene(SCENES / "pendulum_g50.toml"),
               "pendulum (20 s)": load_scene(None, overrides=["solver.t_end=20"])}
     methods = {"index1": ("index1", 0.0), f"index1 + Baumgarte {BAUMGARTE:g}/s":
-               ("index1", BAUMGARTE), "ggl": ("ggl", 0.0), "eliminated": ("eliminated", 0.0)}
+               ("index1", BAUMGARTE), "ggl": ("ggl", 0.0), "eliminate": ("eliminate", 0.0)}
     rtols = RTOLS[:2] if quick else RTOLS
     rows = []
     for name, scene in scenes.items():

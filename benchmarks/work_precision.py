@@ -42,8 +42,8 @@ LOOSE_V_SOLVER = {"atol_v": 1e-2}
 PATHS = [  # (label, form, compiled, solver overrides)
     ("IDA index-1", "index1", False, {}), ("IDA index-1, compiled", "index1", True, {}),
     ("IDA GGL", "ggl", False, {}), ("IDA GGL, compiled", "ggl", True, {}),
-    ("CVODE eliminated", "eliminated", False, {}),
-    ("CVODE eliminated, compiled", "eliminated", True, {}),
+    ("CVODE eliminated", "eliminate", False, {}),
+    ("CVODE eliminated, compiled", "eliminate", True, {}),
     ("IDA index-1, compiled, BDF-2, atol_v 1e-3", "index1", True, BDF2_SOLVER),
     ("IDA index-1, compiled, atol_v 1e-2", "index1", True, LOOSE_V_SOLVER),
 ]

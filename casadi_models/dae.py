@@ -11,7 +11,7 @@ with constant M (eq. 25 with the joints' reactions). Three forms are offered to 
 - ``ggl``: the stabilised index-2 form of Gear, Gupta & Leimkuhler (1985): z = [e'', lambda, mu],
   e' = v + C_e' mu, with C = 0 and C' = 0 both enforced; its algebraic variables must be kept
   out of the error test.
-- ``eliminated``: linear, time-independent constraints A e = b solved for dependent coordinates
+- ``eliminate``: linear, time-independent constraints A e = b solved for dependent coordinates
   (coordinate partitioning with pivoting), leaving the ODE of the independent ones.
 """
 
@@ -24,7 +24,7 @@ import numpy as np
 
 from casadi_models.linear_maps import constant_times
 
-FORMS = ("index1", "ggl", "eliminated")
+FORMS = ("index1", "ggl", "eliminate")
 
 
 @dataclass(frozen=True)
@@ -328,7 +328,7 @@ def eliminated(system: MechanicalSystem) -> Dae:
     ode = _ode_with_jacobian(x, s, ca.DM(Mr_inv), rhs, e_of_q, v_of_w, Nd)
     e, v = ca.MX.sym("e", n), ca.MX.sym("v", n)
     return Dae(
-        form="eliminated", x=x, z=ca.MX(0, 1), t=s.t, p=s.u, ode=ode, alg=ca.MX(0, 1),
+        form="eliminate", x=x, z=ca.MX(0, 1), t=s.t, p=s.u, ode=ode, alg=ca.MX(0, 1),
         coordinates=ca.Function("coordinates", [x, s.t, s.u], [e_of_q, v_of_w],
                                 ["x", "t", "p"], ["e", "v"]),
         state=ca.Function("state", [e, v], [ca.vertcat(e[ind.tolist()], v[ind.tolist()])],
@@ -368,7 +368,7 @@ def _linear_constraints(s: MechanicalSystem):
         return np.zeros((0, s.n)), ca.MX(0, 1)
     Ce = ca.jacobian(s.C, s.e)
     if ca.depends_on(Ce, ca.vertcat(s.e, s.t, s.u)):
-        raise ValueError("form='eliminated' needs constraints linear in e with a constant "
+        raise ValueError("form='eliminate' needs constraints linear in e with a constant "
                          "Jacobian; use 'index1' or 'ggl'")
     A = np.array(ca.Function("A", [], [Ce])()["o0"])
     b = -ca.substitute(s.C, s.e, ca.MX.zeros(s.n))

@@ -1,16 +1,15 @@
 """The equations of motion as a fully implicit DAE F(t, y, y', p) = 0, for a stepping IDA.
 
 The same three forms as :mod:`casadi_models.dae` (one name per form: ``"index1"``, ``"ggl"``,
-``"eliminated"``), written the way IDA takes them: the accelerations are y' of the velocities,
+``"eliminate"``), written the way IDA takes them: the accelerations are y' of the velocities,
 not unknowns of their own, so the Newton matrix dF/dy + c_j dF/dy' has 2n + m rows in the
-index-1 form instead of 3n + m, and the eliminated form keeps the sparse reduced mass matrix
-N'MN on the left instead of its dense inverse on the right.
+index-1 form instead of 3n + m.
 
 - ``index1``: y = [v, e, lambda]; M v' - Q - C_e' lambda = 0, e' - v = 0,
   C_e v' + (C'' - C_e e'') (+ 2 alpha C' + alpha^2 C) = 0.
 - ``ggl``: y = [v, e, lambda, mu]; M v' - Q - C_e' lambda = 0, e' - v - C_e' mu = 0, C = 0,
   C' = 0 (Gear, Gupta & Leimkuhler 1985).
-- ``eliminated``: the explicit ODE x' = f(x) of :func:`casadi_models.dae.eliminated`, for
+- ``eliminate``: the explicit ODE x' = f(x) of :func:`casadi_models.dae.eliminated`, for
   CVODE, not IDA: on the slider-crank both IDA versions measured (CasADi's and
   scikit-sundae's SUNDIALS 7.9) fail the error test on ~half their steps with this ODE in any
   form (187 289 steps, 52 s, against CVODE's 40 543 steps, 4 s; IDA on the explicit form to
@@ -100,7 +99,7 @@ def implicit_dae(system: MechanicalSystem, form: str, baumgarte: float = 0.0) ->
 
 
 def _build(s: MechanicalSystem, form: str, baumgarte: float) -> ImplicitDae:
-    if form == "eliminated":
+    if form == "eliminate":
         return _explicit_ode(s)
     n, m = s.n, s.m
     vd, ed = ca.MX.sym("vd", n), ca.MX.sym("ed", n)
@@ -156,14 +155,14 @@ def _build(s: MechanicalSystem, form: str, baumgarte: float) -> ImplicitDae:
 
 
 def _explicit_ode(s: MechanicalSystem) -> ImplicitDae:
-    d = build_dae(s, "eliminated")
+    d = build_dae(s, "eliminate")
     k = d.x.numel() // 2
     e, v = ca.MX.sym("e0", s.n), ca.MX.sym("v0", s.n)
     x0 = d.state(e, v)
     xdot0 = ca.substitute(d.ode, ca.vertcat(d.x), x0)
     J = ca.jacobian(d.ode, d.x)
     return ImplicitDae(
-        form="eliminated",
+        form="eliminate",
         residual=ca.Function("explicit_rhs", [d.t, d.x, d.p], [d.ode], ["t", "x", "p"], ["ode"]),
         newton_matrix=ca.Function("explicit_jacobian", [d.t, d.x, d.p], [J],
                                   ["t", "x", "p"], ["J"]),

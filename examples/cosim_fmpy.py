@@ -10,23 +10,20 @@
       |
       root_torque = -k (phi - phi_target) - c phi_dot,    phi = atan2(tip_y, tip_x)
 
-The beam is the pendulum of Omar & Shabana (2001) (``examples/scenes/pendulum_6el.toml``) built
-as an FMU with one input, the counter-clockwise moment on its root (``fmu.inputs =
-['root_torque']``). The master loop below is the whole co-simulation: at every communication
-point it reads the tip from the FMU, evaluates the PD law of the chord angle phi (zero-order
-hold over the step) and sets the torque before the next ``fmi2DoStep``. It runs twice, with
-the controller and without it (k = c = 0), for 3 s.
+The beam is the shipped scene ``examples/scenes/pendulum_root_torque.toml``: the pendulum of
+Omar & Shabana (2001) with 6 cable elements, E = 1e8 Pa and Kelvin-Voigt damping 1e-2 s, built as
+an FMU with one input, the counter-clockwise moment on its root (``[fmu] inputs``). The master
+loop (:mod:`fmu.master`) is the whole co-simulation: at every communication point it reads the
+tip from the FMU, evaluates the PD law of the chord angle phi (zero-order hold over the step)
+and sets the torque before the next ``fmi2DoStep``. It runs twice, with the controller and
+without it (k = c = 0), for 3 s.
 
-The FMU's parameters make the beam stiffer than the paper's (E = 1e8 Pa instead of 0.7e6 Pa,
-Kelvin-Voigt damping 1e-2 s) and use the cable element, set through the FMU's parameters
-before initialisation, not by rebuilding it. A torque at the root fed back from the tip is
-non-collocated control of a flexible arm: the tip first moves against the root's rotation
-(a +1 N m torque on the weightless beam at rest moves the tip down by 0.3 mm in the first
-0.1 s). At E = 0.7e6 Pa (shear) the swing grew without bound for every damping gain tried
-(c = 5 to 15 N m s/rad), at 1e7 Pa (cable) it was not damped (c = 5) or grew (c = 10); at
-1e8 Pa the lowest bending mode (~33 rad/s) lies far above the swing (~3.5 rad/s) and the loop
-is stable for c up to ~10 N m s/rad (c = 20 was not). The cable element keeps the run cheap (the shear element's stiff cross-section modes
-make it ~5x slower at this E).
+A torque at the root fed back from the tip is non-collocated control of a flexible arm: the tip
+first moves against the root's rotation (a +1 N m torque on the weightless beam at rest moves
+the tip down by 0.3 mm in the first 0.1 s). At E = 0.7e6 Pa (shear) the swing grew without bound
+for every damping gain tried (c = 5 to 15 N m s/rad), at 1e7 Pa (cable) it was not damped
+(c = 5) or grew (c = 10); at 1e8 Pa the lowest bending mode (~33 rad/s) lies far above the swing
+(~3.5 rad/s) and the loop is stable for c up to ~10 N m s/rad (c = 20 was not).
 
 Run ``python examples/cosim_fmpy.py [--out DIR] [--show]``: writes ``cosim_fmpy.png`` (tip speed
 and root torque against time) and prints the final tip speeds.
@@ -50,8 +47,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from fmu.build import build_fmu  # noqa: E402
 from fmu.master import Unpacked  # noqa: E402
 
-SCENE = Path(__file__).resolve().parent / "scenes" / "pendulum_6el.toml"
-PARAMETERS = {"element": "cable", "E": 1e8, "damping": 1e-2}  # -, Pa, s: FMU parameters
+SCENE = Path(__file__).resolve().parent / "scenes" / "pendulum_root_torque.toml"
 GAINS = {"k": 10.0, "c": 10.0}  # N m/rad, N m s/rad
 PHI_TARGET = -math.pi / 2  # rad: hanging straight down
 DT = 0.01  # s, communication step
@@ -78,7 +74,7 @@ def cosimulate(fmu_path: Path, k: float, c: float) -> dict[str, np.ndarray]:
     fmu = Unpacked(fmu_path)
     try:
         beam = fmu.instance("beam", logging=False)
-        beam.initialize(**PARAMETERS)
+        beam.initialize()
         out = beam.run(T_END, DT, controller=lambda t, y: {
             "root_torque": pd_torque(*(y[n] for n in TIP), k, c)})
         beam.free()
@@ -130,8 +126,7 @@ def main(show_plot: bool = False, out_dir=None) -> dict:
         plt.switch_backend(_BACKEND)
     out = Path("out/cosim_fmpy" if out_dir is None else out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    fmu_path = build_fmu(SCENE, out / "pendulum_root_torque.fmu",
-                         overrides=["fmu.inputs=['root_torque']"])
+    fmu_path = build_fmu(SCENE, out / "pendulum_root_torque.fmu")
     runs, wall = {}, {}
     for name, gains in (("controlled", GAINS), ("uncontrolled", {"k": 0.0, "c": 0.0})):
         start = time.perf_counter()

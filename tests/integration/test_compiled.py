@@ -45,7 +45,7 @@ def assert_same_outputs(compiled, plain, scene):
         assert np.abs(compiled[name] - plain[name]).max() < FORCE_PER_RTOL * rtol * scale, name
 
 
-@pytest.mark.parametrize("form", ["index1", "eliminated"])  # IDAS and CVODES
+@pytest.mark.parametrize("form", ["index1", "eliminate"])  # IDAS and CVODES
 def test_compiled_model_gives_the_same_results(tmp_path, monkeypatch, form):
     monkeypatch.chdir(tmp_path)  # nothing generated may land in the working directory
     scene = load_scene(None, overrides=OVERRIDES)

@@ -20,7 +20,7 @@ from ancf_core.simulate import simulate
 pytestmark = pytest.mark.integration
 
 CANTILEVER = "examples/scenes/cantilever_tip_force.toml"
-FORMS = ("index1", "ggl", "eliminated")
+FORMS = ("index1", "ggl", "eliminate")
 BAUMGARTE = 10.0  # 1/s
 # Tip positions: max |tip_form - tip_ref| / (rtol L), measured: pendulum 0.024-0.030 (shear),
 # 0.041-0.059 (cable) at rtol 1e-6; clamped pendulum 0.003-0.020; cantilever 1.9 (shear), 1.3
@@ -92,7 +92,7 @@ def pendulum_runs():
 @pytest.mark.parametrize("element", ["shear", "cable"])
 def test_pendulum_forms_agree(pendulum_runs, element, variant):
     runs = pendulum_runs[element]
-    assert_same_motion(runs[variant], runs["eliminated"], _pendulum(element),
+    assert_same_motion(runs[variant], runs["eliminate"], _pendulum(element),
                        ("pin_fx", "pin_fy"))
 
 
@@ -101,7 +101,7 @@ def test_pendulum_forms_agree(pendulum_runs, element, variant):
 def test_clamped_pendulum_forms_agree(element, form):
     """The clamp (3 equations, reaction moment) on every form: a clamped soft beam under gravity."""
     scene = _pendulum(element, "joints[0].kind=clamp", "beam.elements=4", "solver.t_end=0.3")
-    ref = _run(scene, "eliminated")
+    ref = _run(scene, "eliminate")
     assert ref["clamp_m"].max() > 0  # the ground holds the drooping beam up counter-clockwise
     assert_same_motion(_run(scene, form), ref, scene, ("clamp_fx", "clamp_fy", "clamp_m"))
 
@@ -111,7 +111,7 @@ def test_cantilever_index1_agrees_with_eliminated(element):
     run = [*CANTILEVER_RUN, f"beam.element={element}"]
     scene = load_scene(CANTILEVER, overrides=run)
     assert scene.joints[0].kind == "clamp"
-    ref = _run(scene, "eliminated")
+    ref = _run(scene, "eliminate")
     idas = load_scene(CANTILEVER, overrides=[*run, IDAS_ATOL_V])
     assert_same_motion(_run(idas, "index1"), ref, scene, ("clamp_fx", "clamp_fy", "clamp_m"),
                        force_per_rtol=CANTILEVER_FORCE_PER_RTOL)
@@ -130,7 +130,7 @@ def test_index1_starts_the_shipped_cantilever():
 def test_cantilever_ggl_agrees_with_eliminated(element):
     run = [*CANTILEVER_RUN, f"beam.element={element}", "solver.t_end=0.01"]
     scene = load_scene(CANTILEVER, overrides=run)
-    ref = _run(scene, "eliminated")
+    ref = _run(scene, "eliminate")
     idas = load_scene(CANTILEVER, overrides=[*run, IDAS_ATOL_V])
     assert_same_motion(_run(idas, "ggl"), ref, scene, ("clamp_fx", "clamp_fy", "clamp_m"),
                        force_per_rtol=CANTILEVER_FORCE_PER_RTOL)
@@ -139,7 +139,7 @@ def test_cantilever_ggl_agrees_with_eliminated(element):
 def test_ggl_starts_the_eight_element_slider_crank():
     scene = load_scene(SLIDER_CRANK, overrides=["beam.element=cable", "beam.elements=8",
                                                 "solver.t_end=0.01"])
-    ref = _run(scene, "eliminated")
+    ref = _run(scene, "eliminate")
     assert_same_motion(_run(scene, "ggl"), ref, scene, ())
 
 
@@ -150,7 +150,7 @@ def test_eliminated_form_agrees_with_scipy_radau(element):
     ref = simulate_scipy(scene, "Radau", rtol=SCIPY_RTOL, atol=SCIPY_ATOL)
     assert ref.stats["nfev"] > 0 and ref.stats["njev"] > 0 and ref.stats["cpu_time"] > 0
     assert ref["time"] == pytest.approx(np.linspace(0.0, 0.3, 31))
-    assert_same_motion(_run(scene, "eliminated"), ref, scene, ("pin_fx", "pin_fy"))
+    assert_same_motion(_run(scene, "eliminate"), ref, scene, ("pin_fx", "pin_fy"))
 
 
 def test_scipy_bdf_agrees_with_radau():

@@ -129,8 +129,8 @@ def test_steel_pendulum_follows_the_rigid_pendulum():
 
 
 @pytest.mark.parametrize("form, baumgarte", [("index1", 0.0), ("index1", BAUMGARTE),
-                                             ("ggl", 0.0), ("eliminated", 0.0)],
-                         ids=["index1", "baumgarte", "ggl", "eliminated"])
+                                             ("ggl", 0.0), ("eliminate", 0.0)],
+                         ids=["index1", "baumgarte", "ggl", "eliminate"])
 def test_g50_energy_drift_scales_with_rtol(form, baumgarte):
     scene = load_scene(SCENES / "pendulum_g50_6el.toml")
     drifts = {}
@@ -139,7 +139,7 @@ def test_g50_energy_drift_scales_with_rtol(form, baumgarte):
         drifts[rtol] = _drift_rel(r)
         assert drifts[rtol] < G50_DRIFT_PER_RTOL * rtol, (rtol, drifts[rtol])
         _assert_constraints_held(r)
-        if form == "eliminated":  # the pin's coordinates are not states: C = 0 exactly
+        if form == "eliminate":  # the pin's coordinates are not states: C = 0 exactly
             assert r["constraint_residual"].max() == 0.0
     assert drifts[RTOL_LOOSE] > G50_DRIFT_REDUCTION * drifts[RTOL_TIGHT], drifts
 

@@ -37,4 +37,4 @@ def test_split_is_the_coordinates_function_and_inverts_state(model, form):
     for k in range(N):
         ek, vk = dae.coordinates(X[:, k], t[k], u)
         assert np.array_equal(np.array(ek).ravel(), e[k]) and np.array_equal(np.array(vk).ravel(), v[k])
-    assert (dae.rows is None) == (form == "eliminated")
+    assert (dae.rows is None) == (form == "eliminate")

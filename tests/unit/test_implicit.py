@@ -16,7 +16,7 @@ pytestmark = pytest.mark.unit
 
 SCENES = [(None, ["beam.elements=2", "outputs.ry_norm_nodes=[]"]),
           ("examples/scenes/slider_crank.toml", ["beam.elements=2", "outputs.midspan_deflection=false"])]
-FORMS = ["index1", "ggl", "eliminated"]
+FORMS = ["index1", "ggl", "eliminate"]
 # Exact consistency leaves round-off only: ~1e-14 relative to the forces the residual balances
 # (up to 1e7 N in the slider-crank's stiff rows; measured 2.5e-7 N absolute there)
 ROUNDOFF = 1e-12
