@@ -49,6 +49,7 @@ def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
     ValueError
         When ``model`` was built from a scene that differs from ``scene`` beyond its solver.
     """
+    tell_locking(scene)
     if model is None:
         model = build_model(scene)
     elif model.scene != scene:
@@ -74,6 +75,17 @@ def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
             f"integration failed after t = {t_reached:.6g} s of {scene.solver.t_end:g} s: "
             f"{traj.failure}", t_reached, traj.failure, results)
     return results
+
+
+def tell_locking(scene) -> None:
+    """Log :func:`ancf_core.advice.locking_advice` for ``scene`` (warnings, then notes)."""
+    from ancf_core.advice import locking_advice
+
+    warnings, notes = locking_advice(scene)
+    for text in warnings:
+        log.warning(text)
+    for text in notes:
+        log.info(text)
 
 
 ENERGY_DRIFT = 0.01

@@ -168,6 +168,9 @@ def solve_static(scene, *, steps: int | None = None, tol: float = 1e-10, max_ite
     """
     if steps is not None and steps < 1:
         raise ValueError(f"steps={steps!r} must be >= 1")
+    from ancf_core.simulate import tell_locking
+
+    tell_locking(scene)
     model = model or build_model(_without_damping(scene))
     problem = _problem(model)
     x = np.concatenate([np.asarray(model.beam.e0, float), np.zeros(problem.m)])
