@@ -28,11 +28,13 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     from ancf_core.scene import SceneError
 
-    # the package's notices (a first compile, a fallback to interpreted code) on stderr
+    # the package's notices (a first compile, a fallback to interpreted code) on stderr, for
+    # this call only: a handler left behind would write to a stale stream at the next call
     handler = logging.StreamHandler(sys.stderr)
     handler.setFormatter(logging.Formatter("ancf: %(message)s"))
     root = logging.getLogger("ancf_core")
     root.addHandler(handler)
+    level = root.level
     root.setLevel(logging.INFO)
     from ancf_core.outfolder import OutputError
 
@@ -47,11 +49,14 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("ancf: interrupted before the run started; nothing written", file=sys.stderr)
         return INTERRUPTED_STATUS
+    finally:
+        root.removeHandler(handler)
+        root.setLevel(level)
 
 
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="ancf", description="Planar ANCF beam dynamics (Omar & Shabana 2001) on IDAS.",
+        prog="ancf", description="Planar ANCF beam dynamics (Omar & Shabana 2001) on SUNDIALS IDA.",
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command")
     run = sub.add_parser("run", help="simulate a scene and write results, scene, run info, plots")
