@@ -1,7 +1,7 @@
 """A non-Python host runs the FMU as docs/fmu.md says: ``c_host.c``, a plain C program, loads the
 FMU's library, instantiates and steps it. It needs libpython preloaded (the FMU's library does
-not link it), PYTHONHOME (the interpreter's prefix) and PYTHONPATH (where casadi, numpy, scipy
-and tqdm are); then its outputs are those of the same FMU under fmpy.
+not link it), PYTHONHOME (the interpreter's prefix) and PYTHONPATH (where casadi, numpy, scipy,
+tqdm and scikit-sundae are); then its outputs are those of the same FMU under fmpy.
 
 The 6-element pendulum of Omar & Shabana (2001), tip_y over the first steps::
 
