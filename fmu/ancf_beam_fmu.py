@@ -2,9 +2,8 @@
 pythonfmu imports the slave module by stem.
 
 Inside an FMU this file sits in ``resources/`` next to the bundled ``ancf_core``,
-``casadi_models`` and ``scene.toml``; :func:`_bundled` imports the bundled packages even when
-another version is installed, and :func:`_bundle_in_use` puts them in ``sys.modules`` while a
-callback runs them, so the FMU runs the code it was built with and the host keeps its own.
+``casadi_models``, ``scene.toml`` and ``ancf_beam_bundle.py``, which makes the FMU run the code
+it was built with while the host keeps its own.
 The constructor only reads the scene and registers variables (the builder instantiates the
 slave to write the model description); the model is built when initialisation ends, or when
 an output is read in initialisation mode. No exception leaves a callback unlogged: errors are
@@ -12,15 +11,13 @@ logged and reported as a failed status (docs/fmu.md, "Errors").
 
 pythonfmu 0.7 executes this file's source again for every new instance (to find the slave
 class) in the namespace of the module imported first, and then takes the class from that
-module: the top level must therefore be cheap and idempotent (the guard on ``_MODS``).
+module: the top level must therefore be cheap and idempotent (:func:`ancf_beam_bundle.load`
+imports once per process).
 """
 
 from __future__ import annotations
 
-import atexit
-import contextlib
 import dataclasses
-import importlib
 import json
 import sys
 from pathlib import Path
@@ -29,130 +26,13 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, 
 from pythonfmu.enums import Fmi2Status
 from pythonfmu.default_experiment import DefaultExperiment
 
-PACKAGES = ("casadi_models", "ancf_core")
-MODULES = ("ancf_core.scene", "ancf_core.outputs", "ancf_core.model", "ancf_core.stepper",
-           "ancf_core.compiled", "ancf_core.codecache")
-"""What the slave runs; their imports come along (casadi, numpy, scipy, tqdm; no matplotlib)."""
+try:  # resources/ (in an FMU) or fmu/ (the builder) is on sys.path while this file is imported
+    import ancf_beam_bundle as bundle
+except ModuleNotFoundError:  # imported as fmu.ancf_beam_fmu from a source checkout
+    from fmu import ancf_beam_bundle as bundle
 
-
-def _bundled(folder: Path) -> tuple[dict, bool]:
-    """Import :data:`MODULES` from the packages bundled in ``folder``, whatever else is loaded.
-
-    Modules of the same names already in ``sys.modules`` are set aside during the import and
-    put back afterwards, so this FMU and the host (or another FMU) each keep their own version.
-    Returns the bundled modules by name and whether they are a bundle (False: the slave was
-    imported from a source checkout, as the builder does, and uses the ordinary imports).
-    """
-    if not all((folder / p / "__init__.py").exists() for p in PACKAGES):
-        return {m: importlib.import_module(m) for m in MODULES}, False
-    saved = {k: sys.modules.pop(k) for k in list(sys.modules) if k.split(".")[0] in PACKAGES}
-    sys.path.insert(0, str(folder))
-    try:
-        for m in MODULES:
-            importlib.import_module(m)
-        return {k: v for k, v in sys.modules.items() if k.split(".")[0] in PACKAGES}, True
-    finally:
-        sys.path.remove(str(folder))
-        for k in [k for k in sys.modules if k.split(".")[0] in PACKAGES]:
-            del sys.modules[k]
-        sys.modules.update(saved)
-
-
-def _ours(names) -> list[str]:
-    return [k for k in names if k.split(".")[0] in PACKAGES]
-
-
-@contextlib.contextmanager
-def _bundle_in_use():
-    """The bundled packages in ``sys.modules`` for the duration of a callback.
-
-    An ``import`` inside a bundled function looks in ``sys.modules``, not in the module's
-    globals: without this it would get the host's version, or load the package a second time
-    and leave it in the host's ``sys.modules``. Modules first imported during the callback are
-    kept with the bundle. (Not thread-safe against other Python code importing the same
-    packages at the same moment; pythonfmu holds the GIL per call, not per callback.)
-
-    Scanning all of ``sys.modules`` cost 0.25 ms a call, twice a step: 1 ms steps then cost 8x
-    the stepping in a fresh host. The host's modules of our packages are looked up again only
-    when the host imported something since the last callback, and the modules a callback
-    imported are looked for only when ``sys.modules`` grew during it.
-    """
-    if not _ISOLATED or _SCAN["depth"]:  # not a bundle, or already in use (nested callbacks)
-        yield
-        return
-    _SCAN["depth"] += 1
-    if len(sys.modules) != _SCAN["size"]:  # the host imported something since: look again
-        _SCAN["host"] = [k for k in _ours(sys.modules) if sys.modules[k] is not _MODS.get(k)]
-    saved = {k: sys.modules.pop(k) for k in _SCAN["host"] if k in sys.modules}
-    sys.modules.update(_MODS)
-    size = len(sys.modules)
-    try:
-        yield
-    finally:
-        if len(sys.modules) != size:  # imported during the callback: keep with the bundle
-            for k in _ours(sys.modules):
-                _MODS.setdefault(k, sys.modules[k])
-        for k in _MODS:
-            sys.modules.pop(k, None)
-        sys.modules.update(saved)
-        _SCAN["size"] = len(sys.modules)
-        _SCAN["depth"] -= 1
-
-
-def guard_exit_crash(resources: str | None, model_identifier: str) -> None:
-    """Work around a crash at exit in pythonfmu 0.7's Linux wrapper, in Python hosts.
-
-    The wrapper keeps its interpreter guard in a static ``shared_ptr`` and resets it again in a
-    library destructor. When the library is still loaded at process exit (it is, after this
-    FMU ran: fmpy's and libcosim's unloading leave it mapped), the static destructor runs
-    first and the reset then releases the freed object a second time: a double free that
-    aborts the process now and then ("corrupted double-linked list", SIGABRT, seen in ~1 of
-    12 fmpy runs; valgrind shows the invalid access in ``finalizePythonInterpreter``). Calling
-    the exported ``finalizePythonInterpreter`` from a Python ``atexit`` handler resets it while
-    it is still valid; the later calls then find it empty. In a host that is Python (``sys.orig_argv``
-    non-empty) the wrapper never initialised the interpreter, so this only drops an idle object;
-    in a non-Python host the wrapper finalises Python itself and nothing is registered.
-    """
-    if not (resources and sys.platform.startswith("linux") and getattr(sys, "orig_argv", None)):
-        return
-    folder = Path(resources).parent / "binaries" / "linux64"
-    wrapped = folder / f"{model_identifier}_pythonfmu.so"  # behind fmu/status_shim.c
-    library = str(wrapped if wrapped.exists() else folder / f"{model_identifier}.so")
-    if library in _EXIT_GUARDS:
-        return
-    _EXIT_GUARDS.add(library)
-
-    def reset_interpreter_guard() -> None:
-        import ctypes
-        import os
-
-        try:  # RTLD_NOLOAD: only if it is still loaded; never load it again
-            ctypes.CDLL(library, mode=os.RTLD_NOLOAD | os.RTLD_LAZY).finalizePythonInterpreter()
-        except (OSError, AttributeError):
-            pass
-
-    atexit.register(reset_interpreter_guard)
-
-
-def _requirements_error(err: ModuleNotFoundError) -> ModuleNotFoundError:
-    """The import failure as the importer needs it: which package, which Python, which pip."""
-    here = Path(__file__).resolve().parent
-    return ModuleNotFoundError(
-        f"the ancf-beam FMU runs in the host's Python ({sys.version.split()[0]} at "
-        f"{sys.executable}) and needs the package {err.name!r} there: "
-        f"{sys.executable} -m pip install -r {here / 'requirements.txt'}")
-
-
-if "_MODS" not in globals():  # see the module docstring: this file is executed again per instance
-    if sys.version_info < (3, 11):
-        raise RuntimeError(f"the ancf-beam FMU needs Python >= 3.11 in its host; this host runs "
-                           f"Python {sys.version.split()[0]} ({sys.executable})")
-    try:
-        _MODS, _ISOLATED = _bundled(Path(__file__).resolve().parent)
-    except ModuleNotFoundError as _err:
-        raise _requirements_error(_err) from None
-    _EXIT_GUARDS: set[str] = set()
-    _SCAN = {"size": -1, "host": [], "depth": 0}  # _bundle_in_use's view of the host's modules
+_MODS = bundle.load(Path(__file__).resolve().parent)
+_bundle_in_use = bundle.bundle_in_use
 _scene = _MODS["ancf_core.scene"]
 _outputs = _MODS["ancf_core.outputs"]
 
@@ -348,7 +228,7 @@ class AncfBeam(Fmi2Slave):
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self._release_sys_path()
-        guard_exit_crash(self.resources, self.modelName)
+        bundle.guard_exit_crash(self.resources, self.modelName)
 
     def enter_initialization_mode(self):
         self._release_sys_path()

@@ -23,6 +23,7 @@ REQUIREMENTS = ("casadi>=3.8.2\nnumpy>=1.26\nscipy>=1.11\ntqdm>=4.66\n"
                 "scikit-sundae>=1.2.0,<1.3\n")
 """What the importing Python (>= 3.11) needs (pythonfmu bundles no interpreter): docs/fmu.md."""
 SHIM = Path(__file__).with_name("status_shim.c")
+BUNDLE = Path(__file__).with_name("ancf_beam_bundle.py")  # shipped next to the slave
 
 # FMI 2.0 base-unit exponents of the units the variables use
 BASE_UNITS = {
@@ -64,7 +65,7 @@ def build_fmu(scene_path=None, out="ancf_beam.fmu", overrides=()) -> Path:
             shutil.copy2(path, lib / path.name)
             shutil.copy2(digest_path(path), lib / digest_path(path).name)  # checked at loading
         built = FmuBuilder.build_FMU(SLAVE, dest=out, project_files=[tmp / "scene.toml",
-                                     tmp / "requirements.txt", lib, *packages],
+                                     tmp / "requirements.txt", lib, BUNDLE, *packages],
                                      canGetAndSetFMUstate=True, canSerializeFMUstate=True)
     complete_model_description(Path(built), _units(scene), _dependencies(scene))
     _install_status_shim(Path(built))

@@ -1,0 +1,157 @@
+"""How the ancf-beam FMU runs its own copy of the project beside the host's: shipped next to the
+slave (``resources/ancf_beam_bundle.py``) and imported by it.
+
+:func:`load` imports the bundled ``ancf_core`` and ``casadi_models`` from ``resources/`` even when
+other versions are installed or imported by the host; :func:`bundle_in_use` puts them into
+``sys.modules`` while a callback runs them, so imports inside their functions get the bundled
+modules too and the host's own ``import ancf_core`` is not disturbed. Also here: the workaround
+for pythonfmu 0.7's crash at exit, and the message for a package the host lacks.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import importlib
+import sys
+from pathlib import Path
+
+PACKAGES = ("casadi_models", "ancf_core")
+MODULES = ("ancf_core.scene", "ancf_core.outputs", "ancf_core.model", "ancf_core.stepper",
+           "ancf_core.compiled", "ancf_core.codecache")
+"""What the slave runs; their imports come along (casadi, numpy, scipy, tqdm; no matplotlib)."""
+
+
+def _bundled(folder: Path) -> tuple[dict, bool]:
+    """Import :data:`MODULES` from the packages bundled in ``folder``, whatever else is loaded.
+
+    Modules of the same names already in ``sys.modules`` are set aside during the import and
+    put back afterwards, so this FMU and the host (or another FMU) each keep their own version.
+    Returns the bundled modules by name and whether they are a bundle (False: the slave was
+    imported from a source checkout, as the builder does, and uses the ordinary imports).
+    """
+    if not all((folder / p / "__init__.py").exists() for p in PACKAGES):
+        return {m: importlib.import_module(m) for m in MODULES}, False
+    saved = {k: sys.modules.pop(k) for k in list(sys.modules) if k.split(".")[0] in PACKAGES}
+    sys.path.insert(0, str(folder))
+    try:
+        for m in MODULES:
+            importlib.import_module(m)
+        return {k: v for k, v in sys.modules.items() if k.split(".")[0] in PACKAGES}, True
+    finally:
+        sys.path.remove(str(folder))
+        for k in [k for k in sys.modules if k.split(".")[0] in PACKAGES]:
+            del sys.modules[k]
+        sys.modules.update(saved)
+
+
+def _ours(names) -> list[str]:
+    return [k for k in names if k.split(".")[0] in PACKAGES]
+
+
+@contextlib.contextmanager
+def bundle_in_use():
+    """The bundled packages in ``sys.modules`` for the duration of a callback.
+
+    An ``import`` inside a bundled function looks in ``sys.modules``, not in the module's
+    globals: without this it would get the host's version, or load the package a second time
+    and leave it in the host's ``sys.modules``. Modules first imported during the callback are
+    kept with the bundle. (Not thread-safe against other Python code importing the same
+    packages at the same moment; pythonfmu holds the GIL per call, not per callback.)
+
+    Scanning all of ``sys.modules`` cost 0.25 ms a call, twice a step: 1 ms steps then cost 8x
+    the stepping in a fresh host. The host's modules of our packages are looked up again only
+    when the host imported something since the last callback, and the modules a callback
+    imported are looked for only when ``sys.modules`` grew during it.
+    """
+    if not _ISOLATED or _SCAN["depth"]:  # not a bundle, or already in use (nested callbacks)
+        yield
+        return
+    _SCAN["depth"] += 1
+    if len(sys.modules) != _SCAN["size"]:  # the host imported something since: look again
+        _SCAN["host"] = [k for k in _ours(sys.modules) if sys.modules[k] is not _MODS.get(k)]
+    saved = {k: sys.modules.pop(k) for k in _SCAN["host"] if k in sys.modules}
+    sys.modules.update(_MODS)
+    size = len(sys.modules)
+    try:
+        yield
+    finally:
+        if len(sys.modules) != size:  # imported during the callback: keep with the bundle
+            for k in _ours(sys.modules):
+                _MODS.setdefault(k, sys.modules[k])
+        for k in _MODS:
+            sys.modules.pop(k, None)
+        sys.modules.update(saved)
+        _SCAN["size"] = len(sys.modules)
+        _SCAN["depth"] -= 1
+
+
+def guard_exit_crash(resources: str | None, model_identifier: str) -> None:
+    """Work around a crash at exit in pythonfmu 0.7's Linux wrapper, in Python hosts.
+
+    The wrapper keeps its interpreter guard in a static ``shared_ptr`` and resets it again in a
+    library destructor. When the library is still loaded at process exit (it is, after this
+    FMU ran: fmpy's and libcosim's unloading leave it mapped), the static destructor runs
+    first and the reset then releases the freed object a second time: a double free that
+    aborts the process now and then ("corrupted double-linked list", SIGABRT, seen in ~1 of
+    12 fmpy runs; valgrind shows the invalid access in ``finalizePythonInterpreter``). Calling
+    the exported ``finalizePythonInterpreter`` from a Python ``atexit`` handler resets it while
+    it is still valid; the later calls then find it empty. In a host that is Python (``sys.orig_argv``
+    non-empty) the wrapper never initialised the interpreter, so this only drops an idle object;
+    in a non-Python host the wrapper finalises Python itself and nothing is registered.
+    """
+    if not (resources and sys.platform.startswith("linux") and getattr(sys, "orig_argv", None)):
+        return
+    folder = Path(resources).parent / "binaries" / "linux64"
+    wrapped = folder / f"{model_identifier}_pythonfmu.so"  # behind fmu/status_shim.c
+    library = str(wrapped if wrapped.exists() else folder / f"{model_identifier}.so")
+    if library in _EXIT_GUARDS:
+        return
+    _EXIT_GUARDS.add(library)
+
+    def reset_interpreter_guard() -> None:
+        import ctypes
+        import os
+
+        try:  # RTLD_NOLOAD: only if it is still loaded; never load it again
+            ctypes.CDLL(library, mode=os.RTLD_NOLOAD | os.RTLD_LAZY).finalizePythonInterpreter()
+        except (OSError, AttributeError):
+            pass
+
+    atexit.register(reset_interpreter_guard)
+
+
+def _requirements_error(err: ModuleNotFoundError) -> ModuleNotFoundError:
+    """The import failure as the importer needs it: which package, which Python, which pip."""
+    here = Path(__file__).resolve().parent
+    return ModuleNotFoundError(
+        f"the ancf-beam FMU runs in the host's Python ({sys.version.split()[0]} at "
+        f"{sys.executable}) and needs the package {err.name!r} there: "
+        f"{sys.executable} -m pip install -r {here / 'requirements.txt'}")
+
+
+_MODS: dict = {}
+_ISOLATED = False
+_EXIT_GUARDS: set[str] = set()
+_SCAN = {"size": -1, "host": [], "depth": 0}  # bundle_in_use's view of the host's modules
+
+
+def load(folder: Path) -> dict:
+    """The bundled modules by name (:data:`MODULES` and what they import), imported once per
+    process from ``folder`` (the FMU's ``resources/``, or a source checkout's ``fmu/``).
+
+    Raises RuntimeError for a Python older than 3.11 and ModuleNotFoundError naming a missing
+    package and the pip command.
+    """
+    global _ISOLATED
+    if _MODS:
+        return _MODS
+    if sys.version_info < (3, 11):
+        raise RuntimeError(f"the ancf-beam FMU needs Python >= 3.11 in its host; this host runs "
+                           f"Python {sys.version.split()[0]} ({sys.executable})")
+    try:
+        mods, _ISOLATED = _bundled(folder)
+    except ModuleNotFoundError as err:
+        raise _requirements_error(err) from None
+    _MODS.update(mods)
+    return _MODS
