@@ -12,7 +12,7 @@ import json
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import fmi2Error, fmi2OK
+from fmpy.fmi2 import fmi2Error
 
 from ancf_core.model import build_model
 from ancf_core.simulate import simulate
@@ -126,11 +126,9 @@ def test_outputs_feed_through_from_the_inputs_at_t0_and_between_steps(fmu):
 
 
 def test_model_description_declares_what_feeds_through(fmu):
-    index = {v.name: str(i + 1) for i, v in enumerate(fmu.md.modelVariables)}
     deps = {u.variable.name: [d.name for d in (u.dependencies or [])] for u in fmu.md.outputs}
     assert sorted(deps["pin_fy"]) == ["root_torque", "tip_force_y"]
     assert deps["tip_x"] == [] and deps["energy_total"] == []
-    assert index  # every output is listed
     assert set(deps) == {v.name for v in fmu.md.modelVariables if v.causality == "output"}
 
 
@@ -189,7 +187,6 @@ def test_one_millisecond_steps_keep_the_direct_runs_accuracy(tmp_path_factory):
     pin = np.hypot(out["pin_fx"] - reference["pin_fx"], out["pin_fy"] - reference["pin_fy"])
     assert tip.max() < TIP_TARGET, tip.max()
     assert pin.max() / weight < PIN_TARGET, pin.max() / weight
-    assert fmi2OK == 0
 
 
 HOST_WITHOUT_CASADI = r"""

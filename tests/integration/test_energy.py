@@ -96,8 +96,6 @@ def test_a_conservative_run_that_loses_its_energy_says_so(caplog):
     default tolerances drifts ~1e-6 of it and stays quiet."""
     import logging
 
-    from ancf_core.simulate import ENERGY_DRIFT
-
     caplog.set_level(logging.WARNING, logger="ancf_core")
     loose = simulate(load_scene("examples/scenes/pendulum_steel.toml", overrides=[
         "solver.rtol=1e-2", "solver.atol=1e-2", "solver.t_end=0.3", "solver.compiled=false"]),
@@ -106,4 +104,4 @@ def test_a_conservative_run_that_loses_its_energy_says_so(caplog):
     assert "total energy drifted" in caplog.text
     quiet = simulate(load_scene(None, overrides=["solver.t_end=0.3", "solver.compiled=false"]),
                      progress=False)
-    assert "warnings" not in quiet.stats and ENERGY_DRIFT == 0.01
+    assert "warnings" not in quiet.stats
