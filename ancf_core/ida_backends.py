@@ -26,7 +26,7 @@ MULTIPLIER_ATOL = 1e12
 DENSE_SHARE = 0.3
 
 
-class _Call:
+class Call:
     """A CasADi Function called through its buffer: inputs and outputs are fixed NumPy arrays,
     filled in place (a call costs ~1 us over the function's own work, against ~10-150 us
     through ``Function.__call__`` with NumPy arguments)."""
@@ -81,7 +81,7 @@ class Settings:
                    int(solver.max_steps), (lower, upper) if banded else None, dae.explicit)
 
 
-class _CompiledIda:
+class CompiledIda:
     """IDA in C on the compiled residual (ancf_core/ida_driver.c): no Python inside a step."""
 
     def __init__(self, library: str, settings: Settings, n: int, n_p: int):
@@ -140,7 +140,7 @@ class _CompiledIda:
         return dict(zip(STAT_NAMES, map(int, self._counts)))
 
 
-class _PythonIda:
+class PythonIda:
     """The same IDA through scikit-sundae with the residual and Newton matrix as Python
     callbacks on CasADi Functions: the fallback when there is no compiled library (the
     callbacks cost ~40 % more time per step than the C driver, more when interpreted)."""
@@ -148,7 +148,7 @@ class _PythonIda:
     def __init__(self, residual: ca.Function, newton: ca.Function, settings: Settings):
         from sksundae.ida import IDA
 
-        self._res, self._jac = _Call(residual), _Call(newton)
+        self._res, self._jac = Call(residual), Call(newton)
         rows, cols = newton.sparsity_out(0).get_triplet()
         self._rows, self._cols = np.array(rows), np.array(cols)
         options = dict(rtol=settings.rtol, atol=settings.atol, jacfn=self._newton,
@@ -194,13 +194,13 @@ class _PythonIda:
         return {"nsteps": self._nsteps, "nfevals": int(self._nfev), "nlinsetups": int(self._njev)}
 
 
-class _PythonCvode:
+class PythonCvode:
     """CVODE through scikit-sundae on the explicit ODE (the eliminated form), Python callbacks."""
 
     def __init__(self, rhs: ca.Function, jacobian: ca.Function, settings: Settings):
         from sksundae.cvode import CVODE
 
-        self._rhs, self._jac = _Call(rhs), _Call(jacobian)
+        self._rhs, self._jac = Call(rhs), Call(jacobian)
         rows, cols = jacobian.sparsity_out(0).get_triplet()
         self._rows, self._cols = np.array(rows), np.array(cols)
         self._cvode = CVODE(self._f, method="BDF", jacfn=self._jacobian, rtol=settings.rtol,

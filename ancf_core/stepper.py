@@ -1,10 +1,12 @@
 """Advance a scene's motion by communication steps of any length: the engine of the FMU.
 
-One SUNDIALS IDA instance (scikit-sundae) lives as long as the stepper and keeps its memory,
-order, step size and Newton matrix from one communication step to the next: while only time
-advances, nothing is re-initialised. The residual is the implicit DAE of
-:mod:`casadi_models.implicit`, compiled to C (:mod:`ancf_core.codecache`) and called through
-CasADi's low-overhead function buffers; its Newton matrix is banded.
+One SUNDIALS IDA instance (CVODE for the eliminated form) lives as long as the stepper and keeps
+its memory, order, step size and Newton matrix from one communication step to the next: while
+only time advances, nothing is re-initialised. It integrates the implicit DAE of
+:mod:`casadi_models.implicit`, compiled to C (:mod:`ancf_core.codecache`), in C through
+``ida_driver.c``, or through scikit-sundae's Python callbacks when nothing is compiled
+(:mod:`ancf_core.ida_backends`); its Newton matrix is banded. Runs (:mod:`ancf_core.integrate`)
+and the FMU step the same engine.
 
 What the engine does between two steps:
 
@@ -34,12 +36,13 @@ import numpy as np
 
 from casadi_models.implicit import ImplicitDae, implicit_dae
 from ancf_core import codecache
-from ancf_core.ida_backends import (Settings, _Call, _CompiledIda, _PythonCvode, _PythonIda,
+from ancf_core.ida_backends import (Settings, Call, CompiledIda, PythonCvode, PythonIda,
                                     flag_text, sundials_libraries)
 from ancf_core.compiled import outputs_function
 from ancf_core.model import PIVOT_STATE, SceneModel
 
 log = logging.getLogger(__name__)
+
 
 class IntegrationError(RuntimeError):
     """IDA stopped before the end time; ``results`` holds every output computed before that."""
@@ -50,8 +53,11 @@ class IntegrationError(RuntimeError):
         self.reason = reason
         self.results = results
 
+
 RESIDUAL, NEWTON = "ancf_implicit_residual", "ancf_implicit_newton"
 DRIVER = Path(__file__).with_name("ida_driver.c")
+
+
 class Stepper:
     """Step-by-step integration of one :class:`SceneModel` with inputs held over each step.
 
@@ -95,7 +101,7 @@ class Stepper:
         compiled = solver.compiled if compiled is None else compiled
         settings = Settings.of(solver, self.dae)
         self._ida, self.compiled = _integrator(model, self.dae, baumgarte, settings, compiled)
-        self._outputs = _Call(outputs_function(model, compiled if self.compiled else False))
+        self._outputs = Call(outputs_function(model, compiled if self.compiled else False))
         self.restart_on_input_change = restart_on_input_change
         self._n_in = len(model.inputs)
         self._land = self._n_in > 0
@@ -249,13 +255,13 @@ def _integrator(model: SceneModel, dae: ImplicitDae, baumgarte: float, settings:
         request = _library_request(model, dae, baumgarte)
         try:
             path = codecache.ensure(request)[0]
-            return _CompiledIda(str(path), settings, dae.size, model.system.u.numel()), True
+            return CompiledIda(str(path), settings, dae.size, model.system.u.numel()), True
         except (codecache.CompileError, OSError, RuntimeError) as err:
             if compiled is True:
                 raise err if isinstance(err, codecache.CompileError) else \
                     codecache.CompileError(str(err)) from err
             log.warning("compiled model code unavailable, running interpreted: %s", err)
-    backend = _PythonCvode if dae.explicit else _PythonIda
+    backend = PythonCvode if dae.explicit else PythonIda
     return backend(dae.residual, dae.newton_matrix, settings), False
 
 
