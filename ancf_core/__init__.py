@@ -1,4 +1,4 @@
-"""The ancf-beam solver core: scenes, model building, IDAS integration, results, plots, CLI."""
+"""The ancf-beam solver core: scenes, model building, the stepping engine (SUNDIALS IDA/CVODE), results, plots, CLI."""
 
 __version__ = "0.1.0"
 

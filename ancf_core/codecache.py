@@ -157,7 +157,7 @@ def sources_digest() -> str:
 
 
 def model_key(model, role: str, *extra) -> str:
-    """Cache key (hex) of ``model`` for one use ``role`` (e.g. "chunk-index1", "outputs").
+    """Cache key (hex) of ``model`` for one use ``role`` (e.g. "implicit-index1", "outputs").
 
     ``extra``: anything else the generated code depends on (form, Baumgarte rate, ...).
     """
@@ -201,7 +201,7 @@ class Request:
 
     ``build()`` returns the Functions to generate (only called on a cache miss); a Function
     whose name is in ``with_jacobian`` also gets its ``jac_<name>``, which CasADi's external
-    Functions use for their Jacobian (IDAS's Newton matrix).
+    Functions use for their Jacobian.
     """
 
     key: str

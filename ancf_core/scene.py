@@ -191,7 +191,7 @@ class LoadSpec:
 
 @dataclass(frozen=True)
 class SolverSpec:
-    """Time integration options (IDAS).
+    """Time integration options (the engine's IDA, or CVODE for ``eliminate``).
 
     Attributes
     ----------
@@ -214,7 +214,7 @@ class SolverSpec:
     compiled : bool or str
         Compile the model with a C compiler: ``True``, ``False`` or ``"auto"`` (if one is found).
     max_steps : int
-        Maximum number of integrator steps (IDAS ``max_num_steps``), >= 1.
+        Maximum number of integrator steps between two output times, >= 1.
     """
 
     t_end: float = 1.0

@@ -1,4 +1,4 @@
-"""The convenience call on top of the pipeline: scene -> model -> DAE -> IDAS -> results."""
+"""The convenience call on top of the pipeline: scene -> model -> DAE -> the stepping engine -> results."""
 
 from __future__ import annotations
 
@@ -45,7 +45,7 @@ def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
     Raises
     ------
     IntegrationError
-        When IDAS stops early; its ``results`` hold the outputs up to ``t_reached``.
+        When the integrator stops early; its ``results`` hold the outputs up to ``t_reached``.
     ValueError
         When ``model`` was built from a scene that differs from ``scene`` beyond its solver.
     """

@@ -35,7 +35,7 @@ import scipy.integrate
 import scipy.sparse as sp
 
 from ancf_core.baselines import compiled_ode_functions, output_times
-from ancf_core.compiled import resolve_dae
+from ancf_core import codecache
 from ancf_core.model import build_model
 from ancf_core.scene import default_scene
 from ancf_core.simulate import evaluate_outputs
@@ -79,6 +79,41 @@ def _per_call(f, repeats: int) -> float:
     for _ in range(repeats):
         f()
     return (time.perf_counter() - t) / repeats
+
+
+DAE_NAME = "ancf_dae"
+
+
+def dae_function(name: str, d: dict) -> ca.Function:
+    """A DAE dict as a Function of casadi.integrator's signature (t, x, z, p, u) -> (ode, alg,
+    quad, zero), the form a compiled library exports."""
+    empty = ca.MX(0, 1)
+    args = [d["t"], d["x"], d.get("z", ca.MX.sym("z", 0, 1)), d["p"], ca.MX.sym("u", 0, 1)]
+    return ca.Function(name, args, [d["ode"], d.get("alg", empty), empty, empty],
+                       ca.dyn_in(), ca.dyn_out())
+
+
+def dae_request(model, dae: Dae, role: str, make: Callable[[Dae], dict]) -> codecache.Request:
+    """The library request of the DAE ``make(dae)`` of ``model`` for one use ``role``
+    ("chunk", "step"), keyed by the model, the role, the form and the Baumgarte rate (1/s)."""
+    baumgarte = model.scene.solver.baumgarte if dae.form == "index1" else 0.0  # others ignore it
+    key = codecache.model_key(model, f"{role}-{dae.form}", float(baumgarte))
+    return codecache.Request(key, (DAE_NAME,), lambda: [dae_function(DAE_NAME, make(dae))],
+                             with_jacobian=(DAE_NAME,))
+
+
+def dae_request(model, dae, role: str, make) -> codecache.Request:
+    """The library of the semi-explicit DAE ``make(dae)`` with its Jacobian (this study only:
+    the engine integrates the implicit form)."""
+    baumgarte = model.scene.solver.baumgarte if dae.form == "index1" else 0.0
+    key = codecache.model_key(model, f"{role}-{dae.form}", float(baumgarte))
+    return codecache.Request(key, (DAE_NAME,), lambda: [dae_function(DAE_NAME, make(dae))],
+                             with_jacobian=(DAE_NAME,))
+
+
+def resolve_dae(model, dae, role: str, make, compiled) -> ca.Function:
+    """The compiled semi-explicit DAE (``compiled`` must allow compiling)."""
+    return codecache.load(dae_request(model, dae, role, make))[0][DAE_NAME]
 
 
 def chunk_dae(dae) -> dict:
