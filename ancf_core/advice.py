@@ -50,3 +50,22 @@ def locking_advice(scene) -> tuple[list[str], list[str]]:
             f"a beam of {stiffer:.3f} E I (Poisson locking, as the paper's element does; "
             f"docs/theory.md, section 14); law = 'svk_split' bends with E I")
     return warnings, notes
+
+
+STRAIN_RANGE = 0.1
+"""Largest strain (-) a result is trusted with under the project's laws (Saint Venant-Kirchhoff
+and the paper's): they are meant for large rotations at small strain. At 10 % uniaxial strain
+the SVK stress E (lambda^3 - lambda) / 2 is already 15 % above linear elasticity's and 27 %
+above an incompressible neo-Hookean solid's of the same E; in compression it peaks at
+lambda = 1/sqrt(3) and then softens, which no solid does."""
+
+
+def strain_advice(strain: float, at: float, law: str) -> str | None:
+    """A warning when the largest strain (-) of a result, at arc length ``at`` (m), exceeds
+    :data:`STRAIN_RANGE`, else None."""
+    if strain <= STRAIN_RANGE:
+        return None
+    return (f"the largest strain is {100 * strain:.3g} % (at x = {at:.4g} m from the root), "
+            f"beyond the {100 * STRAIN_RANGE:g} % that material.law = '{law}' is meant for "
+            f"(large rotations, small strains): the result is that law's, not a real "
+            f"material's; check the loads (loads[k].value) and material.E")

@@ -4,8 +4,8 @@ The reference for the method-agreement tests (rockit's habit: one problem, sever
 must agree). The joint constraints are eliminated (:func:`casadi_models.dae.eliminated`), which
 leaves an ODE x' = f(t, x) in the independent coordinates and velocities, x = [q; w]; scipy's
 ``solve_ivp`` integrates it with the CasADi right-hand side and its exact, sparse CasADi Jacobian.
-The outputs are evaluated by :func:`ancf_core.simulate.evaluate_outputs`, so they carry the same
-names, units and reactions as :func:`ancf_core.simulate.simulate`.
+The outputs are evaluated by :func:`ancf_core.simulation.evaluate_outputs`, so they carry the same
+names, units and reactions as :func:`ancf_core.simulation.simulate`.
 
 Expect it to be much slower than IDAS (every right-hand side is a Python call into CasADi's
 virtual machine); it is a check, not a production path.
@@ -23,7 +23,7 @@ from casadi_models.dae import eliminated
 from ancf_core.integrate import IntegrationError
 from ancf_core.model import SceneModel, build_model
 from ancf_core.results import Results
-from ancf_core.simulate import evaluate_outputs
+from ancf_core.simulation import evaluate_outputs
 
 METHODS = ("Radau", "BDF")
 """The ``solve_ivp`` methods offered: both implicit and able to use the Jacobian."""
@@ -96,7 +96,7 @@ def simulate_scipy(scene, method: str = "Radau", rtol: float | None = None,
     -------
     Results
         Outputs on the scene's output grid (``dt_out`` apart, s), with the same names as
-        :func:`ancf_core.simulate.simulate`. ``stats`` holds ``nfev``, ``njev``, ``nlu``,
+        :func:`ancf_core.simulation.simulate`. ``stats`` holds ``nfev``, ``njev``, ``nlu``,
         ``cpu_time`` and ``wall_time`` (s, the integration only), ``build_cpu_time`` (s, building
         the Functions), ``method``, ``form`` (``"eliminate"``) and ``solver`` (``"scipy"``).
 

@@ -66,6 +66,9 @@ def _parser() -> argparse.ArgumentParser:
     run.set_defaults(func=_run)
     info = sub.add_parser("info", help="print the model summary of a scene")
     _scene_args(info)
+    info.add_argument("--outputs", action="store_true",
+                      help="print the scene's output table (name, unit, description) as Markdown "
+                           "instead, without building the model")
     info.set_defaults(func=_info)
     static = sub.add_parser("static", help="static equilibrium by Newton with load stepping; "
                                            "writes static.csv (one row per load step)")
@@ -108,16 +111,18 @@ def _run(args) -> int:
     from ancf_core.integrate import INTERRUPTED, IntegrationError
     from ancf_core.model import build_model
     from ancf_core.outfolder import prepare
-    from ancf_core.simulate import simulate
+    from ancf_core.results import ResultsStream
+    from ancf_core.simulation import check_memory, simulate
 
     scene = load(args)
+    check_memory(scene)
     out = prepare(args.out, [args.scene] if args.scene else [])
     model = build_model(scene)
     print(summary(model))
     status = 0
-    with _sigterm_as_interrupt():
+    with _sigterm_as_interrupt(), ResultsStream(out, model, scene.solver.compiled) as stream:
         try:
-            results = simulate(scene, model=model)
+            results = simulate(scene, model=model, on_output=stream)
         except IntegrationError as err:
             print(f"ancf: {err}", file=sys.stderr)
             results = err.results
@@ -204,6 +209,7 @@ def _cache(args) -> int:
         for p in libraries:
             p.unlink(missing_ok=True)
             codecache.digest_path(p).unlink(missing_ok=True)
+            codecache.lock_path(p).unlink(missing_ok=True)
         print(f"removed {len(libraries)} libraries ({size:.1f} MB) from {folder}")
     else:
         print(f"{folder}: {len(libraries)} compiled model libraries, {size:.1f} MB")
@@ -212,8 +218,10 @@ def _cache(args) -> int:
 
 def _info(args) -> int:
     from ancf_core.model import build_model
+    from ancf_core.outputs import markdown_table, output_table
 
-    print(summary(build_model(load(args))))
+    scene = load(args)
+    print(markdown_table(output_table(scene)) if args.outputs else summary(build_model(scene)))
     return 0
 
 
@@ -224,8 +232,10 @@ def summary(model) -> str:
     b, m = model.beam, model.scene.material  # the beam is per unit E: E is a parameter
     mesh = b.mesh
     p = mesh.element.coords_per_node
-    M = np.array(b.M)
-    mass = M[0::p, 0::p].sum()
+    # the x-x block of M sums to the mass; summed over its sparse entries (a dense M is
+    # 288 MB at 1000 elements)
+    rows, cols = (np.array(i) for i in b.M.sparsity().get_triplet())
+    mass = np.array(b.M.nonzeros())[(rows % p == 0) & (cols % p == 0)].sum()
     joints = ", ".join(f"{j.kind}@{j.node}" for j in model.joints) or "none"
     return "\n".join([
         f"scene {model.scene.name}: {mesh.n_elements} {mesh.element.name} elements, "

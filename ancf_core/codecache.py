@@ -26,6 +26,7 @@ import hashlib
 import logging
 import os
 import shutil
+import contextlib
 import subprocess
 import tempfile
 from pathlib import Path
@@ -230,11 +231,39 @@ def ensure(*requests: Request) -> list[Path]:
     missing = [(r, p) for r, p in zip(requests, paths) if not p.exists()]
     if missing:
         try:
-            _compile_all(missing)
+            with _locked([p for _, p in missing]):
+                # another process may have built them while this one waited for the locks
+                _compile_all([(r, p) for r, p in missing if not trusted(p)])
         except OSError as err:
             raise CompileError(f"compiled model code could not be written to {folder}: {err}") \
                 from None
     return paths
+
+
+def lock_path(library: Path) -> Path:
+    """The lock file held while ``library`` is compiled (``<name>.lock`` beside it)."""
+    return library.with_suffix(".lock")
+
+
+@contextlib.contextmanager
+def _locked(libraries: list[Path]):
+    """Hold an exclusive lock per library to compile (in sorted order: no deadlock between two
+    processes wanting overlapping sets), so that concurrent runs of one structure compile it
+    once and the others wait for it. Without fcntl (not POSIX) nothing is locked."""
+    try:
+        import fcntl
+    except ImportError:
+        yield
+        return
+    with contextlib.ExitStack() as stack:
+        for library in sorted(libraries):
+            f = stack.enter_context(open(lock_path(library), "a"))
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                log.info("waiting for another process compiling %s", library.name)
+                fcntl.flock(f, fcntl.LOCK_EX)
+        yield
 
 
 def load(*requests: Request) -> list[dict[str, ca.Function]]:
@@ -253,6 +282,8 @@ def _external(name: str, path: str) -> ca.Function:
 
 
 def _compile_all(jobs: list[tuple[Request, Path]]) -> None:
+    if not jobs:
+        return
     cc = compiler()
     if cc is None:
         raise CompileError("compiled model code needs a C compiler (gcc, cc or $CC); none found")

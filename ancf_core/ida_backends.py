@@ -49,9 +49,29 @@ IDA_FLAGS = {-1: "IDA_TOO_MUCH_WORK", -2: "IDA_TOO_MUCH_ACC", -3: "IDA_ERR_FAIL"
              -7: "IDA_LSOLVE_FAIL", -8: "IDA_RES_FAIL", -9: "IDA_REP_RES_ERR",
              -12: "IDA_FIRST_RES_FAIL", -14: "IDA_NO_RECOVERY", -22: "IDA_ILL_INPUT",
              -24: "IDA_BAD_EWT", -26: "IDA_BAD_T"}
-FLAG_ADVICE = {-1: "more than solver.max_steps steps in one step: raise solver.max_steps",
-               -3: "the error test failed repeatedly: tighten or loosen solver.rtol/atol",
-               -4: "Newton did not converge: a smaller step or solver.max_order = 2"}
+FLAG_ADVICE = {
+    -1: "more than solver.max_steps steps between two outputs: raise solver.max_steps, or loosen "
+        "solver.rtol / solver.atol (a stiff, damped scene: set solver.atol_v)",
+    -2: "solver.rtol / solver.atol ask for more than double precision gives here: loosen them",
+    -3: "the error test failed repeatedly: loosen solver.rtol / solver.atol, or set "
+        "solver.max_order = 2 and solver.atol_v for stiff modes",
+    -4: "Newton did not converge: set solver.max_order = 2, tighten solver.rtol, or use more "
+        "beam.elements",
+    -5: "the linear solver could not start: the model is too large for memory (beam.elements)",
+    -6: "the Newton matrix is singular: a mechanism too few joints hold (joints), or "
+        "solver.method = 'ggl'",
+    -7: "the Newton matrix is singular: a mechanism too few joints hold (joints), or "
+        "solver.method = 'ggl'",
+    -8: "the equations gave NaN or inf: the beam inverted or a number overflowed; check "
+        "material.E, gravity.g and loads[k].value, or tighten solver.rtol",
+    -9: "the equations gave NaN or inf repeatedly: check material.E, gravity.g and "
+        "loads[k].value, or tighten solver.rtol",
+    -12: "the equations gave NaN or inf at the start: check material.E, gravity.g and "
+         "loads[k].value",
+    -14: "the equations failed and IDA could not recover: tighten solver.rtol",
+    -22: "IDA refused its input: check solver.rtol, solver.atol and solver.t_end",
+    -24: "an error weight became zero: raise solver.atol (and solver.atol_v)",
+}
 
 
 @dataclass

@@ -89,7 +89,7 @@ def output_times(solver) -> np.ndarray:
 
 
 def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool | None = None,
-              progress: bool | None = None, solver=None) -> Trajectory:
+              progress: bool | None = None, solver=None, on_output=None) -> Trajectory:
     """Integrate the scene's motion from its reference configuration at rest.
 
     Parameters
@@ -107,6 +107,9 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
         Show a tqdm bar; default: only on a terminal.
     solver : SolverSpec, optional
         Tolerances and output grid (default: the scene's ``[solver]`` table).
+    on_output : callable, optional
+        ``on_output(t, e, v)`` at every output time (s) as it is reached, t = 0 first, e.g. a
+        :class:`ancf_core.results.ResultsStream`.
     """
     solver = solver or model.scene.solver
     cpu0, wall0 = time.process_time(), time.perf_counter()
@@ -117,6 +120,8 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
     started_at = time.time()  # Unix time (s) at which stepping starts: for start-up studies
     times = output_times(solver)
     E, V = [stepper.coordinates()[0].copy()], [stepper.coordinates()[1].copy()]
+    if on_output is not None:
+        on_output(0.0, E[0], V[0])
     failure = None
     bar = tqdm(total=len(times) - 1, unit="out", disable=None if progress is None else not progress)
     for t_out in times[1:]:
@@ -131,6 +136,8 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
         e, v = stepper.coordinates()
         E.append(e.copy())
         V.append(v.copy())
+        if on_output is not None:
+            on_output(float(t_out), E[-1], V[-1])
         bar.update(1)
     bar.close()
     stats = stepper.stats()

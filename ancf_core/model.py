@@ -13,11 +13,9 @@ from dataclasses import dataclass
 import casadi as ca
 
 from casadi_models import BeamModel, Material, Mesh, Section, build_beam, element_type
-from casadi_models.constraints import (
-    JOINTS, Constraint, clamp_moment, crank, crank_torque, slider, slider_normal,
-)
+from casadi_models.constraints import JOINTS, Constraint, crank, slider
 from casadi_models.dae import MechanicalSystem
-from ancf_core.outputs import INPUTS, OutputDef, output_table
+from ancf_core.outputs import INPUTS, OutputDef, OutputSymbols, output_expressions, output_table
 
 INPUT_NAMES = tuple(d.name for d in INPUTS)
 PIVOT_STATE = ("pivot_x0", "pivot_y0", "pivot_vx0", "pivot_vy0", "pivot_t0")
@@ -147,7 +145,7 @@ def build_model(scene, inputs: tuple[str, ...] | None = None) -> SceneModel:
     system = MechanicalSystem(e=e, v=v, t=t, u=u, M=beam.M, Q=Q, C=C)
     lam = ca.MX.sym("lam", system.m)
     defs = output_table(scene)
-    exprs = _output_expressions(scene, beam, joints, system, V_loads, lam, given)
+    exprs = output_expressions(defs, _output_symbols(beam, joints, system, V_loads, lam, given))
     f = ca.Function("outputs", [e, v, t, u, lam], [ca.vertcat(*exprs)],
                     ["e", "v", "t", "u", "lam"], ["y"])
     input_defs = tuple(d for d in INPUTS if d.name in inputs)
@@ -200,29 +198,16 @@ def _forces(scene, beam: BeamModel, e, v, given, Q_elastic):
     return Q, V_loads
 
 
-def _output_expressions(scene, beam: BeamModel, joints, system: MechanicalSystem, V_loads, lam,
-                        given):
-    """Expressions of the outputs after ``time``, in the order of :func:`output_table`."""
+def _output_symbols(beam: BeamModel, joints, system: MechanicalSystem, V_loads, lam,
+                   given) -> OutputSymbols:
+    """The symbols the output table's expressions are written in; the strain energy and the
+    potential carry the runtime numbers E and g of ``given``."""
     e, v = system.e, system.v
-    tip, tip_v = beam.node_position(e, "tip"), beam.node_position(v, "tip")
-    T, U = beam.kinetic_energy(v), given["material.E"] * beam.strain_energy(e)
-    V = given["gravity.g"] * beam.gravity_potential(e, 1.0) + V_loads
-    exprs = [tip[0], tip[1], tip_v[0], tip_v[1]]
-    offset = 0
-    for spec, j in zip(scene.joints, joints):
-        if j.kind == "slider":
-            exprs.extend(ca.vertsplit(lam[offset] * ca.DM(slider_normal(spec.direction))))
-        else:
-            exprs.extend([lam[offset], lam[offset + 1]])
-        if j.kind == "clamp":
-            exprs.append(clamp_moment(beam, e, j.node, lam[offset + 2]))
-        if j.kind == "crank":
-            exprs.append(crank_torque(j.arm, lam[offset : offset + 2]))
-        offset += j.size
-    exprs.extend([T, U, V, T + U + V])
-    if joints:
-        exprs.append(ca.mmax(ca.fabs(system.C)))
-    exprs.extend(beam.section_stretch(e, scene.node_index(n)) for n in scene.outputs.ry_norm_nodes)
-    if scene.outputs.midspan_deflection:
-        exprs.append(beam.midspan_deflection(e))
-    return exprs
+    sizes = [0]
+    for j in joints:
+        sizes.append(sizes[-1] + j.size)
+    return OutputSymbols(
+        beam=beam, e=e, v=v, lam=tuple(lam[a:b] for a, b in zip(sizes, sizes[1:])),
+        joints=tuple(joints), T=beam.kinetic_energy(v),
+        U=given["material.E"] * beam.strain_energy(e),
+        V=given["gravity.g"] * beam.gravity_potential(e, 1.0) + V_loads, C=system.C)

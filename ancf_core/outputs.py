@@ -1,18 +1,58 @@
-"""The output table: the single source of truth for output names, units and descriptions.
+"""The output table: each output's name, unit, description and expression, defined together.
 
-It drives ``results.csv``, the FMU's output variables, the docs and the FMU-vs-direct tests.
-Only the outputs a scene can produce are built: reactions exist per joint, ``ry_norm_<node>``
-only for the nodes the scene requests, ``midspan_deflection`` only when asked for.
+One table drives ``results.csv``, the compiled outputs' function, the FMU's output variables and
+the docs' output table (:func:`markdown_table`). Only the outputs a scene can produce are built:
+reactions exist per joint, the constraint residual with joints only, stretch outputs for the
+material points the scene requests (``ry_norm_<x>mm``), ``midspan_deflection`` only when asked for. Names depend on
+the scene only, never on a built model, so the table is read before any model exists.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+# casadi and the constraints are imported inside the expressions: the scene checks read the
+# names of this table, and loading a scene must not import casadi (a second of start-up).
+
+
+@dataclass(frozen=True)
+class OutputSymbols:
+    """What the output expressions are written in (casadi MX).
+
+    Attributes
+    ----------
+    beam : BeamModel
+        The assembled beam (per unit Young's modulus).
+    e, v : MX
+        Nodal coordinates (m, -) and their velocities.
+    lam : tuple of MX
+        Lagrange multipliers of each joint, in scene order.
+    joints : tuple of Constraint
+        The built joints, in scene order.
+    T, U, V : MX
+        Kinetic, strain and potential energy (J).
+    C : MX
+        Constraint residuals (m).
+    """
+
+    beam: Any
+    e: Any
+    v: Any
+    lam: tuple
+    joints: tuple
+    T: Any
+    U: Any
+    V: Any
+    C: Any
+
+
+Value = Callable[[OutputSymbols], Any]
 
 
 @dataclass(frozen=True)
 class OutputDef:
-    """One output column.
+    """One output column (or model input).
 
     Attributes
     ----------
@@ -22,32 +62,49 @@ class OutputDef:
         SI unit ("1" for dimensionless).
     description : str
         What the number is.
+    value : callable or None
+        ``value(symbols) -> MX``: the output's expression in :class:`OutputSymbols`; None for
+        ``time`` and for inputs.
     """
 
     name: str
     unit: str
     description: str
+    value: Value | None = field(default=None, compare=False, repr=False)
 
 
+def _tip(symbol: str, axis: int) -> Value:
+    return lambda s: s.beam.node_position(getattr(s, symbol), "tip")[axis]
+
+
+TIME = OutputDef("time", "s", "simulation time")
 BASE_OUTPUTS = (
-    OutputDef("time", "s", "simulation time"),
-    OutputDef("tip_x", "m", "x position of the tip node"),
-    OutputDef("tip_y", "m", "y position of the tip node"),
-    OutputDef("tip_vx", "m/s", "x velocity of the tip node"),
-    OutputDef("tip_vy", "m/s", "y velocity of the tip node"),
+    OutputDef("tip_x", "m", "x position of the tip node", _tip("e", 0)),
+    OutputDef("tip_y", "m", "y position of the tip node", _tip("e", 1)),
+    OutputDef("tip_vx", "m/s", "x velocity of the tip node", _tip("v", 0)),
+    OutputDef("tip_vy", "m/s", "y velocity of the tip node", _tip("v", 1)),
 )
 ENERGY_OUTPUTS = (
-    OutputDef("energy_kinetic", "J", "kinetic energy T = 1/2 e_dot' M e_dot"),
-    OutputDef("energy_strain", "J", "strain energy U"),
-    OutputDef("energy_potential", "J", "potential of gravity (zero at y = 0) and of constant loads"),
-    OutputDef("energy_total", "J", "T + U + V (constant for a conservative scene)"),
+    OutputDef("energy_kinetic", "J", "kinetic energy T = 1/2 e_dot' M e_dot", lambda s: s.T),
+    OutputDef("energy_strain", "J", "strain energy U", lambda s: s.U),
+    OutputDef("energy_potential", "J", "potential of gravity (zero at y = 0) and of constant loads",
+              lambda s: s.V),
+    OutputDef("energy_total", "J", "T + U + V (constant for a conservative scene)",
+              lambda s: s.T + s.U + s.V),
 )
+def _largest_residual(s: OutputSymbols):
+    import casadi as ca
+    return ca.mmax(ca.fabs(s.C))
+
+
 RESIDUAL_OUTPUT = OutputDef(
-    "constraint_residual", "m", "largest absolute constraint residual |C(e, t)|"
+    "constraint_residual", "m", "largest absolute constraint residual |C(e, t)|",
+    _largest_residual,
 )
 MIDSPAN_OUTPUT = OutputDef(
     "midspan_deflection", "m", "deflection of the centreline mid-point from the root-tip chord, "
-    "perpendicular to it, positive to the left seen from root to tip"
+    "perpendicular to it, positive to the left seen from root to tip",
+    lambda s: s.beam.midspan_deflection(s.e),
 )
 
 
@@ -65,45 +122,92 @@ def output_table(scene) -> tuple[OutputDef, ...]:
     """The output columns of ``scene``, ``time`` first (no model is built).
 
     Reactions come per joint (a suffix ``_<node>`` when a kind occurs twice), the constraint
-    residual only with joints, ``ry_norm_<node>`` only for the requested nodes.
+    residual only with joints, ``ry_norm_<x>mm`` only for the requested material points.
     """
-    defs = list(BASE_OUTPUTS)
+    defs = [TIME, *BASE_OUTPUTS]
     kinds = [j.kind for j in scene.joints]
-    for j in scene.joints:
+    for i, j in enumerate(scene.joints):
         node = scene.node_index(j.at)
         suffix = "" if kinds.count(j.kind) == 1 else f"_{node}"
-        defs.extend(reaction_outputs(j.kind, node, suffix))
+        defs.extend(reaction_outputs(i, j, node, suffix))
     defs.extend(ENERGY_OUTPUTS)
     if scene.joints:
         defs.append(RESIDUAL_OUTPUT)
-    defs.extend(ry_norm_output(scene.node_index(n)) for n in scene.outputs.ry_norm_nodes)
+    defs.extend(ry_norm_output(x) for x in scene.outputs.ry_norm_at)
     if scene.outputs.midspan_deflection:
         defs.append(MIDSPAN_OUTPUT)
     return tuple(defs)
 
 
-def reaction_outputs(kind: str, node: int, suffix: str) -> tuple[OutputDef, ...]:
-    """Reaction columns of one joint: the force (and moment) the ground exerts on the beam.
+def output_expressions(defs: tuple[OutputDef, ...], symbols: OutputSymbols) -> list:
+    """The expressions of ``defs`` after ``time``, in their order."""
+    return [d.value(symbols) for d in defs if d.value is not None]
+
+
+def reaction_outputs(index: int, joint, node: int, suffix: str) -> tuple[OutputDef, ...]:
+    """Reaction columns of the scene's joint ``index`` (its spec ``joint``, at ``node``): the
+    force (N) and moment (N m) the ground exerts on the beam.
 
     For a crank the force is the crank's on the beam and ``crank_m`` the torque that drives the
     (massless) crank; for a slider the force is the guide's normal force.
     """
+    kind = joint.kind
     where = f"{kind} at node {node}"
     by = {"crank": "the crank", "slider": "the guide (normal to its line)"}.get(kind, "the ground")
+    if kind == "slider":
+        fx, fy = (lambda s: _slider_force(s, index, joint.direction, 0),
+                  lambda s: _slider_force(s, index, joint.direction, 1))
+    else:
+        fx, fy = (lambda s: s.lam[index][0]), (lambda s: s.lam[index][1])
     defs = [
-        OutputDef(f"{kind}{suffix}_fx", "N", f"x force of {by} on the beam, {where}"),
-        OutputDef(f"{kind}{suffix}_fy", "N", f"y force of {by} on the beam, {where}"),
+        OutputDef(f"{kind}{suffix}_fx", "N", f"x force of {by} on the beam, {where}", fx),
+        OutputDef(f"{kind}{suffix}_fy", "N", f"y force of {by} on the beam, {where}", fy),
     ]
     if kind == "clamp":
-        defs.append(
-            OutputDef(f"clamp{suffix}_m", "N.m", f"counter-clockwise moment of the ground, {where}")
-        )
+        defs.append(OutputDef(
+            f"clamp{suffix}_m", "N.m", f"counter-clockwise moment of the ground, {where}",
+            lambda s: _clamp_moment(s, index, node)))
     if kind == "crank":
-        defs.append(OutputDef(f"crank{suffix}_m", "N.m",
-                              f"counter-clockwise torque driving the massless crank, {where}"))
+        defs.append(OutputDef(
+            f"crank{suffix}_m", "N.m", f"counter-clockwise torque driving the massless crank, {where}",
+            lambda s: _crank_torque(s, index)))
     return tuple(defs)
 
 
-def ry_norm_output(node: int) -> OutputDef:
-    """Cross-section stretch column of one node (Fig. 8)."""
-    return OutputDef(f"ry_norm_{node}", "1", f"norm of the cross-section vector r_y at node {node}")
+def _slider_force(s: OutputSymbols, index: int, direction, axis: int):
+    from casadi_models.constraints import slider_normal
+    return s.lam[index][0] * float(slider_normal(direction)[axis])
+
+
+def _clamp_moment(s: OutputSymbols, index: int, node: int):
+    from casadi_models.constraints import clamp_moment
+    return clamp_moment(s.beam, s.e, node, s.lam[index][2])
+
+
+def _crank_torque(s: OutputSymbols, index: int):
+    from casadi_models.constraints import crank_torque
+    return crank_torque(s.joints[index].arm, s.lam[index][0:2])
+
+
+def ry_norm_name(x: float) -> str:
+    """Column name of the cross-section stretch at arc length ``x`` (m) from the root, in
+    millimetres: ``ry_norm_400mm`` at 0.4 m, ``ry_norm_412p5mm`` at 0.4125 m. No dot: FMI's
+    structured naming reads one as a hierarchy."""
+    mm = f"{round(x * 1e3, 6):.10g}".replace(".", "p")
+    return f"ry_norm_{mm}mm"
+
+
+def ry_norm_output(x: float) -> OutputDef:
+    """Cross-section stretch |r_y| (-) at the centreline point x (m) from the root (Fig. 8)."""
+    return OutputDef(ry_norm_name(x), "1",
+                     f"norm of the cross-section vector r_y at x = {x:g} m from the root "
+                     "(1 = unstretched)",
+                     lambda s: s.beam.section_stretch(s.e, x))
+
+
+def markdown_table(defs: tuple[OutputDef, ...]) -> str:
+    """``defs`` as a Markdown table (name, unit, description), for the docs."""
+    rows = ["| name | unit | description |", "|---|---|---|"]
+    rows += [f"| `{d.name}` | {d.unit} | {d.description.replace('|', chr(92) + '|')} |"
+             for d in defs]
+    return "\n".join(rows)

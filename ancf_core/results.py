@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import platform
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -91,11 +92,66 @@ class Results:
         }
 
 
+CSV_FORMAT = "%.12g"
+"""Every number of results.csv: 12 significant digits, a round trip of the outputs' accuracy."""
+
+
 def write_csv(path, data: np.ndarray) -> None:
     """Write a structured array as CSV: a header of its field names, 12 significant digits."""
     names = data.dtype.names
     columns = np.column_stack([data[n] for n in names])
-    np.savetxt(path, columns, delimiter=",", header=",".join(names), comments="", fmt="%.12g")
+    np.savetxt(path, columns, delimiter=",", header=",".join(names), comments="", fmt=CSV_FORMAT)
+
+
+FLUSH_INTERVAL = 0.5
+"""Wall time (s) between flushes of a streamed results.csv: a crash loses at most this much of
+the run, and a run with a million outputs does not pay one system call per row."""
+
+
+class ResultsStream:
+    """results.csv written row by row while a run computes it, so that a crash, SIGKILL or power
+    cut keeps what was done; a ``run.json`` with status ``"running"`` says the file is partial.
+
+    Call it as ``on_output(t, e, v)`` (s, nodal coordinates, velocities): each call evaluates the
+    outputs of ``model`` at that state and appends one row. The run's :meth:`Results.write`
+    rewrites the files in full at the end (identical rows, final run.json).
+    """
+
+    def __init__(self, out_dir, model, compiled: bool | str = False):
+        from ancf_core.scene import dump_scene
+
+        self.out = Path(out_dir)
+        self.model, self.compiled = model, compiled
+        self._function = None  # fetched at the first row, once the run has prepared it
+        self._u = model.default_u()
+        self._file = open(self.out / "results.csv", "w", buffering=1 << 16)
+        self._file.write(",".join(model.output_names) + "\n")
+        self._flushed = time.perf_counter()
+        (self.out / "scene.toml").write_text(dump_scene(model.scene))
+        running = {"status": "running", "written": ["results.csv", "scene.toml", "run.json"],
+                   "units": {d.name: d.unit for d in model.outputs}}
+        (self.out / "run.json").write_text(json.dumps(running, indent=2))
+
+    def __call__(self, t: float, e: np.ndarray, v: np.ndarray) -> None:
+        if self._function is None:
+            from ancf_core.compiled import outputs_function
+
+            self._function = outputs_function(self.model, self.compiled)
+        y = np.asarray(self._function(e, v, t, self._u)).ravel()
+        self._file.write(",".join(CSV_FORMAT % x for x in (t, *y)) + "\n")
+        if time.perf_counter() - self._flushed > FLUSH_INTERVAL:
+            self._file.flush()
+            self._flushed = time.perf_counter()
+
+    def close(self) -> None:
+        """Flush and close results.csv."""
+        self._file.close()
+
+    def __enter__(self) -> "ResultsStream":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
 def structured(names, columns) -> np.ndarray:

@@ -231,16 +231,17 @@ class SolverSpec:
 
 @dataclass(frozen=True)
 class OutputSpec:
-    """Extra outputs: ``ry_norm_nodes`` lists nodes (:data:`Node`) whose |r_y| (-), the stretch
-    of the cross-section, is reported as ``ry_norm_<index>`` (shear element only);
+    """Extra outputs: ``ry_norm_at`` lists arc lengths (m) from the root of centreline points
+    whose |r_y| (-), the stretch of the cross-section, is reported as ``ry_norm_<x>mm`` (x in mm; shear
+    element only; any point of any mesh, interpolated between nodes);
     ``midspan_deflection`` adds the deflection (m) of the beam's mid-point from its root-tip
     chord (:meth:`casadi_models.beam.BeamModel.midspan_deflection`)."""
 
-    ry_norm_nodes: tuple[Node, ...] = field(default_factory=tuple)
+    ry_norm_at: tuple[float, ...] = field(default_factory=tuple)
     midspan_deflection: bool = False
 
     def __post_init__(self) -> None:
-        _as_tuple(self, "ry_norm_nodes")
+        _as_tuple(self, "ry_norm_at")
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from ancf_core.outputs import ry_norm_name
 from ancf_core.validation import (CRANK_TOLERANCE, JOINT_KEYS, LOAD_KINDS, NODE_NAMES, SCHEMA,
                                   show_value, suggestion)
 
@@ -39,8 +40,8 @@ def cross_checks(clean: dict[str, Any], problems: list[str]) -> None:
     if "dt_out" in solver and "t_end" in solver and solver["dt_out"] > solver["t_end"]:
         problems.append(f"solver.dt_out = {show_value(solver['dt_out'])}: must be <= "
                         f"solver.t_end = {show_value(solver['t_end'])}")
-    if clean["outputs"].get("ry_norm_nodes") and beam.get("element") == "cable":
-        problems.append(f"outputs.ry_norm_nodes = {show_value(clean['outputs']['ry_norm_nodes'])}"
+    if clean["outputs"].get("ry_norm_at") and beam.get("element") == "cable":
+        problems.append(f"outputs.ry_norm_at = {show_value(clean['outputs']['ry_norm_at'])}"
                         ": the cable element has no transverse gradient r_y; ry_norm outputs "
                         "need beam.element = 'shear'")
     elements = beam.get("elements")
@@ -50,12 +51,26 @@ def cross_checks(clean: dict[str, Any], problems: list[str]) -> None:
         _check_joint_keys(i, joint, beam, problems)
     _check_pivot_joint(clean, problems)
     _check_output_size(clean, problems)
-    outputs = clean["outputs"].get("ry_norm_nodes", ())
-    outputs = [(f"outputs.ry_norm_nodes[{j}]", at) for j, at in enumerate(outputs)]
-    _distinct_nodes(outputs, elements, problems, "is already listed")
+    _check_ry_points(clean["outputs"].get("ry_norm_at", ()), beam.get("length"), problems)
     for i, load in enumerate(clean["loads"]):
         _check_node(f"loads[{i}].at", load.get("at"), elements, problems)
         _check_load_value(i, load, problems)
+
+
+def _check_ry_points(points: tuple[float, ...], length: float | None,
+                     problems: list[str]) -> None:
+    """Stretch outputs lie on the beam (0 <= x <= length) and have distinct column names."""
+    seen: dict[str, str] = {}
+    for j, x in enumerate(points):
+        key = f"outputs.ry_norm_at[{j}]"
+        if length is not None and not 0.0 <= x <= length:
+            problems.append(f"{key} = {show_value(x)}: must lie on the beam, in [0, "
+                            f"beam.length = {show_value(length)}] m")
+        name = ry_norm_name(x)
+        if name in seen:
+            problems.append(f"{key} = {show_value(x)}: column {name} is already listed "
+                            f"({seen[name]})")
+        seen.setdefault(name, key)
 
 
 def _distinct_nodes(keyed: list[tuple[str, Any]], elements: int | None, problems: list[str],

@@ -2,7 +2,7 @@
 
 One step of the pipeline beside the integrators: scene -> model (:mod:`ancf_core.model`) ->
 residual R(x, s) and its exact sparse Jacobian (CasADi) -> Newton on each load increment ->
-outputs by name (the same table as :func:`ancf_core.simulate.simulate`, at v = 0).
+outputs by name (the same table as :func:`ancf_core.simulation.simulate`, at v = 0).
 
 With x = [e; lambda], the equilibrium of ``M e'' = Q + C_e' lambda, C = 0`` at rest is
 
@@ -17,6 +17,7 @@ and do not enter.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -29,6 +30,8 @@ from scipy.sparse.linalg import MatrixRankWarning, spsolve
 
 from ancf_core.model import SceneModel, build_model
 from ancf_core.results import structured
+
+log = logging.getLogger(__name__)
 
 MIN_INCREMENT = 1e-4
 """Smallest load-factor increment step cutting may reach before the solver gives up."""
@@ -92,6 +95,9 @@ class StaticResult:
         Increments that failed and were halved (their iterations are not in ``iterations``).
     scene : Scene
         The scene solved.
+    warnings : tuple of str
+        What the result should not be trusted for (e.g. strains beyond the law's range),
+        also logged.
     """
 
     e: np.ndarray
@@ -104,6 +110,7 @@ class StaticResult:
     lam_steps: np.ndarray | None = None
     cuts: int = 0
     scene: object = None
+    warnings: tuple[str, ...] = ()
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -168,7 +175,7 @@ def solve_static(scene, *, steps: int | None = None, tol: float = 1e-10, max_ite
     """
     if steps is not None and steps < 1:
         raise ValueError(f"steps={steps!r} must be >= 1")
-    from ancf_core.simulate import tell_locking
+    from ancf_core.simulation import tell_locking
 
     tell_locking(scene)
     model = model or build_model(_without_damping(scene))
@@ -206,7 +213,20 @@ def solve_static(scene, *, steps: int | None = None, tol: float = 1e-10, max_ite
             ds = 2.0 * step
         else:
             ds = step
-    return _result(model, path, cuts)
+    return _with_strain_warning(_result(model, path, cuts), model)
+
+
+def _with_strain_warning(result: StaticResult, model: SceneModel) -> StaticResult:
+    """``result`` with a warning (logged) when its last equilibrium strains the beam beyond
+    what the material law is meant for (:func:`ancf_core.advice.strain_advice`)."""
+    from ancf_core.advice import strain_advice
+
+    strain, at = model.beam.largest_strain(result.e)
+    advice = strain_advice(strain, at, model.scene.material.law)
+    if advice is None:
+        return result
+    log.warning(advice)
+    return dataclasses.replace(result, warnings=(*result.warnings, advice))
 
 
 def _without_damping(scene):

@@ -160,6 +160,12 @@ def _nodes(value: Any) -> tuple[int | str, ...]:
     return tuple(_node(v) for v in value)
 
 
+def _floats(value: Any) -> tuple[float, ...]:
+    if not isinstance(value, (list, tuple)):
+        raise _Mismatch(f"expected an array of numbers, got {type_phrase(value)}")
+    return tuple(_float(v) for v in value)
+
+
 def _names(value: Any) -> tuple[str, ...]:
     if not isinstance(value, (list, tuple)):
         raise _Mismatch(f"expected an array of names, got {type_phrase(value)}")
@@ -287,7 +293,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "compiled": Key(_compiled, "-"),
         "max_steps": Key(_int, "-", rule=_rule(lambda v: v >= 1, "must be >= 1")),
     },
-    "outputs": {"ry_norm_nodes": Key(_nodes, "-"), "midspan_deflection": Key(_bool, "-")},
+    "outputs": {"ry_norm_at": Key(_floats, "m"), "midspan_deflection": Key(_bool, "-")},
     "fmu": {"inputs": Key(_names, "-", rule=_inputs_rule)},
 }
 """Every table and key a scene file may contain (tables in file order)."""
@@ -337,7 +343,16 @@ def _unknown_tables(mapping: Mapping[str, Any], problems: list[str]) -> None:
                             "(keys belong in a table such as [beam])")
 
 
+RENAMED = {
+    ("outputs", "ry_norm_nodes"): "'outputs.ry_norm_at' (arc lengths from the root, m: node i of "
+                                  "n elements is at i * beam.length / n), so that any mesh works",
+}
+"""Keys of earlier versions and what replaced them."""
+
+
 def _unknown_key(where: str, table: str, key: str, value: Any) -> str:
+    if (table, key) in RENAMED:
+        return f"'{where}.{key}' = {show_value(value)} is replaced by {RENAMED[table, key]}"
     hint = suggestion(key, SCHEMA[table], prefix=f"{where}.")
     others = [t for t, keys in SCHEMA.items() if t != table and key in keys]
     if not hint:

@@ -6,13 +6,14 @@ the largest tip distance over the output times from the same scene at rtol 1e-9,
 atol_v 1e-9 (checked against rtol 1e-10). CPU: ``simulate`` with compiled code, model prebuilt,
 the least of two rounds. Writes ``benchmarks/data/damped_steel.json``.
 
-    PYTHONPATH=$PWD python benchmarks/damped_steel.py
+    python -m benchmarks.damped_steel [--quick] [--json FILE]
+
+``--quick``: the tip-moment scene, two settings, one round; writes only with ``--json``.
 """
 
 from __future__ import annotations
 
-import json
-import os
+import argparse
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -21,7 +22,9 @@ import numpy as np
 
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
+
+from benchmarks import provenance
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ("cantilever_tip_moment", "cantilever_tip_force")
@@ -37,7 +40,7 @@ def tip_distance(a, b) -> float:
     return float(np.hypot(a["tip_x"] - b["tip_x"], a["tip_y"] - b["tip_y"]).max())
 
 
-def study(name: str, rounds: int = 2) -> dict:
+def study(name: str, rounds: int = 2, settings=SETTINGS) -> dict:
     """Reference, check and every setting of one scene."""
     scene = load_scene(ROOT / "examples" / "scenes" / f"{name}.toml")
     model = build_model(scene)
@@ -54,7 +57,7 @@ def study(name: str, rounds: int = 2) -> dict:
     ref, _ = run(REFERENCE)
     chk, _ = run(CHECK)
     rows = []
-    for setting in SETTINGS:
+    for setting in settings:
         r, cpu = run(setting)
         rows.append({"setting": {**DEFAULTS, **setting}, "cpu_s": cpu, "steps": int(r.stats["nsteps"]),
                      "error_test_failures": int(r.stats["netfails"]), "error_m": tip_distance(r, ref)})
@@ -64,10 +67,19 @@ def study(name: str, rounds: int = 2) -> dict:
             "rows": rows}
 
 
-def main() -> dict:
-    out = {"date": time.strftime("%Y-%m-%d %H:%M"), "load_average": os.getloadavg(),
-           "scenes": {name: study(name) for name in SCENES}}
-    (ROOT / "benchmarks" / "data" / "damped_steel.json").write_text(json.dumps(out, indent=2))
+def main(argv=None) -> dict:
+    """Run every scene (or the quick subset); write the JSON with its provenance."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="one scene, two settings, one round")
+    p.add_argument("--json", default=None, help="default benchmarks/data/damped_steel.json")
+    args = p.parse_args(argv)
+    prov = provenance.envelope(provenance.command("benchmarks.damped_steel", argv))
+    scenes, rounds, settings = ((SCENES[:1], 1, SETTINGS[::3]) if args.quick
+                                else (SCENES, 2, SETTINGS))
+    out = {"scenes": {name: study(name, rounds, settings) for name in scenes}}
+    path = provenance.output(args.json, provenance.DATA / "damped_steel.json", args.quick)
+    if path:
+        provenance.write_json(path, out, prov, indent=2)
     return out
 
 

@@ -26,7 +26,7 @@ model difference. The shear element (default scene) against the cable checks the
 that the shear-deformable model is twice as fast. CPU time is ``time.process_time`` (the minimum
 over ``--repeats`` interleaved rounds).
 
-    python benchmarks/exudyn_peer.py [--quick] [--repeats 3] [--json FILE] [--figure FILE]
+    python -m benchmarks.exudyn_peer [--quick] [--repeats 3] [--json FILE] [--figure FILE]
 
 Exudyn is the optional extra ``bench``; only this script imports it.
 """
@@ -35,22 +35,20 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import resource
-import subprocess
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from pareto import best_of, cpu_at_error  # noqa: E402  (the sibling module)
-from exudyn_model import (  # noqa: E402  (the sibling module)
-    OUT_TIMES, SPECTRAL_RADIUS, exudyn_strain_measures, run_exudyn,
-)
+from ancf_core.model import build_model
+from ancf_core.scene import load_scene
+from ancf_core.simulation import simulate
+
+from benchmarks import provenance
+from benchmarks.exudyn_model import OUT_TIMES, SPECTRAL_RADIUS, exudyn_strain_measures, run_exudyn
+from benchmarks.pareto import best_of, cpu_at_error
 
 ROOT = Path(__file__).resolve().parents[1]
 CABLE_SCENE = ROOT / "examples" / "scenes" / "pendulum_cable.toml"
@@ -95,9 +93,6 @@ def tip(results) -> np.ndarray:
 
 def run_ours(scene, rtol: float, compiled: bool, atol: float | None = None, **solver) -> dict:
     """One run of ``simulate`` (index-1, IDAS): CPU times (s), steps and the tip (N, 2) (m)."""
-    from ancf_core.model import build_model
-    from ancf_core.simulate import simulate
-
     s = with_tolerance(scene, rtol, atol, **solver)
     c0 = time.process_time()
     model = build_model(s)
@@ -118,21 +113,6 @@ def max_distance(a: np.ndarray, b: np.ndarray) -> float:
 
 
 # ------------------------------------------------------------------------------------- analysis
-def machine() -> dict:
-    """CPU model (lscpu), core count, load average, versions."""
-    import casadi
-    import exudyn
-
-    try:
-        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=True).stdout
-        model = next(ln.split(":", 1)[1].strip() for ln in out.splitlines() if ln.startswith("Model name"))
-    except (OSError, subprocess.CalledProcessError, StopIteration):
-        model = platform.processor() or platform.machine()
-    return {"cpu_model": model, "cores": os.cpu_count(), "load_average_start": os.getloadavg(),
-            "python": platform.python_version(), "exudyn": exudyn.__version__,
-            "casadi": casadi.__version__, "numpy": np.__version__, "date": time.strftime("%Y-%m-%d %H:%M")}
-
-
 def one_round(scenes: dict, rtols, steps, bdf2_rtols=BDF2_RTOLS) -> dict[str, list[dict]]:
     """Every setting once: {series: [rows]}, Exudyn and ours interleaved per round."""
     series = {"Exudyn gen.-alpha": [dict(run_exudyn(scenes["cable"], h), setting=f"h={h:g}")
@@ -191,15 +171,12 @@ def main(argv=None) -> dict:
     p.add_argument("--json", default=None, help=f"default {JSON_OUT.relative_to(ROOT)}")
     p.add_argument("--figure", default=None, help=f"default {FIGURE_OUT.relative_to(ROOT)}")
     args = p.parse_args(argv)
-    _absolute_pythonpath()
-    from ancf_core.scene import load_scene
-    from ancf_core.simulate import simulate
-
+    prov = provenance.envelope(provenance.command("benchmarks.exudyn_peer", argv), extra=("exudyn",))
     scenes = {"cable": load_scene(CABLE_SCENE), "shear": load_scene(None)}
     rtols, steps = ((1e-2, 1e-3, 1e-5), (5e-3, 1e-3, 2e-4)) if args.quick else (RTOLS, STEPS)
     bdf2_rtols = (1e-3, 3e-4) if args.quick else BDF2_RTOLS
     repeats = args.repeats or (1 if args.quick else 3)
-    info = {"machine": machine(), "strain_measures": exudyn_strain_measures()}
+    info = {"strain_measures": exudyn_strain_measures()}
     for element in scenes:  # warm-up: compiled code from the disk cache, libraries loaded
         for compiled in (False, True):
             simulate(with_tolerance(scenes[element], 1e-3), form="index1", compiled=compiled, progress=False)
@@ -212,7 +189,6 @@ def main(argv=None) -> dict:
             r["error_m"] = max_distance(r.pop("tip"), ref)
     info.update(_summary(series, refs, scenes, args.quick))
     info["options_probe"] = options_probe(scenes["cable"], refs["exudyn"]["tip"], repeats=repeats)
-    info["machine"]["load_average_end"] = os.getloadavg()
     info["references"] = {k: {q: v for q, v in r.items() if q != "tip"} for k, r in refs.items()}
     info["series"] = series
     info["settings"] = {"exudyn": {"solver": "GeneralizedAlpha", "spectral_radius": SPECTRAL_RADIUS,
@@ -221,12 +197,12 @@ def main(argv=None) -> dict:
                         "ours": {"form": "index1", "integrator": "IDAS", "atol": "rtol/100"},
                         "repeats": repeats}
     _print(info)
-    if args.json or not args.quick:
-        path = Path(args.json or JSON_OUT)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(info, indent=1, default=float))
-    if args.figure or not args.quick:
-        _plot(series, Path(args.figure or FIGURE_OUT))
+    path = provenance.output(args.json, JSON_OUT, args.quick)
+    if path:
+        provenance.write_json(path, info, prov)
+    figure = provenance.output(args.figure, FIGURE_OUT, args.quick)
+    if figure:
+        _plot(series, figure)
     return info
 
 
@@ -331,17 +307,6 @@ def _plot(series: dict, path: Path) -> None:
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
-
-
-def _absolute_pythonpath() -> None:
-    """Make PYTHONPATH entries absolute and the repository importable (``PYTHONPATH=.``
-    works from any working directory)."""
-    entries = [os.path.abspath(e) for e in os.environ.get("PYTHONPATH", "").split(os.pathsep) if e]
-    if str(ROOT) not in entries:
-        entries.insert(0, str(ROOT))
-    os.environ["PYTHONPATH"] = os.pathsep.join(entries)
-    if str(ROOT) not in sys.path:
-        sys.path.insert(0, str(ROOT))
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ process: 1 s of the default pendulum (and its 6- and 24-element meshes).
 
 Modes, each timed in process CPU (``time.process_time``) around the time stepping only:
 
-1. ``direct``: :func:`ancf_core.simulate.simulate` (outputs every dt_out = 0.01 s);
+1. ``direct``: :func:`ancf_core.simulation.simulate` (outputs every dt_out = 0.01 s);
 2. ``stepper``: :class:`ancf_core.stepper.Stepper` in this process, a step and the outputs per
    communication step: the FMU's engine without FMI;
 3. ``fmu``: the FMU built from the scene, driven by :mod:`fmu.master` (doStep and a getReal of
@@ -24,9 +24,14 @@ that changes at every 1 ms step (zero-order hold of 2 sin(2 pi 3 t) N m), integr
 the input jumps (the engine's default) and with a restart at each jump, against the same inputs
 at rtol 1e-10.
 
-Each CPU time is the least of 5 runs. Run: ``python -m benchmarks.fmu_overhead [--elements 6 12
-24] [--steps 1e-3 1e-2]`` (about 5 minutes); ``--markdown`` prints the tables of the stored data. Prints Markdown tables and writes ``benchmarks/data/fmu_overhead.json``; the tables
-are in ``docs/fmu.md``, "Cost".
+Each CPU time is the least of 5 runs. Prints Markdown tables and writes
+``benchmarks/data/fmu_overhead.json``; the tables are in ``docs/fmu.md``, "Cost"::
+
+    python -m benchmarks.fmu_overhead [--elements 6 12 24] [--steps 1e-3 1e-2] [--json FILE]
+    python -m benchmarks.fmu_overhead --quick     # 6 elements, h = 1e-2 s, 1 run each
+    python -m benchmarks.fmu_overhead --markdown  # the tables of the stored data, no runs
+
+About 4-5 minutes in full; ``--quick`` writes only with ``--json``.
 """
 
 from __future__ import annotations
@@ -34,21 +39,21 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import platform
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-import casadi
 import numpy as np
 
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 from ancf_core.stepper import Stepper
 from fmu.build import build_fmu
+
+from benchmarks import provenance
 
 DATA = Path(__file__).resolve().parent / "data" / "fmu_overhead.json"
 REFERENCE = ("solver.rtol=1e-10", "solver.atol=1e-12", "solver.dt_out=0.001")
@@ -73,10 +78,10 @@ def errors(t, tip, pin, reference, scene) -> tuple[float, float]:
 REPEATS = 5  # each timing is the least of this many runs: the machine's noise is one-sided
 
 
-def least(run) -> dict:
-    """The run of least CPU time among :data:`REPEATS` (after one to load the libraries)."""
+def least(run, repeats: int = REPEATS) -> dict:
+    """The run of least CPU time among ``repeats`` (after one to load the libraries)."""
     run()
-    return min((run() for _ in range(REPEATS)), key=lambda r: r["cpu"])
+    return min((run() for _ in range(repeats)), key=lambda r: r["cpu"])
 
 
 def run_direct(scene) -> dict:
@@ -128,30 +133,30 @@ print(json.dumps({"cpu": cpu, **{n: out[n].tolist() for n in
 """
 
 
-def run_fmu(path: Path, t_end: float, h: float) -> dict:
+def run_fmu(path: Path, t_end: float, h: float, repeats: int = REPEATS) -> dict:
     """The FMU in a fresh Python process, as an importer runs it: a process that has not imported
     this project, so the FMU runs its bundled code (in this process it would run ours)."""
     done = subprocess.run([sys.executable, "-c", FMU_HOST, str(path), str(t_end), str(h),
-                           str(REPEATS)], capture_output=True, text=True, check=True)
+                           str(repeats)], capture_output=True, text=True, check=True)
     r = json.loads(done.stdout.strip().splitlines()[-1])
     return {"cpu": r["cpu"], "t": np.array(r["time"]),
             "tip": np.column_stack([r["tip_x"], r["tip_y"]]),
             "pin": np.column_stack([r["pin_fx"], r["pin_fy"]])}
 
 
-def overhead(elements: int, steps, tmp: Path) -> list[dict]:
-    overrides = [f"beam.elements={elements}", "outputs.ry_norm_nodes=[]"]
+def overhead(elements: int, steps, tmp: Path, repeats: int = REPEATS) -> list[dict]:
+    overrides = [f"beam.elements={elements}", "outputs.ry_norm_at=[]"]
     scene = load_scene(None, overrides=overrides)
     reference = simulate(load_scene(None, overrides=[*overrides, *REFERENCE]), progress=False)
     path = build_fmu(None, tmp / f"pendulum_{elements}.fmu", overrides=overrides)
-    direct = least(lambda: run_direct(scene))
+    direct = least(lambda: run_direct(scene), repeats)
     rows = [{"elements": elements, "mode": "direct", "h": None, "cpu": direct["cpu"],
              "ratio": 1.0, "steps": direct["steps"],
              **dict(zip(("tip_error", "pin_error"),
                         errors(direct["t"], direct["tip"], direct["pin"], reference, scene)))}]
     for h in steps:
-        for mode, run in (("stepper", lambda: least(lambda: run_stepper(scene, h))),
-                          ("fmu", lambda: run_fmu(path, scene.solver.t_end, h))):
+        for mode, run in (("stepper", lambda: least(lambda: run_stepper(scene, h), repeats)),
+                          ("fmu", lambda: run_fmu(path, scene.solver.t_end, h, repeats))):
             r = run()
             tip_error, pin_error = errors(r["t"], r["tip"], r["pin"], reference, scene)
             rows.append({"elements": elements, "mode": mode, "h": h, "cpu": r["cpu"],
@@ -181,25 +186,16 @@ def arm_run(overrides, h: float, restart: bool) -> dict:
             "retries": stepper.retries}
 
 
-def input_jumps(h: float = 1e-3) -> list[dict]:
+def input_jumps(h: float = 1e-3, repeats: int = REPEATS) -> list[dict]:
     reference = arm_run(["solver.rtol=1e-10", "solver.atol=1e-12"], h, restart=False)
     rows = []
     for restart in (False, True):
-        r = least(lambda: arm_run([], h, restart))
+        r = least(lambda: arm_run([], h, restart), repeats)
         error = float(np.max(np.linalg.norm(r["tip"] - reference["tip"], axis=1)))
         rows.append({"policy": "restart" if restart else "integrate through", "cpu": r["cpu"],
                      "steps": r["steps"], "restarts": r["restarts"], "retries": r["retries"],
                      "tip_error": error})
     return rows
-
-
-def provenance() -> dict:
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True).stdout.strip()
-    return {"commit": commit, "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-            "machine": platform.processor() or platform.machine(),
-            "load": list(np.round(np.array(__import__("os").getloadavg()), 2)),
-            "python": platform.python_version(), "casadi": casadi.__version__}
 
 
 def markdown(result: dict) -> str:
@@ -225,17 +221,24 @@ def main(argv=None) -> dict:
                         help="communication steps (s)")
     parser.add_argument("--markdown", action="store_true",
                         help="only print the tables of the stored JSON (no runs)")
+    parser.add_argument("--quick", action="store_true",
+                        help="6 elements, h = 1e-2 s, one timed run each; writes only with --json")
+    parser.add_argument("--json", default=None, help=f"default {DATA.relative_to(provenance.ROOT)}")
     args = parser.parse_args(argv)
     if args.markdown:
-        result = json.loads(DATA.read_text())
+        result = json.loads(Path(args.json or DATA).read_text())
         print(markdown(result))
         return result
+    prov = provenance.envelope(provenance.command("benchmarks.fmu_overhead", argv),
+                               extra=("pythonfmu", "fmpy"))
+    elements, steps, repeats = ([6], [1e-2], 1) if args.quick else (args.elements, args.steps, REPEATS)
     with tempfile.TemporaryDirectory(prefix="fmu_overhead_") as tmp:
-        rows = [row for n in args.elements for row in overhead(n, args.steps, Path(tmp))]
-    jumps = input_jumps()
-    result = {"provenance": provenance(), "overhead": rows, "input_jumps": jumps}
-    DATA.parent.mkdir(parents=True, exist_ok=True)
-    DATA.write_text(json.dumps(result, indent=1, default=float))
+        rows = [row for n in elements for row in overhead(n, steps, Path(tmp), repeats)]
+    jumps = input_jumps(repeats=repeats)
+    result = provenance.stamped({"overhead": rows, "input_jumps": jumps}, prov)
+    path = provenance.output(args.json, DATA, args.quick)
+    if path:
+        provenance.write_json(path, result, prov)
     print(markdown(result))
     print(f"\n{result['provenance']}")
     return result

@@ -1,11 +1,14 @@
 """The cost floor: one evaluation of the elastic force and of its assembled Jacobian.
 
-    python benchmarks/model_cost.py [elements]
+    python -m benchmarks.model_cost [elements]
+
+Prints the mean of 200 calls (ms) for the default pendulum with ``elements`` (default 12) shear
+elements; writes nothing. Takes seconds: it has no ``--quick``.
 """
 
 from __future__ import annotations
 
-import sys
+import argparse
 import time
 
 import casadi as ca
@@ -17,8 +20,10 @@ from ancf_core.scene import load_scene
 
 def main(argv=None) -> dict:
     """Print the mean time (ms) of Q_elastic(e) and dQ/de for the pendulum mesh."""
-    n = int((argv if argv is not None else sys.argv[1:] or ["12"])[0])
-    beam = build_beam_of(load_scene(None, overrides=[f"beam.elements={n}", "outputs.ry_norm_nodes=[]"]))
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("elements", type=int, nargs="?", default=12)
+    n = p.parse_args(argv).elements
+    beam = build_beam_of(load_scene(None, overrides=[f"beam.elements={n}", "outputs.ry_norm_at=[]"]))
     e = ca.MX.sym("e", beam.n)
     Q = ca.Function("Q", [e], [beam.elastic_force(e)])
     K = ca.Function("K", [e], [ca.jacobian(beam.elastic_force(e), e)])

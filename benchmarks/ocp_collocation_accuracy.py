@@ -9,14 +9,16 @@ The error is the largest difference of the modal coordinates (positions, and rat
 the first two elastic modes, which are what the OCP must bring to rest; it is printed for several
 Kelvin-Voigt damping coefficients beta and written to ``benchmarks/data/ocp_collocation.csv``.
 
-Run: ``python benchmarks/ocp_collocation_accuracy.py`` (about 3 minutes on two cores).
+    python -m benchmarks.ocp_collocation_accuracy [--quick] [--out FILE]
+
+About 3 minutes on two cores. ``--quick``: one beta, two grids; writes only with ``--out``.
 """
 
 from __future__ import annotations
 
-import csv
+import argparse
+import functools
 import importlib.util
-import platform
 import sys
 from pathlib import Path
 
@@ -27,6 +29,8 @@ from ancf_core.ocp import elastic_modes, ocp_model, pin_inertia, rigid_rotation
 from ancf_core.scene import load_scene
 from ancf_core.stepper import Stepper
 
+from benchmarks import provenance
+
 ROOT = Path(__file__).resolve().parents[1]
 T = 0.22  # s, as in the example
 BETAS = (1e-4, 3e-4, 1e-3)  # s
@@ -35,7 +39,9 @@ GRIDS = ((3, 40), (3, 80), (3, 160), (5, 40), (5, 80))  # (degree, intervals); N
 REFERENCE_STEPS = 4000  # Stepper steps over T, the torque held at each step's midpoint value
 
 
-def _example():
+@functools.cache
+def example():
+    """The OCP example (examples/ocp_flexible_arm.py), loaded from its file once."""
     spec = importlib.util.spec_from_file_location("ocp_flexible_arm", ROOT / "examples" / "ocp_flexible_arm.py")
     module = importlib.util.module_from_spec(spec)
     sys.modules["ocp_flexible_arm"] = module
@@ -47,7 +53,7 @@ def collocation_state(ocp, torque, degree: int, M: int) -> np.ndarray:
     """State at T of the Radau IIA(degree) collocation equations on M intervals, ``torque(t)``
     (N m) linear on each interval between its end values."""
     nx, h = ocp.x.numel(), T / M
-    tau, C = EXAMPLE.radau_matrix(degree)
+    tau, C = example().radau_matrix(degree)
     Z, xk, ua, ub = ca.MX.sym("Z", nx * degree), ca.MX.sym("x", nx), ca.MX.sym("a"), ca.MX.sym("b")
     X = ca.horzcat(xk, ca.reshape(Z, nx, degree))
     res = ca.vertcat(*[ca.mtimes(X, ca.DM(C[:, r])) - h * ocp.f(X[:, r], ua + tau[r] * (ub - ua))
@@ -85,32 +91,33 @@ def modal_error(ocp, x, x_ref) -> float:
     return float(np.abs(d).max())
 
 
-def main() -> list[dict]:
+def main(argv=None) -> list[dict]:
+    """Print the modal errors per (beta, grid); write the CSV with its provenance."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="one beta, two grids")
+    p.add_argument("--out", default=None, help="default benchmarks/data/ocp_collocation.csv")
+    args = p.parse_args(argv)
+    prov = provenance.envelope(provenance.command("benchmarks.ocp_collocation_accuracy", argv))
+    betas, grids = (BETAS[:1], GRIDS[:1] + GRIDS[3:4]) if args.quick else (BETAS, GRIDS)
     rows = []
-    for beta in BETAS:
+    for beta in betas:
         scene = load_scene(ROOT / "examples" / "scenes" / "flexible_arm_cable.toml",
                            overrides=[f"material.damping={beta}"])
         ocp = ocp_model(scene, controls=["root_torque"])
         I_pin = pin_inertia(ocp)
-        torque = lambda t: float(EXAMPLE.rigid_optimal_torque(t, T, I_pin))  # noqa: E731
+        torque = lambda t: float(example().rigid_optimal_torque(t, T, I_pin))  # noqa: E731
         x_ref = reference_state(ocp, torque)
-        for degree, M in GRIDS:
+        for degree, M in grids:
             err = modal_error(ocp, collocation_state(ocp, torque, degree, M), x_ref)
             rows.append({"beta_s": beta, "degree": degree, "intervals": M, "h_ms": 1e3 * T / M,
                          "modal_error": err})
             print(f"beta {beta:.0e} s  Radau({degree}) x {M:3d}  h = {1e3 * T / M:5.2f} ms  "
                   f"modal error {err:.2e}", flush=True)
-    out = ROOT / "benchmarks" / "data" / "ocp_collocation.csv"
-    with out.open("w", newline="") as f:
-        f.write(f"# benchmarks/ocp_collocation_accuracy.py; casadi {ca.__version__}, numpy "
-                f"{np.__version__}, {platform.machine()} {platform.python_version()}\n")
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    out = provenance.output(args.out, provenance.DATA / "ocp_collocation.csv", args.quick)
+    if out:
+        provenance.write_csv(out, rows, prov, float_format=None)
     return rows
 
-
-EXAMPLE = _example()
 
 if __name__ == "__main__":
     main()

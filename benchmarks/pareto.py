@@ -50,6 +50,3 @@ def best_of(rounds: list[list[dict]]) -> list[dict]:
         best["cpu_rounds_s"] = [r["cpu_s"] for r in runs]
         out.append(best)
     return out
-
-
-# ------------------------------------------------------------------------------------- the study

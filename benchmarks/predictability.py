@@ -12,22 +12,25 @@ time the distance exceeds 1 mm. The growth rate lambda (1/s) is the slope of log
 between 1e-9 m and 1e-3 m, fitted over all runs. The total energy (a first integral) and the
 time-averaged tip height are compared over the whole 20 s.
 
-Run: ``python benchmarks/predictability.py [--t-end 20]`` (~2 min). Writes
-``benchmarks/data/predictability.json`` and prints the table of docs/verification.md,
-"How far a trajectory is valid".
+    python -m benchmarks.predictability [--t-end 20] [--quick] [--json FILE]
+
+About 2.5 minutes. Writes ``benchmarks/data/predictability.json`` and prints the table of
+docs/verification.md, "How far a trajectory is valid". ``--quick``: 2 s, rtol 1e-5 and 1e-7
+against 1e-9; writes only with ``--json``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
+
+from benchmarks import provenance
 
 DATA = Path(__file__).resolve().parent / "data" / "predictability.json"
 RTOLS = [1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
@@ -47,12 +50,19 @@ def run(rtol: float, t_end: float) -> dict:
 
 
 def main(argv=None) -> dict:
+    """Run the study; print the table of docs/verification.md and write the JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--t-end", type=float, default=20.0)
+    parser.add_argument("--t-end", type=float, default=None, help="s (default 20, quick 2)")
+    parser.add_argument("--quick", action="store_true", help="2 s, two tolerances, a looser reference")
+    parser.add_argument("--json", default=None, help="default benchmarks/data/predictability.json")
     args = parser.parse_args(argv)
-    ref = run(REFERENCE_RTOL, args.t_end)
+    prov = provenance.envelope(provenance.command("benchmarks.predictability", argv))
+    args.t_end = args.t_end or (2.0 if args.quick else 20.0)
+    rtols, reference_rtol = ([1e-5, 1e-7], 1e-9) if args.quick else (RTOLS, REFERENCE_RTOL)
+    times = (*(t for t in (1, 2, 5, 10) if t < args.t_end), args.t_end)  # s, distances reported
+    ref = run(reference_rtol, args.t_end)
     rows, slopes = [], []
-    for rtol in RTOLS:
+    for rtol in rtols:
         r = run(rtol, args.t_end)
         d = np.linalg.norm(r["tip"] - ref["tip"], axis=1)
         past = np.flatnonzero(d > HORIZON_DISTANCE)
@@ -63,17 +73,18 @@ def main(argv=None) -> dict:
         E0 = r["E"][0]
         rows.append({"rtol": rtol, "cpu_s": r["cpu"], "horizon_s": horizon,
                      "distance_at": {f"{t:g}": float(d[np.argmin(abs(r['t'] - t))])
-                                     for t in (1, 2, 5, 10, args.t_end)},
+                                     for t in times},
                      "energy_drift_J": float(np.abs(r["E"] - E0).max()),
                      "mean_tip_y_m": float(r["tip_y"].mean()),
                      "mean_tip_y_ref_m": float(ref["tip_y"].mean())})
-    result = {"t_end": args.t_end, "reference_rtol": REFERENCE_RTOL,
+    result = {"t_end": args.t_end, "reference_rtol": reference_rtol,
               "lyapunov_per_s": float(np.median(slopes)) if slopes else None,
-              "lyapunov_fits": [float(s) for s in slopes], "rows": rows,
-              "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
-    DATA.write_text(json.dumps(result, indent=1))
-    print(f"lambda = {result['lyapunov_per_s']:.2f} 1/s (fits {np.round(slopes, 2)})\n")
-    print("| rtol | horizon (s, tip 1 mm off) | tip distance at 1 / 2 / 5 / 10 / 20 s (m) "
+              "lyapunov_fits": [float(s) for s in slopes], "rows": rows}
+    path = provenance.output(args.json, DATA, args.quick)
+    if path:
+        provenance.write_json(path, result, prov)
+    print(f"lambda = {result['lyapunov_per_s'] or float('nan'):.2f} 1/s (fits {np.round(slopes, 2)})\n")
+    print(f"| rtol | horizon (s, tip 1 mm off) | tip distance at {' / '.join(f'{t:g}' for t in times)} s (m) "
           "| max abs(E - E0) (J) | mean tip_y (m), reference | CPU (s) |")
     print("|---|---|---|---|---|---|")
     for r in rows:

@@ -19,15 +19,16 @@ This script bounds it from below, without writing one:
   vector work, step-size control and the outputs are left out, so a real implementation costs
   more. A second floor counts one pair of factorisations per Jacobian, the least possible.
 
-    python benchmarks/radau_floor.py [--rtols 1e-1 3e-2 1e-2] [--json benchmarks/data/radau_floor.json]
+    python -m benchmarks.radau_floor [--rtols 1e-1 3e-2 1e-2] [--quick] [--json FILE]
+
+About 10 s; writes ``benchmarks/data/radau_floor.json``. ``--quick``: rtol 1e-1 only; writes only
+with ``--json``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import time
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -38,10 +39,11 @@ from ancf_core.baselines import compiled_ode_functions, output_times
 from ancf_core import codecache
 from ancf_core.model import build_model
 from ancf_core.scene import default_scene
-from ancf_core.simulate import evaluate_outputs
+from ancf_core.simulation import evaluate_outputs
 from casadi_models.dae import build_dae
 
-HERE = Path(__file__).resolve().parent
+from benchmarks import provenance, references
+
 # Radau IIA (3 stages): the real eigenvalue and the complex pair of the inverse of its matrix A,
 # which scale the Newton matrices gamma/h - J and (alpha + i beta)/h - J (Hairer & Wanner IV.8)
 GAMMA = 3.637834252744496
@@ -175,7 +177,7 @@ def ours_at_1e4(model, repeats: int = 5) -> dict:
     in the same run as the unit costs (the host's speed drifts; docs/performance.md)."""
     from dataclasses import replace
 
-    from ancf_core.simulate import simulate
+    from ancf_core.simulation import simulate
 
     scene = model.scene
     scene = replace(scene, solver=replace(scene.solver, rtol=1e-4, atol=1e-6, atol_v=1e-2,
@@ -206,16 +208,19 @@ def main(argv=None) -> dict:
     """Print and store the counts, unit costs and floors."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--rtols", type=float, nargs="+", default=[1e-1, 3e-2, 1e-2, 3e-3])
-    p.add_argument("--json", default=str(HERE / "data" / "radau_floor.json"))
+    p.add_argument("--quick", action="store_true", help="rtol 1e-1 only; writes only with --json")
+    p.add_argument("--json", default=None, help="default benchmarks/data/radau_floor.json")
     args = p.parse_args(argv)
-    model = build_model(default_scene())
-    ref = np.load(HERE / "data" / "reference_pendulum.npz")["tip"]
+    prov = provenance.envelope(provenance.command("benchmarks.radau_floor", argv))
+    scene = default_scene()
+    model = build_model(scene)
+    ref = references.pendulum_tip(scene)
     units = unit_costs(model)
     print({k: (f"{v * 1e6:.1f} us" if k.endswith("_s") else v) for k, v in units.items()})
     ours = ours_at_1e4(model)
     print(f"ours ({ours['setting']}): {ours['cpu_s'] * 1e3:.1f} ms, {ours['steps']} steps")
     rows = []
-    for rtol in args.rtols:
+    for rtol in [1e-1] if args.quick else args.rtols:
         c = scipy_counts(model, rtol, ref)
         c["floor_s"] = floor(c, units)
         # a new Jacobian needs a new factorisation: one pair per Jacobian is the least there is
@@ -226,9 +231,11 @@ def main(argv=None) -> dict:
               f"nlu {c['nlu']:4d}  error {c['error_m']:.2e} m  scipy {c['scipy_cpu_s']:.3f} s  "
               f"floor {c['floor_s'] * 1e3:.1f} ms, with one LU per Jacobian "
               f"{c['floor_one_lu_per_jacobian_s'] * 1e3:.1f} ms", flush=True)
-    info = {"date": time.strftime("%Y-%m-%d %H:%M"), "scene": "pendulum (default)",
-            "unit_costs": units, "ours_near_1e-4_m": ours, "rows": rows}
-    Path(args.json).write_text(json.dumps(info, indent=2))
+    info = {"scene": "pendulum (default)", "unit_costs": units, "ours_near_1e-4_m": ours,
+            "rows": rows}
+    path = provenance.output(args.json, provenance.DATA / "radau_floor.json", args.quick)
+    if path:
+        provenance.write_json(path, info, prov, indent=2)
     return info
 
 

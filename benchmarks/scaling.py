@@ -6,36 +6,36 @@ defaults before 2026-12-17; a tip error near 1e-6 m at 12 elements, see work_pre
 Reports per mesh: coordinates, model build (s), compile (s, first run; the cache makes later
 runs free), CPU per simulated second (s/s), steps, and CPU per step (ms).
 
-    python benchmarks/scaling.py [--t-end 0.5] [--elements 6 12 24 48 96] [--no-compile]
-    python benchmarks/scaling.py --error-target 1e-4 [--t-end 0.3]
+    python -m benchmarks.scaling [--t-end 0.5] [--elements 6 12 24 48 96] [--no-compile] [--json F]
+    python -m benchmarks.scaling --error-target 1e-4 [--t-end 0.3]
+    python -m benchmarks.scaling --quick    # 6 and 12 elements, t_end 0.1 s
 
-``--error-target E``: instead, per mesh, the cheapest of ``CANDIDATES`` (compiled) whose tip
-error against a converged run of the same mesh (``REFERENCE``) is at most E (m), as CPU per
-simulated second; written to ``benchmarks/data/scaling_error_target.json``.
+Writes ``benchmarks/data/scaling.json``. ``--error-target E``: instead, per mesh, the cheapest
+of ``CANDIDATES`` (compiled) whose tip error against a converged run of the same mesh
+(``REFERENCE``) is at most E (m), as CPU per simulated second; written to
+``benchmarks/data/scaling_error_target.json``. ``--quick`` writes only with ``--json``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import tempfile
 import time
-from pathlib import Path
 
 import numpy as np
 
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 
-HERE = Path(__file__).resolve().parent
+from benchmarks import provenance
 
 
 def measure(n: int, t_end: float, compiled: bool) -> dict:
     """One mesh size: build, (compile), integrate."""
     scene = load_scene(None, overrides=["solver.rtol=1e-6", "solver.atol=1e-8",
-                                        f"beam.elements={n}", "outputs.ry_norm_nodes=[]",
+                                        f"beam.elements={n}", "outputs.ry_norm_at=[]",
                                         f"solver.t_end={t_end}"])
     t0 = time.perf_counter()
     model = build_model(scene)
@@ -61,7 +61,7 @@ CANDIDATES = [  # solver settings tried at a fixed error target, all compiled
 
 def at_error_target(n: int, t_end: float, target: float) -> dict:
     """Cheapest compiled candidate of mesh ``n`` with tip error <= target (m) over [0, t_end]."""
-    base = load_scene(None, overrides=[f"beam.elements={n}", "outputs.ry_norm_nodes=[]",
+    base = load_scene(None, overrides=[f"beam.elements={n}", "outputs.ry_norm_at=[]",
                                        f"solver.t_end={t_end}", "solver.max_steps=10000000"])
 
     def run(**solver):
@@ -92,12 +92,19 @@ def at_error_target(n: int, t_end: float, target: float) -> dict:
 def main(argv=None) -> list[dict]:
     """Print a Markdown table; write benchmarks/data/scaling.json."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--t-end", type=float, default=0.5)
-    p.add_argument("--elements", type=int, nargs="*", default=[6, 12, 24, 48, 96])
+    p.add_argument("--t-end", type=float, default=None, help="s (default 0.5, quick 0.1)")
+    p.add_argument("--elements", type=int, nargs="*", default=None,
+                   help="meshes (default 6 12 24 48 96, quick 6 12)")
     p.add_argument("--no-compile", action="store_true")
     p.add_argument("--error-target", type=float, default=None, metavar="E",
                    help="cost at a fixed tip error E (m) instead of a fixed tolerance")
+    p.add_argument("--quick", action="store_true", help="6 and 12 elements, t_end 0.1 s")
+    p.add_argument("--json", default=None, help="default benchmarks/data/scaling.json "
+                   "(scaling_error_target.json with --error-target)")
     args = p.parse_args(argv)
+    prov = provenance.envelope(provenance.command("benchmarks.scaling", argv))
+    args.t_end = args.t_end or (0.1 if args.quick else 0.5)
+    args.elements = args.elements or ([6, 12] if args.quick else [6, 12, 24, 48, 96])
     os.environ.setdefault("ANCF_CACHE_DIR", tempfile.mkdtemp(prefix="ancf_scaling_cache_"))
     if args.error_target:
         rows = []
@@ -112,8 +119,10 @@ def main(argv=None) -> list[dict]:
             print(f"| {n} | {r['coordinates']} | {setting or 'none'} | {b.get('error_m', float('nan')):.1e} "
                   f"| {b.get('steps', '-')} | {r['cpu_per_sim_s'] or float('nan'):.3f} | "
                   f"{r['reference_check_m']:.1e} |", flush=True)
-        (HERE / "data" / "scaling_error_target.json").write_text(json.dumps(
-            {"t_end": args.t_end, "target_m": args.error_target, "rows": rows}, indent=2))
+        path = provenance.output(args.json, provenance.DATA / "scaling_error_target.json", args.quick)
+        if path:
+            provenance.write_json(path, {"t_end": args.t_end, "target_m": args.error_target,
+                                         "rows": rows}, prov, indent=2)
         return rows
     rows = []
     print("| elements | coordinates | compiled | build (s) | first run incl. compile (s) | "
@@ -125,8 +134,9 @@ def main(argv=None) -> list[dict]:
             print(f"| {n} | {r['coordinates']} | {'yes' if compiled else 'no'} | {r['build_s']:.2f} | "
                   f"{r['first_run_s']:.1f} | {r['cpu_per_sim_s']:.3f} | {r['steps']} | "
                   f"{r['cpu_per_step_ms']:.3f} |", flush=True)
-    (HERE / "data").mkdir(exist_ok=True)
-    (HERE / "data" / "scaling.json").write_text(json.dumps({"t_end": args.t_end, "rows": rows}, indent=2))
+    path = provenance.output(args.json, provenance.DATA / "scaling.json", args.quick)
+    if path:
+        provenance.write_json(path, {"t_end": args.t_end, "rows": rows}, prov, indent=2)
     return rows
 
 

@@ -22,20 +22,23 @@ Euler-Bernoulli (cable) model. This script measures, side by side, with the ship
 4. ``mesh``: the discretisation error of both elements (6 to 48 elements against 48), and the
    shear element with nu = 0 (no Poisson locking) against the cable.
 
-CPU times are ``stats["cpu_time"] - stats["build_cpu_time"]`` of :func:`ancf_core.simulate.simulate`
+CPU times are ``stats["cpu_time"] - stats["build_cpu_time"]`` of :func:`ancf_core.simulation.simulate`
 (IDAS only; the integrator's construction and, when compiled, finding or first compiling the
 model's libraries are left out), the minimum over ``--repeats`` runs. Shear and cable runs alternate, so that
 both see the same machine load.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/shear_vs_cable.py [--repeats 3] [--parts default accuracy
-stiffness mesh] [--json FILE]``; about 8 minutes with ``--repeats 5`` on
-two cores. It prints Markdown tables (``docs/reproduction.md`` quotes them).
+    python -m benchmarks.shear_vs_cable [--repeats 3] [--parts default accuracy stiffness mesh]
+                                        [--json FILE] [--quick]
+
+About 8 minutes with ``--repeats 5`` on two cores. It prints Markdown tables
+(``docs/reproduction.md`` quotes them) and writes the numbers only where ``--json`` says
+(``docs/reproduction.md``: ``--json benchmarks/data/shear_vs_cable.json``). ``--quick``: one
+run per timing, the parts ``default`` and ``stiffness`` unless ``--parts`` names others.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import casadi as ca
@@ -45,7 +48,9 @@ import scipy.linalg as sla
 from ancf_core.integrate import IntegrationError
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
+
+from benchmarks import provenance
 
 SCENES = Path(__file__).resolve().parents[1] / "examples" / "scenes"
 CASES = {  # g (m/s^2) -> {element: scene file}
@@ -70,7 +75,7 @@ MESHES = (6, 12, 24, 48)
 def scene_of(g: str, element: str, overrides=()):
     """The shipped scene of ``CASES[g][element]`` with ``overrides``; no ry outputs (shear)."""
     return load_scene(SCENES / CASES[g][element],
-                      overrides=["outputs.ry_norm_nodes=[]", *overrides])
+                      overrides=["outputs.ry_norm_at=[]", *overrides])
 
 
 def tolerance(rtol: float, atol: float) -> list[str]:
@@ -90,7 +95,8 @@ def timed(scene, repeats: int, compiled: bool = False) -> dict:
         s = results.stats
         best = min(best, s["cpu_time"] - s["build_cpu_time"])
     return {"results": results, "cpu": best, "failure": None,
-            **{k: results.stats[k] for k in ("nsteps", "nfevals", "nlinsetups", "netfails")},
+            # the interpreted backends count no error-test failures: netfails None there
+            **{k: results.stats.get(k) for k in ("nsteps", "nfevals", "nlinsetups", "netfails")},
             "wall": results.stats["wall_time"], "n": model.beam.n}
 
 
@@ -214,7 +220,8 @@ def report(numbers: dict) -> str:
                   "| err. test fails | wall (s) |", "|---|---|---|---|---|---|---|---|---|---|"]
         lines += [f"| {r['g']} | {r['element']} | {r['compiled']} | {r.get('n')} | {_f(r['cpu'])} | "
                   f"{r.get('nsteps')} | {r.get('nfevals')} | {r.get('nlinsetups')} | "
-                  f"{r.get('netfails')} | {_f(r.get('wall'))} |" for r in numbers["default"]]
+                  f"{'-' if r.get('netfails') is None else r['netfails']} | "
+                  f"{_f(r.get('wall'))} |" for r in numbers["default"]]
     for mode, g, acc in [(m, g, a) for m, by_g in numbers.get("accuracy", {}).items()
                          for g, a in by_g.items()]:
         lines += ["", f"{mode}, g = {g} m/s^2, references: " + ", ".join(
@@ -258,7 +265,10 @@ def _pick(p) -> str:
     return "none" if p is None else f"{p['rtol']:g}, {p['cpu']:.3f} ({p['error']:.1e} m)"
 
 
-def main(repeats: int = 3, parts=("default", "accuracy", "stiffness", "mesh")) -> dict:
+PARTS = ("default", "accuracy", "stiffness", "mesh")
+
+
+def run(repeats: int = 3, parts=PARTS) -> dict:
     """Run the chosen parts; return their numbers (see the module docstring)."""
     numbers = {}
     if "default" in parts:
@@ -273,14 +283,25 @@ def main(repeats: int = 3, parts=("default", "accuracy", "stiffness", "mesh")) -
     return numbers
 
 
-if __name__ == "__main__":
+def main(argv=None) -> dict:
+    """Run the parts named on the command line, print their tables, write JSON if asked."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=3, help="runs per timing (minimum taken)")
-    parser.add_argument("--parts", nargs="+", default=["default", "accuracy", "stiffness", "mesh"],
-                        choices=["default", "accuracy", "stiffness", "mesh"])
+    parser.add_argument("--repeats", type=int, default=None,
+                        help="runs per timing, minimum taken (default 3, quick 1)")
+    parser.add_argument("--parts", nargs="+", default=None, choices=PARTS,
+                        help="default all (quick: default stiffness)")
     parser.add_argument("--json", type=Path, help="also write the numbers as JSON")
-    args = parser.parse_args()
-    result = main(args.repeats, tuple(args.parts))
+    parser.add_argument("--quick", action="store_true", help="one run per timing, two parts")
+    args = parser.parse_args(argv)
+    prov = provenance.envelope(provenance.command("benchmarks.shear_vs_cable", argv))
+    repeats = args.repeats or (1 if args.quick else 3)
+    parts = tuple(args.parts or (("default", "stiffness") if args.quick else PARTS))
+    result = run(repeats, parts)
     print(report(result))
     if args.json:
-        args.json.write_text(json.dumps(result, indent=1, default=str))
+        provenance.write_json(args.json, result, prov)
+    return result
+
+
+if __name__ == "__main__":
+    main()

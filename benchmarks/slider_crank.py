@@ -18,31 +18,32 @@ slider, start from rest). Parts:
    the constraint drift and the deflection difference;
 5. ``power``: the crank's work int M omega dt against the change of T + U on the finest run.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/slider_crank.py [--parts mesh estimate rigid forms power]``
-(about 9 minutes on two shared cores, 4 minutes of CPU). It prints Markdown tables
+    python -m benchmarks.slider_crank [--parts mesh estimate rigid forms power] [--quick] [--out DIR]
+
+About 9 minutes on two shared cores (4 minutes of CPU). It prints Markdown tables
 (``docs/verification.md``, "Flexible slider-crank", quotes them) and writes
-``benchmarks/data/slider_crank_convergence.csv`` and ``benchmarks/data/slider_crank_deflection.csv``.
+``benchmarks/data/slider_crank_convergence.csv`` and ``benchmarks/data/slider_crank_deflection.csv``
+(``--out DIR``: into DIR). ``--quick``: the meshes of :data:`QUICK_MESHES`; writes only with
+``--out``. The closed forms are :mod:`benchmarks.references`, which the tests share.
 """
 
 from __future__ import annotations
 
 import argparse
-import datetime
 from pathlib import Path
 
 import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
-from tests.integration.slider_crank_reference import (
-    crank_motion, quasi_static_midspan, rigid_slider_crank,
-)
+from ancf_core.simulation import simulate
 
-ROOT = Path(__file__).resolve().parents[1]
-SCENE = ROOT / "examples" / "scenes" / "slider_crank.toml"
-DATA = ROOT / "benchmarks" / "data"
+from benchmarks import provenance
+from benchmarks.references import crank_motion, quasi_static_midspan, rigid_slider_crank
+
+SCENE = provenance.ROOT / "examples" / "scenes" / "slider_crank.toml"
 MESHES = {"shear": (2, 4, 8, 16), "cable": (2, 4, 8, 16, 32)}
+QUICK_MESHES = {"shear": (2, 4), "cable": (2, 4, 8)}
 FULL_SPEED = 0.05  # s: the end of the ramp; the estimate is compared after it
 
 
@@ -61,15 +62,16 @@ def geometry(scene) -> dict:
             "E": m.E, "I": b.width * b.height**3 / 12, "rho_A": m.rho * b.width * b.height}
 
 
-def mesh_part() -> tuple[list[dict], dict]:
-    """Every mesh of :data:`MESHES`; returns the table rows and the runs by (element, n)."""
+def mesh_part(meshes_of: dict = MESHES) -> tuple[list[dict], dict]:
+    """Every mesh of ``meshes_of`` (element: meshes); returns the table rows and the runs by
+    (element, n), against the finest cable mesh."""
     runs = {}
-    for element, meshes in MESHES.items():
+    for element, meshes in meshes_of.items():
         for n in meshes:
             _, res, cpu = run(f"beam.element={element}", f"beam.elements={n}")
             runs[(element, n)] = (res, cpu)
             print(f"  {element} {n}: {cpu:.1f} s", flush=True)
-    ref = runs[("cable", MESHES["cable"][-1])][0]["midspan_deflection"]
+    ref = runs[("cable", meshes_of["cable"][-1])][0]["midspan_deflection"]
     peak = np.abs(ref).max()
     rows = []
     for (element, n), (res, cpu) in runs.items():
@@ -141,48 +143,49 @@ def power_part(scene, res) -> None:
           f"max abs dE = {np.abs(change).max():.3f} J (trapezoid rule at dt_out)")
 
 
-def write_csv(rows: list[dict], runs: dict, w_qs: np.ndarray | None) -> None:
-    """The convergence table and the deflection curves, with a provenance header."""
-    head = (f"# benchmarks/slider_crank.py, scene examples/scenes/slider_crank.toml (solver as "
-            f"shipped: eliminate, max_order 2, rtol 1e-6, atol 1e-6), {datetime.date.today()}\n")
-    with open(DATA / "slider_crank_convergence.csv", "w", encoding="utf-8") as f:
-        f.write(head + "# w_ref: cable, finest mesh; diff = max over t of abs(w - w_ref)\n")
-        f.write(",".join(rows[0]) + "\n")
-        for r in rows:
-            f.write(",".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in r.values())
-                    + "\n")
-    fine_s = runs[("shear", MESHES["shear"][-1])][0]
-    fine_c = runs[("cable", MESHES["cable"][-1])][0]
-    t = fine_c["time"]
-    cols = {"time_s": t, "w_cable_m": fine_c["midspan_deflection"],
+def write_csv(rows: list[dict], runs: dict, w_qs: np.ndarray | None, prov: dict, out: Path,
+              meshes_of: dict = MESHES) -> None:
+    """The convergence table and the deflection curves into ``out``, under the envelope."""
+    scene = {"scene": "examples/scenes/slider_crank.toml (solver as shipped: eliminate, "
+                      "max_order 2, rtol 1e-6, atol 1e-6)"}
+    provenance.write_csv(out / "slider_crank_convergence.csv", rows, prov, notes={
+        **scene, "w_ref": "cable, finest mesh; diff = max over t of abs(w - w_ref)"})
+    fine_s = runs[("shear", meshes_of["shear"][-1])][0]
+    fine_c = runs[("cable", meshes_of["cable"][-1])][0]
+    cols = {"time_s": fine_c["time"], "w_cable_m": fine_c["midspan_deflection"],
             "w_shear_m": fine_s["midspan_deflection"], "tip_x_m": fine_c["tip_x"]}
     if w_qs is not None:
         cols["w_quasi_static_m"] = w_qs
-    with open(DATA / "slider_crank_deflection.csv", "w", encoding="utf-8") as f:
-        f.write(head + f"# w_cable: {MESHES['cable'][-1]} cable elements; w_shear: "
-                f"{MESHES['shear'][-1]} shear elements; w_quasi_static: "
-                "tests/integration/slider_crank_reference.py\n")
-        f.write(",".join(cols) + "\n")
-        for row in zip(*cols.values()):
-            f.write(",".join(f"{v:.9g}" for v in row) + "\n")
+    provenance.write_csv(
+        out / "slider_crank_deflection.csv", [dict(zip(cols, row)) for row in zip(*cols.values())],
+        prov, float_format=".9g", notes={
+            **scene, "w_cable": f"{meshes_of['cable'][-1]} cable elements",
+            "w_shear": f"{meshes_of['shear'][-1]} shear elements",
+            "w_quasi_static": "benchmarks.references.quasi_static_midspan"})
 
 
-def main() -> None:
+def main(argv=None) -> None:
     """Run the parts named on the command line and print their tables."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--parts", nargs="+", default=["mesh", "estimate", "rigid", "forms",
                                                        "power"])
-    args = parser.parse_args()
+    parser.add_argument("--quick", action="store_true", help="coarse meshes only")
+    parser.add_argument("--out", default=None, help="folder of the CSV files (default benchmarks/data)")
+    args = parser.parse_args(argv)
+    prov = provenance.envelope(provenance.command("benchmarks.slider_crank", argv))
+    meshes_of = QUICK_MESHES if args.quick else MESHES
     w_qs = None
     if {"mesh", "estimate", "power"} & set(args.parts):
-        rows, runs = mesh_part()
+        rows, runs = mesh_part(meshes_of)
         scene = load_scene(SCENE, overrides=["beam.element=cable"])
-        fine = runs[("cable", MESHES["cable"][-1])][0]
+        fine = runs[("cable", meshes_of["cable"][-1])][0]
         if "estimate" in args.parts:
             w_qs = estimate_part(scene, fine)
         if "power" in args.parts:
             power_part(scene, fine)
-        write_csv(rows, runs, w_qs)
+        out = provenance.output(args.out, provenance.DATA, args.quick)
+        if out:
+            write_csv(rows, runs, w_qs, prov, out, meshes_of)
     if "rigid" in args.parts:
         rigid_part()
     if "forms" in args.parts:

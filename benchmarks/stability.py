@@ -1,7 +1,7 @@
 """Stability on hard cases: stiff steel, long runs, fine meshes and a very slender beam.
 
-Four studies (docs/verification.md, "Stability on hard cases"), each writing one CSV with a
-provenance header to ``benchmarks/data/``:
+Four studies (docs/verification.md, "Stability on hard cases"), each writing one CSV with the
+provenance envelope as its header (:mod:`benchmarks.provenance`) to ``benchmarks/data/``:
 
 - ``steel``: the steel pendulum (``examples/scenes/pendulum_steel.toml``, E = 2.1e11 Pa) at the
   default integrator settings and at BDF order 2 with a loose velocity tolerance; steps, error
@@ -17,32 +17,29 @@ provenance header to ``benchmarks/data/``:
 Every run is compiled (``solver.compiled = true``) after a warm-up run that puts the code in the
 on-disk cache, so CPU times (``time.process_time``) exclude compilation.
 
-    PYTHONPATH=$PWD python benchmarks/stability.py [--only steel,drift,mesh,slender] [--quick]
+    python -m benchmarks.stability [--only steel,drift,mesh,slender] [--quick] [--out DIR]
+
+``--quick``: a reduced set of cases, to try the script; it writes only with ``--out``.
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
-import datetime
-import platform
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
-import casadi
 import numpy as np
-import scipy
 import scipy.integrate
 
 from ancf_core.integrate import IntegrationError
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
+
+from benchmarks import provenance
 
 HERE = Path(__file__).resolve().parent
 SCENES = HERE.parent / "examples" / "scenes"
-DATA = HERE / "data"
 # atol = ATOL_PER_RTOL rtol in the drift study: the states are O(0.1-1) (m, -, m/s), so rtol
 # governs, as in benchmarks/work_precision.py and tests/integration/test_energy.py.
 ATOL_PER_RTOL = 1e-2
@@ -55,52 +52,17 @@ DEFAULTS = {"max_order": 5, "atol_v": 0.0, "rtol": 1e-6, "atol": 1e-8}
 ORDER2 = {f"order 2, atol_v {av:g}, rtol {rt:g}": {"max_order": 2, "atol_v": av, "rtol": rt,
                                                    "atol": rt / 100}
           for av in (1e-4, 1e-5) for rt in (1e-6, 1e-7, 1e-8)}
+CPU_NOTE = "time.process_time of simulate(), compiled, code taken from the on-disk cache"
 
 
-def provenance(study: str) -> list[str]:
-    """Header lines of a CSV: study, command, date, versions, machine."""
-    from ancf_core import __version__
-
-    return [f"study: {study} (benchmarks/stability.py, docs/verification.md 'Stability on hard "
-            f"cases')",
-            "command: PYTHONPATH=$PWD python "
-            + " ".join(["benchmarks/stability.py", *sys.argv[1:]]),
-            f"date: {datetime.date.today().isoformat()}",
-            f"ancf_beam {__version__}, python {platform.python_version()}, casadi "
-            f"{casadi.__version__}, numpy {np.__version__}, scipy {scipy.__version__}",
-            f"machine: {platform.machine()} {platform.processor() or ''} {platform.node()}, "
-            f"{_cpu_name()}, load average {_load()}",
-            "cpu_s: time.process_time of simulate(), compiled, code taken from the on-disk cache"]
-
-
-def _cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown CPU"
-
-
-def _load() -> str:
-    try:
-        return " ".join(Path("/proc/loadavg").read_text().split()[:3])
-    except OSError:
-        return "unknown"
-
-
-def write_rows(name: str, study: str, rows: list[dict]) -> Path:
-    """Write ``rows`` to benchmarks/data/<name>.csv under a '#' provenance header."""
-    DATA.mkdir(exist_ok=True)
-    path = DATA / f"{name}.csv"
-    with path.open("w", newline="") as f:
-        f.writelines(f"# {line}\n" for line in provenance(study))
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
-        w.writeheader()
-        for row in rows:
-            w.writerow({k: f"{v:.4g}" if isinstance(v, float) else v for k, v in row.items()})
-    return path
+def write_rows(name: str, study: str, rows: list[dict], prov: dict, out: Path | None) -> Path | None:
+    """Write ``rows`` to <out>/<name>.csv under the envelope and the study's notes (floats to 4
+    significant digits); nothing when ``out`` is None."""
+    if out is None:
+        return None
+    return provenance.write_csv(out / f"{name}.csv", rows, prov, float_format=".4g", notes={
+        "study": f"{study} (benchmarks.stability, docs/verification.md 'Stability on hard cases')",
+        "cpu_s": CPU_NOTE})
 
 
 def run(scene, form=None, **solver):
@@ -167,7 +129,7 @@ def rigid_tip(scene, t) -> np.ndarray:
     return b.length * np.column_stack([np.cos(sol.y[0]), -np.sin(sol.y[0])])
 
 
-def study_steel(quick: bool) -> list[dict]:
+def study_steel(quick: bool, prov: dict, out: Path | None) -> list[dict]:
     """Steel pendulum, 12 shear elements: default settings against order 2 with atol_v."""
     scene = load_scene(SCENES / "pendulum_steel.toml")
     cases = [("defaults", DEFAULTS, 1.0, None)]
@@ -187,11 +149,11 @@ def study_steel(quick: bool) -> list[dict]:
         row["tip_vs_defaults_m"] = distance(tip(r), reference) if reference is not None else ""
         rows.append(row)
         print(row, flush=True)
-    write_rows("stability_steel", "steel pendulum, 12 shear elements", rows)
+    write_rows("stability_steel", "steel pendulum, 12 shear elements", rows, prov, out)
     return rows
 
 
-def study_drift(quick: bool) -> list[dict]:
+def study_drift(quick: bool, prov: dict, out: Path | None) -> list[dict]:
     """Energy drift and constraint residuals against rtol, per DAE form, g = 50 (1 s) and 20 s."""
     scenes = {"pendulum_g50 (1 s)": load_scene(SCENES / "pendulum_g50.toml"),
               "pendulum (20 s)": load_scene(None, overrides=["solver.t_end=20"])}
@@ -210,16 +172,17 @@ def study_drift(quick: bool) -> list[dict]:
                        "tip_end_x_m": float(r["tip_x"][-1]), "tip_end_y_m": float(r["tip_y"][-1])}
                 rows.append(row)
                 print(row, flush=True)
-    write_rows("stability_drift", "energy drift and constraint residual against rtol", rows)
+    write_rows("stability_drift", "energy drift and constraint residual against rtol", rows, prov,
+               out)
     return rows
 
 
-def study_mesh(quick: bool) -> list[dict]:
+def study_mesh(quick: bool, prov: dict, out: Path | None) -> list[dict]:
     """The default pendulum with 12 .. 96 elements (1 s): cost, drift, tip against 96 elements."""
     meshes = (12, 24, 48) if quick else (12, 24, 48, 96)
     runs = {}
     for n in meshes:
-        scene = load_scene(None, overrides=[f"beam.elements={n}", "outputs.ry_norm_nodes=[]"])
+        scene = load_scene(None, overrides=[f"beam.elements={n}", "outputs.ry_norm_at=[]"])
         runs[n] = run(scene, rtol=DEFAULTS["rtol"], atol=DEFAULTS["atol"])
     finest = meshes[-1]
     rows = []
@@ -235,14 +198,14 @@ def study_mesh(quick: bool) -> list[dict]:
             rows[i]["observed_order"] = float(np.log2(d[i] / d[i + 1] - 1.0))
     for row in rows:
         row.setdefault("observed_order", "")
-    write_rows("stability_mesh", "default pendulum, 12 to 96 shear elements, 1 s", rows)
+    write_rows("stability_mesh", "default pendulum, 12 to 96 shear elements, 1 s", rows, prov, out)
     return rows
 
 
-def study_slender(quick: bool) -> list[dict]:
+def study_slender(quick: bool, prov: dict, out: Path | None) -> list[dict]:
     """h/L = 1/500 and 1/15 (svk_split, same bending group): shear and cable against 48 cables."""
-    slender = load_scene(SCENES / "pendulum_slender.toml", overrides=["outputs.ry_norm_nodes=[]"])
-    thick = load_scene(None, overrides=["material.law=svk_split", "outputs.ry_norm_nodes=[]",
+    slender = load_scene(SCENES / "pendulum_slender.toml", overrides=["outputs.ry_norm_at=[]"])
+    thick = load_scene(None, overrides=["material.law=svk_split", "outputs.ry_norm_at=[]",
                                         f"solver.rtol={DEFAULTS['rtol']}",
                                         f"solver.atol={DEFAULTS['atol']}"])
     meshes = (12, 24) if quick else (12, 24, 48)
@@ -273,7 +236,8 @@ def study_slender(quick: bool) -> list[dict]:
                                                else "")}
             rows.append(row)
             print(row, flush=True)
-    write_rows("stability_slender", "slender beam h/L = 1/500 against h/L = 1/15", rows)
+    write_rows("stability_slender", "slender beam h/L = 1/500 against h/L = 1/15", rows, prov,
+               out)
     return rows
 
 
@@ -285,13 +249,17 @@ def main(argv=None) -> dict:
     """Run the chosen studies (default: all) and write their CSV files; returns rows by study."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--only", default=",".join(STUDIES), help="comma-separated studies")
-    p.add_argument("--quick", action="store_true", help="a reduced set, to try the script")
+    p.add_argument("--quick", action="store_true",
+                   help="a reduced set, to try the script; writes only with --out")
+    p.add_argument("--out", default=None, help="folder of the CSV files (default benchmarks/data)")
     args = p.parse_args(argv)
     names = [n.strip() for n in args.only.split(",") if n.strip()]
     unknown = sorted(set(names) - set(STUDIES))
     if unknown:
         p.error(f"unknown studies {unknown}; choose from {sorted(STUDIES)}")
-    return {n: STUDIES[n](args.quick) for n in names}
+    prov = provenance.envelope(provenance.command("benchmarks.stability", argv))
+    out = provenance.output(args.out, provenance.DATA, args.quick)
+    return {n: STUDIES[n](args.quick, prov, out) for n in names}
 
 
 if __name__ == "__main__":

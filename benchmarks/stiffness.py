@@ -7,23 +7,24 @@ vibration (large velocity, tiny displacement) does the same at any order. This s
 maximum BDF order and the velocity tolerance ``atol_v`` for the default pendulum and a steel
 pendulum and measures CPU time, steps and the tip error against a tight reference.
 
-    python benchmarks/stiffness.py [--elements 6] [--t-end 1.0] [--quick]
+    python -m benchmarks.stiffness [--elements 6] [--t-end 1.0] [--quick] [--json FILE]
+
+Writes ``benchmarks/data/stiffness.json``. ``--quick``: two settings; writes only with ``--json``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 
-HERE = Path(__file__).resolve().parent
+from benchmarks import provenance
+
 MATERIALS = {"pendulum (E = 0.7 MPa)": [], "steel (E = 210 GPa)": ["material.E=2.1e11",
                                                                     "material.rho=7850"]}
 
@@ -31,7 +32,7 @@ MATERIALS = {"pendulum (E = 0.7 MPa)": [], "steel (E = 210 GPa)": ["material.E=2
 def scene_of(material_overrides, elements, t_end):
     """The pendulum with the given material, mesh and end time, no extra outputs."""
     return load_scene(None, overrides=[*material_overrides, f"beam.elements={elements}",
-                                       "outputs.ry_norm_nodes=[]", f"solver.t_end={t_end}",
+                                       "outputs.ry_norm_at=[]", f"solver.t_end={t_end}",
                                        "solver.max_steps=5000000"])
 
 
@@ -48,8 +49,10 @@ def main(argv=None) -> list[dict]:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--elements", type=int, default=6)
     p.add_argument("--t-end", type=float, default=1.0)
-    p.add_argument("--quick", action="store_true")
+    p.add_argument("--quick", action="store_true", help="two settings; writes only with --json")
+    p.add_argument("--json", default=None, help="default benchmarks/data/stiffness.json")
     args = p.parse_args(argv)
+    prov = provenance.envelope(provenance.command("benchmarks.stiffness", argv))
     settings = [(5, 0.0), (2, 0.0), (5, 1e-2), (3, 1e-2), (2, 1e-4), (2, 1e-2), (2, 1e-1)]
     if args.quick:
         settings = [(5, 0.0), (2, 1e-2)]
@@ -68,10 +71,10 @@ def main(argv=None) -> list[dict]:
             rows.append({"material": name, "max_order": order, "atol_v": atol_v, "cpu_s": cpu,
                          "steps": steps, "error_m": err, "reference_halving_m": halving})
             print(f"| {name} | {order} | {atol_v:g} | {cpu:.2f} | {steps} | {err:.2e} |", flush=True)
-    (HERE / "data").mkdir(exist_ok=True)
-    (HERE / "data" / "stiffness.json").write_text(json.dumps(
-        {"elements": args.elements, "t_end": args.t_end, "rtol": 1e-6, "atol": 1e-8,
-         "rows": rows}, indent=2))
+    path = provenance.output(args.json, provenance.DATA / "stiffness.json", args.quick)
+    if path:
+        provenance.write_json(path, {"elements": args.elements, "t_end": args.t_end, "rtol": 1e-6,
+                                     "atol": 1e-8, "rows": rows}, prov, indent=2)
     return rows
 
 

@@ -7,18 +7,21 @@ the largest tip-position distance (m) over the output times from a converged ref
 same model (index-1, rtol 5e-11, checked against rtol 1e-10; at rtol 1e-11 the start-up failed).
 A last IDA path limits the BDF order to 2 with a loose velocity tolerance (``BDF2_SOLVER``), for
 errors of 1e-4 m and more. CPU is the solve call on a model built beforehand (the model build is
-recorded apart), the least of ``--repeats`` interleaved rounds. Writes the rows (JSON) and a PNG.
+recorded apart), the least of ``--repeats`` interleaved rounds. Writes the rows
+(``benchmarks/data/work_precision_<scene>.json``) and a PNG (``docs/figures``).
 
-    python benchmarks/work_precision.py [--scene S.toml] [--quick] [--out docs/figures]
+    python -m benchmarks.work_precision [--scene S.toml] [--quick] [--json FILE] [--out DIR]
+    python -m benchmarks.work_precision --markdown     # the docs' tables of the stored JSON
+    python -m benchmarks.work_precision --summarise    # summary and plot of the stored JSON
+
+``--quick``: rtol 1e-4 and 1e-6, no scipy, one round; writes only where ``--json`` / ``--out``
+say.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -28,9 +31,10 @@ import numpy as np
 from ancf_core.integrate import IntegrationError
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # the sibling pareto module
+from benchmarks import provenance, references
+from benchmarks.pareto import cpu_at_error
 
 HERE = Path(__file__).resolve().parent
 # BDF order <= 2 (A-stable) and velocities held to 1e-3 m/s absolute: IDA steps over the
@@ -63,21 +67,6 @@ def with_tolerance(scene, rtol: float, atol_ratio: float = 1e-2, **solver):
 def tip(results) -> np.ndarray:
     """(N, 2) tip positions (m)."""
     return np.column_stack([results["tip_x"], results["tip_y"]])
-
-
-def reference(scene, path: Path) -> np.ndarray:
-    """Converged tip trajectory: rtol 5e-11 (atol 5e-13), checked against twice the tolerance."""
-    if path.exists():
-        return np.load(path)["tip"]
-    a = tip(simulate(with_tolerance(scene, 1e-10), form="index1"))
-    b = tip(simulate(with_tolerance(scene, 5e-11), form="index1"))
-    check = float(np.abs(a - b).max())
-    np.savez(path, tip=b, halving_difference=check)
-    path.with_suffix(".json").write_text(json.dumps({
-        "scene": scene.name, "form": "index1", "rtol": 5e-11, "atol": 5e-13,
-        "halving_difference_m": check, "date": time.strftime("%Y-%m-%d"),
-        "why": "reference of benchmarks/work_precision.py"}, indent=2))
-    return b
 
 
 def run(scene, label, form, compiled, rtol, ref, solver=None):
@@ -114,8 +103,6 @@ LEVELS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8)  # m, tip errors at which the paths are 
 def summarise(rows: list[dict]) -> dict:
     """CPU (s) of every path at each error level (log-log on its Pareto front, as the Exudyn
     study), the fastest IDA/CVODE path there, and each scipy path's CPU over it."""
-    from pareto import cpu_at_error
-
     paths = {}
     for r in rows:
         paths.setdefault(r["path"], []).append(dict(r, setting=f"rtol={r['rtol']:g}"))
@@ -162,27 +149,33 @@ def main(argv=None) -> list[dict]:
     """Run the study; print and write the table (Markdown) and the plot."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scene", default=None)
-    p.add_argument("--quick", action="store_true", help="fewer tolerances, no scipy")
-    p.add_argument("--out", default=str(HERE.parent / "docs" / "figures"))
-    p.add_argument("--repeats", type=int, default=3, help="rounds; the least CPU is kept")
+    p.add_argument("--quick", action="store_true",
+                   help="fewer tolerances, no scipy, one round; writes only with --json / --out")
+    p.add_argument("--json", default=None, help="default benchmarks/data/work_precision_<scene>.json")
+    p.add_argument("--out", default=None, help="folder of the figure (default docs/figures)")
+    p.add_argument("--repeats", type=int, default=None,
+                   help="rounds; the least CPU is kept (default 3, quick 1)")
     p.add_argument("--summarise", action="store_true",
                    help="only recompute the summary and the plot of the stored JSON (no runs)")
     p.add_argument("--markdown", action="store_true",
                    help="only print the docs' tables from the stored JSON (no runs)")
     args = p.parse_args(argv)
+    prov = provenance.envelope(provenance.command("benchmarks.work_precision", argv))
     scene = load_scene(args.scene)
-    stored = HERE / "data" / f"work_precision_{scene.name}.json"
+    stored = Path(args.json or provenance.DATA / f"work_precision_{scene.name}.json")
+    figures = Path(args.out or HERE.parent / "docs" / "figures")
     if args.markdown:
         print(markdown(json.loads(stored.read_text())))
         return []
-    if args.summarise:
+    if args.summarise:  # the run's provenance stays: the summary is recomputed from its rows
         info = json.loads(stored.read_text())
         info["summary"] = summarise(info["rows"])
         stored.write_text(json.dumps(info, indent=2))
-        _plot(info["rows"], Path(args.out) / f"work_precision_{scene.name}.png")
+        _plot(info["rows"], figures / f"work_precision_{scene.name}.png")
         print(json.dumps(info["summary"]["scipy_over_fastest"], indent=1))
         return info["rows"]
-    ref = reference(scene, HERE / "data" / f"reference_{scene.name}.npz")
+    repeats = args.repeats or (1 if args.quick else 3)
+    ref = references.pendulum_tip(scene)
     tols = [1e-4, 1e-6] if args.quick else [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8]
     paths = PATHS + ([] if args.quick else [("scipy Radau", "Radau", False, {}),
                                             ("scipy Radau, compiled", "Radau", True, {}),
@@ -194,7 +187,7 @@ def main(argv=None) -> list[dict]:
                 for rtol in (tols if not path[0].startswith("scipy") else
                              SCIPY_BDF_TOLS if path[1] == "BDF" else SCIPY_TOLS)]
     rounds = [[run(scene, *path[:3], rtol, ref, path[3]) for path, rtol in settings]
-              for _ in range(args.repeats)]  # interleaved: load changes hit every path alike
+              for _ in range(repeats)]  # interleaved: load changes hit every path alike
     rows = []
     for runs in zip(*rounds):
         rows.append(dict(min(runs, key=lambda r: r["cpu_s"]), cpu_rounds_s=[r["cpu_s"] for r in runs]))
@@ -202,13 +195,14 @@ def main(argv=None) -> list[dict]:
               f"error {rows[-1]['error_m'] or float('nan'):.2e} m  steps {rows[-1]['steps']}"
               + (f"  FAILED at t = {rows[-1]['t_reached_s']:g} s" if "failed" in rows[-1] else ""),
               flush=True)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    stored.write_text(json.dumps(
-        {"machine": platform.processor() or platform.machine(), "load_average": os.getloadavg(),
-         "date": time.strftime("%Y-%m-%d %H:%M"), "repeats": args.repeats, "rows": rows,
-         "summary": summarise(rows)}, indent=2))
-    _plot(rows, out / f"work_precision_{scene.name}.png")
+    path = provenance.output(args.json, stored, args.quick)
+    if path:
+        provenance.write_json(path, {"repeats": repeats, "rows": rows, "summary": summarise(rows)},
+                              prov, indent=2)
+    figures = provenance.output(args.out, figures, args.quick)
+    if figures:
+        figures.mkdir(parents=True, exist_ok=True)
+        _plot(rows, figures / f"work_precision_{scene.name}.png")
     return rows
 
 

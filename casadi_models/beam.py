@@ -125,14 +125,40 @@ class BeamModel:
         """
         return moment * ca.gradient(self.section_angle(e, node), e)
 
-    def section_stretch(self, e, node):
-        """||r_y|| (-) at ``node``: the cross-section stretch of Fig. 8 (shear element only)."""
-        if self.mesh.element.name != "shear":
-            raise ValueError(
-                f"section stretch needs the shear element; element={self.mesh.element.name!r} "
-                "keeps the cross-section rigid"
-            )
-        return ca.norm_2(self.node_coordinates(e, node)[4:6])
+    def section_stretch(self, e, s: float):
+        """||r_y|| (-) at the centreline point at arc length ``s`` (m) of the reference from the
+        root: the cross-section stretch of Fig. 8, interpolated by the element's shape functions
+        between nodes (elements with a deformable cross-section only)."""
+        element = self.mesh.element
+        if not element.deformable_section:
+            raise ValueError(f"section stretch needs an element with a deformable cross-section; "
+                             f"element={element.name!r} keeps the cross-section rigid")
+        k, x = self.mesh.locate(s)
+        S_y = element.shape_values(self.mesh.element_length, x, 0.0)[2]
+        return ca.norm_2(ca.mtimes(ca.DM(S_y), e[self._gather[k].tolist()]))
+
+    def largest_strain(self, e: np.ndarray, points: int = 5) -> tuple[float, float]:
+        """(strain, s): the largest engineering strain (-) on the centreline of configuration
+        ``e`` and the arc length s (m) of the reference where it occurs, sampled at ``points``
+        per element (ends included). At each point the strain is the largest of the axial
+        stretch |r_x| - 1 plus or minus the outer fibre's bending strain kappa h / 2 (kappa =
+        r_x x r_xx / |r_x|^3) and, for a deformable section, |r_y| - 1."""
+        mesh, l, h = self.mesh, self.mesh.element_length, self.section.h
+        e = np.asarray(e, float)
+        best = (0.0, 0.0)
+        for k in range(mesh.n_elements):
+            e_el = e[self._gather[k]]
+            for x in np.linspace(0.0, l, points):
+                _, S_x, S_y, S_xx = mesh.element.shape_values(l, float(x), 0.0)
+                r_x, r_xx = S_x @ e_el, S_xx @ e_el
+                stretch = float(np.hypot(*r_x))
+                kappa = float(r_x[0] * r_xx[1] - r_x[1] * r_xx[0]) / stretch**3
+                strain = abs(stretch - 1.0) + abs(kappa) * h / 2
+                if mesh.element.deformable_section:
+                    strain = max(strain, abs(float(np.hypot(*(S_y @ e_el))) - 1.0))
+                if strain > best[0]:
+                    best = (strain, k * l + float(x))
+        return best
 
     def midspan_deflection(self, e):
         """Deflection (m) of the centreline mid-point from the root-tip chord, across the chord.

@@ -99,7 +99,9 @@ class MechanicalSystem:
             return ca.Function("multipliers", args, [self.accelerations_function()(*args)[1]],
                                ["e", "v", "t", "u"], ["lam"])
         Ce = np.array(ca.evalf(Ce))
-        Minv_CeT = np.array(ca.solve(self.M, ca.DM(Ce.T)))
+        # sparse LU: casadi's default dense solve of a DM took 50 s at 200 elements (1206
+        # coordinates) and was 100x less accurate (residual 1e-13 against 1e-15, measured)
+        Minv_CeT = np.array(ca.solve(self.M, ca.DM(Ce.T), "csparse"))
         S_inv = np.linalg.inv(Ce @ Minv_CeT)
         R = S_inv @ Minv_CeT.T  # S^-1 C_e M^-1, M being symmetric
         lam = -(constant_times(ca.DM(S_inv), Cdd_rest) + constant_times(ca.DM(R), self.Q))

@@ -8,7 +8,7 @@
     pin  o===========================================o  tip
        root (0, 0)              L = 1.2 m                  released from rest, horizontal
                                                            b x h = 0.02 m x 0.08 m
-         ...  .  .  node 5 (x = 0.5 m)  .  node 9 (x = 0.9 m)  (Fig. 8, 12 elements)
+         Fig. 8: the paper's "node 5" and "node 9", x = 0.4 and 0.8 m (or 0.5 and 0.9 m)
 
 A beam of length 1.2 m, E = 0.7 MPa, nu = 0.3, rho = 5540 kg/m^3, pinned at its root, falls from
 the horizontal under its own weight. The section is the rectangle 0.02 m x 0.08 m (A = 0.0016 m^2,
@@ -25,7 +25,7 @@ written into ``out_dir``:
 - ``fig5_energy_6el.png``: kinetic, strain, potential and total energy, 6 elements (eq. 26);
 - ``fig6_configurations_g50.png``: centreline and cross-sections every 0.1 s, g = 50 m/s^2;
 - ``fig7_shear_vs_cable.png``: tip position, shear vs cable element, 12 elements;
-- ``fig8_ry_norm_g50.png``: ||r_y|| at nodes 5 and 9, g = 50 m/s^2.
+- ``fig8_ry_norm_g50.png``: ||r_y|| at the paper's nodes 5 and 9 in both readings, g = 50 m/s^2.
 
 Run ``python examples/free_falling_pendulum.py [--out DIR] [--no-show]`` (writes and shows the
 figures, prints the key numbers); the numbers are discussed in ``docs/reproduction.md``, whose
@@ -42,9 +42,10 @@ import numpy as np
 _BACKEND = matplotlib.get_backend()  # the interactive one, before ancf_core.plots selects Agg
 
 from ancf_core.model import build_model  # noqa: E402
+from ancf_core.outputs import ry_norm_name  # noqa: E402
 from ancf_core.plots import centreline  # noqa: E402
 from ancf_core.scene import load_scene  # noqa: E402
-from ancf_core.simulate import simulate  # noqa: E402
+from ancf_core.simulation import simulate  # noqa: E402
 
 import matplotlib.pyplot as plt  # noqa: E402
 
@@ -55,6 +56,10 @@ DPI = 100  # keeps every PNG well under 150 kB
 
 _24 = ("beam.elements=24",)
 _FINE = ("solver.dt_out=0.001",)  # g = 50 excites ~85 Hz cross-section oscillations (Fig. 8)
+RY_POINTS = (0.4, 0.5, 0.8, 0.9)
+"""Fig. 8's "node 5" and "node 9" (m from the pin): x = 0.4 / 0.8 with the nodes counted from 1,
+0.5 / 0.9 counted from 0; both readings are plotted."""
+_RY = (f"outputs.ry_norm_at={list(RY_POINTS)}",)
 # The numbers of docs/reproduction.md and its energy drift (Fig. 5, an integrator property) were
 # measured at these, the scene defaults until the defaults became rtol 1e-5 / atol 1e-7.
 TOLERANCES = ("solver.rtol=1e-6", "solver.atol=1e-8")
@@ -62,19 +67,16 @@ RUNS = {
     # name: (scene file in examples/scenes, overrides)
     "shear_6el": ("pendulum_6el.toml", ()),
     "shear_12el": ("pendulum_12el.toml", ()),
-    "shear_24el": ("pendulum_12el.toml", _24 + ("scene.name=pendulum_24el",
-                                                "outputs.ry_norm_nodes=[10, 18]")),
+    "shear_24el": ("pendulum_12el.toml", _24 + ("scene.name=pendulum_24el",)),
     "cable_12el": ("pendulum_cable.toml", ()),
     "cable_24el": ("pendulum_cable.toml", _24 + ("scene.name=pendulum_cable_24el",)),
     "printed_inertia_12el": ("pendulum_printed_inertia.toml", ()),
     "shear_6el_g50": ("pendulum_g50_6el.toml", _FINE),
-    "shear_12el_g50": ("pendulum_g50.toml", _FINE),
-    "shear_24el_g50": ("pendulum_g50.toml", _FINE + _24 + ("scene.name=pendulum_g50_24el",
-                                                           "outputs.ry_norm_nodes=[10, 18]")),
+    "shear_12el_g50": ("pendulum_g50.toml", _FINE + _RY),
+    "shear_24el_g50": ("pendulum_g50.toml", _FINE + _RY + _24 + ("scene.name=pendulum_g50_24el",)),
     "cable_12el_g50": ("pendulum_cable_g50.toml", _FINE),
 }
-"""Every run of the example. Nodes 10 and 18 of 24 elements are nodes 5 and 9 of 12 (x = 0.5,
-0.9 m)."""
+"""Every run of the example."""
 
 MESH_PAIRS = {
     # name: (coarse run, fine run)
@@ -159,11 +161,10 @@ def key_numbers(res: dict) -> dict:
         numbers["tip_difference_t1"][pair] = float(d[-1])
         numbers["tip_difference_max"][pair] = float(d.max())
     r = res["shear_12el_g50"]
-    numbers["ry_norm_g50"] = {node: (float(r[f"ry_norm_{node}"].min()),
-                                     float(r[f"ry_norm_{node}"].max())) for node in (5, 9)}
+    columns = {x: r[ry_norm_name(x)] for x in RY_POINTS}
+    numbers["ry_norm_g50"] = {x: (float(c.min()), float(c.max())) for x, c in columns.items()}
     dt = float(r["time"][1] - r["time"][0])
-    numbers["ry_norm_g50_peak_hz"] = {node: dominant_frequency(r[f"ry_norm_{node}"], dt)
-                                      for node in (5, 9)}
+    numbers["ry_norm_g50_peak_hz"] = {x: dominant_frequency(c, dt) for x, c in columns.items()}
     numbers["thickness_mode_hz"] = thickness_mode(r.scene)
     return numbers
 
@@ -247,18 +248,22 @@ def fig7_shear_vs_cable(res, path):
 
 
 def fig8_ry(res, path):
-    """Fig. 8: ||r_y|| at nodes 5 and 9 (12 elements; 24 elements at the same points), g = 50."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    """Fig. 8: ||r_y|| at the paper's nodes 5 and 9 in both readings (x = 0.4, 0.8 m counted
+    from 1; 0.5, 0.9 m from 0), 12 elements and 24 elements at the same points, g = 50."""
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
     r12, r24 = res["shear_12el_g50"], res["shear_24el_g50"]
-    for colour, (n12, n24, x) in zip(("C0", "C1"), ((5, 10, 0.5), (9, 18, 0.9))):
-        ax.plot(r12["time"], r12[f"ry_norm_{n12}"], "-", color=colour,
-                label=f"node {n12} (x = {x} m), 12 elements")
-        ax.plot(r24["time"], r24[f"ry_norm_{n24}"], ":", color=colour,
-                label="same point, 24 elements")
-    ax.set(xlabel="time (s)", ylabel="||r_y|| (-)",
-           title="Fig. 8: cross-section stretch, g = 50 m/s$^2$")
-    ax.grid(True)
-    ax.legend(fontsize=7)
+    readings = (("nodes counted from 1", (0.4, 0.8)), ("nodes counted from 0", (0.5, 0.9)))
+    for ax, (reading, points) in zip(axes, readings):
+        for colour, node, x in zip(("C0", "C1"), (5, 9), points):
+            ax.plot(r12["time"], r12[ry_norm_name(x)], "-", color=colour,
+                    label=f"node {node}: x = {x} m, 12 elements")
+            ax.plot(r24["time"], r24[ry_norm_name(x)], ":", color=colour,
+                    label="same point, 24 elements")
+        ax.set(xlabel="time (s)", title=reading)
+        ax.grid(True)
+        ax.legend(fontsize=7)
+    axes[0].set_ylabel("||r_y|| (-)")
+    fig.suptitle("Fig. 8: cross-section stretch, g = 50 m/s$^2$", fontsize=11)
     return _save(fig, path)
 
 
@@ -330,9 +335,9 @@ def summary(numbers: dict) -> str:
     lines.append("tip distance (m)         at t = 1 s    max over 0..1 s")
     for pair, d in numbers["tip_difference_t1"].items():
         lines.append(f"{pair:24s} {d:.3e}     {numbers['tip_difference_max'][pair]:.3e}")
-    for node, (lo, hi) in numbers["ry_norm_g50"].items():
-        lines.append(f"||r_y|| node {node}, g = 50: {lo:.5f} .. {hi:.5f}, oscillating at "
-                     f"{numbers['ry_norm_g50_peak_hz'][node]:.1f} Hz")
+    for x, (lo, hi) in numbers["ry_norm_g50"].items():
+        lines.append(f"||r_y|| at x = {x} m, g = 50: {lo:.5f} .. {hi:.5f}, oscillating at "
+                     f"{numbers['ry_norm_g50_peak_hz'][x]:.1f} Hz")
     lines.append(f"cross-section stretch mode at rest: {numbers['thickness_mode_hz']:.1f} Hz")
     return "\n".join(lines)
 

@@ -71,6 +71,8 @@ class ElementType:
     centreline_density : callable or None
         ``centreline_density(measures, section, material)``: energy per weight unit (J/m^3) of the
         law's centreline part, a quadratic form of the centreline measures.
+    deformable_section : bool
+        Whether the cross-section deforms (r_y is a nodal coordinate: stretch outputs exist).
     """
 
     name: str
@@ -85,6 +87,7 @@ class ElementType:
     section_angle: Callable
     centreline_measures: Callable | None = None
     centreline_density: Callable | None = None
+    deformable_section: bool = False
 
     @property
     def n_coords(self) -> int:

@@ -167,4 +167,5 @@ SHEAR = ElementType(
     section_angle=section_angle,
     centreline_measures=centreline_measures,
     centreline_density=centreline_density,
+    deformable_section=True,
 )

@@ -15,7 +15,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Error
 
 from ancf_core.model import build_model
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 from ancf_core.stepper import Stepper
 from fmu_support import PENDULUM_6EL, Unpacked, build, scene_of
 

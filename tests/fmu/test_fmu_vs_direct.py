@@ -28,13 +28,15 @@ STOP = 0.3  # s: a third of the paper's swing; the tip has fallen ~0.4 m and mov
 # orders of magnitude.
 AGREEMENT = 25.0
 MESHES = [("shear", 6), ("cable", 6), ("cable", 12), ("shear", 12)]
+NO_RY = ["outputs.ry_norm_at=[]"]  # the cable element has none
 
 
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
-    """The 6-element pendulum (re-meshed through the structural parameters) and the default
-    12-element scene, whose output table has ry_norm at nodes 5 and 9 as well."""
-    return {"pendulum_6el": build(tmp_path_factory, "pendulum_6el", PENDULUM_6EL),
+    """The 6-element pendulum without stretch outputs (re-meshed and turned into cables through
+    the structural parameters) and the default 12-element scene, whose output table has ry_norm
+    at x = 0.4 m and 0.8 m as well."""
+    return {"pendulum_6el": build(tmp_path_factory, "pendulum_6el", PENDULUM_6EL, NO_RY),
             "pendulum": build(tmp_path_factory, "pendulum")}
 
 
@@ -45,8 +47,8 @@ def test_every_output_agrees_with_the_direct_simulation(fmus, element, elements)
     fmu = fmus["pendulum" if default else "pendulum_6el"]
     start = {} if default else {"element": element, "elements": elements}
     r = simulate_fmu(str(fmu), stop_time=STOP, output_interval=0.01, start_values=start)
-    d = direct(scene, [f"solver.t_end={STOP}", f"beam.element={element}",
-                       f"beam.elements={elements}"])
+    d = direct(scene, [*([] if default else NO_RY), f"solver.t_end={STOP}",
+                       f"beam.element={element}", f"beam.elements={elements}"])
     names = d.names[1:]
     assert r.dtype.names == d.names  # the output table drives both
     np.testing.assert_allclose(r["time"], d["time"], rtol=0, atol=1e-12)

@@ -88,7 +88,7 @@ def cantilever(tmp_path_factory):
 def pivot_pendulum(tmp_path_factory):
     path = build(tmp_path_factory, "pivot", None, [
         "beam.elements=4", "material.E=1e9", "material.damping=2e-3",
-        "outputs.ry_norm_nodes=[]", "fmu.inputs=['pivot_ax', 'pivot_ay']"])
+        "outputs.ry_norm_at=[]", "fmu.inputs=['pivot_ax', 'pivot_ay']"])
     fmu = Unpacked(path)
     yield fmu
     fmu.close()

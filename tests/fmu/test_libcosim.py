@@ -42,7 +42,7 @@ MASTERS_AGREE = 5e-5
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
     beam = build(tmp_path_factory, "beam", PENDULUM_6EL,
-                 ["fmu.inputs=['root_torque']", "beam.element=cable"])
+                 ["fmu.inputs=['root_torque']", "beam.element=cable", "outputs.ry_norm_at=[]"])
     out = tmp_path_factory.mktemp("controller")
     controller = FmuBuilder.build_FMU(HERE / "pd_controller_fmu.py", dest=out)
     return str(beam), str(controller)

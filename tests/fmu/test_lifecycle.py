@@ -169,7 +169,7 @@ def test_a_state_carries_its_parameters_into_another_instance(fmu):
     # the default scene has ry_norm outputs, which the cable element cannot produce
     ((), {"element": "cable"}, "element"),
     # a second pin: its reactions are named after its node (pin_6_fx), which re-meshing moves
-    (("joints[1].kind=pin", "joints[1].at=tip", "outputs.ry_norm_nodes=[]"), {"elements": 3},
+    (("joints[1].kind=pin", "joints[1].at=tip", "outputs.ry_norm_at=[]"), {"elements": 3},
      None),
 ])
 def test_remeshing_that_would_change_the_outputs_fails_initialisation(

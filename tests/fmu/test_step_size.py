@@ -18,7 +18,7 @@ import pytest
 
 from ancf_core.integrate import integrate
 from ancf_core.model import build_model
-from ancf_core.simulate import evaluate_outputs
+from ancf_core.simulation import evaluate_outputs
 from fmu_support import PENDULUM_6EL, Unpacked, build, scene_of, unit_scales
 
 pytestmark = pytest.mark.fmu

@@ -12,14 +12,14 @@ import pytest
 from ancf_core.cli import main
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 
 pytestmark = pytest.mark.integration
 
 SHORT = ["--set", "solver.t_end=0.05", "--set", "solver.compiled=false"]  # ~0.3 s
 INVALID = 2  # exit status of a scene that cannot be simulated
 PLOTS = ("tip_position.png", "energy.png", "configurations.png", "ry_norm.png")
-FAILING = ["--set", "beam.elements=4", "--set", "outputs.ry_norm_nodes=[]",
+FAILING = ["--set", "beam.elements=4", "--set", "outputs.ry_norm_at=[]",
            "--set", "solver.t_end=3.0", "--set", "solver.max_steps=90",
            "--set", "solver.compiled=false",
            # steps per 0.01 s output at these tolerances, measured: at most 71 up to 0.5 s (the
@@ -121,7 +121,7 @@ def test_failing_integration_reports_and_keeps_the_rows_before(tmp_path, capsys)
 def test_last_chunk_stops_at_t_end():
     steps = {}
     for t_end in (1.5, 2.0):
-        scene = load_scene(None, overrides=["beam.elements=4", "outputs.ry_norm_nodes=[]",
+        scene = load_scene(None, overrides=["beam.elements=4", "outputs.ry_norm_at=[]",
                                             f"solver.t_end={t_end}"])
         steps[t_end] = simulate(scene, compiled=False, progress=False).stats["nsteps"]
     assert steps[1.5] < steps[2.0], steps
@@ -206,3 +206,36 @@ def test_a_signal_stops_the_run_at_an_output_and_keeps_it(tmp_path, signum):
     _, rows = _csv(tmp_path / "results.csv")
     assert rows[-1, 0] == pytest.approx(info["t_reached"])
     assert "Traceback" not in err
+
+
+def test_a_killed_run_keeps_the_rows_it_computed(tmp_path):
+    """SIGKILL cannot be caught: what survives is what the run streamed to results.csv, flushed
+    every FLUSH_INTERVAL (0.5 s) of wall time, and a run.json saying the run never finished."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    cmd = [sys.executable, "-c", "import sys; from ancf_core.cli import main; sys.exit(main())",
+           "run", "--out", str(tmp_path), "--no-plots", "--set", "solver.t_end=20",
+           "--set", "solver.compiled=false"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc.stdout.readline()
+    time.sleep(INTERRUPT_AFTER)
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=60)
+    assert json.loads((tmp_path / "run.json").read_text())["status"] == "running"
+    header, rows = _csv(tmp_path / "results.csv")
+    assert header[0] == "time" and len(rows) >= 2
+    assert np.all(np.diff(rows[:, 0]) > 0) and rows[-1, 0] < 20
+
+
+def test_the_streamed_rows_are_the_rows_of_the_finished_file(tmp_path):
+    from ancf_core.results import ResultsStream, write_csv
+
+    scene = load_scene(None, overrides=["solver.t_end=0.05", "solver.compiled=false"])
+    model = build_model(scene)
+    with ResultsStream(tmp_path, model) as stream:
+        results = simulate(scene, model=model, on_output=stream)
+    write_csv(tmp_path / "final.csv", results.data)
+    assert (tmp_path / "results.csv").read_text() == (tmp_path / "final.csv").read_text()

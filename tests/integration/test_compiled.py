@@ -14,7 +14,7 @@ import pytest
 from ancf_core import codecache
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 from ancf_core.stepper import Stepper
 
 pytestmark = [
@@ -22,7 +22,7 @@ pytestmark = [
     pytest.mark.skipif(codecache.compiler() is None, reason="no C compiler"),
 ]
 
-OVERRIDES = ["beam.elements=2", "solver.t_end=0.1", "outputs.ry_norm_nodes=[1]"]
+OVERRIDES = ["beam.elements=2", "solver.t_end=0.1", "outputs.ry_norm_at=[0.6]"]
 # Same arithmetic: gcc -O1 on x86-64 gives bitwise equal results (measured difference 0 on every
 # output, index1 and eliminated, identical step counts). A compiler that contracts a*b + c into
 # FMA changes rounding and may shift the step sequence; that stays within the integration error:
@@ -40,7 +40,7 @@ def assert_same_outputs(compiled, plain, scene):
         scale = np.abs(plain[name]).max()
         assert np.abs(compiled[name] - plain[name]).max() < FORCE_PER_RTOL * rtol * scale, name
     # energies and the cross-section stretch: the same expressions, evaluated in C
-    for name in ("energy_total", "energy_strain", "ry_norm_1"):
+    for name in ("energy_total", "energy_strain", "ry_norm_600mm"):
         scale = np.abs(plain[name]).max()
         assert np.abs(compiled[name] - plain[name]).max() < FORCE_PER_RTOL * rtol * scale, name
 

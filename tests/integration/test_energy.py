@@ -16,7 +16,7 @@ import pytest
 
 from ancf_core.integrate import IntegrationError
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 
 pytestmark = pytest.mark.integration
 
@@ -43,7 +43,7 @@ MIN_LOSS = 0.1  # J
 
 
 def _pendulum(element="shear", overrides=()):
-    base = [] if element == "shear" else ["beam.element=cable", "outputs.ry_norm_nodes=[]"]
+    base = [] if element == "shear" else ["beam.element=cable", "outputs.ry_norm_at=[]"]
     return load_scene(None, overrides=base + list(overrides))
 
 
@@ -69,7 +69,7 @@ def test_energy_drift_scales_with_rtol(element):
 @pytest.mark.parametrize("baumgarte", [0.0, BAUMGARTE], ids=["plain", "baumgarte"])
 def test_constraint_residual_stays_at_rounding_over_a_long_run(baumgarte):
     scene = _pendulum(overrides=[f"solver.t_end={LONG_RUN}", "beam.elements=4",
-                                 "outputs.ry_norm_nodes=[]", f"solver.baumgarte={baumgarte}"])
+                                 "outputs.ry_norm_at=[]", f"solver.baumgarte={baumgarte}"])
     r = simulate(scene, compiled=False, progress=False)
     assert r["time"][-1] == pytest.approx(LONG_RUN)
     assert r["constraint_residual"].max() < RESIDUAL

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 
 pytestmark = pytest.mark.integration
 
@@ -29,7 +29,7 @@ def _tip_paths(element):
     paths = {}
     for n in MESHES:
         scene = load_scene(None, overrides=[f"beam.element={element}", f"beam.elements={n}",
-                                            "outputs.ry_norm_nodes=[]"])
+                                            "outputs.ry_norm_at=[]"])
         r = simulate(scene, compiled=False, progress=False)
         paths[n] = np.column_stack([r["tip_x"], r["tip_y"]])
     return paths

@@ -15,7 +15,7 @@ import pytest
 
 from ancf_core.baselines import simulate_scipy
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 
 pytestmark = pytest.mark.integration
 
@@ -55,7 +55,7 @@ SCIPY_RTOL, SCIPY_ATOL = 1e-8, 1e-10  # the reference: 100x tighter than the sce
 
 def _pendulum(element, *overrides):
     extra = [] if element == "shear" else ["beam.element=cable"]
-    return load_scene(None, overrides=[*extra, "outputs.ry_norm_nodes=[]", *overrides])
+    return load_scene(None, overrides=[*extra, "outputs.ry_norm_at=[]", *overrides])
 
 
 def _run(scene, form):

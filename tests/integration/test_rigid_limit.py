@@ -24,7 +24,7 @@ import pytest
 import scipy.integrate
 
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 
 pytestmark = pytest.mark.integration
 
@@ -65,7 +65,7 @@ TOLERANCES = ("solver.rtol=1e-6", "solver.atol=1e-8", "solver.atol_v=1e-6")
 def _scene(element, E):
     return load_scene(None, overrides=[
         f"beam.element={element}", f"beam.elements={N_ELEMENTS}", f"material.E={E}",
-        f"material.damping={DAMPING}", "outputs.ry_norm_nodes=[]", *TOLERANCES])
+        f"material.damping={DAMPING}", "outputs.ry_norm_at=[]", *TOLERANCES])
 
 
 def _mass(scene):

@@ -11,9 +11,9 @@ import pytest
 
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 
-SHORT = ["solver.t_end=0.05", "beam.element=cable", "beam.elements=6", "outputs.ry_norm_nodes=[]"]
+SHORT = ["solver.t_end=0.05", "beam.element=cable", "beam.elements=6", "outputs.ry_norm_at=[]"]
 
 
 @pytest.fixture(scope="module")
@@ -39,3 +39,17 @@ def test_a_model_of_another_beam_is_refused(base):
     other = load_scene(None, overrides=[*SHORT, "beam.elements=4"])
     with pytest.raises(ValueError, match="'beam'"):
         simulate(other, model=model, progress=False)
+
+
+def test_a_run_that_would_exhaust_memory_is_refused_before_the_build(monkeypatch):
+    """10000 interpreted elements: dense Newton matrices of about 115 GB (4 x 8 n^2 bytes,
+    n = 60008); refused on a 24 GB machine with the estimate and the key to change. 12 elements
+    (7e5 bytes) pass."""
+    from ancf_core import simulation as simulate_module
+    from ancf_core.validation import SceneError
+
+    monkeypatch.setattr(simulate_module, "physical_memory", lambda: 24e9)
+    huge = load_scene(None, overrides=["beam.elements=10000", "solver.compiled=false"])
+    with pytest.raises(SceneError, match=r"beam.elements = 10000.*about 115 GB"):
+        simulate_module.check_memory(huge)
+    simulate_module.check_memory(load_scene(None, overrides=["solver.compiled=false"]))

@@ -19,7 +19,7 @@ import pytest
 
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 from ancf_core.stepper import Stepper
 
 from .test_rigid_limit import pin_inertia, rigid_pendulum
@@ -62,7 +62,7 @@ BAUMGARTE = 10.0  # 1/s, far below the step rates
 # 100x that of the 1 s runs: measured max |E - E(0)| / (rtol max |V|) = 165 (rtol 1e-4) and
 # 277 (1e-5). Allow 1000 (benchmark, 12 elements, every form: 28-630, the eliminated ODE at rtol
 # 1e-7 highest). drift(1e-4) / drift(1e-5) measured 6.0; require 3.
-LONG_RUN = ["solver.t_end=20", "beam.elements=4", "outputs.ry_norm_nodes=[]"]
+LONG_RUN = ["solver.t_end=20", "beam.elements=4", "outputs.ry_norm_at=[]"]
 LONG_DRIFT_PER_RTOL = 1000.0
 LONG_DRIFT_REDUCTION = 3.0
 
@@ -156,7 +156,7 @@ def test_twenty_second_run_keeps_the_energy_within_its_bound():
 
 
 def test_96_elements_converge_at_second_order():
-    runs = {n: _run(load_scene(None, overrides=[f"beam.elements={n}", "outputs.ry_norm_nodes=[]",
+    runs = {n: _run(load_scene(None, overrides=[f"beam.elements={n}", "outputs.ry_norm_at=[]",
                                                 f"solver.t_end={FINE_T_END}", *MEASURED_AT]))
             for n in FINE_MESHES}
     coarse, fine = (_distance(runs[n], runs[96]) for n in FINE_MESHES[:2])
@@ -176,7 +176,7 @@ def slender_runs():
     for name, scene in (("1/500", slender), ("1/15", thick)):
         runs[name, "shear"] = _run(scene)
         cable = dataclasses.replace(scene, beam=dataclasses.replace(scene.beam, element="cable"),
-                                    outputs=dataclasses.replace(scene.outputs, ry_norm_nodes=()))
+                                    outputs=dataclasses.replace(scene.outputs, ry_norm_at=()))
         runs[name, "cable"] = _run(cable)
     return runs
 

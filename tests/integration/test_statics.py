@@ -236,7 +236,7 @@ def test_fixed_steps_land_on_the_grid():
 def test_a_mechanism_raises_a_clear_error():
     """The pinned pendulum under gravity has no equilibrium near its horizontal reference."""
     scene = load_scene(None, overrides=["beam.elements=2", "beam.element=cable",
-                                        "outputs.ry_norm_nodes=[]"])
+                                        "outputs.ry_norm_at=[]"])
     with pytest.raises(StaticError, match="equilibrium reached up to load factor 0") as info:
         solve_static(scene)
     assert info.value.load_factor == 0.0 and len(info.value.result.load_factors) == 0

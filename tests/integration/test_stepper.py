@@ -9,13 +9,13 @@ import pytest
 
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 from ancf_core.stepper import Stepper
 
 pytestmark = pytest.mark.integration
 
 SCENE = "examples/scenes/pendulum_6el.toml"
-TIGHT = ["beam.element=cable", "solver.rtol=1e-9", "solver.atol=1e-11", "solver.t_end=0.3",
+TIGHT = ["beam.element=cable", "outputs.ry_norm_at=[]", "solver.rtol=1e-9", "solver.atol=1e-11", "solver.t_end=0.3",
          "solver.dt_out=0.01"]
 H = 1e-3  # s, communication step: 300 restarts
 # Before the index-1 z got an absolute floor in IDAS's Newton test (integrate.Z_ATOL_FLOOR),

@@ -42,7 +42,7 @@ import numpy as np
 import pytest
 
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 
 pytestmark = pytest.mark.regression
 

@@ -13,9 +13,9 @@ from ancf_core.stepper import Stepper, engine_request
 from casadi_models.implicit import implicit_dae
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulate import simulate
+from ancf_core.simulation import simulate
 
-BASE = ["beam.elements=2", "solver.t_end=0.02", "outputs.ry_norm_nodes=[]"]
+BASE = ["beam.elements=2", "solver.t_end=0.02", "outputs.ry_norm_at=[]"]
 needs_cc = pytest.mark.skipif(codecache.compiler() is None, reason="no C compiler")
 
 
@@ -35,7 +35,7 @@ def test_key_ignores_tolerances_output_grid_name_and_the_compile_setting():
 @pytest.mark.parametrize("override", [
     "material.nu=0.25", "material.rho=5000", "material.damping=1e-3",
     "material.law='svk_split'", "beam.elements=3", "beam.length=1.0", "beam.height=0.07",
-    "beam.element='cable'", "beam.angle=0.1", "outputs.ry_norm_nodes=[1]",
+    "beam.element='cable'", "beam.angle=0.1", "outputs.ry_norm_at=[0.6]",
     "joints=[{kind='clamp', at='root'}]", "loads=[{kind='moment', at='tip', value=1.0}]"])
 def test_key_tells_apart_every_change_of_the_model(override):
     assert key_of(override) != key_of()
@@ -190,3 +190,33 @@ def test_a_half_written_library_of_a_dead_process_is_removed(tmp_path):
     mine.write_bytes(b"in progress")
     codecache._clear_stale(tmp_path)
     assert not stale.exists() and mine.exists()
+
+
+@needs_cc
+def test_a_run_waits_for_a_concurrent_compile_of_its_library_and_does_not_repeat_it(
+        tmp_path, monkeypatch):
+    """The lock of a library is held by "another process" (here another open file, which flock
+    treats alike); the run blocks, and once the other side has built the library and released
+    the lock it loads that library instead of compiling a second one."""
+    import fcntl
+    import threading
+
+    from ancf_core.compiled import outputs_request
+
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
+    request = outputs_request(build_model(load_scene(None, overrides=BASE)))
+    library = codecache.cache_dir() / f"ancf_{request.key}.so"
+    compiled = []
+    original = codecache._compile_all
+    monkeypatch.setattr(codecache, "_compile_all", lambda jobs: (compiled.append(len(jobs)),
+                                                                 original(jobs)))
+    with open(codecache.lock_path(library), "a") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        run = threading.Thread(target=codecache.ensure, args=(request,))
+        run.start()
+        run.join(timeout=0.5)
+        assert run.is_alive() and not library.exists()  # waiting, not compiling
+        original([(request, library)])  # the other process's compile
+    run.join(timeout=60)
+    assert not run.is_alive() and codecache.trusted(library)
+    assert compiled == [0]  # the waiting run found the library built: nothing compiled

@@ -24,3 +24,16 @@ def test_healthy_and_short_runs_pass_silently():
         assert failure_cycle_advice(stats, SOLVER) is None
     at_threshold = {"nsteps": 1000, "netfails": int(FAILURE_CYCLE_SHARE * 1000)}
     assert failure_cycle_advice(at_threshold, SOLVER) is None
+
+
+def test_every_solver_failure_names_a_scene_key_to_change():
+    """A failure is told with its SUNDIALS name and what to change in the scene; IDA_BAD_T (an
+    output time behind the integrator) is a bug of ours, not the scene's."""
+    import re
+
+    from ancf_core.ida_backends import IDA_FLAGS, flag_text
+
+    keys = re.compile(r"\b(solver|beam|material|gravity|loads|joints)\b")
+    for flag in IDA_FLAGS:
+        if flag != -26:
+            assert keys.search(flag_text(flag)), (flag, flag_text(flag))

@@ -14,7 +14,7 @@ from casadi_models.implicit import MULTIPLIER, implicit_dae
 
 pytestmark = pytest.mark.unit
 
-SCENES = [(None, ["beam.elements=2", "outputs.ry_norm_nodes=[]"]),
+SCENES = [(None, ["beam.elements=2", "outputs.ry_norm_at=[]"]),
           ("examples/scenes/slider_crank.toml", ["beam.elements=2", "outputs.midspan_deflection=false"])]
 FORMS = ["index1", "ggl", "eliminate"]
 # Exact consistency leaves round-off only: ~1e-14 relative to the forces the residual balances

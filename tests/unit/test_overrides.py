@@ -26,22 +26,22 @@ def test_overrides_parse_toml_values():
     m = apply_overrides(base, [
         "beam.elements=6", "material.E = 2.1e11", "beam.element=cable", "scene.name='x y'",
         'scene.description="quoted"', "solver.compiled=false", "beam.origin=[0, 1.5]",
-        "outputs.ry_norm_nodes=[]", "joints[0].at=tip", "joints[1].kind=clamp",
+        "outputs.ry_norm_at=[]", "joints[0].at=tip", "joints[1].kind=clamp",
         "joints[1].at=root", "loads[0]={kind = 'moment', at = 3, value = 2}", "gravity.g=-1",
     ])
     assert base == kept  # the input mapping is not changed
     s = parse_scene(m)
     assert (s.beam.elements, s.material.E, s.beam.element) == (6, 2.1e11, "cable")
     assert (s.name, s.description, s.solver.compiled) == ("x y", "quoted", False)
-    assert (s.beam.origin, s.outputs.ry_norm_nodes, s.gravity.g) == ((0.0, 1.5), (), -1.0)
+    assert (s.beam.origin, s.outputs.ry_norm_at, s.gravity.g) == ((0.0, 1.5), (), -1.0)
     assert s.joints == (JointSpec("pin", "tip"), JointSpec("clamp", "root"))
     assert s.loads == (LoadSpec("moment", 3, 2.0),)
 
 
 def test_load_scene_with_overrides():
     s = load_scene(ROOT / "examples" / "scenes" / "pendulum_g50.toml",
-                   overrides=["beam.elements=6", "outputs.ry_norm_nodes=[3]"])
-    assert (s.gravity.g, s.beam.elements, s.outputs.ry_norm_nodes) == (50.0, 6, (3,))
+                   overrides=["beam.elements=6", "outputs.ry_norm_at=[0.6]"])
+    assert (s.gravity.g, s.beam.elements, s.outputs.ry_norm_at) == (50.0, 6, (0.6,))
 
 
 def test_unknown_override_key_is_reported_with_a_suggestion():

@@ -42,7 +42,7 @@ def test_default_scene_is_the_papers_pendulum():
     assert s.joints == (JointSpec("pin", "root"),)
     assert s.loads == ()
     assert (s.solver.t_end, s.solver.dt_out) == (1.0, 0.01)
-    assert s.outputs.ry_norm_nodes == (5, 9)
+    assert s.outputs.ry_norm_at == (0.4, 0.8)
     assert s == load_scene(None) == load_scene(ROOT / "ancf_core" / "scenes" / "pendulum.toml")
 
 
@@ -79,7 +79,7 @@ def _with_everything() -> Scene:
         joints=(JointSpec("clamp", "root"), JointSpec("pin", 12)),
         loads=(LoadSpec("force", "tip", (1.5, -2.0)), LoadSpec("moment", 4, 0.25)),
         solver=dataclasses.replace(s.solver, compiled=False, method="ggl", baumgarte=10.0),
-        outputs=OutputSpec((5, "tip")),
+        outputs=OutputSpec((0.45, 1.2), midspan_deflection=True),
     )
 
 
@@ -111,7 +111,7 @@ def test_section_given_by_inertia_is_written_back_that_way():
 def test_lists_become_tuples_so_scenes_compare_and_hash():
     s = default_scene()
     listed = dataclasses.replace(s, joints=[JointSpec("pin", "root")],
-                                 outputs=OutputSpec([5, 9]))
+                                 outputs=OutputSpec([0.4, 0.8]))
     assert listed == s and hash(listed) == hash(s)
     assert LoadSpec("force", "tip", [0, 1]).value == (0, 1)
 
@@ -151,21 +151,21 @@ def _flat(mapping: dict) -> dict:
 
 
 VARIANTS = {  # what each pendulum variant changes in the default scene
-    "pendulum_6el": {"beam.elements": 6, "outputs.ry_norm_nodes": []},
+    "pendulum_6el": {"beam.elements": 6},
     "pendulum_12el": {},
     "pendulum_g50": {"gravity.g": 50.0},
-    "pendulum_g50_6el": {"gravity.g": 50.0, "beam.elements": 6, "outputs.ry_norm_nodes": []},
-    "pendulum_cable": {"beam.element": "cable", "outputs.ry_norm_nodes": []},
-    "pendulum_cable_g50": {"beam.element": "cable", "outputs.ry_norm_nodes": [],
+    "pendulum_g50_6el": {"gravity.g": 50.0, "beam.elements": 6},
+    "pendulum_cable": {"beam.element": "cable", "outputs.ry_norm_at": []},
+    "pendulum_cable_g50": {"beam.element": "cable", "outputs.ry_norm_at": [],
                            "gravity.g": 50.0},
     "pendulum_printed_inertia": {"beam.width": None, "beam.height": None, "beam.area": 0.0016,
                                  "beam.second_moment": 8.533e-6},
     "pendulum_paper_law": {"material.law": "paper"},
     "pendulum_steel": {"material.E": 2.1e11, "material.rho": 7850.0, "solver.max_order": 2,
                        "solver.atol_v": 1e-4, "solver.rtol": 1e-8, "solver.atol": 1e-10},
-    "pendulum_96el": {"beam.elements": 96, "outputs.ry_norm_nodes": [40, 72]},
+    "pendulum_96el": {"beam.elements": 96},
     "pendulum_root_torque": {"beam.elements": 6, "beam.element": "cable",
-                             "outputs.ry_norm_nodes": [], "material.E": 1e8,
+                             "outputs.ry_norm_at": [], "material.E": 1e8,
                              "material.damping": 1e-2, "solver.t_end": 3.0,
                              "fmu.inputs": ["root_torque"]},
     "pendulum_slender": {"beam.height": 0.0024, "material.E": 7.7778e8,
@@ -229,3 +229,12 @@ def test_docs_describe_every_key_and_every_shipped_scene():
             assert f"`{key}`" in text, f"{table}.{key} is not in docs/scenes.md"
     for path in EXAMPLES:
         assert path.name in text, f"{path.name} is not in docs/scenes.md"
+
+
+def test_ancf_core_simulate_is_the_function_whatever_was_imported_before():
+    """The function lives in ancf_core.simulation: ``ancf_core.simulate`` cannot turn into a
+    module once a submodule of that name has been imported."""
+    import ancf_core
+    import ancf_core.simulation  # noqa: F401
+
+    assert callable(ancf_core.simulate) and ancf_core.simulate.__name__ == "simulate"

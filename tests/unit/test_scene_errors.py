@@ -153,13 +153,18 @@ BAD = {
                   ["joints[0].at = 'tipp'", "did you mean 'tip'?"]),
     "load node": (lambda m: m.update(loads=[{"kind": "moment", "at": 20, "value": 1.0}]),
                   ["loads[0].at = 20: node does not exist"]),
-    "ry node": (setter("outputs", "ry_norm_nodes", [5, 13]),
-                ["outputs.ry_norm_nodes[1] = 13: node does not exist"]),
-    "ry node twice": (setter("outputs", "ry_norm_nodes", [12, "tip"]),
-                      ["outputs.ry_norm_nodes[1] = 'tip'", "node 12"]),
+    "ry point off the beam": (setter("outputs", "ry_norm_at", [0.4, 1.3]),
+                              ["outputs.ry_norm_at[1] = 1.3", "must lie on the beam", "1.2"]),
+    "ry point twice": (setter("outputs", "ry_norm_at", [0.4, 0.4]),
+                       ["outputs.ry_norm_at[1] = 0.4", "ry_norm_400mm is already listed"]),
+    "ry point not a number": (setter("outputs", "ry_norm_at", [0.4, "tip"]),
+                              ["outputs.ry_norm_at", "expected a number"]),
+    "ry by node, as before": (setter("outputs", "ry_norm_nodes", [5, 9]),
+                              ["'outputs.ry_norm_nodes' = [5, 9] is replaced by "
+                               "'outputs.ry_norm_at'"]),
     # combinations
     "ry with cable": (setter("beam", "element", "cable"),
-                      ["outputs.ry_norm_nodes = [5, 9]", "cable", "shear"]),
+                      ["outputs.ry_norm_at = [0.4, 0.8]", "cable", "shear"]),
     "two joints at one node": (lambda m: m["joints"].append({"kind": "clamp", "at": 0}),
                                ["joints[1].at = 0", "node 0 already has a joint", "joints[0]"]),
     "force of one number": (lambda m: m.update(loads=[{"kind": "force", "at": 3, "value": 5.0}]),
@@ -343,6 +348,6 @@ def test_a_run_whose_results_would_not_fit_in_memory_is_refused_with_the_estimat
 def test_a_huge_array_is_a_short_message():
     values = "[" + ", ".join(["true"] * 200_000) + "]"
     with pytest.raises(SceneError) as err:
-        load_scene(None, overrides=[f"outputs.ry_norm_nodes={values}"])
+        load_scene(None, overrides=[f"outputs.ry_norm_at={values}"])
     text = str(err.value)
     assert len(text.splitlines()) <= SceneError.SHOWN + 2 and len(text) < 20_000

@@ -6,6 +6,8 @@ the St. Venant-Kirchhoff law and k = 1/2 for the paper's eq. 13 (half the shear 
 cable has no shear term.
 """
 
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -84,3 +86,37 @@ def test_an_interrupt_keeps_the_converged_load_steps(monkeypatch):
         statics.solve_static(scene, steps=4)
     assert err.value.interrupted and len(err.value.result.load_factors) == 2
     assert err.value.load_factor == pytest.approx(0.5)
+
+
+def test_largest_strain_of_a_uniform_stretch_and_of_a_bent_arc():
+    """A straight beam stretched by 5 %: 0.05 everywhere (r = 1.05 X, r_x = 1.05 e_x). A cable
+    bent into an arc of curvature 1 / R with its exact nodal gradients: the outer fibre's
+    kappa h / 2 (up to the cubic interpolation of the arc, 1e-4 relative at 16 elements)."""
+    from ancf_core.model import build_beam_of
+    from ancf_core.scene import load_scene
+
+    beam = build_beam_of(load_scene(None, overrides=["beam.elements=4"]))
+    e = np.array(beam.e0, float).reshape(-1, 6)
+    e[:, :4] *= 1.05
+    assert beam.largest_strain(e.ravel())[0] == pytest.approx(0.05, abs=1e-12)
+
+    cable = build_beam_of(load_scene(None, overrides=["beam.elements=16", "beam.element=cable",
+                                                      "outputs.ry_norm_at=[]"]))
+    R, L, h = 2.0, cable.mesh.length, cable.section.h
+    phi = np.linspace(0.0, L / R, 17)
+    nodes = np.column_stack([R * np.sin(phi), R * (1 - np.cos(phi)), np.cos(phi), np.sin(phi)])
+    assert cable.largest_strain(nodes.ravel())[0] == pytest.approx(h / (2 * R), rel=1e-3)
+
+
+def test_a_static_result_beyond_the_laws_strain_range_says_so(caplog):
+    """The steel cantilever under 1e9 N (5.7e6 times its elastica load) 'converges' with its
+    tip 4.6 m below a 1 m beam: a warning, in the log and on the result. Its own 175 N give
+    none (largest strain 0.44 %)."""
+    from ancf_core.scene import load_scene
+    from ancf_core.statics import solve_static
+
+    scene = Path(__file__).resolve().parents[2] / "examples" / "scenes" / "cantilever_tip_force.toml"
+    assert solve_static(load_scene(scene)).warnings == ()
+    result = solve_static(load_scene(scene, overrides=["loads[0].value=[0, -1e9]"]))
+    assert len(result.warnings) == 1 and "beyond the 10 %" in result.warnings[0]
+    assert "beyond the 10 %" in caplog.text

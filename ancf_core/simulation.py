@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import os
 import time
 
 import numpy as np
@@ -19,7 +20,8 @@ log = logging.getLogger(__name__)
 
 
 def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
-             progress: bool | None = None, model: SceneModel | None = None) -> Results:
+             progress: bool | None = None, model: SceneModel | None = None,
+             on_output=None) -> Results:
     """Simulate ``scene`` from rest in its reference configuration.
 
     Parameters
@@ -36,6 +38,9 @@ def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
     model : SceneModel, optional
         A model already built from ``scene``, or from a scene that differs from it only in the
         ``solver`` table (and name, description): it is then integrated with ``scene.solver``.
+    on_output : callable, optional
+        ``on_output(t, e, v)`` at each output time as it is reached (e.g.
+        :class:`ancf_core.results.ResultsStream`, which writes results.csv as the run goes).
 
     Returns
     -------
@@ -50,6 +55,7 @@ def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
         When ``model`` was built from a scene that differs from ``scene`` beyond its solver.
     """
     tell_locking(scene)
+    check_memory(scene, compiled)
     if model is None:
         model = build_model(scene)
     elif model.scene != scene:
@@ -61,7 +67,7 @@ def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
         prepare(engine_request(model, form, scene.solver), outputs_request(model),
                 compiled=compiled)
     prepared = time.perf_counter() - wall
-    traj = integrate(model, form=form, compiled=compiled, progress=progress)
+    traj = integrate(model, form=form, compiled=compiled, progress=progress, on_output=on_output)
     traj.stats["compile_wall_time"] = prepared  # finding (or first compiling) the libraries
     results = evaluate_outputs(model, traj.t, traj.e, traj.v, traj.stats, traj.failure,
                                compiled=traj.stats["compiled"])
@@ -75,6 +81,48 @@ def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
             f"integration failed after t = {t_reached:.6g} s of {scene.solver.t_end:g} s: "
             f"{traj.failure}", t_reached, traj.failure, results)
     return results
+
+
+DENSE_COPIES = 4
+"""Dense n x n matrices of doubles the interpreted engine (scikit-sundae's IDA with Python
+callbacks) holds: measured peak memory 0.45, 1.34 and 4.8 GB at 500, 1000 and 2000 elements of
+the pendulum, 4.1 +- 0.3 times 8 n^2 bytes (n = 6 (elements + 1) + 2 unknowns)."""
+
+
+def memory_estimate(scene, compiled: bool | str | None = None) -> float:
+    """Peak memory (bytes) a run of ``scene`` needs beyond the interpreter, before any model is
+    built: the interpreted engine's dense Newton matrices when it would run (``compiled``, default
+    ``solver.compiled``, does not give compiled code), else 0: the compiled engine's band
+    storage grows linearly (3 MB at 1000 elements); what grows there is the compile (gcc ran
+    over 10 minutes at 1000 elements, 1.2 GB, measured and stopped)."""
+    compiled = scene.solver.compiled if compiled is None else compiled
+    if codecache.use_compiled(compiled):
+        return 0.0
+    per_node = 6 if scene.beam.element == "shear" else 4
+    n = per_node * (scene.beam.elements + 1) + 2 * len(scene.joints) + 3
+    return DENSE_COPIES * 8.0 * n * n
+
+
+def physical_memory() -> float:
+    """The machine's memory (bytes), or 16 GB where the system does not tell."""
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 16e9
+
+
+def check_memory(scene, compiled: bool | str | None = None) -> None:
+    """Raise SceneError naming beam.elements when :func:`memory_estimate` exceeds half the
+    machine's memory: such a run would swap or be killed without a word."""
+    from ancf_core.validation import SceneError
+
+    need, have = memory_estimate(scene, compiled), physical_memory()
+    if need > 0.5 * have:
+        raise SceneError([
+            f"beam.elements = {scene.beam.elements}: the interpreted engine (no C compiler, or "
+            f"solver.compiled = false) would hold about {need / 1e9:.3g} GB of dense Newton "
+            f"matrices, more than half this machine's {have / 1e9:.3g} GB; use fewer elements "
+            f"or compiled code (a C compiler and solver.compiled = 'auto')"])
 
 
 def tell_locking(scene) -> None:

@@ -1,0 +1,1 @@
+"""Benchmark studies, each run from the repository root as ``python -m benchmarks.<study>``."""
