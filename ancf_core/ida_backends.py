@@ -88,7 +88,7 @@ class Settings:
 
     @classmethod
     def of(cls, solver, dae: ImplicitDae) -> "Settings":
-        """From the scene's ``[solver]`` table (docs/scenes.md)."""
+        """From :class:`ancf_core.solver_options.SolverOptions` (docs/scenes.md, ``[solver]``)."""
         atol_v = solver.atol_v if solver.atol_v > 0 else solver.atol
         atol = np.where(dae.kinds == VELOCITY, atol_v, solver.atol)
         atol[dae.kinds == MULTIPLIER] = MULTIPLIER_ATOL

@@ -16,6 +16,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ancf_core.model import SceneModel
+from ancf_core.solver_options import SolverOptions
 from ancf_core.stepper import IntegrationError, Stepper
 
 __all__ = ["INTERRUPTED", "IntegrationError", "Trajectory", "integrate",
@@ -88,37 +89,34 @@ def output_times(solver) -> np.ndarray:
     return times
 
 
-def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool | None = None,
-              progress: bool | None = None, solver=None, on_output=None) -> Trajectory:
-    """Integrate the scene's motion from its reference configuration at rest.
+def integrate(model: SceneModel, options: SolverOptions, times, u=None,
+              progress: bool | None = None, on_output=None) -> Trajectory:
+    """Integrate the model's motion from its reference configuration at rest.
 
     Parameters
     ----------
     model : SceneModel
         The built model.
+    options : SolverOptions
+        DAE form, tolerances, order, step limit, compiled or not.
+    times : array_like
+        Output times (s), increasing from 0 (:func:`output_times` of a ``[solver]`` table).
     u : array_like, optional
         Constant inputs: the values of ``model.inputs`` (N, N m, m/s^2), or a whole parameter
         vector (``model.parameters``) whose first entries are those; zeros by default.
-    form : str, optional
-        ``"index1"``, ``"ggl"`` or ``"eliminate"``; default from ``solver.method``.
-    compiled : bool or "auto", optional
-        Run compiled C from the code cache (default: ``solver.compiled``).
     progress : bool, optional
         Show a tqdm bar; default: only on a terminal.
-    solver : SolverSpec, optional
-        Tolerances and output grid (default: the scene's ``[solver]`` table).
     on_output : callable, optional
         ``on_output(t, e, v)`` at every output time (s) as it is reached, t = 0 first, e.g. a
         :class:`ancf_core.results.ResultsStream`.
     """
-    solver = solver or model.scene.solver
     cpu0, wall0 = time.process_time(), time.perf_counter()
-    stepper = Stepper(model, form=form, compiled=compiled, solver=solver)
+    stepper = Stepper(model, options)
     if u is not None and len(model.inputs):
         stepper.set_inputs(np.asarray(u, float).ravel()[: len(model.inputs)])
     build_cpu = time.process_time() - cpu0
     started_at = time.time()  # Unix time (s) at which stepping starts: for start-up studies
-    times = output_times(solver)
+    times = np.asarray(times, float)
     E, V = [stepper.coordinates()[0].copy()], [stepper.coordinates()[1].copy()]
     if on_output is not None:
         on_output(0.0, E[0], V[0])
@@ -144,7 +142,7 @@ def integrate(model: SceneModel, u=None, form: str | None = None, compiled: bool
     stats.update(cpu_time=time.process_time() - cpu0, wall_time=time.perf_counter() - wall0,
                  build_cpu_time=build_cpu, started_at=started_at, form=stepper.form,
                  compiled=stepper.compiled)
-    advice = failure_cycle_advice(stats, solver)
+    advice = failure_cycle_advice(stats, options)
     if advice:
         log.warning(advice)
     N = len(E)

@@ -152,14 +152,20 @@ def build_model(scene, inputs: tuple[str, ...] | None = None) -> SceneModel:
     return SceneModel(scene, beam, system, joints, input_defs, names, defs, f, Q_elastic)
 
 
+SPECIAL_JOINTS = {
+    "crank": lambda beam, e, t, j: crank(beam, e, j.at, t, j.center, j.length, j.speed,
+                                         j.ramp_time),
+    "slider": lambda beam, e, t, j: slider(beam, e, j.at, j.direction),
+}
+"""Joints with data of their own (scene keys beyond ``kind`` and ``at``); the others are
+:data:`casadi_models.constraints.JOINTS` to a ground point that the pivot inputs may move."""
+
+
 def _joints(scene, beam: BeamModel, e, t, given) -> tuple[Constraint, ...]:
     joints = []
     for k, j in enumerate(scene.joints):
-        if j.kind == "crank":
-            joints.append(crank(beam, e, j.at, t, j.center, j.length, j.speed, j.ramp_time))
-            continue
-        if j.kind == "slider":
-            joints.append(slider(beam, e, j.at, j.direction))
+        if j.kind in SPECIAL_JOINTS:
+            joints.append(SPECIAL_JOINTS[j.kind](beam, e, t, j))
             continue
         ground = None
         if k == 0 and "pivot_x0" in given:

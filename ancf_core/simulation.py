@@ -11,33 +11,33 @@ import numpy as np
 
 from ancf_core import codecache
 from ancf_core.compiled import outputs_function, outputs_request, prepare
-from ancf_core.integrate import IntegrationError, integrate
+from ancf_core.integrate import IntegrationError, integrate, output_times
 from ancf_core.stepper import engine_request
 from ancf_core.model import SceneModel, build_model
 from ancf_core.results import Results, structured
+from ancf_core.solver_options import SolverOptions
 
 log = logging.getLogger(__name__)
 
 
-def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
-             progress: bool | None = None, model: SceneModel | None = None,
-             on_output=None) -> Results:
+def simulate(scene, options: SolverOptions | None = None, *, progress: bool | None = None,
+             model: SceneModel | None = None, on_output=None) -> Results:
     """Simulate ``scene`` from rest in its reference configuration.
 
     Parameters
     ----------
     scene : Scene
         A validated scene (:func:`ancf_core.scene.load_scene`).
-    form : str, optional
-        DAE form ``"index1"``, ``"ggl"`` or ``"eliminate"`` (default: ``solver.method``).
-    compiled : bool or "auto", optional
-        Run the model as compiled C from the code cache (default: ``solver.compiled``; "auto":
-        when a C compiler is found, see :mod:`ancf_core.codecache`).
+    options : SolverOptions, optional
+        DAE form, tolerances, order, step limit, compiled or not (default: the scene's
+        ``[solver]`` table, ``SolverOptions.of(scene.solver)``; e.g.
+        ``SolverOptions.of(scene.solver, compiled=False)`` to run interpreted). The output grid
+        is the scene's ``solver.t_end`` and ``solver.dt_out``.
     progress : bool, optional
         Progress bar (default: only on a terminal).
     model : SceneModel, optional
         A model already built from ``scene``, or from a scene that differs from it only in the
-        ``solver`` table (and name, description): it is then integrated with ``scene.solver``.
+        ``solver`` table (and name, description).
     on_output : callable, optional
         ``on_output(t, e, v)`` at each output time as it is reached (e.g.
         :class:`ancf_core.results.ResultsStream`, which writes results.csv as the run goes).
@@ -54,24 +54,24 @@ def simulate(scene, *, form: str | None = None, compiled: bool | None = None,
     ValueError
         When ``model`` was built from a scene that differs from ``scene`` beyond its solver.
     """
+    options = options or SolverOptions.of(scene.solver)
     tell_locking(scene)
-    check_memory(scene, compiled)
+    check_memory(scene, options.compiled)
     if model is None:
         model = build_model(scene)
-    elif model.scene != scene:
-        model = with_solver_of(model, scene)
-    form = form or scene.solver.method
-    compiled = scene.solver.compiled if compiled is None else compiled
+    else:
+        require_same_model(model, scene)
     wall = time.perf_counter()
-    if codecache.use_compiled(compiled):  # a first run compiles both libraries side by side
-        prepare(engine_request(model, form, scene.solver), outputs_request(model),
-                compiled=compiled)
+    if codecache.use_compiled(options.compiled):  # a first run compiles both side by side
+        prepare(engine_request(model, options), outputs_request(model), compiled=options.compiled)
     prepared = time.perf_counter() - wall
-    traj = integrate(model, form=form, compiled=compiled, progress=progress, on_output=on_output)
+    traj = integrate(model, options, output_times(scene.solver), progress=progress,
+                     on_output=on_output)
     traj.stats["compile_wall_time"] = prepared  # finding (or first compiling) the libraries
+    traj.stats["options"] = dataclasses.asdict(options)
     results = evaluate_outputs(model, traj.t, traj.e, traj.v, traj.stats, traj.failure,
-                               compiled=traj.stats["compiled"])
-    advice = energy_drift_advice(results, scene)
+                               compiled=traj.stats["compiled"], scene=scene)
+    advice = energy_drift_advice(results, scene, options)
     if advice:
         log.warning(advice)
         results.stats.setdefault("warnings", []).append(advice)
@@ -142,10 +142,12 @@ before a run says so: the default pendulum drifts 1e-6 of it at the default tole
 rtol = atol = 1e-2 ended at 2x the scale and reported "ok" (measured)."""
 
 
-def energy_drift_advice(results: Results, scene) -> str | None:
+def energy_drift_advice(results: Results, scene,
+                        options: SolverOptions | None = None) -> str | None:
     """A warning when a conservative scene's total energy drifted by more than ENERGY_DRIFT of
     its energy scale (the largest kinetic, strain or potential energy change), else None.
     Conservative: no damping, no driven joint (crank), no inputs (a direct run has none)."""
+    options = options or SolverOptions.of(scene.solver)
     names = results.names
     if (scene.material.damping > 0 or any(j.kind == "crank" for j in scene.joints)
             or "energy_total" not in names or len(results.data) < 2):
@@ -159,31 +161,27 @@ def energy_drift_advice(results: Results, scene) -> str | None:
         return None
     return (f"the total energy drifted by {drift:.3g} J, {100 * drift / scale:.0f} % of the "
             f"energy scale {scale:.3g} J, in a scene that conserves it: the integration error is "
-            f"large; tighten solver.rtol and solver.atol (now {scene.solver.rtol:g}, "
-            f"{scene.solver.atol:g})")
+            f"large; tighten solver.rtol and solver.atol (now {options.rtol:g}, "
+            f"{options.atol:g})")
 
 
-def with_solver_of(model: SceneModel, scene) -> SceneModel:
-    """``model`` with the solver settings (and name, description) of ``scene``, no rebuild.
-
-    The integrator reads its settings from ``model.scene``; a model built from another scene
-    would otherwise silently run with that scene's tolerances. Raises ValueError naming the
-    tables in which the two scenes differ when the model would be a different one.
-    """
+def require_same_model(model: SceneModel, scene) -> None:
+    """Raise ValueError naming the tables in which ``scene`` and the scene ``model`` was built
+    from differ, unless only in their solver tables (and name, description)."""
     same = {"solver": scene.solver, "name": scene.name, "description": scene.description}
     if dataclasses.replace(model.scene, **same) != scene:
         differing = [f.name for f in dataclasses.fields(scene)
                      if getattr(scene, f.name) != getattr(model.scene, f.name)]
         raise ValueError(f"model: built from a scene that differs from 'scene' in {differing}; "
                          "pass the scene it was built from, or build_model(scene)")
-    return dataclasses.replace(model, scene=scene)
 
 
 def evaluate_outputs(model: SceneModel, t, e, v, stats=None, failure=None, u=None,
-                     compiled: bool | str = False) -> Results:
+                     compiled: bool | str = False, scene=None) -> Results:
     """Outputs of ``model`` at states (t: (N,), e, v: (N, n)) with constant inputs ``u``.
 
-    ``compiled``: evaluate them with the model's compiled outputs library (True, False, "auto").
+    ``compiled``: evaluate them with the model's compiled outputs library (True, False, "auto");
+    ``scene``: the scene the results say they are of (default: the model's).
     """
     N = len(t)
     u = model.default_u() if u is None else np.asarray(u, float)
@@ -192,4 +190,4 @@ def evaluate_outputs(model: SceneModel, t, e, v, stats=None, failure=None, u=Non
     columns = [np.asarray(t)] + [y[i, :] for i in range(y.shape[0])]
     units = {d.name: d.unit for d in model.outputs}
     data = structured(model.output_names, columns)
-    return Results(data, units, e, v, dict(stats or {}), failure, model.scene)
+    return Results(data, units, e, v, dict(stats or {}), failure, scene or model.scene)

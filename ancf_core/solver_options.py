@@ -10,9 +10,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-FORMS = ("index1", "ggl", "eliminate")
-"""The DAE forms (``solver.method``): acceleration-level constraints, stabilised index 2, joint
-coordinates eliminated (an explicit ODE, run on CVODE)."""
+from casadi_models.vocabulary import FORMS
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,7 @@ from ancf_core.ida_backends import (Settings, Call, CompiledIda, PythonCvode, Py
                                     flag_text, sundials_libraries)
 from ancf_core.compiled import outputs_function
 from ancf_core.model import PIVOT_STATE, SceneModel
+from ancf_core.solver_options import SolverOptions
 
 log = logging.getLogger(__name__)
 
@@ -65,12 +66,10 @@ class Stepper:
     ----------
     model : SceneModel
         The model; its ``inputs`` are the step inputs.
-    form : str, optional
-        DAE form ``"index1"``, ``"ggl"`` or ``"eliminate"``; default: the scene's
-        ``solver.method``, as in the direct run.
-    compiled : bool or "auto", optional
-        Run IDA in C on the compiled model from the code cache (default: ``solver.compiled``);
-        otherwise through scikit-sundae with Python callbacks.
+    options : SolverOptions
+        DAE form, tolerances, order, step limit and whether IDA runs in C on the compiled model
+        from the code cache (else through scikit-sundae with Python callbacks); a scene's
+        ``[solver]`` table gives them: ``SolverOptions.of(scene.solver)``.
     restart_on_input_change : bool
         Re-initialise the integrator when an input changes (default), or integrate through the
         jump from its memory (False): measured on the flexible arm with a torque changing at
@@ -78,8 +77,6 @@ class Stepper:
         retried from a restart) and, where it passed, left the tip 6.6e-7 m off against 1.3e-9
         m restarted (rtol 1e-8; ``python -m benchmarks.fmu_overhead``): a BDF error estimate
         assumes a smooth solution, and a jump in the forces breaks that.
-    solver : SolverSpec, optional
-        Tolerances, order and step limit (default: the scene's ``[solver]`` table).
 
     Attributes
     ----------
@@ -91,15 +88,14 @@ class Stepper:
         Integrator (re-)initialisations since the stepper was made.
     """
 
-    def __init__(self, model: SceneModel, form: str | None = None, compiled: bool | None = None,
-                 restart_on_input_change: bool = True, solver=None):
-        solver = solver or model.scene.solver
-        self.model = model
-        self.form = form or solver.method  # one vocabulary: the scene's method is the form
-        baumgarte = solver.baumgarte if self.form == "index1" else 0.0
+    def __init__(self, model: SceneModel, options: SolverOptions,
+                 restart_on_input_change: bool = True):
+        self.model, self.options = model, options
+        self.form = options.method
+        baumgarte = options.index1_baumgarte
         self.dae = implicit_dae(model.system, self.form, baumgarte)
-        compiled = solver.compiled if compiled is None else compiled
-        settings = Settings.of(solver, self.dae)
+        compiled = options.compiled
+        settings = Settings.of(options, self.dae)
         self._ida, self.compiled = _integrator(model, self.dae, baumgarte, settings, compiled)
         self._outputs = Call(outputs_function(model, compiled if self.compiled else False))
         self.restart_on_input_change = restart_on_input_change
@@ -265,10 +261,11 @@ def _integrator(model: SceneModel, dae: ImplicitDae, baumgarte: float, settings:
     return backend(dae.residual, dae.newton_matrix, settings), False
 
 
-def engine_request(model: SceneModel, form: str, solver) -> codecache.Request:
-    """The library a :class:`Stepper` of ``model`` in ``form`` loads (to compile it ahead)."""
-    baumgarte = solver.baumgarte if form == "index1" else 0.0
-    return _library_request(model, implicit_dae(model.system, form, baumgarte), baumgarte)
+def engine_request(model: SceneModel, options: SolverOptions) -> codecache.Request:
+    """The library a :class:`Stepper` of ``model`` with ``options`` loads (to compile it ahead)."""
+    baumgarte = options.index1_baumgarte
+    return _library_request(model, implicit_dae(model.system, options.method, baumgarte),
+                            baumgarte)
 
 
 def _library_request(model: SceneModel, dae: ImplicitDae, baumgarte: float) -> codecache.Request:

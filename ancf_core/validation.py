@@ -15,18 +15,18 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-ELEMENTS = ("shear", "cable")
-LAWS = ("svk", "paper", "svk_split")
-JOINT_KINDS = ("pin", "clamp", "crank", "slider")
+from ancf_core.outputs import INPUTS
+from casadi_models.vocabulary import ELEMENT_NAMES as ELEMENTS
+from casadi_models.vocabulary import FORMS as METHODS
+from casadi_models.vocabulary import JOINT_KINDS, LAWS, LOAD_KINDS
+
 JOINT_KEYS = {"pin": (), "clamp": (), "crank": ("center", "length", "speed", "ramp_time"),
               "slider": ("direction",)}
 """The keys each joint kind needs besides ``kind`` and ``at`` (and no other kind may have)."""
 CRANK_TOLERANCE = 1e-9  # relative: the crank tip must be the node's reference position
-LOAD_KINDS = ("force", "moment")
-METHODS = ("index1", "ggl", "eliminate")
 NODE_NAMES = ("root", "tip")
 ARRAY_TABLES = ("joints", "loads")
-FMU_INPUTS = ("tip_force_x", "tip_force_y", "root_torque", "pivot_ax", "pivot_ay")
+FMU_INPUTS = tuple(d.name for d in INPUTS)
 
 
 class SceneError(ValueError):

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
 from ancf_core.simulation import simulate
@@ -50,7 +51,7 @@ def study(name: str, rounds: int = 2, settings=SETTINGS) -> dict:
         best, r = float("inf"), None
         for _ in range(rounds):
             c = time.process_time()
-            r = simulate(s, model=model, compiled=True, progress=False)
+            r = simulate(s, SolverOptions.of(s.solver, compiled=True), model=model, progress=False)
             best = min(best, time.process_time() - c)
         return r, best
 

@@ -42,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
 from ancf_core.simulation import simulate
@@ -98,7 +99,8 @@ def run_ours(scene, rtol: float, compiled: bool, atol: float | None = None, **so
     model = build_model(s)
     setup = time.process_time() - c0
     child0, w0, c1 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter(), time.process_time()
-    r = simulate(s, form="index1", compiled=compiled, model=model, progress=False)
+    r = simulate(s, SolverOptions.of(s.solver, method="index1", compiled=compiled),
+                 model=model, progress=False)
     cpu, wall = time.process_time() - c1, time.perf_counter() - w0
     child1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     return {"cpu_s": cpu, "setup_cpu_s": setup, "wall_s": wall,
@@ -179,7 +181,9 @@ def main(argv=None) -> dict:
     info = {"strain_measures": exudyn_strain_measures()}
     for element in scenes:  # warm-up: compiled code from the disk cache, libraries loaded
         for compiled in (False, True):
-            simulate(with_tolerance(scenes[element], 1e-3), form="index1", compiled=compiled, progress=False)
+            warm = with_tolerance(scenes[element], 1e-3)
+            simulate(warm, SolverOptions.of(warm.solver, method="index1", compiled=compiled),
+                     progress=False)
     run_exudyn(scenes["cable"], 1e-2)
     refs = references(scenes, args.quick)
     series = {k: best_of(v) for k, v in _rounds(scenes, rtols, steps, bdf2_rtols, repeats).items()}

@@ -47,6 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
 from ancf_core.simulation import simulate
@@ -95,7 +96,7 @@ def run_direct(scene) -> dict:
 
 
 def run_stepper(scene, h: float) -> dict:
-    stepper = Stepper(build_model(scene))
+    stepper = Stepper(build_model(scene), SolverOptions.of(scene.solver))
     names = stepper.model.output_names
     cols = [names.index(n) for n in ("tip_x", "tip_y", "pin_fx", "pin_fy")]
     rows = [stepper.outputs()[cols]]
@@ -173,7 +174,8 @@ def torque(t: float) -> float:
 
 def arm_run(overrides, h: float, restart: bool) -> dict:
     scene = load_scene(ARM, overrides=overrides)
-    stepper = Stepper(build_model(scene), restart_on_input_change=restart)
+    stepper = Stepper(build_model(scene), SolverOptions.of(scene.solver),
+                      restart_on_input_change=restart)
     names = stepper.model.output_names
     cols = [names.index("tip_x"), names.index("tip_y")]
     tips = [stepper.outputs()[cols]]

@@ -25,6 +25,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core.ocp import elastic_modes, ocp_model, pin_inertia, rigid_rotation
 from ancf_core.scene import load_scene
 from ancf_core.stepper import Stepper
@@ -76,7 +77,7 @@ def collocation_state(ocp, torque, degree: int, M: int) -> np.ndarray:
 
 def reference_state(ocp, torque) -> np.ndarray:
     """State at T from the project's integrator (CVODES), the torque held at step midpoints."""
-    stepper = Stepper(ocp.model)
+    stepper = Stepper(ocp.model, SolverOptions.of(ocp.model.scene.solver))
     dt = T / REFERENCE_STEPS
     for k in range(REFERENCE_STEPS):
         stepper.step(dt, [torque((k + 0.5) * dt)])

@@ -25,6 +25,7 @@ import time
 
 import numpy as np
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
 from ancf_core.simulation import simulate
@@ -43,9 +44,9 @@ def measure(n: int, t_end: float, compiled: bool) -> dict:
     compile_s = 0.0
     if compiled:  # first call compiles into the cache, the timed one loads from it
         t0 = time.perf_counter()
-        simulate(scene, model=model, compiled=True)
+        simulate(scene, SolverOptions.of(scene.solver, compiled=True), model=model)
         compile_s = time.perf_counter() - t0
-    r = simulate(scene, model=model, compiled=compiled)
+    r = simulate(scene, SolverOptions.of(scene.solver, compiled=compiled), model=model)
     cpu = r.stats["cpu_time"]
     return {"elements": n, "coordinates": model.beam.n, "compiled": compiled, "build_s": build,
             "first_run_s": compile_s, "cpu_per_sim_s": cpu / t_end, "steps": r.stats["nsteps"],
@@ -68,7 +69,8 @@ def at_error_target(n: int, t_end: float, target: float) -> dict:
         from dataclasses import replace
 
         scene = replace(base, solver=replace(base.solver, **solver))
-        r = simulate(scene, model=model, compiled=True)  # warm: the libraries are loaded
+        r = simulate(scene, SolverOptions.of(scene.solver, compiled=True),
+                     model=model)  # warm: the libraries are loaded
         return r, r.stats["cpu_time"]
 
     model = build_model(base)

@@ -45,6 +45,7 @@ import casadi as ca
 import numpy as np
 import scipy.linalg as sla
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core.integrate import IntegrationError
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
@@ -89,7 +90,9 @@ def timed(scene, repeats: int, compiled: bool = False) -> dict:
     best, results = np.inf, None
     for _ in range(repeats):
         try:
-            results = simulate(scene, model=model, compiled=compiled, progress=False)
+            results = simulate(scene, SolverOptions.of(scene.solver, compiled=compiled),
+                               model=model,
+                               progress=False)
         except IntegrationError as err:
             return {"results": None, "cpu": None, "failure": str(err)}
         s = results.stats

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core.integrate import IntegrationError
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
@@ -86,7 +87,7 @@ def run(scene, label, form, compiled, rtol, ref, solver=None):
 
             r = simulate_scipy(s, method=form, compiled=compiled, model=model)
         else:
-            r = simulate(s, form=form, compiled=compiled, model=model)
+            r = simulate(s, SolverOptions.of(s.solver, method=form, compiled=compiled), model=model)
     except IntegrationError as err:  # kept as a row, with no error: on no Pareto front
         return {"path": label, "rtol": rtol, "cpu_s": time.process_time() - t1,
                 "build_cpu_s": t1 - t0, "error_m": None, "steps": 0,

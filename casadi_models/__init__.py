@@ -2,16 +2,25 @@
 
 Elements (:mod:`casadi_models.elements`), assembly (:mod:`casadi_models.beam`), constraints
 (:mod:`casadi_models.constraints`) and the index-reduced DAE (:mod:`casadi_models.dae`). This
-package knows nothing of files, scenes or FMUs; it imports casadi, numpy and scipy only.
+package knows nothing of files, scenes or FMUs; it imports casadi and numpy only. The names a
+scene chooses from are in :mod:`casadi_models.vocabulary`, which imports nothing: the public
+names below are loaded lazily, so that reading the vocabulary does not import casadi.
 """
 
-from casadi_models.beam import BeamModel, build_beam
-from casadi_models.elements import CABLE, ELEMENTS, SHEAR, ElementType, element_type
-from casadi_models.material import LAWS, Material, lame_parameters
-from casadi_models.mesh import Mesh
-from casadi_models.section import Section
+_PUBLIC = {
+    "BeamModel": "casadi_models.beam", "build_beam": "casadi_models.beam",
+    "CABLE": "casadi_models.elements", "SHEAR": "casadi_models.elements",
+    "ELEMENTS": "casadi_models.elements", "ElementType": "casadi_models.elements",
+    "element_type": "casadi_models.elements", "LAWS": "casadi_models.material",
+    "Material": "casadi_models.material", "lame_parameters": "casadi_models.material",
+    "Mesh": "casadi_models.mesh", "Section": "casadi_models.section",
+}
+__all__ = list(_PUBLIC)
 
-__all__ = [
-    "BeamModel", "build_beam", "CABLE", "SHEAR", "ELEMENTS", "ElementType", "element_type",
-    "LAWS", "Material", "lame_parameters", "Mesh", "Section",
-]
+
+def __getattr__(name):
+    if name in _PUBLIC:
+        import importlib
+
+        return getattr(importlib.import_module(_PUBLIC[name]), name)
+    raise AttributeError(f"module 'casadi_models' has no attribute {name!r}")

@@ -24,7 +24,7 @@ import numpy as np
 
 from casadi_models.linear_maps import constant_times
 
-FORMS = ("index1", "ggl", "eliminate")
+from casadi_models.vocabulary import FORMS
 
 
 @dataclass(frozen=True)

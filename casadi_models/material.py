@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-LAWS = ("svk", "paper", "svk_split")
+from casadi_models.vocabulary import LAWS
+
 SPLIT_LAWS = ("svk_split",)
 """Laws whose energy is split into a Poisson-free part, integrated with the element's full rule,
 and a Poisson part integrated on the centreline only (see :func:`poisson_free_density`)."""

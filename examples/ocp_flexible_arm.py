@@ -45,6 +45,7 @@ import numpy as np
 
 _BACKEND = matplotlib.get_backend()  # the interactive one, before ancf_core.plots selects Agg
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core.codecache import compiler  # noqa: E402
 from ancf_core.ocp import (PolarCoordinates, elastic_modes, ocp_model, pin_inertia,  # noqa: E402
                            rigid_rotation)
@@ -335,7 +336,8 @@ def main(show_plot: bool = False, out_dir=None, elements: int = 2, element: str 
     out.mkdir(parents=True, exist_ok=True)
     scene = arm_scene(element, elements)
     ocp = ocp_model(scene, controls=["root_torque"])
-    stepper = Stepper(ocp.model, compiled=compiler() is not None)
+    stepper = Stepper(ocp.model, SolverOptions.of(ocp.model.scene.solver,
+                                                  compiled=compiler() is not None))
     tr = transcribe(ocp, N, T, substeps, hold_cutoff, ipopt, degree)
     I_pin = pin_inertia(ocp)
     t_grid = np.linspace(0.0, T, N + 1)

@@ -273,7 +273,8 @@ class AncfBeam(Fmi2Slave):
                 raise ValueError(f"with elements = {scene.beam.elements} the outputs would be "
                                  f"{list(model.output_names)[1:]}, not the FMU's "
                                  f"{registered[1:]}: build the FMU from a scene with that mesh")
-            self.stepper = _MODS["ancf_core.stepper"].Stepper(model)
+            options = _MODS["ancf_core.solver_options"].SolverOptions.of(scene.solver)
+            self.stepper = _MODS["ancf_core.stepper"].Stepper(model, options)
             self._built_from = scene
             self._publish()
 

@@ -79,14 +79,15 @@ def _compiled_libraries(scene) -> list[Path]:
     from ancf_core import codecache
     from ancf_core.compiled import outputs_request
     from ancf_core.model import build_model
+    from ancf_core.solver_options import SolverOptions
     from ancf_core.stepper import engine_request
 
     if not codecache.use_compiled(scene.solver.compiled):
         return []
     model = build_model(scene)
     try:
-        return codecache.ensure(engine_request(model, scene.solver.method,
-                                               scene.solver), outputs_request(model))
+        return codecache.ensure(engine_request(model, SolverOptions.of(scene.solver)),
+                                outputs_request(model))
     except codecache.CompileError as err:
         log.warning("the FMU ships no compiled model code (it compiles on first use): %s", err)
         return []

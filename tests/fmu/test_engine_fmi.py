@@ -14,6 +14,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Error
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core.model import build_model
 from ancf_core.simulation import simulate
 from ancf_core.stepper import Stepper
@@ -92,7 +93,7 @@ def test_outputs_feed_through_from_the_inputs_at_t0_and_between_steps(fmu):
     """The pin reaction is algebraic in the root torque: it shows the torque set in
     initialisation mode at t = 0 and a torque set between steps before the next step."""
     model = build_model(scene_of(PENDULUM_6EL, INPUTS))
-    stepper = Stepper(model)
+    stepper = Stepper(model, SolverOptions.of(model.scene.solver))
     names = list(model.output_names)
 
     order = [d.name for d in model.inputs]

@@ -16,7 +16,8 @@ torque. Each FMU run must be as close to the reference as that, up to :data:`RES
 import numpy as np
 import pytest
 
-from ancf_core.integrate import integrate
+from ancf_core.integrate import integrate, output_times
+from ancf_core.solver_options import SolverOptions
 from ancf_core.model import build_model
 from ancf_core.simulation import evaluate_outputs
 from fmu_support import PENDULUM_6EL, Unpacked, build, scene_of, unit_scales
@@ -49,7 +50,9 @@ def direct(rtol):
     model = build_model(scene)
     u = model.default_u()
     u[model.parameters.index("root_torque")] = TORQUE
-    traj = integrate(model, u=u, progress=False)  # the scene's method, as the FMU's stepper
+    # the scene's options, as the FMU's stepper
+    traj = integrate(model, SolverOptions.of(scene.solver), output_times(scene.solver), u=u,
+                     progress=False)
     return evaluate_outputs(model, traj.t, traj.e, traj.v, u=u)
 
 

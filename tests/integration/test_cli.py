@@ -9,6 +9,7 @@ import json
 import numpy as np
 import pytest
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core.cli import main
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
@@ -123,7 +124,8 @@ def test_last_chunk_stops_at_t_end():
     for t_end in (1.5, 2.0):
         scene = load_scene(None, overrides=["beam.elements=4", "outputs.ry_norm_at=[]",
                                             f"solver.t_end={t_end}"])
-        steps[t_end] = simulate(scene, compiled=False, progress=False).stats["nsteps"]
+        steps[t_end] = simulate(scene, SolverOptions.of(scene.solver, compiled=False),
+                                progress=False).stats["nsteps"]
     assert steps[1.5] < steps[2.0], steps
 
 

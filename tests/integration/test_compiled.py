@@ -11,6 +11,7 @@ elements), so the models are small.
 import numpy as np
 import pytest
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core import codecache
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
@@ -49,8 +50,10 @@ def assert_same_outputs(compiled, plain, scene):
 def test_compiled_model_gives_the_same_results(tmp_path, monkeypatch, form):
     monkeypatch.chdir(tmp_path)  # nothing generated may land in the working directory
     scene = load_scene(None, overrides=OVERRIDES)
-    compiled = simulate(scene, form=form, compiled=True, progress=False)
-    plain = simulate(scene, form=form, compiled=False, progress=False)
+    compiled = simulate(scene, SolverOptions.of(scene.solver, method=form, compiled=True),
+                        progress=False)
+    plain = simulate(scene, SolverOptions.of(scene.solver, method=form, compiled=False),
+                     progress=False)
     assert compiled.stats["compiled"] is True and plain.stats["compiled"] is False
     assert_same_outputs(compiled, plain, scene)
     assert not list(tmp_path.iterdir())
@@ -58,7 +61,7 @@ def test_compiled_model_gives_the_same_results(tmp_path, monkeypatch, form):
 
 def test_second_run_loads_the_library_without_compiling(monkeypatch):
     scene = load_scene(None, overrides=[*OVERRIDES, "solver.method=ggl"])
-    first = simulate(scene, compiled=True, progress=False)
+    first = simulate(scene, SolverOptions.of(scene.solver, compiled=True), progress=False)
 
     def no_compiling(jobs):
         raise AssertionError(f"compiled again: {[r.key for r, _ in jobs]}")
@@ -67,7 +70,7 @@ def test_second_run_loads_the_library_without_compiling(monkeypatch):
     # other tolerances and end time: the same structure, the same libraries
     again = load_scene(None, overrides=[*OVERRIDES, "solver.method=ggl", "solver.rtol=1e-7",
                                         "solver.t_end=0.05"])
-    second = simulate(again, compiled=True, progress=False)
+    second = simulate(again, SolverOptions.of(again.solver, compiled=True), progress=False)
     assert second.stats["compiled"] is True
     n = len(second["time"])
     assert np.abs(second["tip_y"] - first["tip_y"][:n]).max() < 10 * scene.solver.rtol
@@ -76,7 +79,8 @@ def test_second_run_loads_the_library_without_compiling(monkeypatch):
 def test_compiled_stepper_matches_the_interpreted_one():
     """The FMU's engine: the same steps, compiled and interpreted, give the same outputs."""
     model = build_model(load_scene(None, overrides=OVERRIDES))
-    a, b = Stepper(model, compiled=True), Stepper(model, compiled=False)
+    options = SolverOptions.of(model.scene.solver)
+    a, b = Stepper(model, options.but(compiled=True)), Stepper(model, options.but(compiled=False))
     assert a.compiled and not b.compiled
     for _ in range(5):
         a.step(0.02)

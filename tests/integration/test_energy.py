@@ -14,6 +14,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core.integrate import IntegrationError
 from ancf_core.scene import load_scene
 from ancf_core.simulation import simulate
@@ -50,7 +51,8 @@ def _pendulum(element="shear", overrides=()):
 def _energy_drift(scene, rtol):
     """(ptp of T + U + V, max |V|) (J) of a run at ``rtol`` (atol = ATOL_PER_RTOL rtol)."""
     solver = dataclasses.replace(scene.solver, rtol=rtol, atol=ATOL_PER_RTOL * rtol)
-    r = simulate(dataclasses.replace(scene, solver=solver), compiled=False, progress=False)
+    r = simulate(dataclasses.replace(scene, solver=solver),
+                 SolverOptions.of(solver, compiled=False), progress=False)
     return np.ptp(r["energy_total"]), np.abs(r["energy_potential"]).max()
 
 
@@ -70,7 +72,7 @@ def test_energy_drift_scales_with_rtol(element):
 def test_constraint_residual_stays_at_rounding_over_a_long_run(baumgarte):
     scene = _pendulum(overrides=[f"solver.t_end={LONG_RUN}", "beam.elements=4",
                                  "outputs.ry_norm_at=[]", f"solver.baumgarte={baumgarte}"])
-    r = simulate(scene, compiled=False, progress=False)
+    r = simulate(scene, SolverOptions.of(scene.solver, compiled=False), progress=False)
     assert r["time"][-1] == pytest.approx(LONG_RUN)
     assert r["constraint_residual"].max() < RESIDUAL
 
@@ -78,12 +80,13 @@ def test_constraint_residual_stays_at_rounding_over_a_long_run(baumgarte):
 def test_baumgarte_run_survives_chunk_restarts():
     scene = _pendulum("cable", [f"solver.t_end={LONG_RUN}", "beam.elements=4",
                                 f"solver.baumgarte={BAUMGARTE}"])
-    r = simulate(scene, compiled=False, progress=False)
+    r = simulate(scene, SolverOptions.of(scene.solver, compiled=False), progress=False)
     assert r["constraint_residual"].max() < RESIDUAL
 
 
 def test_damped_energy_decreases_monotonically():
-    r = simulate(_pendulum(overrides=[f"material.damping={DAMPING}"]), compiled=False,
+    damped = _pendulum(overrides=[f"material.damping={DAMPING}"])
+    r = simulate(damped, SolverOptions.of(damped.solver, compiled=False),
                  progress=False)
     energy = r["energy_total"]
     assert np.diff(energy).max() < ENERGY_NOISE

@@ -10,6 +10,7 @@ If the tip error of an n-element mesh is C h^p (h = L/n), then
 import numpy as np
 import pytest
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core.scene import load_scene
 from ancf_core.simulation import simulate
 
@@ -30,7 +31,7 @@ def _tip_paths(element):
     for n in MESHES:
         scene = load_scene(None, overrides=[f"beam.element={element}", f"beam.elements={n}",
                                             "outputs.ry_norm_at=[]"])
-        r = simulate(scene, compiled=False, progress=False)
+        r = simulate(scene, SolverOptions.of(scene.solver, compiled=False), progress=False)
         paths[n] = np.column_stack([r["tip_x"], r["tip_y"]])
     return paths
 

@@ -13,6 +13,7 @@ times the scale of the quantity (length L for positions, the largest |value| for
 import numpy as np
 import pytest
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core.baselines import simulate_scipy
 from ancf_core.scene import load_scene
 from ancf_core.simulation import simulate
@@ -59,7 +60,8 @@ def _pendulum(element, *overrides):
 
 
 def _run(scene, form):
-    return simulate(scene, form=form, compiled=False, progress=False)
+    return simulate(scene, SolverOptions.of(scene.solver, method=form, compiled=False),
+                    progress=False)
 
 
 def assert_same_motion(r, ref, scene, reactions, rtol=None, force_per_rtol=FORCE_PER_RTOL):

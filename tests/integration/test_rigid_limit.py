@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 import scipy.integrate
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core.scene import load_scene
 from ancf_core.simulation import simulate
 
@@ -107,7 +108,8 @@ def runs():
     def get(element, E):
         if (element, E) not in cache:
             scene = _scene(element, E)
-            cache[element, E] = scene, simulate(scene, compiled=False, progress=False)
+            options = SolverOptions.of(scene.solver, compiled=False)
+            cache[element, E] = scene, simulate(scene, options, progress=False)
         return cache[element, E]
 
     return get

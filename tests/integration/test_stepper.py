@@ -7,6 +7,7 @@ IDAS at every communication step, so IDACalcIC runs hundreds of times.
 import numpy as np
 import pytest
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
 from ancf_core.simulation import simulate
@@ -28,11 +29,11 @@ AGREE = 1.2e-8  # m
 
 def test_stepper_restarts_hundreds_of_times_at_rtol_1e_9():
     scene = load_scene(SCENE, overrides=TIGHT)
-    stepper = Stepper(build_model(scene), compiled=False)
+    stepper = Stepper(build_model(scene), SolverOptions.of(scene.solver, compiled=False))
     for _ in range(round(scene.solver.t_end / H)):
         stepper.step(H, [])
     assert stepper.t == pytest.approx(0.3)
-    direct = simulate(scene, compiled=False, progress=False)
+    direct = simulate(scene, SolverOptions.of(scene.solver, compiled=False), progress=False)
     y = dict(zip(stepper.model.output_names, stepper.outputs()))
     distance = np.hypot(y["tip_x"] - direct["tip_x"][-1], y["tip_y"] - direct["tip_y"][-1])
     assert distance < AGREE, distance

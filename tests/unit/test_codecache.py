@@ -8,6 +8,7 @@ import stat
 import numpy as np
 import pytest
 
+from ancf_core.solver_options import SolverOptions
 from ancf_core import codecache
 from ancf_core.stepper import Stepper, engine_request
 from casadi_models.implicit import implicit_dae
@@ -59,12 +60,14 @@ def test_a_sweep_over_parameters_compiles_once_and_uses_their_values(tmp_path, m
     agree to round-off, tests/integration/test_compiled.py)."""
     monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
     loads = "loads=[{kind='force', at='tip', value=[0.0, -%g]}]"
-    simulate(load_scene(None, overrides=[*BASE, loads % 1.0]), compiled=True, progress=False)
+    first = load_scene(None, overrides=[*BASE, loads % 1.0])
+    simulate(first, SolverOptions.of(first.solver, compiled=True),
+             progress=False)
     libraries = codecache.libraries()
     other = load_scene(None, overrides=[*BASE, loads % 3.0, "material.E=2.1e6", "gravity.g=50"])
-    a = simulate(other, compiled=True, progress=False)
+    a = simulate(other, SolverOptions.of(other.solver, compiled=True), progress=False)
     assert codecache.libraries() == libraries  # nothing compiled
-    b = simulate(other, compiled=False, progress=False)
+    b = simulate(other, SolverOptions.of(other.solver, compiled=False), progress=False)
     assert a.stats["nfevals"] == b.stats["nfevals"]  # the same step sequence
     for name in ("tip_x", "tip_y", "pin_fy", "energy_strain", "energy_potential"):
         np.testing.assert_allclose(a[name], b[name], rtol=1e-9, atol=1e-12, err_msg=name)
@@ -100,11 +103,11 @@ def test_compiler_failure_falls_back_with_auto_and_raises_with_true(tmp_path, mo
     monkeypatch.setenv("CC", failing_compiler(tmp_path))
     scene = load_scene(None, overrides=BASE)
     with caplog.at_level(logging.WARNING):
-        r = simulate(scene, compiled="auto", progress=False)
+        r = simulate(scene, SolverOptions.of(scene.solver, compiled="auto"), progress=False)
     assert r.stats["compiled"] is False and r["time"][-1] == pytest.approx(0.02)
     assert "always fails" in caplog.text
     with pytest.raises(codecache.CompileError, match="exited with 3"):
-        simulate(scene, compiled=True, progress=False)
+        simulate(scene, SolverOptions.of(scene.solver, compiled=True), progress=False)
     assert not list((tmp_path / "cache").glob("*.so"))  # no half library left behind
 
 
@@ -113,16 +116,17 @@ def test_a_foreign_library_under_the_key_is_refused(tmp_path, monkeypatch):
     monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
     small = build_model(load_scene(None, overrides=BASE))
     large = build_model(load_scene(None, overrides=[*BASE, "beam.elements=3"]))
-    Stepper(small, compiled=True)
+    Stepper(small, SolverOptions.of(small.scene.solver, compiled=True))
     (lib,) = [p for p in tmp_path.glob("*.so")
-              if p.name == engine_request(small, "index1", small.scene.solver).key.join(("ancf_", ".so"))]
-    key_l = engine_request(large, "index1", large.scene.solver).key
+              if p.name == f"ancf_{engine_request(small, SolverOptions.of(small.scene.solver)).key}.so"]
+    key_l = engine_request(large, SolverOptions.of(large.scene.solver)).key
     os.replace(lib, tmp_path / f"ancf_{key_l}.so")  # as if the key had collided,
     os.replace(codecache.digest_path(lib), codecache.digest_path(tmp_path / f"ancf_{key_l}.so"))
     with pytest.raises(codecache.CompileError, match="does not match the model"):
-        Stepper(large, compiled=True)
+        Stepper(large, SolverOptions.of(large.scene.solver, compiled=True))
     monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
-    assert Stepper(large, compiled="auto").compiled is False  # falls back
+    auto = SolverOptions.of(large.scene.solver, compiled="auto")
+    assert Stepper(large, auto).compiled is False  # falls back
 
 
 @needs_cc
@@ -131,7 +135,7 @@ def test_library_functions_match_the_symbolic_ones(tmp_path, monkeypatch):
     random state."""
     monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
     model = build_model(load_scene(None, overrides=BASE))
-    request = engine_request(model, "index1", model.scene.solver)
+    request = engine_request(model, SolverOptions.of(model.scene.solver))
     f, J = (codecache.load(request)[0][name] for name in request.names)
     dae = implicit_dae(model.system, "index1")
     rng = np.random.default_rng(1)
@@ -150,8 +154,8 @@ def test_a_damaged_cached_library_is_rebuilt_not_loaded(tmp_path, monkeypatch, c
     its owner can write it; otherwise it is rebuilt (a truncated one crashed the process)."""
     monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
     scene = load_scene(None, overrides=BASE)
-    first = simulate(scene, compiled=True, progress=False)
-    engine = engine_request(build_model(scene), "index1", scene.solver)
+    first = simulate(scene, SolverOptions.of(scene.solver, compiled=True), progress=False)
+    engine = engine_request(build_model(scene), SolverOptions.of(scene.solver))
     lib = tmp_path / f"ancf_{engine.key}.so"
     if damage == "truncated":  # a new file over it: this process has the old one mapped, and
         # writing a mapped library in place is a bus error in the process that loaded it
@@ -163,7 +167,7 @@ def test_a_damaged_cached_library_is_rebuilt_not_loaded(tmp_path, monkeypatch, c
     else:
         lib.chmod(0o777)
     caplog.set_level(logging.WARNING, logger="ancf_core")
-    again = simulate(scene, compiled=True, progress=False)
+    again = simulate(scene, SolverOptions.of(scene.solver, compiled=True), progress=False)
     assert "rebuilding" in caplog.text or "refusing" in caplog.text
     assert codecache.trusted(lib)
     np.testing.assert_array_equal(again["tip_y"], first["tip_y"])

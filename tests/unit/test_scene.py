@@ -238,3 +238,14 @@ def test_ancf_core_simulate_is_the_function_whatever_was_imported_before():
     import ancf_core.simulation  # noqa: F401
 
     assert callable(ancf_core.simulate) and ancf_core.simulate.__name__ == "simulate"
+
+
+def test_every_name_of_the_vocabulary_has_its_implementation():
+    """Names are declared once (casadi_models.vocabulary); the registries implement exactly them."""
+    from casadi_models import vocabulary
+    from casadi_models.constraints import JOINTS
+    from casadi_models.elements import ELEMENTS
+    from ancf_core.model import SPECIAL_JOINTS
+
+    assert tuple(ELEMENTS) == vocabulary.ELEMENT_NAMES
+    assert set(JOINTS) | set(SPECIAL_JOINTS) == set(vocabulary.JOINT_KINDS)

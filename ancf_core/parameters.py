@@ -1,0 +1,115 @@
+"""The parameter table: the named numbers a built model takes at run time, besides its states.
+
+Two kinds, each with name, unit, default and description:
+
+- ``input``: an FMU input (tip force, root torque, pivot acceleration), held over a step,
+  zero in a direct run; only those the scene lists in ``fmu.inputs`` exist.
+- ``number``: a scene number that enters the equations linearly (Young's modulus, gravity, the
+  damping time constant, the loads' values). As parameters they cost one product each, and one
+  compiled library serves every value of them: a sweep of E, g or a load compiles once.
+
+The table drives the model's parameter vector, its defaults, the code cache's key (the scene
+without these numbers), the FMU's parameters and inputs. The moving pivot's start (position,
+velocity, time of the current integrator call) is not a parameter: it is the stepper's state,
+appended after the table (:data:`PIVOT_STATE`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from ancf_core.outputs import INPUTS
+
+INPUT, NUMBER = "input", "number"
+
+PIVOT_STATE = ("pivot_x0", "pivot_y0", "pivot_vx0", "pivot_vy0", "pivot_t0")
+"""The stepper's state of a moving pivot: ground point position (m) and velocity (m/s) at the
+start time (s) of the current integrator call; the pivot acceleration inputs act from there."""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One runtime parameter of a model.
+
+    Attributes
+    ----------
+    name : str
+        Its name in the model and the FMU (``E``, ``g``, ``load0_fx``, ``root_torque``).
+    key : str or None
+        The scene key it comes from (``material.E``, ``loads[0].value[0]``); None for inputs.
+    unit : str
+        SI unit.
+    default : float
+        The scene's value (0 for an input).
+    kind : str
+        :data:`INPUT` or :data:`NUMBER`.
+    description : str
+        What it is.
+    """
+
+    name: str
+    key: str | None
+    unit: str
+    default: float
+    kind: str
+    description: str
+
+
+def parameter_table(scene, inputs: tuple[str, ...]) -> tuple[Parameter, ...]:
+    """The runtime parameters of a model of ``scene`` with the FMU inputs ``inputs``: the inputs
+    in :data:`ancf_core.outputs.INPUTS` order, then the scene's numbers."""
+    table = [Parameter(d.name, None, d.unit, 0.0, INPUT, d.description)
+             for d in INPUTS if d.name in inputs]
+    m = scene.material
+    table.append(Parameter("E", "material.E", "Pa", m.E, NUMBER, "Young's modulus"))
+    table.append(Parameter("g", "gravity.g", "m/s2", scene.gravity.g, NUMBER,
+                           "gravity, acting along -y"))
+    if m.damping > 0:  # its presence shapes the code (a dissipation term); its value does not
+        table.append(Parameter("damping", "material.damping", "s", m.damping, NUMBER,
+                               "Kelvin-Voigt damping time constant"))
+    for k, load in enumerate(scene.loads):
+        where = f"at {load.at}"
+        if load.kind == "force":
+            table += [Parameter(f"load{k}_f{axis}", f"loads[{k}].value[{i}]", "N",
+                                float(load.value[i]), NUMBER, f"loads[{k}]: force {where}, {axis}")
+                      for i, axis in enumerate("xy")]
+        else:
+            table.append(Parameter(f"load{k}_m", f"loads[{k}].value", "N.m", float(load.value),
+                                   NUMBER, f"loads[{k}]: counter-clockwise moment {where}"))
+    return tuple(table)
+
+
+def without_numbers(scene):
+    """``scene`` with the numbers of its parameter table blanked (None), the damping's presence
+    kept: what the generated code depends on (the code cache's key)."""
+    replace = dataclasses.replace
+    return replace(scene, material=replace(scene.material, E=None,
+                                           damping=scene.material.damping > 0),
+                   gravity=replace(scene.gravity, g=None),
+                   loads=tuple(replace(load, value=None) for load in scene.loads))
+
+
+def with_numbers(scene, values: dict[str, float]):
+    """``scene`` with parameter values by name (``E``, ``g``, ``damping``, ``load<k>_...``):
+    the scene a model with those parameters simulates. Names not in its table are ignored."""
+    replace = dataclasses.replace
+    material, gravity, loads = scene.material, scene.gravity, list(scene.loads)
+    for p in parameter_table(scene, ()):
+        if p.name not in values:
+            continue
+        value = float(values[p.name])
+        table, _, rest = p.key.partition(".")
+        if table == "material":
+            material = replace(material, **{rest: value})
+        elif table == "gravity":
+            gravity = replace(gravity, g=value)
+        else:  # loads[k].value or loads[k].value[i]
+            k = int(table[len("loads["):-1])
+            if rest == "value":
+                loads[k] = replace(loads[k], value=value)
+            else:
+                pair = list(loads[k].value)
+                pair[int(rest[len("value["):-1])] = value
+                loads[k] = replace(loads[k], value=tuple(pair))
+    return replace(scene, material=material, gravity=gravity, loads=tuple(loads))
