@@ -10,7 +10,7 @@ The cache key is the model's structure: the scene without its solver tolerances,
 description, the DAE form, the inputs, the source text of ``casadi_models`` and ``ancf_core``,
 the CasADi and NumPy versions and the compiler flags. Young's modulus, gravity, the damping time
 constant and the loads' values are entries of the model's parameter vector u
-(:func:`ancf_core.model.runtime_numbers`), not in the key: a sweep over them compiles once. The
+(:mod:`ancf_core.parameters`), not in the key: a sweep over them compiles once. The
 other numbers (Poisson's ratio, density, length, width, height, joint data) are constants of the
 generated code, so two scenes that differ in one of them get two libraries.
 
@@ -168,7 +168,7 @@ def model_key(model, role: str, *extra) -> str:
     h = hashlib.sha256()
     # NumPy's version too: constants such as the reduced mass matrix's inverse are computed with it
     for part in (FORMAT, ca.__version__, np.__version__, " ".join(FLAGS), sources_digest(), role,
-                 _structure(model.scene), repr(model.parameters), *map(repr, extra)):
+                 _structure(model.scene), repr(model.u_names), *map(repr, extra)):
         h.update(part.encode())
         h.update(b"\0")
     return h.hexdigest()[:32]
@@ -185,15 +185,11 @@ def _structure(scene) -> str:
 @functools.lru_cache(maxsize=64)
 def _structure_of(scene) -> str:
     # once per scene: the repr of a whole scene costs 0.1-0.3 ms, and every run asks four times
-    # The numbers that are entries of u (ancf_core.model.runtime_numbers) are not in the code:
-    # E, g and the loads' values go, the damping's presence stays.
-    replace = dataclasses.replace
-    tables = {f.name: getattr(scene, f.name) for f in dataclasses.fields(scene)
-              if f.name not in ("name", "description", "solver")}
-    tables.update(material=replace(scene.material, E=None, damping=scene.material.damping > 0),
-                  gravity=replace(scene.gravity, g=None),
-                  loads=tuple(replace(load, value=None) for load in scene.loads))
-    return repr(tables)
+    from ancf_core.parameters import without_numbers
+
+    code = without_numbers(scene)  # the parameter table's numbers are not in the code
+    return repr({name: table for name, table in code.items()
+                 if name not in ("name", "description", "solver")})
 
 
 @dataclasses.dataclass(frozen=True)

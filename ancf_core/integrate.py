@@ -103,7 +103,7 @@ def integrate(model: SceneModel, options: SolverOptions, times, u=None,
         Output times (s), increasing from 0 (:func:`output_times` of a ``[solver]`` table).
     u : array_like, optional
         Constant inputs: the values of ``model.inputs`` (N, N m, m/s^2), or a whole parameter
-        vector (``model.parameters``) whose first entries are those; zeros by default.
+        vector (``model.u_names``) whose first entries are those; zeros by default.
     progress : bool, optional
         Show a tqdm bar; default: only on a terminal.
     on_output : callable, optional

@@ -16,11 +16,9 @@ from casadi_models import BeamModel, Material, Mesh, Section, build_beam, elemen
 from casadi_models.constraints import JOINTS, Constraint, crank, slider
 from casadi_models.dae import MechanicalSystem
 from ancf_core.outputs import INPUTS, OutputDef, OutputSymbols, output_expressions, output_table
+from ancf_core.parameters import PIVOT_STATE, Parameter, parameter_table
 
 INPUT_NAMES = tuple(d.name for d in INPUTS)
-PIVOT_STATE = ("pivot_x0", "pivot_y0", "pivot_vx0", "pivot_vy0", "pivot_t0")
-"""Internal parameters of a moving pivot: ground point position (m) and velocity (m/s) at the
-start time (s) of the current integrator call; the pivot acceleration inputs act from there."""
 
 
 @dataclass(frozen=True)
@@ -39,10 +37,13 @@ class SceneModel:
         One constraint block per scene joint, in scene order; lambda is their concatenation.
     inputs : tuple of OutputDef
         The user inputs, first entries of u, in order.
-    parameters : tuple of str
-        Names of all entries of u: the inputs, the internal pivot parameters if any, then the
-        scene's numbers that enter the equations linearly (:func:`runtime_numbers`), so that
-        the generated code depends on the model's structure only.
+    parameters : tuple of Parameter
+        The parameter table (:mod:`ancf_core.parameters`): the inputs, then the scene's numbers
+        that enter the equations linearly, so that the generated code depends on the model's
+        structure only. They are the first entries of u.
+    pivot_state : tuple of str
+        Names of the entries of u after the table that a moving pivot's stepper sets
+        (:data:`ancf_core.parameters.PIVOT_STATE`), or ().
     elastic_force : casadi.MX
         Q_elastic (N, N m) as an expression of e and u (Young's modulus is an entry of u).
     outputs : tuple of OutputDef
@@ -56,7 +57,8 @@ class SceneModel:
     system: MechanicalSystem
     joints: tuple[Constraint, ...]
     inputs: tuple[OutputDef, ...]
-    parameters: tuple[str, ...]
+    parameters: tuple[Parameter, ...]
+    pivot_state: tuple[str, ...]
     outputs: tuple[OutputDef, ...]
     output_function: ca.Function
     elastic_force: ca.MX
@@ -66,25 +68,28 @@ class SceneModel:
         """Names of the output columns, ``time`` first."""
         return tuple(d.name for d in self.outputs)
 
+    @property
+    def u_names(self) -> tuple[str, ...]:
+        """Names of the entries of u: the parameter table's, then the pivot's state."""
+        return tuple(p.name for p in self.parameters) + self.pivot_state
+
     def default_u(self):
-        """u with zero inputs, for a moving pivot its ground point at rest at t = 0, and the
-        scene's numbers (:func:`runtime_numbers`)."""
+        """u with the table's defaults (zero inputs, the scene's numbers) and, for a moving
+        pivot, its ground point at rest at t = 0."""
         import numpy as np
 
-        u = np.zeros(len(self.parameters))
-        numbers = runtime_numbers(self.scene)
-        k = len(self.parameters) - len(numbers)
-        u[k:] = list(numbers.values())
+        u = np.zeros(len(self.u_names))
+        u[: len(self.parameters)] = [p.default for p in self.parameters]
         if self.has_pivot:
             node = self.joints[0].node
-            i = self.parameters.index(PIVOT_STATE[0])
+            i = len(self.parameters)
             u[i : i + 2] = self.beam.e0[self.beam.mesh.node_dofs(node)[:2]]
         return u
 
     @property
     def has_pivot(self) -> bool:
         """Whether the first joint's ground point moves (pivot acceleration inputs)."""
-        return PIVOT_STATE[0] in self.parameters
+        return bool(self.pivot_state)
 
 
 def build_beam_of(scene, E: float | None = None) -> BeamModel:
@@ -95,26 +100,6 @@ def build_beam_of(scene, E: float | None = None) -> BeamModel:
     m = scene.material
     return build_beam(mesh, Section(b.width, b.height),
                       Material(m.E if E is None else E, m.nu, m.rho, m.law))
-
-
-def runtime_numbers(scene) -> dict[str, float]:
-    """The scene's numbers that are entries of u, not constants of the model, by scene key.
-
-    Every law's strain energy is proportional to Young's modulus at a given Poisson's ratio,
-    gravity and the loads enter Q linearly, and the Kelvin-Voigt force is proportional to its
-    time constant: as parameters they cost one product each, and a compiled model serves every
-    value of them (sweeps of E, g or a load compile once). The damping's presence, Poisson's
-    ratio, the density and the geometry shape the code and stay constants.
-    """
-    numbers = {"material.E": scene.material.E, "gravity.g": scene.gravity.g}
-    if scene.material.damping > 0:
-        numbers["material.damping"] = scene.material.damping
-    for k, load in enumerate(scene.loads):
-        if load.kind == "force":
-            numbers[f"loads[{k}].value[0]"], numbers[f"loads[{k}].value[1]"] = load.value
-        else:
-            numbers[f"loads[{k}].value"] = load.value
-    return numbers
 
 
 def build_model(scene, inputs: tuple[str, ...] | None = None) -> SceneModel:
@@ -133,12 +118,14 @@ def build_model(scene, inputs: tuple[str, ...] | None = None) -> SceneModel:
     if pivot and scene.joints[0].kind not in JOINTS:
         raise ValueError(f"inputs {inputs!r}: a moving pivot needs joints[0] to be a pin or a "
                          f"clamp, not a {scene.joints[0].kind!r}")
-    names = inputs + (PIVOT_STATE if pivot else ()) + tuple(runtime_numbers(scene))
+    table = parameter_table(scene, inputs)
+    pivot_state = PIVOT_STATE if pivot else ()
+    names = tuple(p.name for p in table) + pivot_state
     beam = build_beam_of(scene, E=1.0)  # forces and energies per unit E: E is an entry of u
     e, v, t = ca.MX.sym("e", beam.n), ca.MX.sym("v", beam.n), ca.MX.sym("t")
     u = ca.MX.sym("u", len(names))
     given = dict(zip(names, ca.vertsplit(u)))
-    Q_elastic = given["material.E"] * beam.elastic_force(e)
+    Q_elastic = given["E"] * beam.elastic_force(e)
     Q, V_loads = _forces(scene, beam, e, v, given, Q_elastic)
     joints = _joints(scene, beam, e, t, given)
     C = ca.vertcat(*[j.C for j in joints]) if joints else ca.MX(0, 1)
@@ -149,7 +136,8 @@ def build_model(scene, inputs: tuple[str, ...] | None = None) -> SceneModel:
     f = ca.Function("outputs", [e, v, t, u, lam], [ca.vertcat(*exprs)],
                     ["e", "v", "t", "u", "lam"], ["y"])
     input_defs = tuple(d for d in INPUTS if d.name in inputs)
-    return SceneModel(scene, beam, system, joints, input_defs, names, defs, f, Q_elastic)
+    return SceneModel(scene, beam, system, joints, input_defs, table, pivot_state, defs, f,
+                      Q_elastic)
 
 
 SPECIAL_JOINTS = {
@@ -179,20 +167,20 @@ def _joints(scene, beam: BeamModel, e, t, given) -> tuple[Constraint, ...]:
 
 def _forces(scene, beam: BeamModel, e, v, given, Q_elastic):
     """Generalised forces Q and the potential of the constant loads (J); the beam is per unit E
-    and the scene's numbers are the entries ``given`` of u (:func:`runtime_numbers`)."""
-    Q = Q_elastic + given["gravity.g"] * ca.DM(beam.gravity_force(1.0))
+    and the scene's numbers are the entries ``given`` of u (:mod:`ancf_core.parameters`)."""
+    Q = Q_elastic + given["g"] * ca.DM(beam.gravity_force(1.0))
     if scene.material.damping > 0:
         # the dissipation is that of the strain rate, per unit E and per unit time constant
-        Q += given["material.damping"] * given["material.E"] * beam.damping_force(e, v, 1.0)
+        Q += given["damping"] * given["E"] * beam.damping_force(e, v, 1.0)
     V_loads = 0
     for k, load in enumerate(scene.loads):
         if load.kind == "force":
-            F = ca.vertcat(given[f"loads[{k}].value[0]"], given[f"loads[{k}].value[1]"])
+            F = ca.vertcat(given[f"load{k}_fx"], given[f"load{k}_fy"])
             r = beam.node_position(e, load.at)
             Q += ca.mtimes(ca.jacobian(r, e).T, F)
             V_loads -= ca.dot(F, r)
         else:
-            moment = given[f"loads[{k}].value"]
+            moment = given[f"load{k}_m"]
             Q += beam.node_moment(e, load.at, moment)
             # -M gamma with gamma from atan2: continuous while |gamma| < pi
             V_loads -= moment * beam.section_angle(e, load.at)
@@ -215,5 +203,5 @@ def _output_symbols(beam: BeamModel, joints, system: MechanicalSystem, V_loads, 
     return OutputSymbols(
         beam=beam, e=e, v=v, lam=tuple(lam[a:b] for a, b in zip(sizes, sizes[1:])),
         joints=tuple(joints), T=beam.kinetic_energy(v),
-        U=given["material.E"] * beam.strain_energy(e),
-        V=given["gravity.g"] * beam.gravity_potential(e, 1.0) + V_loads, C=system.C)
+        U=given["E"] * beam.strain_energy(e),
+        V=given["g"] * beam.gravity_potential(e, 1.0) + V_loads, C=system.C)

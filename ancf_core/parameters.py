@@ -80,14 +80,16 @@ def parameter_table(scene, inputs: tuple[str, ...]) -> tuple[Parameter, ...]:
     return tuple(table)
 
 
-def without_numbers(scene):
-    """``scene`` with the numbers of its parameter table blanked (None), the damping's presence
-    kept: what the generated code depends on (the code cache's key)."""
+def without_numbers(scene) -> dict:
+    """The tables of ``scene`` (by name) with the numbers of its parameter table blanked (None),
+    the damping's presence kept: what the generated code depends on (the code cache's key). A
+    dict, not a Scene: a scene with blank numbers is not a valid scene."""
     replace = dataclasses.replace
-    return replace(scene, material=replace(scene.material, E=None,
-                                           damping=scene.material.damping > 0),
-                   gravity=replace(scene.gravity, g=None),
-                   loads=tuple(replace(load, value=None) for load in scene.loads))
+    tables = {f.name: getattr(scene, f.name) for f in dataclasses.fields(scene)}
+    tables.update(material=replace(scene.material, E=None, damping=scene.material.damping > 0),
+                  gravity=replace(scene.gravity, g=None),
+                  loads=tuple(replace(load, value=None) for load in scene.loads))
+    return tables
 
 
 def with_numbers(scene, values: dict[str, float]):

@@ -320,7 +320,7 @@ def _result(model: SceneModel, path, cuts: int) -> StaticResult:
     names = model.output_names[1:]
     if path:
         N = len(path)
-        u = np.broadcast_to(model.default_u().reshape(-1, 1), (len(model.parameters), N))
+        u = np.broadcast_to(model.default_u().reshape(-1, 1), (len(model.u_names), N))
         y = np.array(model.output_function.map(N)(E.T, np.zeros((n, N)), np.zeros((1, N)), u,
                                                   Lam.T)).reshape(len(names), N)
     else:

@@ -39,7 +39,8 @@ from ancf_core import codecache
 from ancf_core.ida_backends import (Settings, Call, CompiledIda, PythonCvode, PythonIda,
                                     flag_text, sundials_libraries)
 from ancf_core.compiled import outputs_function
-from ancf_core.model import PIVOT_STATE, SceneModel
+from ancf_core.model import SceneModel
+from ancf_core.parameters import PIVOT_STATE
 from ancf_core.solver_options import SolverOptions
 
 log = logging.getLogger(__name__)
@@ -211,7 +212,7 @@ class Stepper:
 
         With the acceleration input unchanged this is the same motion p(t) written from the
         new point, so IDA integrates through it as through any step."""
-        u, names = self._u, self.model.parameters
+        u, names = self._u, self.model.u_names
         i = names.index(PIVOT_STATE[0])
         a = np.array([u[names.index(n)] if n in names else 0.0 for n in ("pivot_ax", "pivot_ay")])
         p0, w0 = u[i : i + 2].copy(), u[i + 2 : i + 4].copy()

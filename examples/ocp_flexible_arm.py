@@ -275,7 +275,7 @@ def resimulate(stepper: Stepper, torques, h: float, after: float = AFTER, dt: fl
     for u in torques:
         stepper.step(h, [u])
         rows.append(stepper.outputs())
-    e, _ = stepper.dae.coordinates(stepper.x, stepper.t, np.zeros(len(stepper.model.parameters)))
+    e, _ = stepper.dae.coordinates(stepper.x, stepper.t, np.zeros(len(stepper.model.u_names)))
     root_angle = float(stepper.model.beam.section_angle(ca.DM(e), "root"))
     tip_angle = float(np.arctan2(rows[-1][iy], rows[-1][ix]))
     for _ in range(int(round(after / dt))):

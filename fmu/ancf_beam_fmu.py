@@ -35,6 +35,7 @@ _MODS = bundle.load(Path(__file__).resolve().parent)
 _bundle_in_use = bundle.bundle_in_use
 _scene = _MODS["ancf_core.scene"]
 _outputs = _MODS["ancf_core.outputs"]
+_parameters = _MODS["ancf_core.parameters"]
 
 # (scene table, key, unit, description) of the physical parameters, settable before initialisation
 PARAMETERS = (
@@ -52,20 +53,10 @@ PARAMETERS = (
 
 
 def load_parameters(scene):
-    """(name, (load index, component or None), unit, description) of the FMU parameters that
-    set the scene's constant loads: ``load<k>_fx``, ``load<k>_fy`` (N) for a force,
-    ``load<k>_m`` (N m) for a moment. Their values are runtime numbers of the compiled code
-    (:func:`ancf_core.model.runtime_numbers`): a new value compiles nothing."""
-    out = []
-    for k, load in enumerate(scene.loads):
-        where = f"at {load.at}"
-        if load.kind == "force":
-            out += [(f"load{k}_f{axis}", (k, i), "N", f"loads[{k}]: force {where}, {axis}")
-                    for i, axis in enumerate("xy")]
-        else:
-            out.append((f"load{k}_m", (k, None), "N.m",
-                        f"loads[{k}]: counter-clockwise moment {where}"))
-    return out
+    """The parameter table's entries (:mod:`ancf_core.parameters`) that set the scene's constant
+    loads: ``load<k>_fx``, ``load<k>_fy`` (N) for a force, ``load<k>_m`` (N m) for a moment.
+    They are runtime numbers of the compiled code: a new value compiles nothing."""
+    return [p for p in _parameters.parameter_table(scene, ()) if p.key.startswith("loads[")]
 
 
 class AncfBeam(Fmi2Slave):
@@ -178,10 +169,8 @@ class AncfBeam(Fmi2Slave):
             start = float(getattr(getattr(self.scene, table), key))
             self._add(Real, key, start, unit, text, Fmi2Causality.parameter,
                       Fmi2Variability.fixed, settable=True)
-        for name, (k, component), unit, text in load_parameters(self.scene):
-            value = self.scene.loads[k].value
-            start = float(value if component is None else value[component])
-            self._add(Real, name, start, unit, text, Fmi2Causality.parameter,
+        for p in load_parameters(self.scene):
+            self._add(Real, p.name, p.default, p.unit, p.description, Fmi2Causality.parameter,
                       Fmi2Variability.fixed, settable=True)
         b = self.scene.beam
         self._add(Integer, "elements", int(b.elements), None, "number of elements (structural)",
@@ -201,16 +190,8 @@ class AncfBeam(Fmi2Slave):
         tables = {t: getattr(s, t) for t in ("beam", "material", "gravity", "solver")}
         for table, key, _, _ in PARAMETERS:
             tables[table] = dataclasses.replace(tables[table], **{key: float(self.values[key])})
-        loads = list(s.loads)
-        for name, (k, component), _, _ in load_parameters(s):
-            value = float(self.values[name])
-            if component is None:
-                loads[k] = dataclasses.replace(loads[k], value=value)
-            else:
-                pair = list(loads[k].value)
-                pair[component] = value
-                loads[k] = dataclasses.replace(loads[k], value=tuple(pair))
-        tables["loads"] = tuple(loads)
+        tables["loads"] = _parameters.with_numbers(
+            s, {p.name: self.values[p.name] for p in load_parameters(s)}).loads
         tables["beam"] = dataclasses.replace(tables["beam"], elements=int(self.values["elements"]),
                                              element=str(self.values["element"]),
                                              area=None, second_moment=None)

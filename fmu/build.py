@@ -139,7 +139,7 @@ def _units(scene) -> dict[str, str]:
 
     units = {d.name: d.unit for d in (*output_table(scene), *INPUTS)}
     units.update({key: unit for _, key, unit, _ in PARAMETERS})
-    units.update({name: unit for name, _, unit, _ in load_parameters(scene)})
+    units.update({p.name: p.unit for p in load_parameters(scene)})
     return units
 
 

@@ -25,8 +25,9 @@ pytestmark = pytest.mark.fmu
 INPUTS = ["fmu.inputs=['root_torque', 'tip_force_y']"]
 H = 1e-3  # s
 TORQUE = 3.0  # N m
-KICK = 30.0  # N m at the root: its reaction at the pin is instantaneous through the consistent
-# mass matrix (+0.0138 N of 1.26 N at t = 0); a tip force's is zero there (measured)
+KICK = 30.0  # N at the tip: its reaction at the pin is instantaneous through the consistent
+# mass matrix (+0.0138 N of 1.26 N at t = 0, measured). A root torque's is zero for the shear
+# element: it acts on the root's r_y, which M does not couple with any position (int y dA = 0)
 
 
 @pytest.fixture(scope="module")
@@ -90,8 +91,8 @@ def test_a_hundred_steps_with_constant_inputs_start_the_integrator_once(fmu):
 
 
 def test_outputs_feed_through_from_the_inputs_at_t0_and_between_steps(fmu):
-    """The pin reaction is algebraic in the root torque: it shows the torque set in
-    initialisation mode at t = 0 and a torque set between steps before the next step."""
+    """The pin reaction is algebraic in the tip force: it shows the force set in initialisation
+    mode at t = 0 and a force set between steps before the next step."""
     model = build_model(scene_of(PENDULUM_6EL, INPUTS))
     stepper = Stepper(model, SolverOptions.of(model.scene.solver))
     names = list(model.output_names)
@@ -99,7 +100,7 @@ def test_outputs_feed_through_from_the_inputs_at_t0_and_between_steps(fmu):
     order = [d.name for d in model.inputs]
 
     def values(force):
-        return [{"root_torque": force, "tip_force_y": 0.0}[n] for n in order]
+        return [{"root_torque": 0.0, "tip_force_y": force}[n] for n in order]
 
     def reaction(force):
         stepper.set_inputs(values(force))
@@ -108,7 +109,7 @@ def test_outputs_feed_through_from_the_inputs_at_t0_and_between_steps(fmu):
     instance = fmu.instance("feed", logging=False)
     instance.slave.setupExperiment(startTime=0.0)
     instance.slave.enterInitializationMode()
-    instance.set(root_torque=KICK)
+    instance.set(tip_force_y=KICK)
     at_init = instance.get(["pin_fy"])[0]
     instance.slave.exitInitializationMode()
     assert at_init == pytest.approx(reaction(KICK), rel=1e-12)
@@ -118,7 +119,7 @@ def test_outputs_feed_through_from_the_inputs_at_t0_and_between_steps(fmu):
     for _ in range(5):
         stepper.step(H)  # the same steps as the FMU's
     before = instance.get(["pin_fy"])[0]
-    instance.set(root_torque=-KICK)
+    instance.set(tip_force_y=-KICK)
     after = instance.get(["pin_fy"])[0]
     instance.free()
     assert before == pytest.approx(reaction(KICK), rel=1e-9)

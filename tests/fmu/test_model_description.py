@@ -45,7 +45,7 @@ def test_variables_are_the_output_table_the_inputs_and_the_parameters(built):
         by_causality.setdefault(v.causality, []).append(v.name)
     assert by_causality["output"] == [d.name for d in output_table(scene) if d.name != "time"]
     assert by_causality.get("input", []) == [n for n in ALL_INPUTS if n in scene.fmu.inputs]
-    loads = [name for name, _, _, _ in load_parameters(scene)]
+    loads = [p.name for p in load_parameters(scene)]
     assert by_causality["parameter"] == [key for _, key, _, _ in PARAMETERS] + loads + \
         list(STRUCTURAL)
 
@@ -56,7 +56,7 @@ def test_every_variable_is_described_and_every_real_has_a_declared_unit(built):
     declared = {u.name for u in md.unitDefinitions}
     expected = {d.name: d.unit for d in (*output_table(scene), *INPUTS)}
     expected.update({key: unit for _, key, unit, _ in PARAMETERS})
-    expected.update({name: unit for name, _, unit, _ in load_parameters(scene)})
+    expected.update({p.name: p.unit for p in load_parameters(scene)})
     for v in md.modelVariables:
         assert v.description, v.name
         if v.name in STRUCTURAL:

@@ -49,7 +49,7 @@ def direct(rtol):
                                     f"solver.rtol={rtol}", f"solver.atol={rtol * 1e-2}"])
     model = build_model(scene)
     u = model.default_u()
-    u[model.parameters.index("root_torque")] = TORQUE
+    u[model.u_names.index("root_torque")] = TORQUE
     # the scene's options, as the FMU's stepper
     traj = integrate(model, SolverOptions.of(scene.solver), output_times(scene.solver), u=u,
                      progress=False)
