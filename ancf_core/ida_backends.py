@@ -13,7 +13,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from casadi_models.implicit import MULTIPLIER, VELOCITY, ImplicitDae
+from casadi_models.implicit import CORRECTION, MULTIPLIER, VELOCITY, ImplicitDae
 from ancf_core import codecache
 
 # Absolute tolerance of the multipliers lambda (N, N m). scikit-sundae does not expose
@@ -22,6 +22,12 @@ from ancf_core import codecache
 # they are linear in the accelerations and follow the differential unknowns (the accuracy is
 # carried by e and v, as in the direct run's suppress_algebraic).
 MULTIPLIER_ATOL = 1e12
+# Absolute tolerance of GGL's mu over the positions' atol. mu is zero on the exact solution and
+# carries the position constraint. At the positions' atol its noise failed IDA's error test on
+# 98 % of the slider-crank's steps (8 cable elements, 0.01 s: 40268 steps, 30 s interpreted);
+# at 10 atol 802 steps (0.12 s), the g = 50 pendulum's residual unchanged (6e-12 m); at 100 atol
+# that residual grew to 9e-11 m, out of the test (MULTIPLIER_ATOL) to 1.4e-8 m (measured).
+CORRECTION_ATOL_FACTOR = 10.0
 # A band wider than this share of the unknowns is factored as a dense matrix instead.
 DENSE_SHARE = 0.3
 
@@ -92,9 +98,7 @@ class Settings:
         atol_v = solver.atol_v if solver.atol_v > 0 else solver.atol
         atol = np.where(dae.kinds == VELOCITY, atol_v, solver.atol)
         atol[dae.kinds == MULTIPLIER] = MULTIPLIER_ATOL
-        # GGL's mu is zero on the exact solution and carries the position constraint: in the
-        # error and Newton tests at the positions' atol it keeps C at rounding level (with
-        # MULTIPLIER_ATOL the Newton test let C reach 9e-8 m on the g = 50 pendulum)
+        atol[dae.kinds == CORRECTION] = CORRECTION_ATOL_FACTOR * solver.atol
         lower, upper = dae.band
         banded = lower + upper + 1 <= DENSE_SHARE * dae.size
         return cls(solver.rtol, atol, dae.algebraic, int(solver.max_order),

@@ -27,3 +27,26 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         folder = Path(str(item.fspath)).parent.name
         item.add_marker(getattr(pytest.mark, folder if folder in FOLDER_MARKERS else "examples"))
+
+
+import logging  # noqa: E402
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def project_warnings_are_errors(request, caplog):
+    """A warning the project logs (``ancf_core`` loggers: locking, energy drift, failure cycle,
+    strain range, fallbacks) fails the test, unless the test says it expects one with
+    ``@pytest.mark.expected_warning("why")``: a warning nobody reads in a test is a result
+    nobody should trust. Python warnings of the project's own modules are errors too
+    (``filterwarnings`` in pyproject.toml)."""
+    caplog.set_level(logging.WARNING, logger="ancf_core")
+    yield
+    if request.node.get_closest_marker("expected_warning"):
+        return
+    ours = [r for r in caplog.get_records("call") + caplog.get_records("setup")
+            if r.name.startswith("ancf_core") and r.levelno >= logging.WARNING]
+    if ours:
+        pytest.fail("the project warned: " + " | ".join(r.getMessage()[:300] for r in ours),
+                    pytrace=False)

@@ -225,6 +225,7 @@ def test_a_host_without_a_required_package_is_told_which_and_how_to_install_it(f
     assert "-m pip install -r" in out.stdout and "requirements.txt" in out.stdout
 
 
+@pytest.mark.expected_warning("the shipped cantilevers' shear elements are slender: the locking warning is right")
 def test_load_values_are_parameters_that_act_like_the_scene_key(tmp_path_factory):
     """``load0_fy`` of the cantilever's tip force, set before initialisation, gives the run of
     the scene with that load (a runtime number of the model: nothing is rebuilt differently)."""

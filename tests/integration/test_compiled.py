@@ -46,6 +46,7 @@ def assert_same_outputs(compiled, plain, scene):
         assert np.abs(compiled[name] - plain[name]).max() < FORCE_PER_RTOL * rtol * scale, name
 
 
+@pytest.mark.expected_warning("a coarse shear mesh, slender elements: the locking warning is right and beside the point")
 @pytest.mark.parametrize("form", ["index1", "eliminate"])  # IDAS and CVODES
 def test_compiled_model_gives_the_same_results(tmp_path, monkeypatch, form):
     monkeypatch.chdir(tmp_path)  # nothing generated may land in the working directory
@@ -59,6 +60,7 @@ def test_compiled_model_gives_the_same_results(tmp_path, monkeypatch, form):
     assert not list(tmp_path.iterdir())
 
 
+@pytest.mark.expected_warning("a coarse shear mesh, slender elements: the locking warning is right and beside the point")
 def test_second_run_loads_the_library_without_compiling(monkeypatch):
     scene = load_scene(None, overrides=[*OVERRIDES, "solver.method=ggl"])
     first = simulate(scene, SolverOptions.of(scene.solver, compiled=True), progress=False)

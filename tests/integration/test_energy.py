@@ -93,6 +93,7 @@ def test_damped_energy_decreases_monotonically():
     assert energy[0] - energy[-1] > MIN_LOSS
 
 
+@pytest.mark.expected_warning("the drift warning is what is tested")
 def test_a_conservative_run_that_loses_its_energy_says_so(caplog):
     """Steel at rtol = atol = 1e-2: T + U + V drifts by 28 % of the energy scale (measured) and
     the run warns, in the log and in its statistics (run.json); the default pendulum at the

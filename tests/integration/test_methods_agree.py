@@ -108,6 +108,7 @@ def test_clamped_pendulum_forms_agree(element, form):
     assert_same_motion(_run(scene, form), ref, scene, ("clamp_fx", "clamp_fy", "clamp_m"))
 
 
+@pytest.mark.expected_warning("the shipped cantilevers' shear elements are slender: the locking warning is right")
 @pytest.mark.parametrize("element", ["shear", "cable"])
 def test_cantilever_index1_agrees_with_eliminated(element):
     run = [*CANTILEVER_RUN, f"beam.element={element}"]
@@ -119,6 +120,7 @@ def test_cantilever_index1_agrees_with_eliminated(element):
                        force_per_rtol=CANTILEVER_FORCE_PER_RTOL)
 
 
+@pytest.mark.expected_warning("the shipped cantilevers' shear elements are slender: the locking warning is right")
 def test_index1_starts_the_shipped_cantilever():
     scene = load_scene(CANTILEVER, overrides=["beam.elements=4", "solver.t_end=0.01"])
     _run(scene, "index1")
@@ -128,6 +130,7 @@ def test_index1_starts_the_shipped_cantilever():
 # instead of CasADi's default QR, which declares R singular below an absolute 1e-12 (min |R_ii|
 # 3.6e-13 at IDACalcIC's first trial step on the 8-element slider-crank), and z got an absolute
 # tolerance of its own in the Newton test (ancf_core/integrate.py, Z_ATOL).
+@pytest.mark.expected_warning("the shipped cantilevers' shear elements are slender: the locking warning is right")
 @pytest.mark.parametrize("element", ["shear", "cable"])
 def test_cantilever_ggl_agrees_with_eliminated(element):
     run = [*CANTILEVER_RUN, f"beam.element={element}", "solver.t_end=0.01"]

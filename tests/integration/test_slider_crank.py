@@ -109,6 +109,7 @@ def test_eliminated_constraints_hold_and_the_guide_pushes_across_its_line(cable_
     assert np.abs(res["slider_fy"]).max() > 1.0  # N: and it does carry load
 
 
+@pytest.mark.expected_warning("4 shear elements of the rod (l/h = 4.7): the locking warning is right; the cable is the reference")
 def test_shear_element_agrees_with_the_cable():
     common = ("beam.elements=8", f"solver.t_end={SHORT}")
     _, shear = _run("beam.element=shear", *common)

@@ -182,6 +182,7 @@ def slender_runs():
     return runs
 
 
+@pytest.mark.expected_warning("the slender beam locks: the warning is part of what the study shows")
 def test_slender_beam_integrates_with_bounded_energy_and_stretch(slender_runs):
     for element in ("shear", "cable"):
         r = slender_runs["1/500", element]

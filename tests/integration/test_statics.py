@@ -169,6 +169,7 @@ def test_shear_element_follows_the_elastica(law, nu):
     assert np.linalg.norm(_tip(r) - [x, y]) < SHEAR_ELASTICA_32
 
 
+@pytest.mark.expected_warning("the shipped cantilevers' shear elements are slender: the locking warning is right")
 @pytest.mark.parametrize("element", ["cable", "shear"])
 def test_reactions_balance_the_tip_force(element):
     """Global equilibrium of the deformed beam: the clamp's force and moment (the multipliers)

@@ -53,6 +53,7 @@ def test_key_ignores_the_numbers_that_are_parameters():
     assert key_of("loads=[{kind='force', at='tip', value=[2.0, 5.0]}]") == force != moment
 
 
+@pytest.mark.expected_warning("a coarse shear mesh, slender elements: the locking warning is right and beside the point")
 @needs_cc
 def test_a_sweep_over_parameters_compiles_once_and_uses_their_values(tmp_path, monkeypatch):
     """A second E, g and tip force load the first run's libraries, and integrate the second
@@ -97,6 +98,7 @@ def failing_compiler(tmp_path) -> str:
     return str(cc)
 
 
+@pytest.mark.expected_warning("the fallback warning is what is tested (and a coarse shear mesh locks)")
 def test_compiler_failure_falls_back_with_auto_and_raises_with_true(tmp_path, monkeypatch, caplog):
     monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path / "cache"))
     monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
@@ -111,6 +113,7 @@ def test_compiler_failure_falls_back_with_auto_and_raises_with_true(tmp_path, mo
     assert not list((tmp_path / "cache").glob("*.so"))  # no half library left behind
 
 
+@pytest.mark.expected_warning("the fallback warning is what is tested")
 @needs_cc
 def test_a_foreign_library_under_the_key_is_refused(tmp_path, monkeypatch):
     monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
@@ -147,6 +150,7 @@ def test_library_functions_match_the_symbolic_ones(tmp_path, monkeypatch):
                                rtol=1e-12, atol=1e-9)
 
 
+@pytest.mark.expected_warning("the rebuild warning is what is tested (and a coarse shear mesh locks)")
 @needs_cc
 @pytest.mark.parametrize("damage", ["truncated", "no_digest", "writable_by_others"])
 def test_a_damaged_cached_library_is_rebuilt_not_loaded(tmp_path, monkeypatch, caplog, damage):

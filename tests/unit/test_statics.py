@@ -65,6 +65,7 @@ def test_shear_tip_deflection_converges_without_slenderness_locking(law, k):
     np.testing.assert_allclose(errors[1], errors[0], rtol=SAME_ERROR)
 
 
+@pytest.mark.expected_warning("a coarse shear mesh, slender elements: the locking warning is right and beside the point")
 def test_an_interrupt_keeps_the_converged_load_steps(monkeypatch):
     """Ctrl-C (or SIGTERM in the CLI) during the third increment: the two converged load steps
     come back in the StaticError, marked interrupted."""
@@ -108,6 +109,7 @@ def test_largest_strain_of_a_uniform_stretch_and_of_a_bent_arc():
     assert cable.largest_strain(nodes.ravel())[0] == pytest.approx(h / (2 * R), rel=1e-3)
 
 
+@pytest.mark.expected_warning("the strain-range warning is what is tested (the cantilever's shear mesh locks too)")
 def test_a_static_result_beyond_the_laws_strain_range_says_so(caplog):
     """The steel cantilever under 1e9 N (5.7e6 times its elastica load) 'converges' with its
     tip 4.6 m below a 1 m beam: a warning, in the log and on the result. Its own 175 N give
