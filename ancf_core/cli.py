@@ -96,12 +96,11 @@ def _scene_args(p: argparse.ArgumentParser) -> None:
 
 
 def load(args):
-    """The validated scene named by the command line's scene path and --set overrides."""
-    from ancf_core.scene import apply_overrides, load_scene_mapping, parse_scene
+    """The validated scene named by the command line's scene path and --set overrides (errors
+    name the file, as :func:`ancf_core.scene.load_scene` does)."""
+    from ancf_core.scene import load_scene
 
-    mapping = apply_overrides(load_scene_mapping(args.scene), args.overrides)
-    name = Path(args.scene).stem if args.scene else "pendulum"
-    return parse_scene(mapping, name=name)
+    return load_scene(args.scene, overrides=args.overrides)
 
 
 INTERRUPTED_STATUS = 130  # 128 + SIGINT, as a shell reports a command stopped by Ctrl-C

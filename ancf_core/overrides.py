@@ -13,7 +13,7 @@ import tomllib
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from ancf_core.validation import SceneError, type_phrase
+from ancf_core.messages import SceneError, type_phrase
 
 _SEGMENT = re.compile(r"([A-Za-z_][A-Za-z0-9_-]*)(?:\[(\d+)\])?")
 

@@ -6,7 +6,7 @@ as frozen dataclasses read from and written to TOML. The pipeline's first stage:
     scene = parse_scene(mapping, name="pendulum")       # every problem -> one SceneError
 
 or ``load_scene(path, overrides=[...])`` for all three. Keys, types and units are those of
-:data:`ancf_core.validation.SCHEMA` (documented in ``docs/scenes.md``); defaults are the dataclass
+:data:`ancf_core.schema.SCHEMA` (documented in ``docs/scenes.md``); defaults are the dataclass
 defaults below. A :class:`Scene` validates itself on construction, however it is built, so no
 model is built from a broken scene. This module does not import casadi.
 """
@@ -22,8 +22,11 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
+from casadi_models import vocabulary
 from ancf_core.overrides import apply_overrides
-from ancf_core.validation import SceneError, check_mapping, toml_value
+from ancf_core.messages import SceneError
+from ancf_core.scene_toml import toml_value
+from ancf_core.validation import check_mapping
 
 __all__ = [
     "SceneError", "BeamSpec", "MaterialSpec", "GravitySpec", "JointSpec", "LoadSpec", "SolverSpec",
@@ -293,8 +296,9 @@ class Scene:
 
 
 def node_index(at: Node, elements: int) -> int:
-    """Index of a node given by index or name: ``"root"`` is node 0, ``"tip"`` node ``elements``."""
-    return {"root": 0, "tip": elements}.get(at, at)  # type: ignore[arg-type]
+    """Index of a node given by index or name: ``"root"`` is node 0, ``"tip"`` node ``elements``
+    (:func:`casadi_models.vocabulary.node_index`, which raises ValueError for a missing node)."""
+    return vocabulary.node_index(at, elements)
 
 
 _TABLE_SPECS = {"beam": BeamSpec, "material": MaterialSpec, "gravity": GravitySpec,

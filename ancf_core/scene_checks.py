@@ -11,8 +11,9 @@ import math
 from typing import Any
 
 from ancf_core.outputs import ry_norm_name
-from ancf_core.validation import (CRANK_TOLERANCE, JOINT_KEYS, LOAD_KINDS, NODE_NAMES, SCHEMA,
-                                  show_value, suggestion)
+from casadi_models.vocabulary import node_index
+from ancf_core.messages import show_value, suggestion
+from ancf_core.schema import CRANK_TOLERANCE, JOINT_KEYS, LOAD_KINDS, NODE_NAMES, SCHEMA
 
 
 OUTPUT_BYTES_MAX = 4e9
@@ -95,12 +96,12 @@ def _check_node(key: str, at: Any, elements: int | None, problems: list[str]) ->
         return None
     if elements is None:
         return None
-    index = {"root": 0, "tip": elements}.get(at, at)
-    if not 0 <= index <= elements:
+    try:
+        return node_index(at, elements)
+    except ValueError:
         problems.append(f"{key} = {show_value(at)}: node does not exist (the mesh has nodes "
                         f"0..{elements}, 'root', 'tip')")
         return None
-    return index
 
 
 def _check_load_value(i: int, load: dict[str, Any], problems: list[str]) -> None:

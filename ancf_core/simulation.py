@@ -114,7 +114,7 @@ def physical_memory() -> float:
 def check_memory(scene, compiled: bool | str | None = None) -> None:
     """Raise SceneError naming beam.elements when :func:`memory_estimate` exceeds half the
     machine's memory: such a run would swap or be killed without a word."""
-    from ancf_core.validation import SceneError
+    from ancf_core.messages import SceneError
 
     need, have = memory_estimate(scene, compiled), physical_memory()
     if need > 0.5 * have:

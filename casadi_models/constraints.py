@@ -65,11 +65,7 @@ def clamp(beam: BeamModel, e, node, ground=None) -> Constraint:
     angle = float(beam.mesh.angle)
     t0 = ca.DM([np.cos(angle), np.sin(angle)])
     n0 = ca.DM([-np.sin(angle), np.cos(angle)])
-    coords = beam.node_coordinates(e, p.node)
-    if beam.mesh.element.name == "shear":
-        orientation = ca.dot(t0, coords[4:6])
-    else:
-        orientation = ca.dot(n0, coords[2:4])
+    orientation = beam.mesh.element.clamp_orientation(beam.node_coordinates(e, p.node), t0, n0)
     return Constraint("clamp", p.node, ca.vertcat(p.C, orientation))
 
 
@@ -80,9 +76,7 @@ def clamp_moment(beam: BeamModel, e, node, lam_orientation):
     (cable), f the length of r_y or r_x; the moment is lambda3 dC3/dgamma at gamma = theta0.
     """
     coords = beam.node_coordinates(e, beam.mesh.node_index(node))
-    if beam.mesh.element.name == "shear":
-        return -lam_orientation * ca.norm_2(coords[4:6])
-    return lam_orientation * ca.norm_2(coords[2:4])
+    return beam.mesh.element.clamp_moment(coords, lam_orientation)
 
 
 def crank_angle(t, theta0: float, speed: float, ramp_time: float):

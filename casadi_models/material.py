@@ -10,9 +10,31 @@ from dataclasses import dataclass
 
 from casadi_models.vocabulary import LAWS
 
-SPLIT_LAWS = ("svk_split",)
-"""Laws whose energy is split into a Poisson-free part, integrated with the element's full rule,
-and a Poisson part integrated on the centreline only (see :func:`poisson_free_density`)."""
+@dataclass(frozen=True)
+class Law:
+    """What distinguishes one strain-energy law (facts, not name tests in the formulas).
+
+    Attributes
+    ----------
+    shear_modulus_factor : float
+        The factor of mu on the squared tensor shear strain E12^2: 2 (St. Venant-Kirchhoff,
+        mu tr(E^2) has 2 mu E12^2) or 1 (eq. 13 as printed, half the shear energy).
+    centreline_part : bool
+        Whether the energy is split into a Poisson-free part, integrated with the element's full
+        rule, and a Poisson part integrated on the centreline only
+        (:func:`poisson_free_density`).
+    """
+
+    shear_modulus_factor: float
+    centreline_part: bool
+
+
+LAW_FACTS = {
+    "svk": Law(shear_modulus_factor=2.0, centreline_part=False),
+    "paper": Law(shear_modulus_factor=1.0, centreline_part=False),
+    "svk_split": Law(shear_modulus_factor=2.0, centreline_part=True),
+}
+"""Every law of :data:`casadi_models.vocabulary.LAWS`, by name."""
 
 
 @dataclass(frozen=True)
@@ -73,13 +95,12 @@ def energy_density(E11, E22, E12, material: Material):
     """
     lam, mu = lame_parameters(material.E, material.nu)
     normal = 0.5 * (lam + 2.0 * mu) * (E11**2 + E22**2) + lam * E11 * E22
-    shear_factor = mu if material.law == "paper" else 2.0 * mu
-    return normal + shear_factor * E12**2
+    return normal + LAW_FACTS[material.law].shear_modulus_factor * mu * E12**2
 
 
 def has_centreline_part(material: Material) -> bool:
-    """Whether ``material.law`` puts part of its energy on the centreline (:data:`SPLIT_LAWS`)."""
-    return material.law in SPLIT_LAWS
+    """Whether ``material.law`` puts part of its energy on the centreline (:class:`Law`)."""
+    return LAW_FACTS[material.law].centreline_part
 
 
 def poisson_free_density(E11, E22, E12, material: Material):

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from casadi_models.vocabulary import node_index
 from casadi_models.elements import ElementType
 
 NODE_SETS = ("root", "tip")
@@ -60,16 +61,9 @@ class Mesh:
         return self.length / self.n_elements
 
     def node_index(self, at) -> int:
-        """Index of the node named by ``at``: ``"root"``, ``"tip"`` or an integer in [0, n_nodes)."""
-        if at == "root":
-            return 0
-        if at == "tip":
-            return self.n_nodes - 1
-        if isinstance(at, (int, np.integer)) and not isinstance(at, bool) and 0 <= at < self.n_nodes:
-            return int(at)
-        raise ValueError(
-            f"node {at!r} does not exist: use 'root', 'tip' or an index in [0, {self.n_nodes - 1}]"
-        )
+        """Index of the node named by ``at``: ``"root"``, ``"tip"`` or an integer in [0, n_nodes)
+        (:func:`casadi_models.vocabulary.node_index`)."""
+        return node_index(at, self.n_elements)
 
     def node_dofs(self, node) -> np.ndarray:
         """Global indices of the coordinates of ``node`` (a name or an index)."""

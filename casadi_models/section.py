@@ -34,15 +34,3 @@ class Section:
     def second_moment(self) -> float:
         """Second moment of area about the centreline, I = b h^3 / 12 (m^4)."""
         return self.b * self.h**3 / 12.0
-
-    @classmethod
-    def from_area_inertia(cls, area: float, second_moment: float) -> "Section":
-        """The rectangle with the given area A (m^2) and second moment I (m^4).
-
-        h = sqrt(12 I / A), b = A / h: the rectangle that has the same axial and bending stiffness
-        and the same mass per length.
-        """
-        if not (area > 0 and second_moment > 0):
-            raise ValueError(f"area={area!r} and second_moment={second_moment!r} must be > 0")
-        h = math.sqrt(12.0 * second_moment / area)
-        return cls(b=area / h, h=h)

@@ -2,6 +2,8 @@
 loads. Plain tuples without casadi, so that reading a scene does not import it; the modules that
 implement each name check against these (tests/unit/test_scene.py)."""
 
+import numbers
+
 ELEMENT_NAMES = ("shear", "cable")
 """Element types (:mod:`casadi_models.elements`)."""
 LAWS = ("svk", "paper", "svk_split")
@@ -12,3 +14,17 @@ JOINT_KINDS = ("pin", "clamp", "crank", "slider")
 """Joints (:mod:`casadi_models.constraints`)."""
 LOAD_KINDS = ("force", "moment")
 """Loads on a node: a force [Fx, Fy] (N) or a moment M (N m)."""
+NODE_NAMES = ("root", "tip")
+"""Node names: ``"root"`` is node 0, ``"tip"`` the last node."""
+
+
+def node_index(at, elements: int) -> int:
+    """Index 0..elements of the node ``at`` (a name of :data:`NODE_NAMES` or an integer index)
+    of a mesh of ``elements`` elements; ValueError when there is no such node. The one resolver
+    of node names: the scene, its checks and the mesh all ask it."""
+    if isinstance(at, str) and at in NODE_NAMES:
+        return 0 if at == "root" else elements
+    if isinstance(at, numbers.Integral) and not isinstance(at, bool) and 0 <= at <= elements:
+        return int(at)
+    raise ValueError(f"node {at!r} does not exist: use 'root', 'tip' or an index in "
+                     f"[0, {elements}]")

@@ -34,6 +34,37 @@ def snap(value, exact, tol: float = STRAIGHT_TOL):
 
 
 @dataclass(frozen=True)
+class RefLayout:
+    """The reference data an element keeps per quadrature point: named fields of given sizes,
+    packed point after point into one flat array (``strain_reference`` writes it, the strain
+    measures read it), so no formula indexes it at literal strides."""
+
+    fields: tuple[tuple[str, int], ...]
+
+    @property
+    def size(self) -> int:
+        """Numbers per point."""
+        return sum(n for _, n in self.fields)
+
+    def pack(self, **values) -> list[float]:
+        """One point's numbers in field order (each field a number or a sequence of its size)."""
+        out: list[float] = []
+        for name, n in self.fields:
+            value = values[name]
+            out.extend([float(value)] if n == 1 else [float(v) for v in value])
+        return out
+
+    def read(self, ref, q: int, name: str):
+        """Field ``name`` of point ``q`` in ``ref`` (an entry, or a slice for a field of several)."""
+        offset = q * self.size
+        for field_name, n in self.fields:
+            if field_name == name:
+                return ref[offset] if n == 1 else ref[offset : offset + n]
+            offset += n
+        raise KeyError(f"no reference field {name!r} in {[f for f, _ in self.fields]}")
+
+
+@dataclass(frozen=True)
 class ElementType:
     """Declared facts and formulas of one planar ANCF element type.
 
@@ -63,6 +94,12 @@ class ElementType:
         ``material_point(e, x, y, l) -> 2x1`` position (m) of the material point (x, y).
     section_angle : callable
         ``section_angle(e_node) -> SX`` counter-clockwise angle (rad) of a node's cross-section.
+    clamp_orientation : callable
+        ``clamp_orientation(e_node, t0, n0) -> SX``: the constraint (-) a clamp puts on a node's
+        orientation, zero when its cross-section keeps the reference axis ``t0`` / normal ``n0``.
+    clamp_moment : callable
+        ``clamp_moment(e_node, lam) -> SX``: the clamp's counter-clockwise reaction moment (N m)
+        from the multiplier ``lam`` of that constraint.
     centreline_measures : callable or None
         ``centreline_measures(e, ref, l, section) -> [(weight, measures), ...]``: strain measures
         at points on the centreline (y = 0) with weights that integrate across the height
@@ -85,6 +122,8 @@ class ElementType:
     density: Callable
     material_point: Callable
     section_angle: Callable
+    clamp_orientation: Callable
+    clamp_moment: Callable
     centreline_measures: Callable | None = None
     centreline_density: Callable | None = None
     deformable_section: bool = False

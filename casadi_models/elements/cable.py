@@ -20,7 +20,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from casadi_models.elements.base import STRAIGHT_TOL, ElementType, snap
+from casadi_models.elements.base import STRAIGHT_TOL, ElementType, RefLayout, snap
 from casadi_models.quadrature import gauss_legendre
 
 N_X = 5  # Gauss points along the axis (see module docstring)
@@ -48,6 +48,10 @@ def volume_rule(e0, l, section):
     return xs, np.zeros_like(xs), np.array(dV)
 
 
+REF = RefLayout((("ds", 1), ("norm0_sq", 1), ("kappa0", 1)))
+"""Per point: |X_x| dx (m), |X_x|^2 (-) and the reference curvature kappa0 (1/m)."""
+
+
 def strain_reference(e0, l, section):
     """Per Gauss point [|X_x| dx (m), |X_x|^2, kappa0 (1/m)] of the reference configuration."""
     xs, wx = gauss_legendre(N_X, 0.0, l)
@@ -58,7 +62,8 @@ def strain_reference(e0, l, section):
         X_xx = S_xx @ e0
         norm = float(snap(np.linalg.norm(X_x), 1.0))
         kappa0 = (X_x[0] * X_xx[1] - X_x[1] * X_xx[0]) / norm**3
-        ref.extend([w * norm, norm**2, kappa0 if abs(kappa0 * l) > STRAIGHT_TOL else 0.0])
+        ref.extend(REF.pack(ds=w * norm, norm0_sq=norm**2,
+                            kappa0=kappa0 if abs(kappa0 * l) > STRAIGHT_TOL else 0.0))
     return np.array(ref)
 
 
@@ -71,7 +76,7 @@ def strain_measures(e, ref, l, section):
         _, S_x, _, S_xx = S_fun(x, 0.0)
         r_x = ca.mtimes(S_x, e)
         r_xx = ca.mtimes(S_xx, e)
-        ds, norm0_sq, kappa0 = ref[3 * q], ref[3 * q + 1], ref[3 * q + 2]
+        ds, norm0_sq, kappa0 = (REF.read(ref, q, name) for name in ("ds", "norm0_sq", "kappa0"))
         rx_sq = ca.dot(r_x, r_x)
         eps = 0.5 * (rx_sq / norm0_sq - 1)
         kappa = (r_x[0] * r_xx[1] - r_x[1] * r_xx[0]) / rx_sq**1.5
@@ -102,6 +107,16 @@ def section_angle(e_node):
     return ca.atan2(e_node[3], e_node[2])
 
 
+def clamp_orientation(e_node, t0, n0):
+    """n0 . r_x = 0: the tangent stays along the reference axis."""
+    return ca.dot(n0, e_node[2:4])
+
+
+def clamp_moment(e_node, lam):
+    """C3 = f sin(gamma - theta0), f = |r_x|: the moment is lam dC3/dgamma at gamma = theta0."""
+    return lam * ca.norm_2(e_node[2:4])
+
+
 CABLE = ElementType(
     name="cable",
     coords_per_node=4,
@@ -113,4 +128,6 @@ CABLE = ElementType(
     density=density,
     material_point=material_point,
     section_angle=section_angle,
+    clamp_orientation=clamp_orientation,
+    clamp_moment=clamp_moment,
 )

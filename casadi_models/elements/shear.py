@@ -21,7 +21,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from casadi_models.elements.base import ElementType, snap
+from casadi_models.elements.base import ElementType, RefLayout, snap
 from casadi_models.material import (energy_density, has_centreline_part, poisson_density,
                                     poisson_free_density)
 from casadi_models.quadrature import gauss_legendre
@@ -75,6 +75,10 @@ def straight_det(F0) -> float:
     return float(snap(np.linalg.det(F0), 1.0))
 
 
+REF = RefLayout((("G", 4), ("dV", 1)))
+"""Per point: G = J0^-1 Q by columns (G11, G21, G12, G22) and the volume weight dV (m^3)."""
+
+
 def strain_reference(e0, l, section):
     """Per Gauss point [G11, G21, G12, G22, dV]: G = J0^-1 Q maps the parameter gradient to the
     strain in the reference axis frame Q = [t0, n0] (ERRATA 6); G = I for a straight beam.
@@ -88,7 +92,7 @@ def strain_reference(e0, l, section):
             t0 = F0[:, 0] / np.linalg.norm(F0[:, 0])
             Q = np.array([[t0[0], -t0[1]], [t0[1], t0[0]]])
             G = snap(np.linalg.solve(F0, Q), np.eye(2))
-            ref.extend([G[0, 0], G[1, 0], G[0, 1], G[1, 1], w])
+            ref.extend(REF.pack(G=G.T.ravel(), dV=w))
     return np.array(ref)
 
 
@@ -115,9 +119,10 @@ def _green_lagrange(e, ref, l, points, first):
         q = first + k
         _, S_x, S_y, _ = S_fun(x, y)
         F = ca.horzcat(ca.mtimes(S_x, e), ca.mtimes(S_y, e))
-        J = ca.mtimes(F, ca.reshape(ref[5 * q : 5 * q + 4], 2, 2))
+        J = ca.mtimes(F, ca.reshape(REF.read(ref, q, "G"), 2, 2))
         C = ca.mtimes(J.T, J)
-        out.append((ref[5 * q + 4], (0.5 * (C[0, 0] - 1), 0.5 * (C[1, 1] - 1), 0.5 * C[0, 1])))
+        out.append((REF.read(ref, q, "dV"),
+                    (0.5 * (C[0, 0] - 1), 0.5 * (C[1, 1] - 1), 0.5 * C[0, 1])))
     return out
 
 
@@ -154,6 +159,17 @@ def _reference_gradient(l, e0, x, y):
     return np.column_stack([S_x @ e0, S_y @ e0])
 
 
+def clamp_orientation(e_node, t0, n0):
+    """t0 . r_y = 0: the cross-section gradient stays normal to the reference axis; the
+    centreline slope r_x stays free, so the section may shear."""
+    return ca.dot(t0, e_node[4:6])
+
+
+def clamp_moment(e_node, lam):
+    """C3 = f sin(theta0 - gamma), f = |r_y|: the moment is lam dC3/dgamma at gamma = theta0."""
+    return -lam * ca.norm_2(e_node[4:6])
+
+
 SHEAR = ElementType(
     name="shear",
     coords_per_node=6,
@@ -165,6 +181,8 @@ SHEAR = ElementType(
     density=density,
     material_point=material_point,
     section_angle=section_angle,
+    clamp_orientation=clamp_orientation,
+    clamp_moment=clamp_moment,
     centreline_measures=centreline_measures,
     centreline_density=centreline_density,
     deformable_section=True,

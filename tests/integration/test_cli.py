@@ -241,3 +241,13 @@ def test_the_streamed_rows_are_the_rows_of_the_finished_file(tmp_path):
         results = simulate(scene, model=model, on_output=stream)
     write_csv(tmp_path / "final.csv", results.data)
     assert (tmp_path / "results.csv").read_text() == (tmp_path / "final.csv").read_text()
+
+
+def test_a_bad_scene_file_is_named_in_the_message(tmp_path, capsys):
+    scene = tmp_path / "typo.toml"
+    from ancf_core.scene import dump_scene
+
+    scene.write_text(dump_scene(load_scene(None)).replace("nu = 0.3", "nu = 0.7"))
+    assert main(["info", str(scene)]) == INVALID
+    err = capsys.readouterr().err
+    assert str(scene) in err and "material.nu = 0.7" in err

@@ -46,7 +46,7 @@ def test_a_run_that_would_exhaust_memory_is_refused_before_the_build(monkeypatch
     n = 60008); refused on a 24 GB machine with the estimate and the key to change. 12 elements
     (7e5 bytes) pass."""
     from ancf_core import simulation as simulate_module
-    from ancf_core.validation import SceneError
+    from ancf_core.messages import SceneError
 
     monkeypatch.setattr(simulate_module, "physical_memory", lambda: 24e9)
     huge = load_scene(None, overrides=["beam.elements=10000", "solver.compiled=false"])

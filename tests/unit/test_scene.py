@@ -17,7 +17,7 @@ from ancf_core.scene import (
     default_scene, dump_scene, equivalent_rectangle, load_scene, load_scene_mapping, node_index,
     parse_scene, scene_to_mapping,
 )
-from ancf_core.validation import SCHEMA
+from ancf_core.schema import SCHEMA
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = sorted((ROOT / "examples" / "scenes").glob("*.toml"))
@@ -249,3 +249,10 @@ def test_every_name_of_the_vocabulary_has_its_implementation():
 
     assert tuple(ELEMENTS) == vocabulary.ELEMENT_NAMES
     assert set(JOINTS) | set(SPECIAL_JOINTS) == set(vocabulary.JOINT_KINDS)
+
+
+def test_every_law_has_its_facts():
+    from casadi_models import vocabulary
+    from casadi_models.material import LAW_FACTS
+
+    assert tuple(LAW_FACTS) == vocabulary.LAWS
