@@ -63,6 +63,10 @@ def _parser() -> argparse.ArgumentParser:
     _scene_args(run)
     run.add_argument("--out", default="results", help="output folder (default: results)")
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    run.add_argument("--check", action="store_true",
+                     help="run again at tolerances 100 times tighter and report the difference "
+                          "of the node positions (an estimate of the error) and how long the "
+                          "trajectory stays within 1 mm of it, in run.json")
     run.set_defaults(func=_run)
     info = sub.add_parser("info", help="print the model summary of a scene")
     _scene_args(info)
@@ -126,6 +130,8 @@ def _run(args) -> int:
             print(f"ancf: {err}", file=sys.stderr)
             results = err.results
             status = INTERRUPTED_STATUS if err.reason == INTERRUPTED else 1
+    if args.check and status == 0:
+        _check(scene, results, model)
     plots = [] if args.no_plots else ["tip_position.png", "energy.png", "configurations.png"]
     plots += ["ry_norm.png"] if plots and any(n.startswith("ry_norm_") for n in results.names) else []
     results.write(out, also=plots)
@@ -141,6 +147,20 @@ def _run(args) -> int:
           f"({s.get('form')}, {code}); tip at ({results['tip_x'][-1]:.6f}, {results['tip_y'][-1]:.6f}) m")
     print(f"wrote {out}/results.csv, scene.toml, run.json" + ("" if args.no_plots else ", plots"))
     return status
+
+
+def _check(scene, results, model) -> None:
+    """``--check``: the a-posteriori estimate into run.json (``solver.check``), told on stdout."""
+    from ancf_core.accuracy_check import check_accuracy
+
+    check = check_accuracy(scene, results, model=model)
+    results.stats["check"] = check.as_dict()
+    if check.advice():
+        results.stats.setdefault("warnings", []).append(check.advice())
+    within = ("within 1 mm over the whole run" if check.horizon is None
+              else f"within 1 mm up to t = {check.horizon:.4g} s")
+    print(f"check at rtol {check.reference.rtol:g}: node positions differ by at most "
+          f"{check.error_max:.3g} m, {within}")
 
 
 @contextlib.contextmanager

@@ -251,3 +251,11 @@ def test_a_bad_scene_file_is_named_in_the_message(tmp_path, capsys):
     assert main(["info", str(scene)]) == INVALID
     err = capsys.readouterr().err
     assert str(scene) in err and "material.nu = 0.7" in err
+
+
+def test_check_writes_its_estimate_into_run_info(tmp_path, capsys):
+    assert _run(tmp_path, "--no-plots", "--check") == 0
+    check = json.loads((tmp_path / "run.json").read_text())["solver"]["check"]
+    assert check["horizon"] is None and 0 < check["position_error_max"] < 1e-5
+    assert check["reference_rtol"] == pytest.approx(1e-7)
+    assert "check at rtol 1e-07" in capsys.readouterr().out

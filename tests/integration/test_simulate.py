@@ -53,3 +53,22 @@ def test_a_run_that_would_exhaust_memory_is_refused_before_the_build(monkeypatch
     with pytest.raises(SceneError, match=r"beam.elements = 10000.*about 115 GB"):
         simulate_module.check_memory(huge)
     simulate_module.check_memory(load_scene(None, overrides=["solver.compiled=false"]))
+
+
+@pytest.mark.expected_warning("a loose run parts from its check: the horizon warning is tested")
+def test_the_check_estimates_the_error_and_finds_where_the_runs_part(caplog):
+    """The cable pendulum (6 elements): at the defaults (rtol 1e-5, 0.5 s) the check run at 1e-7
+    stays within 1e-5 m (measured 7e-7 m); at rtol = atol = 1e-2 over 1 s (measured: 1.7 mm, past
+    1 mm from 0.73 s) the runs part before the end, which is told."""
+    from ancf_core.accuracy_check import HORIZON_DISTANCE, check_accuracy
+
+    base = ["beam.element=cable", "beam.elements=6", "outputs.ry_norm_at=[]"]
+    scene = load_scene(None, overrides=[*base, "solver.t_end=0.5"])
+    good = check_accuracy(scene, simulate(scene, progress=False))
+    assert good.horizon is None and good.error_max < 1e-5
+    loose = load_scene(None, overrides=[*base, "solver.rtol=1e-2", "solver.atol=1e-2"])
+    bad = check_accuracy(loose, simulate(loose, progress=False))
+    assert bad.error_max > HORIZON_DISTANCE and 0 < bad.horizon < 1.0
+    assert bad.position_error[bad.t < bad.horizon].max() <= HORIZON_DISTANCE
+    assert "differ by more than 1 mm" in caplog.text
+    assert bad.reference.rtol == pytest.approx(1e-4)
