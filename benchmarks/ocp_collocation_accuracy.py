@@ -17,14 +17,12 @@ About 3 minutes on two cores. ``--quick``: one beta, two grids; writes only with
 from __future__ import annotations
 
 import argparse
-import functools
-import importlib.util
-import sys
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+from ancf_core.rest_to_rest import radau_matrix, rigid_optimum
 from ancf_core.solver_options import SolverOptions
 from ancf_core.ocp import elastic_modes, ocp_model, pin_inertia, rigid_rotation
 from ancf_core.scene import load_scene
@@ -40,21 +38,11 @@ GRIDS = ((3, 40), (3, 80), (3, 160), (5, 40), (5, 80))  # (degree, intervals); N
 REFERENCE_STEPS = 4000  # Stepper steps over T, the torque held at each step's midpoint value
 
 
-@functools.cache
-def example():
-    """The OCP example (examples/ocp_flexible_arm.py), loaded from its file once."""
-    spec = importlib.util.spec_from_file_location("ocp_flexible_arm", ROOT / "examples" / "ocp_flexible_arm.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["ocp_flexible_arm"] = module
-    spec.loader.exec_module(module)
-    return module
-
-
 def collocation_state(ocp, torque, degree: int, M: int) -> np.ndarray:
     """State at T of the Radau IIA(degree) collocation equations on M intervals, ``torque(t)``
     (N m) linear on each interval between its end values."""
     nx, h = ocp.x.numel(), T / M
-    tau, C = example().radau_matrix(degree)
+    tau, C = radau_matrix(degree)
     Z, xk, ua, ub = ca.MX.sym("Z", nx * degree), ca.MX.sym("x", nx), ca.MX.sym("a"), ca.MX.sym("b")
     X = ca.horzcat(xk, ca.reshape(Z, nx, degree))
     res = ca.vertcat(*[ca.mtimes(X, ca.DM(C[:, r])) - h * ocp.f(X[:, r], ua + tau[r] * (ub - ua))
@@ -106,7 +94,7 @@ def main(argv=None) -> list[dict]:
                            overrides=[f"material.damping={beta}"])
         ocp = ocp_model(scene, controls=["root_torque"])
         I_pin = pin_inertia(ocp)
-        torque = lambda t: float(example().rigid_optimal_torque(t, T, I_pin))  # noqa: E731
+        torque = lambda t: float(rigid_optimum(I_pin, np.pi / 2, T).torque(t))  # noqa: E731
         x_ref = reference_state(ocp, torque)
         for degree, M in grids:
             err = modal_error(ocp, collocation_state(ocp, torque, degree, M), x_ref)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -60,3 +61,14 @@ def test_pendulum_writes_small_figures(pendulum):
     for path in numbers["figures"]:
         assert Path(path).parent == out
         assert 0 < Path(path).stat().st_size < FIGURE_SIZE
+
+
+def test_bounded_slew_holds_its_torque_limit_and_leaves_less_vibration():
+    """examples/ocp_bounded_slew.py on a smaller grid (20 intervals of Radau IIA(3)): converged,
+    the torque within its 20.9 N m limit (IPOPT's bound tolerance 1e-8 relative), at least 10x
+    less residual vibration than the rigid arm's bounded optimum (measured 130x at 40 intervals
+    of degree 5)."""
+    r = load_example("ocp_bounded_slew").main(intervals=20, degree=3)
+    assert r.converged
+    assert np.abs(r.torque).max() <= 20.9 * (1 + 1e-6)
+    assert r.rigid_residual_vibration > 10.0 * r.residual_vibration

@@ -109,26 +109,61 @@ def test_shear_element_bending_frequency_converges_at_second_order():
 
 @pytest.fixture(scope="module")
 def small_ocp(tmp_path_factory):
+    """The example on a small grid: 2 cable elements, 20 intervals of Radau IIA(3)."""
     return arm.main(out_dir=tmp_path_factory.mktemp("ocp"), element="cable", elements=2, N=20,
                     T=0.22, degree=3)
 
 
 def test_small_ocp_converges(small_ocp):
-    assert small_ocp["status"] == "Solve_Succeeded"
+    r = small_ocp["result"]
+    assert r.converged and r.status == "Solve_Succeeded"
     # For a linear arm the inertia-weighted mean rotation obeys I theta'' = tau, so the rigid
     # optimum is a lower bound; geometric nonlinearity and the grid move it by far less than 1 %
     # (measured 1.05-1.13 at N = 20-40).
-    assert small_ocp["objective"] > 0.99
+    assert r.objective > 0.99
+    assert r.t[0] == 0.0 and r.t[-1] == pytest.approx(0.22) and r.torque[0] == r.torque[-1] == 0.0
 
 
 def test_resimulated_optimal_torque_reaches_the_target_at_rest(small_ocp):
-    opt, rigid = small_ocp["ocp"], small_ocp["rigid"]
+    r = small_ocp["result"]
     # Measured with this grid (h = 11 ms): tip angle error 1.4e-3 rad and residual 1.4e-3 m,
     # discretisation error of the 20 Radau IIA(3) intervals. 5e-3 rad / 5e-3 m give room for
-    # platform differences; the rigid-optimal torque misses by 7e-2 rad and 7e-2 m.
-    assert abs(opt["angle_error"]) < 5e-3
-    assert opt["residual"] < 5e-3
-    assert rigid["residual"] > 5e-2
+    # platform differences; the rigid-optimal torque misses by 7e-2 m.
+    assert abs(small_ocp["angle_error"]) < 5e-3
+    assert r.residual_vibration < 5e-3
+    assert r.rigid_residual_vibration > 5e-2
     # The issue's criterion: at least ten times less residual tip vibration (measured 50x).
     assert small_ocp["residual_ratio"] > 10.0
     assert Path(small_ocp["figure"]).stat().st_size > 10_000
+
+
+def test_a_torque_bound_is_held_and_the_rigid_comparison_obeys_it():
+    """|tau| <= 0.8 of the unbounded rigid optimum's peak: the optimal torque touches the bound
+    (measured 1 + 1e-9: IPOPT's bound tolerance) and still leaves >= 10x less vibration than the
+    rigid arm's bounded optimum (measured 1.7e-3 against 6.0e-2 m)."""
+    from ancf_core.rest_to_rest import rest_to_rest, rigid_optimum
+
+    scene = arm.arm_scene("cable", 2)
+    I_pin = pin_inertia(ocp_model(scene, controls=["root_torque"]))
+    bound = 0.8 * 6.0 * I_pin * (np.pi / 2) / 0.22**2
+    r = rest_to_rest(scene, np.pi / 2, 0.22, torque_bound=bound, intervals=20, degree=3)
+    assert r.converged
+    assert np.abs(r.torque).max() == pytest.approx(bound, rel=1e-6)
+    assert r.rigid_residual_vibration > 10.0 * r.residual_vibration
+    rigid = rigid_optimum(I_pin, np.pi / 2, 0.22, bound)
+    assert np.abs(rigid.torque(np.linspace(0, 0.22, 101))).max() == pytest.approx(bound)
+
+
+def test_the_rigid_optimum_turns_by_the_angle_and_bounds_are_checked():
+    """theta(T) = int_0^T (T - t) tau / I dt = angle for the unbounded and bounded optimum; a
+    bound below the bang-bang limit 4 I angle / T^2 is refused."""
+    from ancf_core.rest_to_rest import rigid_optimum
+
+    I, a, T = 0.09, np.pi / 2, 0.22
+    t = np.linspace(0.0, T, 200001)
+    for bound in (None, 0.7 * 6 * I * a / T**2):
+        r = rigid_optimum(I, a, T, bound)
+        turn = np.sum(((T - t) * r.torque(t))[:-1] + ((T - t) * r.torque(t))[1:]) / 2 * (t[1] - t[0]) / I
+        assert turn == pytest.approx(a, rel=1e-6)
+    with pytest.raises(ValueError, match="torque_bound"):
+        rigid_optimum(I, a, T, 0.99 * 4 * I * a / T**2)

@@ -1,0 +1,369 @@
+"""Rest-to-rest slewing of a pinned flexible beam by optimal control: one call that converges.
+
+::
+
+          y
+          ^    o  tip: at rest at L (cos a, sin a) after time T, stress free
+          |   /
+     tau  |  /            tau(t): torque on the root cross-section (counter-clockwise)
+      ->  o=============================o  tip: at rest along the reference axis at t = 0
+
+:func:`rest_to_rest` turns the beam of a scene (pinned at its root, input ``root_torque``) by the
+angle a in the time T from rest to rest, minimising int_0^T tau^2 dt, optionally with
+|tau| <= a bound. The recipes that make the NLP converge live here, not in a script
+(``docs/optimal_control.md`` says why each is needed):
+
+- direct collocation, Radau IIA (degree 5 by default) on N intervals of the ODE of
+  :func:`ancf_core.ocp.ocp_model`; the torque continuous and piecewise linear between the N + 1
+  grid times and zero at t = 0 and T;
+- the free nodal vectors in magnitude-angle form (:class:`ancf_core.ocp.PolarCoordinates`), the
+  velocities scaled by the peak rigid rate, the torque by the peak rigid-optimal torque;
+- terminal conditions on the rigid rotation and the elastic modes the grid resolves
+  (omega h < :data:`MODE_CUTOFF`), about the rigidly turned rest state;
+- an initial guess simulated by the project's integrator and polished by Newton on each
+  interval's collocation equations;
+- IPOPT with the exact Hessian and the options of :data:`IPOPT`.
+
+The result is checked the way a user would: both the optimal torque and the rigid-body optimum
+under the same bound are re-simulated by the project's own integrator
+(:class:`ancf_core.stepper.Stepper`), and the residual vibration after T is measured.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import trapezoid
+
+from ancf_core.ocp import PolarCoordinates, elastic_modes, ocp_model, pin_inertia, rigid_rotation
+from ancf_core.solver_options import SolverOptions
+from ancf_core.stepper import Stepper
+
+DEGREE = 5  # Radau IIA stages: order 9 at the interval ends, L-stable
+INTERVALS = 40  # torque intervals
+MODE_CUTOFF = 3.0  # omega h below which a mode is held at rest at T. Per interval, on a free
+# oscillation, Radau IIA(5) keeps amplitude and phase to 1e-4 and 1e-5 at omega h = 3 (degree 3:
+# 5 % and 1.2 %); far above it damps (x 0.57 per interval at omega h = 6 for degree 3), and such
+# modes the grid, and a torque linear over an interval, cannot shape: they are left free
+AFTER = 1.0  # s simulated with zero torque after T to measure the residual vibration
+DT_AFTER = 2e-3  # s between samples of the residual vibration (mode 2 of 2 cable elements: 15 ms)
+SUBSTEPS = 10  # re-simulation steps per OCP interval, the torque held at each step's midpoint
+# value: a piecewise-linear torque so applied gives the same residual vibration to 1 % as 40 do
+IPOPT = {
+    "ipopt.tol": 1e-8,
+    # The filter may accept up to theta_max_fact times the initial infeasibility (default 1e4).
+    # Newton steps that turn nodal vectors stretch the stiff axial springs to second order; at 1e4
+    # IPOPT accepted steps to infeasibility 1e3 and took 150-300 iterations to recover, at 1 it
+    # took 40-120 (2 cable elements, N = 40).
+    "ipopt.theta_max_fact": 1.0,
+    # MUMPS pivot tolerance (default 1e-6): the collocation rows of the stiff axial modes make
+    # the KKT matrix badly scaled; with the default MUMPS misjudged its inertia and IPOPT kept
+    # regularising the Hessian (delta_w ~ 0.1) and crawled (300 iterations, unconverged).
+    "ipopt.mumps_pivtol": 1e-4,
+    "ipopt.max_iter": 500,
+    # The NLP's functions as SX: 0.2 s per iteration instead of 0.45 s (2 cable elements, N = 40).
+    "expand": True,
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",  # no banner
+    "print_time": False,
+}
+
+
+@dataclass(frozen=True)
+class RestToRest:
+    """The solved task and its check by re-simulation.
+
+    Attributes
+    ----------
+    converged : bool
+        IPOPT reported success.
+    status : str
+        IPOPT's return status.
+    iterations : int
+        IPOPT iterations.
+    objective : float
+        int tau^2 dt over that of the rigid arm's optimum under the same bound (-).
+    t, torque : numpy.ndarray
+        Grid times (s) and torques (N m); the torque is linear in between, zero at both ends.
+    residual_vibration : float
+        Largest tip distance (m) from the target over :data:`AFTER` s after T, the optimal
+        torque re-simulated with the full model.
+    rigid_residual_vibration : float
+        The same for the rigid arm's optimal torque.
+    held_modes : numpy.ndarray
+        Frequencies (rad/s) of the modes held at rest at T.
+    wall_time : float
+        Wall time (s) of the whole call: transcription, guess, IPOPT, re-simulations.
+    runs : dict
+        The two re-simulations (``"optimal"``, ``"rigid"``) as :func:`resimulate` returns them:
+        time (s), tip_x, tip_y (m), torque (N m per step), for plots.
+    """
+
+    converged: bool
+    status: str
+    iterations: int
+    objective: float
+    t: np.ndarray
+    torque: np.ndarray
+    residual_vibration: float
+    rigid_residual_vibration: float
+    held_modes: np.ndarray
+    wall_time: float
+    runs: dict = field(default_factory=dict, compare=False, repr=False)
+
+
+def rest_to_rest(scene, angle: float, duration: float, *, torque_bound: float | None = None,
+                 intervals: int | None = None, degree: int | None = None,
+                 ipopt: dict | None = None) -> RestToRest:
+    """Turn the beam of ``scene`` by ``angle`` (rad, counter-clockwise) in ``duration`` (s) from
+    rest to rest, minimising int tau^2 dt with |tau| <= ``torque_bound`` (N m, optional).
+
+    ``scene`` must pin the beam at its root (its first joint); its ``fmu.inputs`` are replaced by
+    ``root_torque``. ``intervals`` (default :data:`INTERVALS`) torque intervals of Radau IIA of
+    ``degree`` (default :data:`DEGREE`); ``ipopt`` adds or overrides options of :data:`IPOPT`.
+    Raises ValueError for a task the rigid arm cannot do within the bound.
+    """
+    start = time.perf_counter()
+    N, degree = intervals or INTERVALS, degree or DEGREE
+    ocp = ocp_model(scene, controls=["root_torque"])
+    I_pin = pin_inertia(ocp)
+    rigid = rigid_optimum(I_pin, angle, duration, torque_bound)
+    tr = _transcribe(ocp, N, duration, angle, degree, torque_bound, ipopt, rigid.cost)
+    from ancf_core.codecache import compiler
+
+    stepper = Stepper(ocp.model, SolverOptions.of(ocp.model.scene.solver,
+                                                  compiled=compiler() is not None))
+    t_grid = np.linspace(0.0, duration, N + 1)
+    guess = sine_torque(t_grid, duration, I_pin, angle)
+    if torque_bound is not None:
+        guess = np.clip(guess, -torque_bound, torque_bound)
+    sol = tr.solver(x0=_initial_guess(tr, stepper, guess), lbg=0.0, ubg=0.0,
+                    lbx=tr.lbx, ubx=tr.ubx)
+    stats = tr.solver.stats()
+    inner = tr.u_scale * np.array(sol["x"][-(N - 1):]).ravel()
+    torque = np.concatenate([[0.0], inner, [0.0]])
+    h = duration / N
+    fine = (np.arange(N * SUBSTEPS) + 0.5) * h / SUBSTEPS
+    target = scene.beam.length * np.array([np.cos(angle), np.sin(angle)])
+    runs = {"optimal": resimulate(stepper, midpoint_torques(torque, duration, SUBSTEPS),
+                                  h / SUBSTEPS),
+            "rigid": resimulate(stepper, rigid.torque(fine), h / SUBSTEPS)}
+    residual = {name: residual_vibration(run, target) for name, run in runs.items()}
+    return RestToRest(
+        converged=bool(stats["success"]), status=stats["return_status"],
+        iterations=int(stats["iter_count"]), objective=float(sol["f"]), t=t_grid, torque=torque,
+        residual_vibration=residual["optimal"], rigid_residual_vibration=residual["rigid"],
+        held_modes=tr.modes, wall_time=time.perf_counter() - start, runs=runs)
+
+
+@dataclass(frozen=True)
+class RigidOptimum:
+    """The rigid arm's minimum of int tau^2 for a rest-to-rest turn, |tau| <= bound:
+    tau(t) = sat(c (1 - 2 t / T)) (Pontryagin: linear costate, saturated by the bound)."""
+
+    c: float  # N m: the unsaturated torque at t = 0
+    bound: float | None
+    T: float
+    cost: float  # int_0^T tau^2 dt (N^2 m^2 s)
+
+    def torque(self, t) -> np.ndarray:
+        """tau(t) (N m)."""
+        tau = self.c * (1.0 - 2.0 * np.asarray(t, float) / self.T)
+        return tau if self.bound is None else np.clip(tau, -self.bound, self.bound)
+
+
+def rigid_optimum(I_pin: float, angle: float, T: float, bound: float | None = None,
+                  samples: int = 20001) -> RigidOptimum:
+    """The rigid arm's optimal torque (:class:`RigidOptimum`) for inertia ``I_pin`` (kg m^2).
+
+    Unbounded: c = 6 I a / T^2 and int tau^2 = 12 I^2 a^2 / T^3. With a bound the turn
+    int_0^T (T - t) tau / I dt = a fixes c (monotone in c; bisection on a fine grid, whose
+    quadrature error of 1e-8 relative is far below the OCP's). ValueError when even the bang-bang
+    torque (c -> inf) turns by less than ``angle``.
+    """
+    c0 = 6.0 * I_pin * angle / T**2
+    t = np.linspace(0.0, T, samples)
+    if bound is None or abs(c0) <= bound:
+        return RigidOptimum(c0, bound, T, 12.0 * I_pin**2 * angle**2 / T**3)
+
+    def turn(c):
+        tau = np.clip(c * (1.0 - 2.0 * t / T), -bound, bound)
+        return trapezoid((T - t) * tau, t) / I_pin
+
+    bang = bound * T**2 / (4.0 * I_pin)
+    if abs(angle) >= bang:
+        raise ValueError(f"torque_bound={bound!r}: the rigid arm turns at most {bang:.4g} rad in "
+                         f"{T:g} s with it (bang-bang), less than angle={angle!r}")
+    lo, hi = abs(c0), abs(c0)
+    while turn(np.sign(c0) * hi) < abs(angle):
+        hi *= 2.0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if turn(np.sign(c0) * mid) < abs(angle) else (lo, mid)
+    c = np.sign(c0) * 0.5 * (lo + hi)
+    tau = np.clip(c * (1.0 - 2.0 * t / T), -bound, bound)
+    return RigidOptimum(float(c), bound, T, float(trapezoid(tau**2, t)))
+
+
+def sine_torque(t, T: float, I_pin: float, angle: float):
+    """tau(t) (N m) of the rigid turn theta(t) = a (t/T - sin(2 pi t/T) / (2 pi)): zero at both
+    ends, the initial guess."""
+    return I_pin * angle * 2.0 * np.pi / T**2 * np.sin(2.0 * np.pi * np.asarray(t) / T)
+
+
+def midpoint_torques(grid_torques, T: float, per_interval: int) -> np.ndarray:
+    """The piecewise-linear torque through ``grid_torques`` (N + 1 values, N m) at the midpoints
+    of ``per_interval`` equal steps per interval: what a Stepper holds over each step."""
+    N = len(grid_torques) - 1
+    t = (np.arange(N * per_interval) + 0.5) * T / (N * per_interval)
+    return np.interp(t, np.linspace(0.0, T, N + 1), grid_torques)
+
+
+def radau_matrix(degree: int):
+    """Radau IIA points tau (with 0 prepended) and C[j, r] = l_j'(tau_r) of their Lagrange basis."""
+    tau = np.append(0.0, ca.collocation_points(degree, "radau"))
+    C = np.zeros((degree + 1, degree + 1))
+    for j in range(degree + 1):
+        basis = np.poly1d([1.0])
+        for r in range(degree + 1):
+            if r != j:
+                basis *= np.poly1d([1.0, -tau[r]]) / (tau[j] - tau[r])
+        C[j] = np.polyder(basis)(tau)
+    return tau, C
+
+
+@dataclass
+class _Transcription:
+    """The NLP of one task: solver, bounds, scales and the maps between NLP and model variables."""
+
+    ocp: object
+    polar: PolarCoordinates
+    N: int
+    degree: int
+    T: float
+    h: float
+    tau: np.ndarray
+    x_scale: np.ndarray  # states x = [q; w]: 1 and 1.5 angle / T (the peak rigid rate)
+    u_scale: float  # 6 I_pin angle / T^2, the peak unbounded rigid-optimal torque (N m)
+    modes: np.ndarray  # omega (rad/s) of the modes held at rest at T
+    solver: ca.Function
+    defects: ca.Function  # (Z_k, x_k, u_k, u_k+1) -> collocation residuals of one interval
+    lbx: np.ndarray
+    ubx: np.ndarray
+
+
+def _transcribe(ocp, N: int, T: float, angle: float, degree: int, bound: float | None,
+                ipopt: dict | None, rigid_cost: float) -> _Transcription:
+    """Direct Radau collocation (module docstring). NLP variables: per collocation point the
+    polar form of q and w / rate; the N - 1 interior grid torques / u_scale."""
+    nx = ocp.x.numel()
+    nq, d = nx // 2, degree
+    h, (tau, C) = T / N, radau_matrix(degree)
+    I_pin = pin_inertia(ocp)
+    u_scale, rate = abs(6.0 * I_pin * angle / T**2), 1.5 * abs(angle) / T
+    x_scale = np.concatenate([np.ones(nq), rate * np.ones(nq)])
+    x0, xf = ocp.x_rest, rigid_rotation(ocp, angle)
+
+    Z, xk = ca.MX.sym("Z", nx * d), ca.MX.sym("x_k", nx)
+    ua, ub = ca.MX.sym("u_a"), ca.MX.sym("u_b")  # torques at the interval's ends (N m)
+    X = ca.horzcat(xk, ca.reshape(Z, nx, d))
+    res = [(ca.mtimes(X, ca.DM(C[:, r])) - h * ocp.f(X[:, r], ua + tau[r] * (ub - ua))) / x_scale
+           for r in range(1, d + 1)]
+    defects = ca.Function("defects", [Z, xk, ua, ub], [ca.vertcat(*res)])
+
+    polar = PolarCoordinates.of(ocp)
+    V = ca.MX.sym("V", nx, N * d)  # per point: polar variables of q, then w / rate
+    U = ca.MX.sym("U", 1, N - 1)  # interior grid torques / u_scale; zero at t = 0 and T
+    u = u_scale * ca.horzcat(0, U, 0)
+    p = ca.MX.sym("p", nq)
+    to_q = ca.Function("to_q", [p], [polar.q(p)]).map(N * d)
+    Xc = ca.vertcat(to_q(V[:nq, :]), V[nq:, :] * rate)
+    starts = ca.horzcat(ca.DM(x0), Xc[:, d - 1 : N * d - 1 : d])
+    g = [ca.vec(defects.map(N)(ca.reshape(Xc, nx * d, N), starts, u[:, :-1], u[:, 1:]))]
+
+    omega, shapes = elastic_modes(ocp, xf)
+    held = omega * h < MODE_CUTOFF
+    P = ca.DM(np.linalg.inv(shapes)[held, :])  # modal coordinates of the held modes
+    xT = Xc[:, -1]
+    g += [ca.mtimes(P, xT[:nq] - xf[:nq]), ca.mtimes(P, xT[nq:]) / rate]
+    a, b = u[:, :-1], u[:, 1:]
+    J = T / N / 3.0 * ca.sum2(a**2 + a * b + b**2) / rigid_cost
+    nlp = {"x": ca.vertcat(ca.vec(V), ca.vec(U)), "f": J, "g": ca.vertcat(*g)}
+    n_free = nx * N * d
+    limit = np.inf if bound is None else bound / u_scale
+    lbx = np.concatenate([-np.inf * np.ones(n_free), -limit * np.ones(N - 1)])
+    solver = ca.nlpsol("rest_to_rest", "ipopt", nlp, {**IPOPT, **(ipopt or {})})
+    return _Transcription(ocp, polar, N, d, T, h, tau, x_scale, u_scale, omega[held], solver,
+                          defects, lbx, -lbx)
+
+
+def _initial_guess(tr: _Transcription, stepper: Stepper, grid_torques) -> np.ndarray:
+    """NLP vector of ``grid_torques`` (N + 1 values, N m) and their motion.
+
+    The motion at the collocation points comes from the project's integrator (the torque held at
+    each sub-step's midpoint value) and is then polished by Newton on each interval's collocation
+    equations, so that the guess satisfies the discrete dynamics: IPOPT starts with the terminal
+    conditions as its only infeasibility.
+    """
+    nx, d = tr.ocp.x.numel(), tr.degree
+    nq = nx // 2
+    newton = ca.rootfinder("polish", "newton", tr.defects, {
+        "abstol": 1e-8, "abstolStep": 1e-11, "line_search": False, "max_iter": 30,
+        "error_on_fail": False})  # full steps: the line search rejects the step that first
+    # overshoots the stiff axial springs, from which plain Newton converges in 3-4 iterations
+    stepper.reset()
+    x, columns = np.array(stepper.x), []
+    for k in range(tr.N):
+        ua, ub = grid_torques[k], grid_torques[k + 1]
+        Z = []
+        for r in range(1, d + 1):
+            mid = 0.5 * (tr.tau[r] + tr.tau[r - 1])
+            stepper.step((tr.tau[r] - tr.tau[r - 1]) * tr.h, [ua + mid * (ub - ua)])
+            Z.append(stepper.x.copy())
+        Z = np.concatenate(Z)
+        polished = np.array(newton(Z, x, ua, ub)).ravel()
+        if np.abs(np.array(tr.defects(polished, x, ua, ub))).max() < 1e-6:
+            Z = polished
+        columns.append(Z.reshape(d, nx).T)
+        x = columns[-1][:, -1]
+    X = np.hstack(columns)
+    P = np.unwrap(np.column_stack([tr.polar.of_q(q) for q in X[:nq].T]), axis=1)
+    V = np.vstack([P, X[nq:] / tr.x_scale[nq:, None]])
+    inner = np.asarray(grid_torques)[1:-1] / tr.u_scale
+    return np.concatenate([V.ravel(order="F"), inner])
+
+
+def resimulate(stepper: Stepper, torques, h: float, after: float = AFTER,
+               dt: float = DT_AFTER) -> dict:
+    """Hold each of ``torques`` (N m) for ``h`` (s), then zero torque for ``after`` (s), sampling
+    every ``dt`` (s). Returns time (s), tip_x, tip_y (m), the torque sequence and the root
+    cross-section's angle (rad) at the end of the torque."""
+    names = stepper.model.output_names
+    ix, iy = names.index("tip_x"), names.index("tip_y")
+    stepper.reset()
+    rows = [stepper.outputs()]
+    for u in torques:
+        stepper.step(h, [u])
+        rows.append(stepper.outputs())
+    e, _ = stepper.coordinates()
+    root_angle = float(stepper.model.beam.section_angle(ca.DM(e), "root"))
+    for _ in range(int(round(after / dt))):
+        stepper.step(dt, [0.0])
+        rows.append(stepper.outputs())
+    y = np.array(rows)
+    return {"time": y[:, 0], "tip_x": y[:, ix], "tip_y": y[:, iy], "root_angle_T": root_angle,
+            "torque": np.append(torques, 0.0), "T": len(torques) * h}
+
+
+def tip_deviation(run: dict, target) -> np.ndarray:
+    """|r_tip - target| (m) at every sample of a :func:`resimulate` run."""
+    return np.hypot(run["tip_x"] - target[0], run["tip_y"] - target[1])
+
+
+def residual_vibration(run: dict, target) -> float:
+    """Largest tip distance (m) from ``target`` after the torque of a :func:`resimulate` run."""
+    after = run["time"] >= run["T"] - 1e-12
+    return float(tip_deviation(run, target)[after].max())
