@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 from casadi_models import BeamModel, Material, Mesh, Section, build_beam, element_type
 from casadi_models.constraints import JOINTS, Constraint, crank, slider
@@ -125,6 +126,7 @@ def build_model(scene, inputs: tuple[str, ...] | None = None) -> SceneModel:
     e, v, t = ca.MX.sym("e", beam.n), ca.MX.sym("v", beam.n), ca.MX.sym("t")
     u = ca.MX.sym("u", len(names))
     given = dict(zip(names, ca.vertsplit(u)))
+    given.update({s.name: signal(t, s.t, s.value) for s in scene.inputs})
     Q_elastic = given["E"] * beam.elastic_force(e)
     Q, V_loads = _forces(scene, beam, e, v, given, Q_elastic)
     joints = _joints(scene, beam, e, t, given)
@@ -147,6 +149,21 @@ SPECIAL_JOINTS = {
 }
 """Joints with data of their own (scene keys beyond ``kind`` and ``at``); the others are
 :data:`casadi_models.constraints.JOINTS` to a ground point that the pivot inputs may move."""
+
+
+def signal(t, times, values):
+    """The piecewise-linear signal through (times (s), values) as an expression of ``t`` (s),
+    held at its first value before ``times[0]`` and at its last after ``times[-1]``."""
+    if len(times) == 1:
+        return ca.MX(float(values[0]))
+    held = ca.fmin(ca.fmax(t, float(times[0])), float(times[-1]))
+    # v0 + sum_k (s_k - s_k-1) max(t - t_k, 0): each kink adds its change of slope
+    slopes = np.diff(values) / np.diff(times)
+    changes = np.diff(np.concatenate([[0.0], slopes]))
+    out = ca.MX(float(values[0]))
+    for t_k, change in zip(times[:-1], changes):
+        out += float(change) * ca.fmax(held - float(t_k), 0.0)
+    return out
 
 
 def _joints(scene, beam: BeamModel, e, t, given) -> tuple[Constraint, ...]:

@@ -31,15 +31,23 @@ class OcpModel:
     Attributes
     ----------
     x : casadi.MX
-        States [q; w]: independent nodal coordinates (m, -) and their rates.
+        States [q; w]: independent nodal coordinates (m, -) and their rates, one symbol.
     u : casadi.MX
         Controls, in the order of ``controls`` (units of :data:`ancf_core.outputs.INPUTS`).
     controls : tuple of str
         Control names.
     ode : casadi.MX
-        Right-hand side x' (expression of x and u).
+        Right-hand side x' (expression of x, u and p).
     f : casadi.Function
-        (x, u) -> x'.
+        (x, u) -> x', or (x, u, p) -> x' when the model has symbolic parameters.
+    q, w : casadi.MX
+        The same states as two symbols of their own (for tools that register states one by one).
+    qdot, wdot : casadi.MX
+        x' split, as expressions of q, w, u and p.
+    p : casadi.MX
+        Symbolic parameters, in the order of ``parameters`` (empty when none were asked for).
+    parameters : tuple of str
+        Their scene keys (``material.E``, ``material.damping``, ``gravity.g``, load values).
     outputs : dict of str to casadi.MX
         Output expressions of x and u, by the names of the output table (``tip_x``, ``tip_y``,
         ``energy_kinetic``, ...) plus ``root_angle`` (rad, the root cross-section's angle).
@@ -63,18 +71,29 @@ class OcpModel:
     state: ca.Function
     x_rest: np.ndarray
     model: object
+    q: ca.MX = None
+    w: ca.MX = None
+    qdot: ca.MX = None
+    wdot: ca.MX = None
+    p: ca.MX = None
+    parameters: tuple[str, ...] = ()
 
     def output_function(self, names) -> ca.Function:
         """Function (x, u) -> the named outputs, one output each."""
-        return ca.Function("outputs", [self.x, self.u], [self.outputs[n] for n in names],
-                           ["x", "u"], list(names))
+        args, labels = [self.x, self.u], ["x", "u"]
+        if self.parameters:
+            args, labels = args + [self.p], labels + ["p"]
+        return ca.Function("outputs", args, [self.outputs[n] for n in names], labels, list(names))
 
 
-def ocp_model(scene, controls=("root_torque",)) -> OcpModel:
+def ocp_model(scene, controls=("root_torque",), parameters=()) -> OcpModel:
     """The ODE model of ``scene`` with ``controls`` as inputs, for an optimal-control problem.
 
     The joints must be linear with a constant Jacobian (pins, clamps, a moving pivot); they are
-    eliminated, so the states are the free nodal coordinates. Example::
+    eliminated, so the states are the free nodal coordinates. ``parameters`` names scene keys of
+    the parameter table (:mod:`ancf_core.parameters`: ``material.E``, ``material.damping``,
+    ``gravity.g``, ``loads[k].value...``) that become symbols ``m.p`` (identification, robust
+    design); the others keep the scene's values. Example::
 
         m = ocp_model(load_scene("arm.toml"), controls=["root_torque"])
         x_next = m.x + h * m.f(m.x, m.u)     # any transcription, with plain casadi symbols
@@ -82,22 +101,36 @@ def ocp_model(scene, controls=("root_torque",)) -> OcpModel:
     model = build_model(scene, inputs=tuple(controls))
     if model.has_pivot:
         raise ValueError(f"controls {tuple(controls)!r}: pivot inputs are not supported in an OCP")
+    keys = [t.key for t in model.parameters]
+    unknown = [k for k in parameters if k not in keys]
+    if unknown:
+        raise ValueError(f"parameters {unknown!r}: not runtime parameters of this scene; "
+                         f"they are {[k for k in keys if k]}")
     dae = eliminated(model.system)
     x, u = dae.x, ca.MX.sym("u", len(controls))
-    # u of the model is the controls, then the scene's numbers (E, g, loads), fixed here
-    p = ca.vertcat(u, ca.DM(model.default_u()[len(controls):]))
-    ode = ca.substitute([dae.ode], [dae.t, dae.p], [ca.MX(0.0), p])[0]
-    e, v = dae.coordinates(x, 0.0, p)
+    p_sym = ca.MX.sym("p", len(parameters))
+    # u of the model: the controls, then the table's numbers; the asked-for ones symbolic
+    values = [ca.DM(d) for d in model.default_u()]
+    for i, key in enumerate(parameters):
+        values[keys.index(key)] = p_sym[i]
+    given = ca.vertcat(u, *values[len(controls):])
+    ode = ca.substitute([dae.ode], [dae.t, dae.p], [ca.MX(0.0), given])[0]
+    e, v = dae.coordinates(x, 0.0, given)
     lam = ca.MX(model.system.m, 1)
     if model.system.m:
-        lam = model.system.multipliers_function()(e, v, 0.0, p)
-    y = model.output_function(e, v, 0.0, p, lam)
+        lam = model.system.multipliers_function()(e, v, 0.0, given)
+    y = model.output_function(e, v, 0.0, given, lam)
     outputs = {name: y[i] for i, name in enumerate(model.output_names[1:])}
     outputs["root_angle"] = model.beam.section_angle(e, "root")
     x_rest = np.array(dae.state(model.beam.e0, np.zeros(model.beam.n))).ravel()
-    coords = ca.Function("coordinates", [x, u], [e, v], ["x", "u"], ["e", "v"])
-    return OcpModel(x, u, tuple(controls), ode, ca.Function("f", [x, u], [ode], ["x", "u"], ["ode"]),
-                    outputs, coords, dae.state, x_rest, model)
+    args, labels = ([x, u, p_sym], ["x", "u", "p"]) if parameters else ([x, u], ["x", "u"])
+    coords = ca.Function("coordinates", args, [e, v], labels, ["e", "v"])
+    nq = x.numel() // 2
+    q, w = ca.MX.sym("q", nq), ca.MX.sym("w", nq)
+    split = ca.substitute([ode], [x], [ca.vertcat(q, w)])[0]
+    return OcpModel(x, u, tuple(controls), ode, ca.Function("f", args, [ode], labels, ["ode"]),
+                    outputs, coords, dae.state, x_rest, model, q=q, w=w, qdot=split[:nq],
+                    wdot=split[nq:], p=p_sym, parameters=tuple(parameters))
 
 
 def _rotate_pairs(angle: float, values: np.ndarray) -> np.ndarray:
@@ -119,17 +152,19 @@ def _about_root(beam) -> tuple[np.ndarray, np.ndarray]:
     return e0 - shift, shift
 
 
-def rigid_rotation(ocp: OcpModel, angle: float) -> np.ndarray:
-    """The state x at rest of the reference configuration turned by ``angle`` (rad, ccw) about
-    the root node: positions r -> r_0 + R (r - r_0), gradients r_x, r_y -> R r_x, R r_y.
+def rigid_rotation(ocp: OcpModel, angle: float, rate: float = 0.0) -> np.ndarray:
+    """The state x of the reference configuration turned by ``angle`` (rad, ccw) about the root
+    node and turning at ``rate`` (rad/s): positions r -> r_0 + R (r - r_0), gradients r_x, r_y
+    -> R r_x, R r_y, and their velocities rate R(angle + pi/2) (r - r_0), rate R(angle + pi/2) r_x.
 
-    ANCF energies are invariant under rigid motion, so this is a stress-free rest state; with a
-    pin at the root it is the only one at that angle.
+    ANCF energies are invariant under rigid motion, so at rate 0 this is a stress-free rest
+    state; with a pin at the root it is the only one at that angle.
     """
     beam = ocp.model.beam
     relative, shift = _about_root(beam)
     e = _rotate_pairs(angle, relative) + shift
-    return np.array(ocp.state(e, np.zeros(beam.n))).ravel()
+    v = rate * _rotate_pairs(angle + np.pi / 2, relative)
+    return np.array(ocp.state(e, v)).ravel()
 
 
 def pin_inertia(ocp: OcpModel) -> float:

@@ -29,7 +29,7 @@ from ancf_core.scene_toml import toml_value
 from ancf_core.validation import check_mapping
 
 __all__ = [
-    "SceneError", "BeamSpec", "MaterialSpec", "GravitySpec", "JointSpec", "LoadSpec", "SolverSpec",
+    "SceneError", "BeamSpec", "MaterialSpec", "GravitySpec", "JointSpec", "LoadSpec", "InputSignal", "SolverSpec",
     "OutputSpec", "FmuSpec", "Scene", "equivalent_rectangle", "node_index", "load_scene", "load_scene_mapping",
     "parse_scene", "default_scene", "apply_overrides", "scene_to_mapping", "dump_scene",
     "DEFAULT_SCENE"]
@@ -193,6 +193,30 @@ class LoadSpec:
 
 
 @dataclass(frozen=True)
+class InputSignal:
+    """An input driven by a signal in a direct run: piecewise linear through (t, value), held
+    at its first value before ``t[0]`` and at its last after ``t[-1]``.
+
+    Attributes
+    ----------
+    name : str
+        The input (``tip_force_x``, ``tip_force_y`` (N), ``root_torque`` (N m)).
+    t : tuple of float
+        Times (s), increasing from >= 0.
+    value : tuple of float
+        Values at those times (units of the input).
+    """
+
+    name: str
+    t: tuple[float, ...]
+    value: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        _as_tuple(self, "t")
+        _as_tuple(self, "value")
+
+
+@dataclass(frozen=True)
 class SolverSpec:
     """Time integration options (the engine's IDA, or CVODE for ``eliminate``).
 
@@ -272,6 +296,10 @@ class Scene:
         :class:`LoadSpec`, :class:`SolverSpec`, :class:`OutputSpec`. No joints is a free beam.
     description : str
         One line on what the scene is for.
+    fmu : FmuSpec
+        The FMU's inputs.
+    inputs : tuple of InputSignal
+        Inputs driven by a signal in a direct run (``[[inputs]]``).
     """
 
     name: str
@@ -284,10 +312,12 @@ class Scene:
     outputs: OutputSpec = field(default_factory=OutputSpec)
     description: str = ""
     fmu: FmuSpec = field(default_factory=FmuSpec)
+    inputs: tuple[InputSignal, ...] = field(default_factory=tuple)
 
     def __post_init__(self) -> None:
         _as_tuple(self, "joints")
         _as_tuple(self, "loads")
+        _as_tuple(self, "inputs")
         check_mapping(scene_to_mapping(self), _defaults(self.name))
 
     def node_index(self, at: Node) -> int:
@@ -332,7 +362,8 @@ def parse_scene(mapping: Mapping[str, Any], name: str = "scene") -> Scene:
              if spec is not BeamSpec}
     return Scene(**clean["scene"], beam=BeamSpec(**beam), **specs,
                  joints=tuple(JointSpec(**joint) for joint in clean["joints"]),
-                 loads=tuple(LoadSpec(**load) for load in clean["loads"]))
+                 loads=tuple(LoadSpec(**load) for load in clean["loads"]),
+                 inputs=tuple(InputSignal(**signal) for signal in clean["inputs"]))
 
 
 def load_scene_mapping(path: str | PathLike[str] | None = None) -> dict[str, Any]:
@@ -397,7 +428,8 @@ def scene_to_mapping(scene: Scene) -> dict[str, Any]:
     """The scene as a plain TOML-shaped mapping (lists, not tuples); inverse of
     :func:`parse_scene`. A beam given by area and second moment is written that way."""
     tables = {name: _plain(getattr(scene, name)) for name in
-              ("beam", "material", "gravity", "joints", "loads", "solver", "outputs", "fmu")}
+              ("beam", "material", "gravity", "joints", "loads", "inputs", "solver", "outputs",
+               "fmu")}
     by_inertia = scene.beam.area is not None or scene.beam.second_moment is not None
     drop = ("width", "height") if by_inertia else ("area", "second_moment")
     tables["beam"] = {k: v for k, v in tables["beam"].items() if k not in drop and v is not None}

@@ -53,9 +53,33 @@ def cross_checks(clean: dict[str, Any], problems: list[str]) -> None:
     _check_pivot_joint(clean, problems)
     _check_output_size(clean, problems)
     _check_ry_points(clean["outputs"].get("ry_norm_at", ()), beam.get("length"), problems)
+    _check_signals(clean, problems)
     for i, load in enumerate(clean["loads"]):
         _check_node(f"loads[{i}].at", load.get("at"), elements, problems)
         _check_load_value(i, load, problems)
+
+
+def _check_signals(clean: dict[str, Any], problems: list[str]) -> None:
+    """[[inputs]]: t and value of one length, t increasing from >= 0, one signal per input, none
+    that the FMU also drives."""
+    seen: dict[str, int] = {}
+    fmu_inputs = clean["fmu"].get("inputs", ())
+    for i, signal in enumerate(clean["inputs"]):
+        t, value, name = signal.get("t"), signal.get("value"), signal.get("name")
+        if t is not None and value is not None and len(t) != len(value):
+            problems.append(f"inputs[{i}].value = {show_value(value)}: {len(value)} values for "
+                            f"{len(t)} times in inputs[{i}].t")
+        if t is not None and (not t or t[0] < 0 or any(b <= a for a, b in zip(t, t[1:]))):
+            problems.append(f"inputs[{i}].t = {show_value(t)}: must be increasing from >= 0 s "
+                            f"(at least one time)")
+        if name in seen:
+            problems.append(f"inputs[{i}].name = {show_value(name)}: already driven by "
+                            f"inputs[{seen[name]}]")
+        if name in fmu_inputs:
+            problems.append(f"inputs[{i}].name = {show_value(name)}: also an FMU input "
+                            f"(fmu.inputs); an input is a signal or the FMU's, not both")
+        if name is not None:
+            seen.setdefault(name, i)
 
 
 def _check_ry_points(points: tuple[float, ...], length: float | None,

@@ -23,7 +23,7 @@ JOINT_KEYS = {"pin": (), "clamp": (), "crank": ("center", "length", "speed", "ra
               "slider": ("direction",)}
 """The keys each joint kind needs besides ``kind`` and ``at`` (and no other kind may have)."""
 CRANK_TOLERANCE = 1e-9  # relative: the crank tip must be the node's reference position
-ARRAY_TABLES = ("joints", "loads")
+ARRAY_TABLES = ("joints", "loads", "inputs")
 FMU_INPUTS = tuple(d.name for d in INPUTS)
 
 
@@ -101,6 +101,18 @@ def _inputs_rule(value: tuple[str, ...]) -> str | None:
     if len(set(value)) != len(value):
         return "lists an input twice"
     return None
+
+
+SIGNAL_INPUTS = tuple(n for n in FMU_INPUTS if not n.startswith("pivot_"))
+"""Inputs a scene may drive with a signal ([[inputs]]): the loads (a moving pivot's
+acceleration needs its integrated motion, which the FMU's stepper keeps; not as a signal)."""
+
+
+def _signal_name_rule(value: str) -> str | None:
+    if value in SIGNAL_INPUTS:
+        return None
+    return (f"unknown input; signals drive {list(SIGNAL_INPUTS)}"
+            + suggestion(value, SIGNAL_INPUTS))
 
 
 def _compiled(value: Any) -> bool | str:
@@ -201,6 +213,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "kind": Key(_str, "-", True, _one_of(LOAD_KINDS, "load kind")),
         "at": Key(_node, "-", True),
         "value": Key(_load_value, "N or N m", True),
+    },
+    "inputs": {
+        "name": Key(_str, "-", True, lambda v: _signal_name_rule(v)),
+        "t": Key(_floats, "s", True),
+        "value": Key(_floats, "units of the input", True),
     },
     "solver": {
         "t_end": Key(_float, "s", rule=_positive),

@@ -146,10 +146,11 @@ def energy_drift_advice(results: Results, scene,
                         options: SolverOptions | None = None) -> str | None:
     """A warning when a conservative scene's total energy drifted by more than ENERGY_DRIFT of
     its energy scale (the largest kinetic, strain or potential energy change), else None.
-    Conservative: no damping, no driven joint (crank), no inputs (a direct run has none)."""
+    Conservative: no damping, no driven joint (crank), no input signal (FMU inputs are zero in a
+    direct run)."""
     options = options or SolverOptions.of(scene.solver)
     names = results.names
-    if (scene.material.damping > 0 or any(j.kind == "crank" for j in scene.joints)
+    if (scene.material.damping > 0 or any(j.kind == "crank" for j in scene.joints) or scene.inputs
             or "energy_total" not in names or len(results.data) < 2):
         return None
     E = results["energy_total"]

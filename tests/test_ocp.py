@@ -167,3 +167,33 @@ def test_the_rigid_optimum_turns_by_the_angle_and_bounds_are_checked():
         assert turn == pytest.approx(a, rel=1e-6)
     with pytest.raises(ValueError, match="torque_bound"):
         rigid_optimum(I, a, T, 0.99 * 4 * I * a / T**2)
+
+
+def test_states_as_two_symbols_and_parameters_as_symbols():
+    """m.q, m.w are symbols of their own whose qdot, wdot are the ODE; E and g asked for as
+    parameters are symbols m.p, and at the scene's values the ODE is the plain model's."""
+    scene = arm.arm_scene("cable", 2)
+    plain = ocp_model(scene)
+    m = ocp_model(scene, parameters=["material.E", "gravity.g"])
+    assert m.q.is_symbolic() and m.w.is_symbolic() and m.p.numel() == 2
+    x = rigid_rotation(plain, 0.3, rate=2.0) + 1e-3
+    nq = len(x) // 2
+    split = ca.Function("s", [m.q, m.w, m.u, m.p], [ca.vertcat(m.qdot, m.wdot)])
+    values = [scene.material.E, scene.gravity.g]
+    np.testing.assert_allclose(np.array(split(x[:nq], x[nq:], 1.5, values)).ravel(),
+                               np.array(plain.f(x, 1.5)).ravel(), rtol=1e-12, atol=1e-9)
+    stiffer = np.array(m.f(x, 1.5, [2 * values[0], values[1]])).ravel()
+    assert not np.allclose(stiffer, np.array(plain.f(x, 1.5)).ravel())
+    with pytest.raises(ValueError, match="material.rho"):
+        ocp_model(scene, parameters=["material.rho"])
+
+
+def test_a_rigidly_turning_state_has_the_rigid_velocities(model):
+    """At rate omega every material point moves at omega x (r - r_root): the tip at angle a has
+    velocity omega L (-sin a, cos a)."""
+    x = rigid_rotation(model, 0.4, rate=3.0)
+    e, v = model.coordinates(x, 0.0)
+    tip = model.model.beam.mesh.node_dofs("tip")[:2]
+    L = 1.0
+    np.testing.assert_allclose(np.array(v).ravel()[tip], 3.0 * L * np.array([-np.sin(0.4),
+                                                                         np.cos(0.4)]), atol=1e-12)

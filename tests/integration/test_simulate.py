@@ -72,3 +72,72 @@ def test_the_check_estimates_the_error_and_finds_where_the_runs_part(caplog):
     assert bad.position_error[bad.t < bad.horizon].max() <= HORIZON_DISTANCE
     assert "differ by more than 1 mm" in caplog.text
     assert bad.reference.rtol == pytest.approx(1e-4)
+
+
+SIGNAL_BASE = ["beam.element=cable", "beam.elements=4", "outputs.ry_norm_at=[]",
+               "solver.t_end=0.3", "solver.rtol=1e-8", "solver.atol=1e-10"]
+
+
+def test_a_constant_signal_is_the_constant_input():
+    """[[inputs]] root_torque = 2 N m from t = 0 against the model with the input root_torque
+    held at 2 N m: the same equations, so the same motion (measured: equal to the last digit;
+    the bound 1e-6 m admits another step sequence, a missing torque is 0.42 m off)."""
+    import numpy as np
+
+    from ancf_core.integrate import integrate, output_times
+    from ancf_core.simulation import evaluate_outputs
+    from ancf_core.solver_options import SolverOptions
+
+    signal = load_scene(None, overrides=[*SIGNAL_BASE,
+                                         "inputs=[{name='root_torque', t=[0.0], value=[2.0]}]"])
+    a = simulate(signal, progress=False)
+    held = load_scene(None, overrides=[*SIGNAL_BASE, "fmu.inputs=['root_torque']"])
+    model = build_model(held)
+    u = model.default_u()
+    u[0] = 2.0
+    traj = integrate(model, SolverOptions.of(held.solver), output_times(held.solver), u=u,
+                     progress=False)
+    b = evaluate_outputs(model, traj.t, traj.e, traj.v, u=u)
+    assert np.abs(a["tip_x"] - b["tip_x"]).max() < 1e-6
+    assert np.abs(a["tip_y"] - b["tip_y"]).max() < 1e-6
+    assert np.abs(a["tip_y"]).max() > 1e-2  # the torque moved the beam
+
+
+def test_a_ramp_signal_matches_fine_steps_of_held_values():
+    """A torque ramp 0 -> 3 -> 0 N m over 0.2 s against 2000 steps of 0.1 ms holding its
+    midpoint values (error O(h^2) of the hold, measured 1.1e-8 m of a 0.21 m tip motion;
+    bound 1e-6 m)."""
+    import numpy as np
+
+    from ancf_core.solver_options import SolverOptions
+    from ancf_core.stepper import Stepper
+
+    ramp = "inputs=[{name='root_torque', t=[0.0, 0.1, 0.2], value=[0.0, 3.0, 0.0]}]"
+    a = simulate(load_scene(None, overrides=[*SIGNAL_BASE, ramp, "solver.t_end=0.2"]),
+                 progress=False)
+    held = load_scene(None, overrides=[*SIGNAL_BASE, "fmu.inputs=['root_torque']"])
+    model = build_model(held)
+    stepper = Stepper(model, SolverOptions.of(held.solver))
+    h = 1e-4
+    for k in range(2000):
+        t = (k + 0.5) * h
+        stepper.step(h, [np.interp(t, [0.0, 0.1, 0.2], [0.0, 3.0, 0.0])])
+    tip = stepper.outputs()[list(model.output_names).index("tip_y")]
+    assert abs(a["tip_y"][-1] - tip) < 1e-6
+
+
+def test_signal_mistakes_are_scene_errors():
+    from ancf_core.messages import SceneError
+
+    cases = {
+        "inputs=[{name='root_torque', t=[0.0, 0.1], value=[1.0]}]": "1 values for 2 times",
+        "inputs=[{name='root_torque', t=[0.2, 0.1], value=[1.0, 2.0]}]": "must be increasing",
+        "inputs=[{name='pivot_ax', t=[0.0], value=[1.0]}]": "unknown input",
+        "inputs=[{name='root_torqe', t=[0.0], value=[1.0]}]": "did you mean 'root_torque'",
+    }
+    for override, message in cases.items():
+        with pytest.raises(SceneError, match=message):
+            load_scene(None, overrides=[override])
+    with pytest.raises(SceneError, match="also an FMU input"):
+        load_scene(None, overrides=["inputs=[{name='root_torque', t=[0.0], value=[1.0]}]",
+                                    "fmu.inputs=['root_torque']"])

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from ancf_core.scene import (
+    InputSignal,
     BeamSpec, JointSpec, LoadSpec, OutputSpec, FmuSpec, Scene,
     default_scene, dump_scene, equivalent_rectangle, load_scene, load_scene_mapping, node_index,
     parse_scene, scene_to_mapping,
@@ -80,6 +81,7 @@ def _with_everything() -> Scene:
         loads=(LoadSpec("force", "tip", (1.5, -2.0)), LoadSpec("moment", 4, 0.25)),
         solver=dataclasses.replace(s.solver, compiled=False, method="ggl", baumgarte=10.0),
         outputs=OutputSpec((0.45, 1.2), midspan_deflection=True),
+        inputs=(InputSignal("root_torque", (0.0, 0.5), (1.0, -2.0)),),
     )
 
 
@@ -215,7 +217,8 @@ def test_every_example_scene_is_in_the_examples_folder_list():
 def test_schema_keys_are_the_dataclass_fields():
     from ancf_core.scene import GravitySpec, MaterialSpec, SolverSpec
     specs = {"beam": BeamSpec, "material": MaterialSpec, "gravity": GravitySpec,
-             "joints": JointSpec, "loads": LoadSpec, "solver": SolverSpec, "outputs": OutputSpec,
+             "joints": JointSpec, "loads": LoadSpec, "inputs": InputSignal, "solver": SolverSpec,
+             "outputs": OutputSpec,
              "fmu": FmuSpec}
     for table, spec in specs.items():
         assert set(SCHEMA[table]) == {f.name for f in dataclasses.fields(spec)}, table
