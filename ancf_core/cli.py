@@ -87,6 +87,21 @@ def _parser() -> argparse.ArgumentParser:
     _scene_args(build)
     build.add_argument("--out", default="ancf_beam.fmu", help="FMU file to write")
     build.set_defaults(func=_fmu_build)
+    sweep = sub.add_parser("sweep", help="run a scene at many parameter values on dask.distributed; "
+                                         "writes sweep.csv and points/<id>/")
+    _scene_args(sweep)
+    sweep.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2,...",
+                       help="values of a scene key (repeatable; the points are their cross "
+                            "product), or KEY=LO:HI[:log] with --samples")
+    sweep.add_argument("--zip", action="store_true", help="zip the --vary lists instead")
+    sweep.add_argument("--samples", type=int, default=None, metavar="N",
+                       help="N random points from the --vary ranges")
+    sweep.add_argument("--seed", type=int, default=0, help="seed of --samples (default 0)")
+    sweep.add_argument("--workers", type=int, default=2, help="local worker processes")
+    sweep.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="an existing Dask scheduler (tcp://host:port) instead of local workers")
+    sweep.add_argument("--out", default="sweep", help="output folder (default: sweep)")
+    sweep.set_defaults(func=_sweep)
     cache = sub.add_parser("cache", help="the compiled model libraries: folder, count, size")
     cache.add_argument("--clear", action="store_true", help="remove them all")
     cache.set_defaults(func=_cache)
@@ -147,6 +162,34 @@ def _run(args) -> int:
           f"({s.get('form')}, {code}); tip at ({results['tip_x'][-1]:.6f}, {results['tip_y'][-1]:.6f}) m")
     print(f"wrote {out}/results.csv, scene.toml, run.json" + ("" if args.no_plots else ", plots"))
     return status
+
+
+def _sweep(args) -> int:
+    from ancf_core.outfolder import prepare_sweep
+    from ancf_core.scene import load_scene
+    from ancf_core.sweep import run_sweep, split_values, sweep_points
+
+    load(args)  # the base scene is valid: bad input is reported before any worker starts
+    vary = {}
+    try:
+        for text in args.vary:
+            key, sep, values = text.partition("=")
+            if not sep or not key.strip() or not values.strip():
+                raise ValueError(f"--vary {text!r}: expected KEY=V1,V2,... or KEY=LO:HI[:log]")
+            vary[key.strip()] = values.strip() if args.samples else split_values(values)
+        points = (sweep_points(samples=args.samples, ranges=vary, seed=args.seed)
+                  if args.samples else sweep_points(vary, zipped=args.zip))
+    except ValueError as err:
+        print(f"ancf: {err}", file=sys.stderr)
+        return 2
+    # a misspelt key fails every point alike: say so now, with the scene's own message
+    load_scene(args.scene, overrides=[*args.overrides, *(f"{k}={v}" for k, v in points[0].items())])
+    out = prepare_sweep(args.out)
+    rows = run_sweep(args.scene, points, out, overrides=args.overrides, workers=args.workers,
+                     scheduler=args.scheduler)
+    done = sum(r["status"] == "ok" for r in rows)
+    print(f"{done} of {len(rows)} points ok; wrote {out}/sweep.csv and {out}/points/")
+    return 0 if done == len(rows) else 1
 
 
 def _check(scene, results, model) -> None:

@@ -81,3 +81,11 @@ def prepare_file(out, suffix: str) -> Path:
     if path.exists() and not os.access(path, os.W_OK):
         raise OutputError(f"--out {out}: not writable")
     return path
+
+
+def prepare_sweep(out) -> Path:
+    """Check and create a sweep's folder (``--out`` of ``ancf sweep``): as :func:`prepare`, but
+    a folder of an earlier sweep keeps its points, which the sweep reuses."""
+    if out is None or str(out).strip() == "":
+        raise OutputError("--out '': give a folder name (the current folder is not used)")
+    return _usable_folder(Path(out).expanduser(), out)

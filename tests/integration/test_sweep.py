@@ -1,0 +1,81 @@
+"""Parameter sweeps on dask.distributed: the points, a real scheduler with two worker processes
+over TCP, failed points recorded, a rerun skipping what is done."""
+
+import csv
+import json
+import subprocess
+import sys
+import time
+
+import pytest
+
+from ancf_core.sweep import run_sweep, split_values, sweep_points
+
+SHORT = ["solver.t_end=0.05", "beam.elements=2", "beam.element=cable", "outputs.ry_norm_at=[]"]
+
+
+def test_points_are_the_cross_product_the_zip_or_samples():
+    vary = {"material.E": ["1e6", "2e6"], "gravity.g": ["9.81", "20", "50"]}
+    assert len(sweep_points(vary)) == 6
+    assert sweep_points(vary)[1] == {"material.E": "1e6", "gravity.g": "20"}
+    assert sweep_points({"a": ["1", "2"], "b": ["3", "4"]}, zipped=True) == [
+        {"a": "1", "b": "3"}, {"a": "2", "b": "4"}]
+    with pytest.raises(ValueError, match="differ in length"):
+        sweep_points(vary, zipped=True)
+    drawn = sweep_points(samples=50, ranges={"material.E": "1e5:1e7:log", "gravity.g": "0:10"},
+                         seed=3)
+    E = [float(p["material.E"]) for p in drawn]
+    assert len(drawn) == 50 and 1e5 <= min(E) and max(E) <= 1e7
+    assert drawn == sweep_points(samples=50, ranges={"material.E": "1e5:1e7:log",
+                                                     "gravity.g": "0:10"}, seed=3)
+    with pytest.raises(ValueError, match="material.E"):
+        sweep_points(samples=2, ranges={"material.E": "5:1"})
+    assert split_values("[0, -5],[0, -9]") == ["[0, -5]", "[0, -9]"]
+
+
+@pytest.fixture
+def cluster(tmp_path):
+    """A scheduler and two workers as separate processes, talking TCP on this machine."""
+    file = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler",
+                               "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                               "--scheduler-file", str(file)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    for _ in range(300):
+        if file.exists() and file.read_text().strip():
+            break
+        time.sleep(0.1)
+    address = json.loads(file.read_text())["address"]
+    assert address.startswith("tcp://")
+    procs += [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address,
+                                "--nthreads", "1", "--no-dashboard"],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+              for _ in range(2)]
+    yield address
+    for p in procs:
+        p.terminate()
+    for p in procs:
+        p.wait(timeout=30)
+
+
+def test_a_sweep_runs_on_a_scheduler_records_failures_and_skips_what_is_done(tmp_path,
+                                                                              cluster):
+    points = sweep_points({"material.E": ["7e5", "2e6"], "material.nu": ["0.3", "0.7"]})
+    rows = run_sweep(None, points, tmp_path / "out", overrides=SHORT, scheduler=cluster,
+                     progress=False)
+    status = {(r["material.E"], r["material.nu"]): r["status"] for r in rows}
+    assert status == {("7e5", "0.3"): "ok", ("2e6", "0.3"): "ok", ("7e5", "0.7"): "invalid",
+                      ("2e6", "0.7"): "invalid"}
+    bad = next(r for r in rows if r["status"] == "invalid")
+    assert "material.nu = 0.7" in bad["reason"]
+    with open(tmp_path / "out" / "sweep.csv") as f:
+        table = list(csv.DictReader(f))
+    assert [r["id"] for r in table] == ["p0000", "p0001", "p0002", "p0003"]
+    ok = [r for r in table if r["status"] == "ok"]
+    assert all((tmp_path / "out" / r["folder"] / "results.csv").exists() for r in ok)
+    assert float(ok[0]["tip_y"]) != float(ok[1]["tip_y"])  # E changed the motion
+    stamp = (tmp_path / "out" / "points" / "p0000" / "summary.json").stat().st_mtime_ns
+    again = run_sweep(None, points, tmp_path / "out", overrides=SHORT, scheduler=cluster,
+                      progress=False)
+    assert again == rows
+    assert (tmp_path / "out" / "points" / "p0000" / "summary.json").stat().st_mtime_ns == stamp
