@@ -168,14 +168,16 @@ def model_key(model, role: str, *extra) -> str:
     h = hashlib.sha256()
     # NumPy's version too: constants such as the reduced mass matrix's inverse are computed with it
     for part in (FORMAT, ca.__version__, np.__version__, " ".join(FLAGS), sources_digest(), role,
-                 _structure(model.scene), repr(model.u_names), *map(repr, extra)):
+                 structure(model.scene), repr(model.u_names), *map(repr, extra)):
         h.update(part.encode())
         h.update(b"\0")
     return h.hexdigest()[:32]
 
 
-def _structure(scene) -> str:
-    """repr of every table of the scene but its name, description and solver."""
+def structure(scene) -> str:
+    """What of ``scene`` the generated code depends on: the repr of every table but its name,
+    description and solver, without the parameter table's numbers (part of every cache key;
+    two scenes with the same structure share their libraries)."""
     try:
         return _structure_of(scene)
     except TypeError:  # a scene with an unhashable field (a list passed in by hand)

@@ -162,7 +162,7 @@ def prepare_libraries(scene_path, overrides, points) -> int:
                                                       *(f"{k}={v}" for k, v in values.items())])
         except SceneError:
             continue
-        key = (codecache._structure(scene), scene.solver.method, scene.solver.baumgarte)
+        key = (codecache.structure(scene), scene.solver.method, scene.solver.baumgarte)
         if key in seen or not codecache.use_compiled(scene.solver.compiled):
             continue
         seen.add(key)
