@@ -85,9 +85,11 @@ def markdown(data: dict) -> str:
                     f"{r['wall_time']:.0f} | {r['objective']:.3f} | {r['residual']:.2e} | "
                     f"{r['rigid_residual']:.2e} | {r['ratio']:.0f} |")
     p = data["perturbed"]
-    rows.append("")
-    rows.append(f"E x (1 + 1e-12) on the first task: {p['iterations']} iterations against "
-                f"{data['tasks'][0]['iterations']} ({'converged' if p['converged'] else 'failed'}).")
+    if data["tasks"]:
+        rows.append("")
+        rows.append(f"E x (1 + 1e-12) on the first task: {p['iterations']} iterations against "
+                    f"{data['tasks'][0]['iterations']} "
+                    f"({'converged' if p['converged'] else 'failed'}).")
     return "\n".join(rows)
 
 
@@ -104,18 +106,18 @@ def main(argv=None) -> dict:
         return data
     prov = provenance.envelope(provenance.command("benchmarks.ocp_tasks", argv))
     tasks, grid = (TASKS[:2], {"intervals": 20, "degree": 3}) if args.quick else (TASKS, {})
-    rows = []
-    for task in tasks:
-        start = time.perf_counter()
-        rows.append(solve(task, **grid))
-        print(f"{task}: {rows[-1]['status']}, {rows[-1]['iterations']} iterations, "
-              f"ratio {rows[-1]['ratio']:.0f} ({time.perf_counter() - start:.0f} s)", flush=True)
+    path = provenance.output(args.json, DATA, args.quick)
     E = load_scene(SCENE).material.E
     perturbed = solve(TASKS[0], [f"material.E={E * (1 + 1e-12)!r}"], **grid)
-    data = {"tasks": rows, "perturbed": perturbed, "grid": grid or "defaults"}
-    path = provenance.output(args.json, DATA, args.quick)
-    if path:
-        provenance.write_json(path, data, prov)
+    data = {"tasks": [], "perturbed": perturbed, "grid": grid or "defaults"}
+    for task in tasks:
+        start = time.perf_counter()
+        data["tasks"].append(solve(task, **grid))
+        row = data["tasks"][-1]
+        print(f"{task}: {row['status']}, {row['iterations']} iterations, "
+              f"ratio {row['ratio']:.0f} ({time.perf_counter() - start:.0f} s)", flush=True)
+        if path:  # after every task: a stopped study keeps what it measured
+            provenance.write_json(path, data, prov)
     print(markdown(data))
     return data
 
