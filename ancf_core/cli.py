@@ -167,7 +167,7 @@ def _run(args) -> int:
 def _sweep(args) -> int:
     from ancf_core.outfolder import prepare_sweep
     from ancf_core.scene import load_scene
-    from ancf_core.sweep import run_sweep, split_values, sweep_points
+    from ancf_core.sweep import point_overrides, run_sweep, split_values, sweep_points
 
     load(args)  # the base scene is valid: bad input is reported before any worker starts
     vary = {}
@@ -183,7 +183,7 @@ def _sweep(args) -> int:
         print(f"ancf: {err}", file=sys.stderr)
         return 2
     # a misspelt key fails every point alike: say so now, with the scene's own message
-    load_scene(args.scene, overrides=[*args.overrides, *(f"{k}={v}" for k, v in points[0].items())])
+    load_scene(args.scene, overrides=point_overrides(args.overrides, points[0]))
     out = prepare_sweep(args.out)
     rows = run_sweep(args.scene, points, out, overrides=args.overrides, workers=args.workers,
                      scheduler=args.scheduler)

@@ -208,6 +208,6 @@ def ry_norm_output(x: float) -> OutputDef:
 def markdown_table(defs: tuple[OutputDef, ...]) -> str:
     """``defs`` as a Markdown table (name, unit, description), for the docs."""
     rows = ["| name | unit | description |", "|---|---|---|"]
-    rows += [f"| `{d.name}` | {d.unit} | {d.description.replace('|', chr(92) + '|')} |"
-             for d in defs]
+    escaped = [d.description.replace("|", "\\|") for d in defs]  # a | would end the cell
+    rows += [f"| `{d.name}` | {d.unit} | {text} |" for d, text in zip(defs, escaped)]
     return "\n".join(rows)

@@ -46,6 +46,8 @@ class Parameter:
         :data:`INPUT` or :data:`NUMBER`.
     description : str
         What it is.
+    load : tuple of int or None
+        For a load value: (load index, component index or None for a moment).
     """
 
     name: str
@@ -54,6 +56,7 @@ class Parameter:
     default: float
     kind: str
     description: str
+    load: tuple[int, int | None] | None = None
 
 
 def parameter_table(scene, inputs: tuple[str, ...]) -> tuple[Parameter, ...]:
@@ -72,11 +75,13 @@ def parameter_table(scene, inputs: tuple[str, ...]) -> tuple[Parameter, ...]:
         where = f"at {load.at}"
         if load.kind == "force":
             table += [Parameter(f"load{k}_f{axis}", f"loads[{k}].value[{i}]", "N",
-                                float(load.value[i]), NUMBER, f"loads[{k}]: force {where}, {axis}")
+                                float(load.value[i]), NUMBER, f"loads[{k}]: force {where}, {axis}",
+                                (k, i))
                       for i, axis in enumerate("xy")]
         else:
             table.append(Parameter(f"load{k}_m", f"loads[{k}].value", "N.m", float(load.value),
-                                   NUMBER, f"loads[{k}]: counter-clockwise moment {where}"))
+                                   NUMBER, f"loads[{k}]: counter-clockwise moment {where}",
+                                   (k, None)))
     return tuple(table)
 
 
@@ -101,17 +106,16 @@ def with_numbers(scene, values: dict[str, float]):
         if p.name not in values:
             continue
         value = float(values[p.name])
-        table, _, rest = p.key.partition(".")
-        if table == "material":
-            material = replace(material, **{rest: value})
-        elif table == "gravity":
-            gravity = replace(gravity, g=value)
-        else:  # loads[k].value or loads[k].value[i]
-            k = int(table[len("loads["):-1])
-            if rest == "value":
+        if p.load is not None:
+            k, component = p.load
+            if component is None:
                 loads[k] = replace(loads[k], value=value)
             else:
                 pair = list(loads[k].value)
-                pair[int(rest[len("value["):-1])] = value
+                pair[component] = value
                 loads[k] = replace(loads[k], value=tuple(pair))
+        elif p.key == "gravity.g":
+            gravity = replace(gravity, g=value)
+        else:  # material.E, material.damping
+            material = replace(material, **{p.key.partition(".")[2]: value})
     return replace(scene, material=material, gravity=gravity, loads=tuple(loads))

@@ -33,8 +33,7 @@ def split_values(text: str) -> list[str]:
     """``"1e6,2e6"`` -> ``["1e6", "2e6"]``; commas inside brackets stay (``"[0, -5],[0, -9]"``)."""
     out, depth, current = [], 0, ""
     for c in text:
-        depth += c in "[{" and 1 or 0
-        depth -= c in "]}" and 1 or 0
+        depth += (c in "[{") - (c in "]}")
         if c == "," and depth == 0:
             out.append(current.strip())
             current = ""
@@ -94,6 +93,11 @@ def _samples(ranges: dict[str, str], n: int, seed: int) -> list[dict[str, str]]:
     return [{key: repr(float(columns[key][i])) for key in ranges} for i in range(n)]
 
 
+def point_overrides(overrides, values: dict[str, str]) -> list[str]:
+    """The ``--set`` settings of one point: the sweep's fixed ones, then the point's values."""
+    return [*overrides, *(f"{k}={v}" for k, v in values.items())]
+
+
 def point_id(index: int) -> str:
     """Folder name of the point ``index`` (0-based): ``p0000``."""
     return f"p{index:04d}"
@@ -113,8 +117,7 @@ def run_point(scene_path: str | None, overrides: list[str], values: dict[str, st
     out.mkdir(parents=True, exist_ok=True)
     row: dict[str, Any] = {"status": "ok", "reason": ""}
     try:
-        scene = load_scene(scene_path, overrides=[*overrides,
-                                                  *(f"{k}={v}" for k, v in values.items())])
+        scene = load_scene(scene_path, overrides=point_overrides(overrides, values))
         try:
             results = simulate(scene, progress=False)
         except IntegrationError as err:
@@ -158,8 +161,7 @@ def prepare_libraries(scene_path, overrides, points) -> int:
     seen = set()
     for values in points:
         try:
-            scene = load_scene(scene_path, overrides=[*overrides,
-                                                      *(f"{k}={v}" for k, v in values.items())])
+            scene = load_scene(scene_path, overrides=point_overrides(overrides, values))
         except SceneError:
             continue
         key = (codecache.structure(scene), scene.solver.method, scene.solver.baumgarte)

@@ -56,7 +56,7 @@ def load_parameters(scene):
     """The parameter table's entries (:mod:`ancf_core.parameters`) that set the scene's constant
     loads: ``load<k>_fx``, ``load<k>_fy`` (N) for a force, ``load<k>_m`` (N m) for a moment.
     They are runtime numbers of the compiled code: a new value compiles nothing."""
-    return [p for p in _parameters.parameter_table(scene, ()) if p.key.startswith("loads[")]
+    return [p for p in _parameters.parameter_table(scene, ()) if p.load is not None]
 
 
 class AncfBeam(Fmi2Slave):
