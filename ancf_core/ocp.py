@@ -20,7 +20,7 @@ import casadi as ca
 import numpy as np
 import scipy.linalg as sla
 
-from casadi_models.dae import eliminated
+from casadi_models.dae import eliminated, partition
 from ancf_core.model import build_model
 
 
@@ -36,14 +36,15 @@ class OcpModel:
         Controls, in the order of ``controls`` (units of :data:`ancf_core.outputs.INPUTS`).
     controls : tuple of str
         Control names.
-    ode : casadi.MX
-        Right-hand side x' (expression of x, u and p).
-    f : casadi.Function
-        (x, u) -> x', or (x, u, p) -> x' when the model has symbolic parameters.
+    ode : casadi.MX or None
+        Right-hand side x' (expression of x, u and p); None in the implicit form.
+    f : casadi.Function or None
+        (x, u) -> x', or (x, u, p) -> x' when the model has symbolic parameters; None in the
+        implicit form.
     q, w : casadi.MX
         The same states as two symbols of their own (for tools that register states one by one).
-    qdot, wdot : casadi.MX
-        x' split, as expressions of q, w, u and p.
+    qdot, wdot : casadi.MX or None
+        x' split, as expressions of x, u and p (explicit form).
     p : casadi.MX
         Symbolic parameters, in the order of ``parameters`` (empty when none were asked for).
     parameters : tuple of str
@@ -59,6 +60,18 @@ class OcpModel:
         The scene's reference configuration at rest.
     model : SceneModel
         The full model it came from.
+    form : str
+        ``"explicit"`` or ``"implicit"`` (:data:`FORMS`).
+    M : casadi.DM
+        Constant reduced mass matrix N' M N (kg, kg m, kg m^2 blocks), sparse; the rows and
+        columns of quasi-static coordinates are zero.
+    force : casadi.Function
+        (x, u[, p]) -> F (N, N m): the reduced generalised forces, M w' = F.
+    residual : casadi.Function
+        (x, xdot, u[, p]) -> [q' - w; M w' - F], zero on solutions (both forms).
+    quasi_static : numpy.ndarray
+        Mask of the coordinates q held in equilibrium (no inertia): the cross-section vectors
+        with ``quasi_static_section``, else none.
     """
 
     x: ca.MX
@@ -77,6 +90,11 @@ class OcpModel:
     wdot: ca.MX = None
     p: ca.MX = None
     parameters: tuple[str, ...] = ()
+    form: str = "explicit"
+    M: ca.DM = None
+    force: ca.Function = None
+    residual: ca.Function = None
+    quasi_static: np.ndarray = None
 
     def output_function(self, names) -> ca.Function:
         """Function (x, u) -> the named outputs, one output each."""
@@ -86,51 +104,114 @@ class OcpModel:
         return ca.Function("outputs", args, [self.outputs[n] for n in names], labels, list(names))
 
 
-def ocp_model(scene, controls=("root_torque",), parameters=()) -> OcpModel:
-    """The ODE model of ``scene`` with ``controls`` as inputs, for an optimal-control problem.
+FORMS = ("explicit", "implicit")
+"""How :func:`ocp_model` writes the dynamics: the explicit ODE x' = f(x, u) (Mr^-1 inside, its
+Jacobian dense), or M w' = F(q, w, u) with the constant reduced mass matrix M (sparse Jacobians,
+for collocation on larger meshes)."""
 
-    The joints must be linear with a constant Jacobian (pins, clamps, a moving pivot); they are
-    eliminated, so the states are the free nodal coordinates. ``parameters`` names scene keys of
-    the parameter table (:mod:`ancf_core.parameters`: ``material.E``, ``material.damping``,
-    ``gravity.g``, ``loads[k].value...``) that become symbols ``m.p`` (identification, robust
-    design); the others keep the scene's values. Example::
+
+def ocp_model(scene, controls=("root_torque",), parameters=(), form: str = "explicit",
+              quasi_static_section: bool = False) -> OcpModel:
+    """The model of ``scene`` with ``controls`` as inputs, for an optimal-control problem.
+
+    The joints must be linear with a constant Jacobian (pins, clamps); they are eliminated, so
+    the states are the free nodal coordinates. ``parameters`` names scene keys of the parameter
+    table (:mod:`ancf_core.parameters`: ``material.E``, ``material.damping``, ``gravity.g``,
+    ``loads[k].value...``) that become symbols ``m.p`` (identification, robust design); the
+    others keep the scene's values.
+
+    ``form`` (:data:`FORMS`): ``"explicit"`` builds ``m.ode`` and ``m.f``; ``"implicit"`` only
+    the residual ``m.residual`` (x, x', u[, p]) -> [q' - w; M w' - F], whose Jacobians keep the
+    mesh's band structure. Both have ``m.M`` and ``m.force``.
+
+    ``quasi_static_section`` (implicit form, shear-deformable elements): the cross-section
+    vectors r_y carry no inertia (their rows of M are zero, so M w' = F holds them in
+    equilibrium at every instant: F_y(q, w, u) = 0). This drops the rotary inertia rho I of the
+    cross-sections, relative size (h / L)^2, and with it the section's thickness and shear modes
+    (to 3.5e6 rad/s), which no control grid resolves. Example::
 
         m = ocp_model(load_scene("arm.toml"), controls=["root_torque"])
         x_next = m.x + h * m.f(m.x, m.u)     # any transcription, with plain casadi symbols
     """
+    if form not in FORMS:
+        raise ValueError(f"form={form!r}: one of {FORMS}")
     model = build_model(scene, inputs=tuple(controls))
     if model.has_pivot:
         raise ValueError(f"controls {tuple(controls)!r}: pivot inputs are not supported in an OCP")
+    if quasi_static_section and form != "implicit":
+        raise ValueError("quasi_static_section=True needs form='implicit' (M is then singular)")
+    if quasi_static_section and not model.beam.mesh.element.deformable_section:
+        raise ValueError(f"quasi_static_section=True: beam.element={scene.beam.element!r} has no "
+                         "cross-section coordinates")
     keys = [t.key for t in model.parameters]
     unknown = [k for k in parameters if k not in keys]
     if unknown:
         raise ValueError(f"parameters {unknown!r}: not runtime parameters of this scene; "
                          f"they are {[k for k in keys if k]}")
-    dae = eliminated(model.system)
-    x, u = dae.x, ca.MX.sym("u", len(controls))
+    s = model.system
+    part = partition(s)
+    nq = len(part.ind)
+    x, u = ca.MX.sym("x", 2 * nq), ca.MX.sym("u", len(controls))  # one symbol (rockit et al.)
+    q, w = x[:nq], x[nq:]
     p_sym = ca.MX.sym("p", len(parameters))
     # u of the model: the controls, then the table's numbers; the asked-for ones symbolic
     values = [ca.DM(d) for d in model.default_u()]
     for i, key in enumerate(parameters):
         values[keys.index(key)] = p_sym[i]
     given = ca.vertcat(u, *values[len(controls):])
-    ode = ca.substitute([dae.ode], [dae.t, dae.p], [ca.MX(0.0), given])[0]
-    e, v = dae.coordinates(x, 0.0, given)
-    lam = ca.MX(model.system.m, 1)
-    if model.system.m:
-        lam = model.system.multipliers_function()(e, v, 0.0, given)
+    zero = ca.MX(0.0)
+    e = ca.substitute(part.e_p, s.t, zero) + ca.mtimes(part.N, q)
+    v = ca.mtimes(part.N, w)  # no pivot: the particular solution is constant
+    force = ca.mtimes(part.N.T, ca.substitute([s.Q], [s.e, s.v, s.t, s.u], [e, v, zero, given])[0])
+    M = part.reduced_mass(s.M)
+    held = np.zeros(nq, bool)
+    if quasi_static_section:
+        held = _section_rows(model, part)
+        M[held, :] = 0.0
+        M[:, held] = 0.0
+    M = ca.DM(ca.sparsify(ca.DM(M)))
+    lam = ca.MX(s.m, 1)
+    if s.m:
+        lam = s.multipliers_function()(e, v, 0.0, given)
     y = model.output_function(e, v, 0.0, given, lam)
     outputs = {name: y[i] for i, name in enumerate(model.output_names[1:])}
     outputs["root_angle"] = model.beam.section_angle(e, "root")
-    x_rest = np.array(dae.state(model.beam.e0, np.zeros(model.beam.n))).ravel()
+    e0 = np.asarray(model.beam.e0, float)
+    x_rest = np.concatenate([e0[part.ind], np.zeros(nq)])
     args, labels = ([x, u, p_sym], ["x", "u", "p"]) if parameters else ([x, u], ["x", "u"])
-    coords = ca.Function("coordinates", args, [e, v], labels, ["e", "v"])
-    nq = x.numel() // 2
-    q, w = ca.MX.sym("q", nq), ca.MX.sym("w", nq)
-    split = ca.substitute([ode], [x], [ca.vertcat(q, w)])[0]
-    return OcpModel(x, u, tuple(controls), ode, ca.Function("f", args, [ode], labels, ["ode"]),
-                    outputs, coords, dae.state, x_rest, model, q=q, w=w, qdot=split[:nq],
-                    wdot=split[nq:], p=p_sym, parameters=tuple(parameters))
+    ev, vv = ca.MX.sym("e", s.n), ca.MX.sym("v", s.n)
+    ind = part.ind.tolist()
+    state = ca.Function("state", [ev, vv], [ca.vertcat(ev[ind], vv[ind])], ["e", "v"], ["x"])
+    xdot = ca.MX.sym("xdot", 2 * nq)
+    q_own, w_own = ca.MX.sym("q", nq), ca.MX.sym("w", nq)  # the states as symbols of their own
+    residual = ca.vertcat(xdot[:nq] - w, ca.mtimes(M, xdot[nq:]) - force)
+    common = dict(
+        x=x, u=u, controls=tuple(controls), outputs=outputs,
+        coordinates=ca.Function("coordinates", args, [e, v], labels, ["e", "v"]),
+        state=state, x_rest=x_rest, model=model, q=q_own, w=w_own, p=p_sym,
+        parameters=tuple(parameters), form=form, M=M,
+        force=ca.Function("force", args, [force], labels, ["F"]),
+        residual=ca.Function("residual", [x, xdot] + args[1:], [residual],
+                             ["x", "xdot"] + labels[1:], ["residual"]),
+        quasi_static=held)
+    if form == "implicit":
+        return OcpModel(ode=None, f=None, **common)
+    dae = eliminated(s)
+    ode = ca.substitute([dae.ode], [dae.x, dae.t, dae.p], [x, zero, given])[0]
+    split = ca.substitute([ode], [x], [ca.vertcat(q_own, w_own)])[0]
+    return OcpModel(ode=ode, f=ca.Function("f", args, [ode], labels, ["ode"]),
+                    qdot=split[:nq], wdot=split[nq:], **common)
+
+
+def _section_rows(model, part) -> np.ndarray:
+    """Mask of the independent coordinates that are cross-section vector components (r_y)."""
+    names = model.beam.mesh.element.coord_names
+    mesh = model.beam.mesh
+    section = np.zeros(model.system.n, bool)
+    for node in range(mesh.n_nodes):
+        dofs = mesh.node_dofs(node)
+        section[[d for d, name in zip(dofs, names) if name.endswith("_y")]] = True
+    return section[part.ind]
 
 
 def _rotate_pairs(angle: float, values: np.ndarray) -> np.ndarray:
@@ -180,23 +261,56 @@ def pin_inertia(ocp: OcpModel) -> float:
 
 
 def elastic_modes(ocp: OcpModel, x_rest) -> tuple[np.ndarray, np.ndarray]:
-    """Undamped linear modes about the rest state ``x_rest`` (zero controls).
+    """Undamped linear modes about the rest state ``x_rest`` (zero controls, scene parameters).
+
+    K phi = omega^2 M phi with K = -dF/dq; quasi-static coordinates (no inertia) are condensed
+    out, K_aa - K_ab K_bb^-1 K_ba, and follow each mode as phi_b = -K_bb^-1 K_ba phi_a.
 
     Returns
     -------
     omega : numpy.ndarray
         Angular frequencies (rad/s), ascending; the rigid rotation about a pin comes first (0).
     shapes : numpy.ndarray
-        (n_q, n_q) mode shapes in the coordinates q, one column per frequency. Modal
-        coordinates of a deviation dq are ``numpy.linalg.solve(shapes, dq)``.
+        (n_q, n_modes) mode shapes in the coordinates q, one column per frequency; modal
+        coordinates of a deviation dq are ``modal_projection(ocp, shapes) @ dq``.
     """
-    nq = ocp.x.numel() // 2
-    A = np.array(ca.Function("A", [ocp.x, ocp.u], [ca.jacobian(ocp.ode, ocp.x)])(
-        x_rest, np.zeros(ocp.u.numel())))
-    stiffness = -A[nq:, :nq]  # Mr^-1 K: symmetric-definite in the mass inner product
-    w2, shapes = sla.eig(stiffness)
+    K = stiffness(ocp, x_rest)
+    M = np.array(ocp.M)
+    b = np.asarray(ocp.quasi_static, bool)
+    a = ~b
+    Kc = K[np.ix_(a, a)]
+    if b.any():
+        coupling = np.linalg.solve(K[np.ix_(b, b)], K[np.ix_(b, a)])
+        Kc = Kc - K[np.ix_(a, b)] @ coupling
+    w2, phi = sla.eig(Kc, M[np.ix_(a, a)])
     order = np.argsort(w2.real)
-    return np.sqrt(np.maximum(w2.real[order], 0.0)), shapes[:, order].real
+    shapes = np.zeros((len(a), int(a.sum())))
+    shapes[a] = phi[:, order].real
+    if b.any():
+        shapes[b] = -coupling @ shapes[a]
+    return np.sqrt(np.maximum(w2.real[order], 0.0)), shapes
+
+
+def modal_projection(ocp: OcpModel, shapes) -> np.ndarray:
+    """P with P dq the modal coordinates of a deviation dq (n_q) in the modes ``shapes``:
+    phi_i' M dq / (phi_i' M phi_i), exact for M-orthogonal modes (those of
+    :func:`elastic_modes`); quasi-static coordinates, without inertia, take no part."""
+    MS = np.array(ocp.M) @ shapes
+    return MS.T / np.einsum("ij,ij->j", shapes, MS)[:, None]
+
+
+def stiffness(ocp: OcpModel, x) -> np.ndarray:
+    """The tangent stiffness -dF/dq (N/m, N, N m) at the state x (n_q x n_q, dense), zero
+    controls and the scene's parameter values."""
+    nq = ocp.x.numel() // 2
+    args = [ocp.x, ocp.u] + ([ocp.p] if ocp.parameters else [])
+    F = ocp.force(*args)
+    J = ca.Function("dF", args, [ca.jacobian(F, ocp.x)[:, :nq]])
+    values = [x, np.zeros(ocp.u.numel())]
+    if ocp.parameters:
+        table = {t.key: t.default for t in ocp.model.parameters}
+        values.append([table[k] for k in ocp.parameters])
+    return -np.array(J(*values))
 
 
 @dataclass(frozen=True)

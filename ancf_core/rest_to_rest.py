@@ -38,7 +38,10 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import trapezoid
 
-from ancf_core.ocp import PolarCoordinates, elastic_modes, ocp_model, pin_inertia, rigid_rotation
+from ancf_core.ocp import (PolarCoordinates, elastic_modes, modal_projection, ocp_model,
+                           pin_inertia, rigid_rotation, stiffness)
+from casadi_models.elements import element_type
+from ancf_core.collocation import interval_derivatives, radau_matrix
 from ancf_core.solver_options import SolverOptions
 from ancf_core.stepper import Stepper
 
@@ -64,8 +67,6 @@ IPOPT = {
     # regularising the Hessian (delta_w ~ 0.1) and crawled (300 iterations, unconverged).
     "ipopt.mumps_pivtol": 1e-4,
     "ipopt.max_iter": 500,
-    # The NLP's functions as SX: 0.2 s per iteration instead of 0.45 s (2 cable elements, N = 40).
-    "expand": True,
     "ipopt.print_level": 0,
     "ipopt.sb": "yes",  # no banner
     "print_time": False,
@@ -93,10 +94,16 @@ class RestToRest:
         torque re-simulated with the full model.
     rigid_residual_vibration : float
         The same for the rigid arm's optimal torque.
+    prediction_error : float
+        Largest tip distance (m) over the grid times between the OCP's own motion and the
+        re-simulation with the full model: the transcription's error, plus, for a shear-deformable
+        element, that of its quasi-static cross-sections.
     held_modes : numpy.ndarray
         Frequencies (rad/s) of the modes held at rest at T.
     wall_time : float
         Wall time (s) of the whole call: transcription, guess, IPOPT, re-simulations.
+    cpu_time : float
+        CPU time (s) of this process over the call (on a loaded machine, what the call cost).
     runs : dict
         The two re-simulations (``"optimal"``, ``"rigid"``) as :func:`resimulate` returns them:
         time (s), tip_x, tip_y (m), torque (N m per step), for plots.
@@ -112,12 +119,14 @@ class RestToRest:
     rigid_residual_vibration: float
     held_modes: np.ndarray
     wall_time: float
+    prediction_error: float = float("nan")
+    cpu_time: float = float("nan")
     runs: dict = field(default_factory=dict, compare=False, repr=False)
 
 
 def rest_to_rest(scene, angle: float, duration: float, *, torque_bound: float | None = None,
                  intervals: int | None = None, degree: int | None = None,
-                 ipopt: dict | None = None) -> RestToRest:
+                 ipopt: dict | None = None, form: str = "implicit") -> RestToRest:
     """Turn the beam of ``scene`` by ``angle`` (rad, counter-clockwise) in ``duration`` (s) from
     rest to rest, minimising int tau^2 dt with |tau| <= ``torque_bound`` (N m, optional).
 
@@ -126,9 +135,12 @@ def rest_to_rest(scene, angle: float, duration: float, *, torque_bound: float | 
     ``degree`` (default :data:`DEGREE`); ``ipopt`` adds or overrides options of :data:`IPOPT`.
     Raises ValueError for a task the rigid arm cannot do within the bound.
     """
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     N, degree = intervals or INTERVALS, degree or DEGREE
-    ocp = ocp_model(scene, controls=["root_torque"])
+    # The cross-section's thickness and shear modes (3.5e6 rad/s) held quasi-static: with them
+    # IPOPT did not converge (docs/optimal_control.md, "The shear-deformable element")
+    section = form == "implicit" and element_type(scene.beam.element).deformable_section
+    ocp = ocp_model(scene, controls=["root_torque"], form=form, quasi_static_section=section)
     I_pin = pin_inertia(ocp)
     rigid = rigid_optimum(I_pin, angle, duration, torque_bound)
     tr = _transcribe(ocp, N, duration, angle, degree, torque_bound, ipopt, rigid.cost)
@@ -152,11 +164,16 @@ def rest_to_rest(scene, angle: float, duration: float, *, torque_bound: float | 
                                   h / SUBSTEPS),
             "rigid": resimulate(stepper, rigid.torque(fine), h / SUBSTEPS)}
     residual = {name: residual_vibration(run, target) for name, run in runs.items()}
+    predicted = _grid_tips(tr, np.array(sol["x"]).ravel())
+    resimulated = np.column_stack([runs["optimal"][k][: N * SUBSTEPS + 1 : SUBSTEPS]
+                                   for k in ("tip_x", "tip_y")])
     return RestToRest(
         converged=bool(stats["success"]), status=stats["return_status"],
         iterations=int(stats["iter_count"]), objective=float(sol["f"]), t=t_grid, torque=torque,
         residual_vibration=residual["optimal"], rigid_residual_vibration=residual["rigid"],
-        held_modes=tr.modes, wall_time=time.perf_counter() - start, runs=runs)
+        prediction_error=float(np.hypot(*(predicted - resimulated).T).max()),
+        held_modes=tr.modes, wall_time=time.perf_counter() - start,
+        cpu_time=time.process_time() - cpu, runs=runs)
 
 
 @dataclass(frozen=True)
@@ -222,19 +239,6 @@ def midpoint_torques(grid_torques, T: float, per_interval: int) -> np.ndarray:
     return np.interp(t, np.linspace(0.0, T, N + 1), grid_torques)
 
 
-def radau_matrix(degree: int):
-    """Radau IIA points tau (with 0 prepended) and C[j, r] = l_j'(tau_r) of their Lagrange basis."""
-    tau = np.append(0.0, ca.collocation_points(degree, "radau"))
-    C = np.zeros((degree + 1, degree + 1))
-    for j in range(degree + 1):
-        basis = np.poly1d([1.0])
-        for r in range(degree + 1):
-            if r != j:
-                basis *= np.poly1d([1.0, -tau[r]]) / (tau[j] - tau[r])
-        C[j] = np.polyder(basis)(tau)
-    return tau, C
-
-
 @dataclass
 class _Transcription:
     """The NLP of one task: solver, bounds, scales and the maps between NLP and model variables."""
@@ -270,34 +274,109 @@ def _transcribe(ocp, N: int, T: float, angle: float, degree: int, bound: float |
     Z, xk = ca.MX.sym("Z", nx * d), ca.MX.sym("x_k", nx)
     ua, ub = ca.MX.sym("u_a"), ca.MX.sym("u_b")  # torques at the interval's ends (N m)
     X = ca.horzcat(xk, ca.reshape(Z, nx, d))
-    res = [(ca.mtimes(X, ca.DM(C[:, r])) - h * ocp.f(X[:, r], ua + tau[r] * (ub - ua))) / x_scale
-           for r in range(1, d + 1)]
-    defects = ca.Function("defects", [Z, xk, ua, ub], [ca.vertcat(*res)])
+    row_scale = _row_scales(ocp, x_scale, h)
+    res = []
+    for r in range(1, d + 1):
+        slope, u_r = ca.mtimes(X, ca.DM(C[:, r])), ua + tau[r] * (ub - ua)
+        if ocp.form == "implicit":  # h (q' - w) and h (M w' - F): sparse rows
+            res.append(ocp.residual(X[:, r], slope / h, u_r) * h / row_scale)
+        else:
+            res.append((slope - h * ocp.f(X[:, r], u_r)) / row_scale)
+    # SX, and differentiated through its full symbolic Jacobian (jac_penalty 0) rather than by
+    # directional sweeps through the NLP's graph
+    defects = ca.Function("defects", [Z, xk, ua, ub], [ca.vertcat(*res)]).expand(
+        "defects", {"jac_penalty": 0})
 
     polar = PolarCoordinates.of(ocp)
-    V = ca.MX.sym("V", nx, N * d)  # per point: polar variables of q, then w / rate
-    U = ca.MX.sym("U", 1, N - 1)  # interior grid torques / u_scale; zero at t = 0 and T
-    u = u_scale * ca.horzcat(0, U, 0)
-    p = ca.MX.sym("p", nq)
-    to_q = ca.Function("to_q", [p], [polar.q(p)]).map(N * d)
-    Xc = ca.vertcat(to_q(V[:nq, :]), V[nq:, :] * rate)
-    starts = ca.horzcat(ca.DM(x0), Xc[:, d - 1 : N * d - 1 : d])
-    g = [ca.vec(defects.map(N)(ca.reshape(Xc, nx * d, N), starts, u[:, :-1], u[:, 1:]))]
+    # One interval's constraints in its NLP variables: the polar form of q and w / rate at its
+    # d points and at its start (the previous interval's last point), the end torques / u_scale
+    Vk, Vs = ca.SX.sym("V", nx, d), ca.SX.sym("V_start", nx)
+    Ua, Ub = ca.SX.sym("U_a"), ca.SX.sym("U_b")
+
+    def cartesian(v):
+        return ca.vertcat(polar.q(v[:nq]), v[nq:] * rate)
+
+    local = ca.vertcat(ca.vec(Vk), Vs, Ua, Ub)
+    interval = ca.Function("interval", [local], [defects(
+        ca.vertcat(*[cartesian(Vk[:, r]) for r in range(d)]), cartesian(Vs),
+        u_scale * Ua, u_scale * Ub)])
+
+    n_free = nx * N * d
+    x = ca.MX.sym("x", n_free + N - 1)  # [vec(V); U]: V per point, U the interior torques
+    # local variable -> index in [x; constants]: the constants are the start's polar form and a
+    # zero torque (at t = 0 and T)
+    start = polar.of_q(x0[:nq])
+    constants = np.concatenate([start, x0[nq:] / rate, [0.0]])
+    zero_torque = n_free + N - 1 + nx
+    gather = np.zeros((nx * d + nx + 2, N), int)
+    for k in range(N):
+        gather[: nx * d, k] = np.arange(k * nx * d, (k + 1) * nx * d)
+        gather[nx * d : nx * d + nx, k] = (n_free + N - 1 + np.arange(nx) if k == 0 else
+                                           np.arange((k * d - 1) * nx, k * d * nx))
+        gather[-2, k] = n_free + k - 1 if k > 0 else zero_torque
+        gather[-1, k] = n_free + k if k < N - 1 else zero_torque
+    n_dyn = nx * d * N
 
     omega, shapes = elastic_modes(ocp, xf)
     held = omega * h < MODE_CUTOFF
-    P = ca.DM(np.linalg.inv(shapes)[held, :])  # modal coordinates of the held modes
-    xT = Xc[:, -1]
-    g += [ca.mtimes(P, xT[:nq] - xf[:nq]), ca.mtimes(P, xT[nq:]) / rate]
-    a, b = u[:, :-1], u[:, 1:]
-    J = T / N / 3.0 * ca.sum2(a**2 + a * b + b**2) / rigid_cost
-    nlp = {"x": ca.vertcat(ca.vec(V), ca.vec(U)), "f": J, "g": ca.vertcat(*g)}
-    n_free = nx * N * d
+    P = ca.DM(modal_projection(ocp, shapes)[held, :])  # modal coordinates of the held modes
+    V_T = x[n_free - nx : n_free]
+    terminal = ca.vertcat(ca.mtimes(P, polar.q(V_T[:nq]) - xf[:nq]),
+                          ca.mtimes(P, V_T[nq:] * rate) / rate)
+    U = x[n_free:]
+    a, b = u_scale * ca.vertcat(0, U), u_scale * ca.vertcat(U, 0)  # each interval's end torques
+    J = T / N / 3.0 * ca.sum1(a**2 + a * b + b**2) / rigid_cost  # int tau^2, tau linear
+
+    lam_f = ca.MX.sym("lam_f")
+    lam_g = ca.MX.sym("lam_g", n_dyn + terminal.numel())
+    blocks = interval_derivatives(interval, gather, constants, x, lam_g[:n_dyn])
+    g = ca.vertcat(blocks.g, terminal)
+    p = ca.MX.sym("p", 0)
+    jac_g = ca.Function("nlp_jac_g", [x, p], [g, ca.vertcat(blocks.jacobian,
+                                                           ca.jacobian(terminal, x))],
+                        ["x", "p"], ["g", "jac_g_x"])
+    lam_T = lam_g[n_dyn:]
+    hessian = (blocks.hessian + ca.triu(ca.hessian(ca.dot(lam_T, terminal), x)[0])
+               + lam_f * ca.triu(ca.hessian(J, x)[0]))
+    hess_lag = ca.Function("nlp_hess_l", [x, p, lam_f, lam_g], [hessian],
+                           ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
+    nlp = {"x": x, "f": J, "g": g}
     limit = np.inf if bound is None else bound / u_scale
     lbx = np.concatenate([-np.inf * np.ones(n_free), -limit * np.ones(N - 1)])
-    solver = ca.nlpsol("rest_to_rest", "ipopt", nlp, {**IPOPT, **(ipopt or {})})
+    solver = ca.nlpsol("rest_to_rest", "ipopt", nlp, {**IPOPT, "jac_g": jac_g,
+                                                      "hess_lag": hess_lag, **(ipopt or {})})
     return _Transcription(ocp, polar, N, d, T, h, tau, x_scale, u_scale, omega[held], solver,
                           defects, lbx, -lbx)
+
+
+def _grid_tips(tr: _Transcription, x_nlp: np.ndarray) -> np.ndarray:
+    """(N + 1, 2) tip positions (m) of the NLP solution ``x_nlp`` at the grid times."""
+    ocp, nx, d = tr.ocp, tr.ocp.x.numel(), tr.degree
+    nq = nx // 2
+    V = x_nlp[: nx * tr.N * d].reshape(tr.N * d, nx).T[:, d - 1 :: d]
+    p = ca.MX.sym("p", nq)
+    to_q = ca.Function("to_q", [p], [tr.polar.q(p)])
+    tip = ocp.output_function(["tip_x", "tip_y"])
+    states = [ocp.x_rest] + [np.concatenate([np.array(to_q(v[:nq])).ravel(),
+                                             v[nq:] * tr.x_scale[nq:]]) for v in V.T]
+    return np.array([[float(c) for c in tip(x, 0.0)] for x in states])
+
+
+def _row_scales(ocp, x_scale: np.ndarray, h: float) -> np.ndarray:
+    """Scales of the collocation residuals (same units as the residual rows).
+
+    Explicit form: the state scales (the rows are x-differences). Implicit form: the q rows the
+    same; a w row i of M w' = F scaled by M_ii times the rate scale (so its derivative by the
+    scaled rate is about the collocation weight, as in the explicit form), a quasi-static row
+    (M_ii = 0) by h K_ii, so that its derivative by its own coordinate is 1.
+    """
+    if ocp.form != "implicit":
+        return x_scale
+    nq = len(x_scale) // 2
+    diagonal = np.abs(np.diag(np.array(ocp.M)))
+    stiff = np.abs(np.diag(stiffness(ocp, ocp.x_rest)))
+    rows = np.where(ocp.quasi_static, h * stiff, diagonal * x_scale[nq:])
+    return np.concatenate([x_scale[:nq], rows])
 
 
 def _initial_guess(tr: _Transcription, stepper: Stepper, grid_torques) -> np.ndarray:

@@ -22,7 +22,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ancf_core.rest_to_rest import radau_matrix, rigid_optimum
+from ancf_core.collocation import radau_matrix
+from ancf_core.rest_to_rest import rigid_optimum
 from ancf_core.solver_options import SolverOptions
 from ancf_core.ocp import elastic_modes, ocp_model, pin_inertia, rigid_rotation
 from ancf_core.scene import load_scene

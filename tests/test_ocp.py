@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 import ancf_core
-from ancf_core.ocp import elastic_modes, ocp_model, pin_inertia, rigid_rotation
+from ancf_core.ocp import elastic_modes, modal_projection, ocp_model, pin_inertia, rigid_rotation
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -197,3 +197,44 @@ def test_a_rigidly_turning_state_has_the_rigid_velocities(model):
     L = 1.0
     np.testing.assert_allclose(np.array(v).ravel()[tip], 3.0 * L * np.array([-np.sin(0.4),
                                                                          np.cos(0.4)]), atol=1e-12)
+
+
+@pytest.mark.parametrize("element", ["cable", "shear"])
+def test_the_implicit_form_holds_on_the_explicit_solution(element):
+    """M w' - F = 0 and q' = w at x' = f(x, u) of the explicit form, at a turning, deformed
+    state; the implicit form builds no ODE and its M is the sparse N' M N."""
+    scene = arm.arm_scene(element, 2)
+    explicit = ocp_model(scene)
+    implicit = ocp_model(scene, form="implicit")
+    assert implicit.f is None and implicit.ode is None
+    x = rigid_rotation(explicit, 0.3, rate=2.0) + 1e-4 * np.sin(np.arange(explicit.x.numel()))
+    xdot = np.array(explicit.f(x, 1.5)).ravel()
+    force = np.array(implicit.force(x, 1.5)).ravel()
+    # Round-off of F (forces up to E A 1e-4 = 7e2 N at this strain) through Mr^-1 and back.
+    residual = np.array(implicit.residual(x, xdot, 1.5)).ravel()
+    assert np.abs(residual).max() < 1e-9 * np.abs(force).max() + 1e-9
+    nq = len(x) // 2
+    assert implicit.M.nnz() < nq * nq  # sparse: only neighbouring nodes couple
+    with pytest.raises(ValueError, match="form='sideways'"):
+        ocp_model(scene, form="sideways")
+
+
+def test_quasi_static_section_drops_only_the_rotary_inertia():
+    """With the cross-section vectors quasi-static, M has no r_y rows, the thickness and shear
+    modes (3.5e6 rad/s) are gone, and the bending modes move by the rotary inertia's share,
+    about (h / L_mode)^2: measured 8e-5 for mode 1 of 2 elements, 5 mm in 1 m."""
+    scene = arm.arm_scene("shear", 2)
+    full = ocp_model(scene)
+    quasi = ocp_model(scene, form="implicit", quasi_static_section=True)
+    rows = quasi.quasi_static
+    assert rows.sum() == 3 * 2  # r_y at all three nodes: a pin leaves the root's section free
+    M = np.array(quasi.M)
+    assert not M[rows].any() and not M[:, rows].any()
+    omega_full, _ = elastic_modes(full, full.x_rest)
+    omega, shapes = elastic_modes(quasi, quasi.x_rest)
+    assert omega[-1] < 0.1 * omega_full[-1]
+    np.testing.assert_allclose(omega[1:3], omega_full[1:3], rtol=1e-3)
+    P = modal_projection(quasi, shapes)
+    np.testing.assert_allclose(P @ shapes, np.eye(shapes.shape[1]), atol=1e-9)
+    with pytest.raises(ValueError, match="quasi_static_section"):
+        ocp_model(arm.arm_scene("cable", 2), form="implicit", quasi_static_section=True)
