@@ -366,16 +366,19 @@ def _row_scales(ocp, x_scale: np.ndarray, h: float) -> np.ndarray:
     """Scales of the collocation residuals (same units as the residual rows).
 
     Explicit form: the state scales (the rows are x-differences). Implicit form: the q rows the
-    same; a w row i of M w' = F scaled by M_ii times the rate scale (so its derivative by the
-    scaled rate is about the collocation weight, as in the explicit form), a quasi-static row
-    (M_ii = 0) by h K_ii, so that its derivative by its own coordinate is 1.
+    same; a w row i of M w' = F scaled by sum_j |M_ij| times the rate scale (so that it reads
+    about as the explicit form's w' - M^-1 F does), a quasi-static row (M_ii = 0) by h K_ii, so
+    that its derivative by its own coordinate is 1. Measured on the bounded 2-element task of
+    ``tests/test_ocp.py``: scaled by M_ii instead (the consistent mass matrix of the gradient
+    coordinates is far from diagonal), IPOPT stopped at 500 iterations; by the row sums it
+    converged in 115 (the explicit form: 140).
     """
     if ocp.form != "implicit":
         return x_scale
     nq = len(x_scale) // 2
-    diagonal = np.abs(np.diag(np.array(ocp.M)))
+    mass = np.abs(np.array(ocp.M)).sum(axis=1)
     stiff = np.abs(np.diag(stiffness(ocp, ocp.x_rest)))
-    rows = np.where(ocp.quasi_static, h * stiff, diagonal * x_scale[nq:])
+    rows = np.where(ocp.quasi_static, h * stiff, mass * x_scale[nq:])
     return np.concatenate([x_scale[:nq], rows])
 
 
