@@ -4,7 +4,7 @@ implement each name check against these (tests/unit/test_scene.py)."""
 
 import numbers
 
-ELEMENT_NAMES = ("shear", "cable")
+ELEMENT_NAMES = ("shear", "cable", "shear_locking_free")
 """Element types (:mod:`casadi_models.elements`)."""
 LAWS = ("svk", "paper", "svk_split")
 """Material laws (:mod:`casadi_models.material`)."""
