@@ -60,7 +60,9 @@ class BeamSpec:
     elements : int
         Number of elements; the nodes are 0 (``"root"``) .. elements (``"tip"``).
     element : str
-        ``"shear"`` (Omar & Shabana 2001, 6 coordinates per node) or ``"cable"`` (4 per node).
+        ``"shear"`` (Omar & Shabana 2001, 6 coordinates per node), ``"cable"`` (4 per node) or
+        ``"shear_locking_free"`` (the shear element's 6 coordinates with a structural energy free
+        of locking; docs/theory.md section 16).
     angle : float
         Counter-clockwise angle of the undeformed beam from the +x axis (rad).
     origin : tuple of float

@@ -11,7 +11,7 @@ import math
 from typing import Any
 
 from ancf_core.outputs import ry_norm_name
-from casadi_models.vocabulary import node_index
+from casadi_models.vocabulary import COORDS_PER_NODE, node_index
 from ancf_core.messages import show_value, suggestion
 from ancf_core.schema import CRANK_TOLERANCE, JOINT_KEYS, LOAD_KINDS, NODE_NAMES, SCHEMA
 
@@ -26,7 +26,7 @@ def _check_output_size(clean: dict[str, Any], problems: list[str]) -> None:
     if not (solver.get("t_end") and solver.get("dt_out") and beam.get("elements")):
         return
     rows = solver["t_end"] / solver["dt_out"] + 1
-    per_node = 4 if beam.get("element") == "cable" else 6
+    per_node = COORDS_PER_NODE.get(beam.get("element"), max(COORDS_PER_NODE.values()))
     columns = 2 * per_node * (beam["elements"] + 1) + 20
     size = 8 * rows * columns
     if size > OUTPUT_BYTES_MAX:
@@ -44,7 +44,7 @@ def cross_checks(clean: dict[str, Any], problems: list[str]) -> None:
     if clean["outputs"].get("ry_norm_at") and beam.get("element") == "cable":
         problems.append(f"outputs.ry_norm_at = {show_value(clean['outputs']['ry_norm_at'])}"
                         ": the cable element has no transverse gradient r_y; ry_norm outputs "
-                        "need beam.element = 'shear'")
+                        "need beam.element = 'shear' or 'shear_locking_free'")
     elements = beam.get("elements")
     joints = [(f"joints[{i}].at", joint.get("at")) for i, joint in enumerate(clean["joints"])]
     _distinct_nodes(joints, elements, problems, "already has a joint")

@@ -16,6 +16,7 @@ from ancf_core.stepper import engine_request
 from ancf_core.model import SceneModel, build_model
 from ancf_core.results import Results, structured
 from ancf_core.solver_options import SolverOptions
+from casadi_models.vocabulary import COORDS_PER_NODE
 
 log = logging.getLogger(__name__)
 
@@ -98,7 +99,7 @@ def memory_estimate(scene, compiled: bool | str | None = None) -> float:
     compiled = scene.solver.compiled if compiled is None else compiled
     if codecache.use_compiled(compiled):
         return 0.0
-    per_node = 6 if scene.beam.element == "shear" else 4
+    per_node = COORDS_PER_NODE[scene.beam.element]
     n = per_node * (scene.beam.elements + 1) + 2 * len(scene.joints) + 3
     return DENSE_COPIES * 8.0 * n * n
 

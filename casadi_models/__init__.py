@@ -10,6 +10,7 @@ names below are loaded lazily, so that reading the vocabulary does not import ca
 _PUBLIC = {
     "BeamModel": "casadi_models.beam", "build_beam": "casadi_models.beam",
     "CABLE": "casadi_models.elements", "SHEAR": "casadi_models.elements",
+    "SHEAR_LOCKING_FREE": "casadi_models.elements",
     "ELEMENTS": "casadi_models.elements", "ElementType": "casadi_models.elements",
     "element_type": "casadi_models.elements", "LAWS": "casadi_models.material",
     "Material": "casadi_models.material", "lame_parameters": "casadi_models.material",

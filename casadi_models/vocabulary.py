@@ -6,6 +6,9 @@ import numbers
 
 ELEMENT_NAMES = ("shear", "cable", "shear_locking_free")
 """Element types (:mod:`casadi_models.elements`)."""
+COORDS_PER_NODE = {"shear": 6, "cable": 4, "shear_locking_free": 6}
+"""Nodal coordinates per node of each element type, for the size checks made before any model
+is built (``ElementType.coords_per_node`` is the same number; tests/unit/test_scene.py)."""
 LAWS = ("svk", "paper", "svk_split")
 """Material laws (:mod:`casadi_models.material`)."""
 FORMS = ("index1", "ggl", "eliminate")

@@ -175,7 +175,7 @@ class AncfBeam(Fmi2Slave):
         b = self.scene.beam
         self._add(Integer, "elements", int(b.elements), None, "number of elements (structural)",
                   Fmi2Causality.parameter, Fmi2Variability.fixed, settable=True)
-        self._add(String, "element", b.element, None, "element type: shear or cable (structural)",
+        self._add(String, "element", b.element, None, "element type: shear, cable or shear_locking_free (structural)",
                   Fmi2Causality.parameter, Fmi2Variability.fixed, settable=True)
 
     def _register_inputs(self) -> None:

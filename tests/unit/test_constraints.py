@@ -13,13 +13,13 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from casadi_models import CABLE, SHEAR, Material, Mesh, Section, build_beam
+from casadi_models import CABLE, SHEAR, SHEAR_LOCKING_FREE, Material, Mesh, Section, build_beam
 from casadi_models.constraints import (
     crank, crank_angle, crank_torque, slider, slider_normal,
 )
 from casadi_models.dae import MechanicalSystem
 
-ELEMENTS = [SHEAR, CABLE]
+ELEMENTS = [SHEAR, CABLE, SHEAR_LOCKING_FREE]
 A_CRANK, L_ROD = 0.15, 0.30  # m
 SPEED, RAMP = 150.0, 0.05  # rad/s, s
 SECTION = Section(b=0.008, h=0.008)  # m

@@ -7,9 +7,9 @@ in a loop.
 import numpy as np
 import pytest
 
-from casadi_models import CABLE, SHEAR
+from casadi_models import CABLE, SHEAR, SHEAR_LOCKING_FREE
 
-ELEMENTS = [SHEAR, CABLE]
+ELEMENTS = [SHEAR, CABLE, SHEAR_LOCKING_FREE]
 L_EL = 0.7  # element length (m); not 1, so that a missing factor l in S cannot cancel
 H = 0.1  # section height (m) spanned by the sample points
 SEED = 20010565
@@ -51,7 +51,7 @@ def test_nodal_interpolation(element):
         S, S_x, S_y, _ = (np.array(A) for A in S_fun(x, 0.0))
         np.testing.assert_allclose(S @ e, e_node[0:2], atol=EXACT)
         np.testing.assert_allclose(S_x @ e, e_node[2:4], atol=EXACT)
-        if element is SHEAR:
+        if element.deformable_section:
             np.testing.assert_allclose(S_y @ e, e_node[4:6], atol=EXACT)
             # eq. 2: the whole cross-section through a node is r + y r_y
             y = 0.3 * H
@@ -98,7 +98,7 @@ def test_rigid_body_motion_is_reproduced(element):
             for y in rng.uniform(-H / 2, H / 2, 3):
                 expected = R @ np.array([x, y]) + t
                 # the cable's section is rigid and normal: its points come from material_point
-                if element is SHEAR:
+                if element.deformable_section:
                     np.testing.assert_allclose(_S(element, x, y) @ e, expected, atol=EXACT)
                 r = np.array(element.material_point(e, x, y, L_EL), dtype=float).ravel()
                 np.testing.assert_allclose(r, expected, atol=EXACT)
@@ -113,5 +113,5 @@ def test_reference_nodal_is_the_rigid_frame(element):
     t0 = np.array([np.cos(angle), np.sin(angle)])
     np.testing.assert_allclose(e[:2], [1.5, -2.0], atol=EXACT)
     np.testing.assert_allclose(e[2:4], t0, atol=EXACT)
-    if element is SHEAR:
+    if element.deformable_section:
         np.testing.assert_allclose(e[4:6], [-t0[1], t0[0]], atol=EXACT)

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from casadi_models import CABLE, SHEAR, Material, Mesh, Section, build_beam
+from casadi_models import CABLE, SHEAR, SHEAR_LOCKING_FREE, Material, Mesh, Section, build_beam
 
-ELEMENTS = [SHEAR, CABLE]
+ELEMENTS = [SHEAR, CABLE, SHEAR_LOCKING_FREE]
 LAWS = ["svk", "paper"]
 E_MOD, NU, RHO = 1.0e7, 0.3, 1000.0  # Pa, -, kg/m^3; nu != 0 so that lambda enters
 SECTION = Section(b=0.05, h=0.1)  # m
@@ -296,6 +296,8 @@ def test_straight_reference_data_are_exact_and_folded(element, angle):
     if element is SHEAR:  # per point [G11, G21, G12, G22, dV]
         G = ref[:, 0].reshape(-1, 5)[:, :4]
         assert np.all(G == [1.0, 0.0, 0.0, 1.0])
+    elif element is SHEAR_LOCKING_FREE:  # per point [w, G1_0, G2_0, K_0, s_0]
+        assert np.all(ref[:, 0].reshape(-1, 5)[:, 1:] == 0.0)
     else:  # per point [|X_x| dx, |X_x|^2, kappa0]
         assert np.all(ref[:, 0].reshape(-1, 3)[:, 1:] == [1.0, 0.0])
     e = _deformed(model)

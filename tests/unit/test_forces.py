@@ -8,9 +8,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from casadi_models import CABLE, SHEAR, Material, Mesh, Section, build_beam
+from casadi_models import CABLE, SHEAR, SHEAR_LOCKING_FREE, Material, Mesh, Section, build_beam
 
-ELEMENTS = [SHEAR, CABLE]
+ELEMENTS = [SHEAR, CABLE, SHEAR_LOCKING_FREE]
 E_MOD, RHO, G = 2.0e8, 1200.0, 9.81  # Pa, kg/m^3, m/s^2
 SECTION = Section(b=0.04, h=0.06)  # m
 L_BEAM = 1.5  # m
@@ -38,7 +38,7 @@ def _deformed(model, seed=SEED, amplitude=0.05):
 
 def eq19(element, m, l):
     """Eq. 19 for one element (J1 = 0), and its cable analogue on [r1, r2, r1_x, r2_x] per node."""
-    if element is SHEAR:
+    if element.deformable_section:
         pattern = [0, 1 / 2, 0, l / 12, 0, 0, 0, 1 / 2, 0, -l / 12, 0, 0]
     else:
         pattern = [0, 1 / 2, 0, l / 12, 0, 1 / 2, 0, -l / 12]
@@ -118,7 +118,7 @@ def test_moment_matches_corrected_eq24(element, node):
     e = _deformed(model)
     Q = np.array(_moment_function(model, node, moment)(e)).ravel()
     dofs = model.mesh.node_dofs(node)
-    a, b = (dofs[4], dofs[5]) if element is SHEAR else (dofs[2], dofs[3])
+    a, b = (dofs[4], dofs[5]) if element.deformable_section else (dofs[2], dofs[3])
     f2 = e[a] ** 2 + e[b] ** 2
     expected = np.zeros(model.n)
     expected[a], expected[b] = -moment * e[b] / f2, moment * e[a] / f2
@@ -145,7 +145,7 @@ def test_moment_is_M_times_finite_difference_of_section_angle(element):
 def _rotate_section(model, e, node, angle):
     """e with the cross-section vector of ``node`` (r_y shear, r_x cable) turned by ``angle``."""
     dofs = model.mesh.node_dofs(node)
-    pick = dofs[4:6] if model.mesh.element is SHEAR else dofs[2:4]
+    pick = dofs[4:6] if model.mesh.element.deformable_section else dofs[2:4]
     c, s = np.cos(angle), np.sin(angle)
     out = e.copy()
     out[pick] = np.array([[c, -s], [s, c]]) @ e[pick]
@@ -178,7 +178,7 @@ def test_tip_moment_curls_a_cantilever_counter_clockwise(element):
     K = -np.array(ca.Function("K", [e], [ca.jacobian(model.elastic_force(e), e)])(model.e0))
     moment = 0.5
     Q = np.array(_moment_function(model, "tip", moment)(model.e0)).ravel()
-    clamped = [0, 1, 4] if element is SHEAR else [0, 1, 3]
+    clamped = [0, 1, 4] if element.deformable_section else [0, 1, 3]
     free = np.setdiff1d(np.arange(model.n), clamped)
     u = np.zeros(model.n)
     u[free] = np.linalg.solve(K[np.ix_(free, free)], Q[free])

@@ -251,6 +251,7 @@ def test_every_name_of_the_vocabulary_has_its_implementation():
     from ancf_core.model import SPECIAL_JOINTS
 
     assert tuple(ELEMENTS) == vocabulary.ELEMENT_NAMES
+    assert {name: el.coords_per_node for name, el in ELEMENTS.items()} == vocabulary.COORDS_PER_NODE
     assert set(JOINTS) | set(SPECIAL_JOINTS) == set(vocabulary.JOINT_KINDS)
 
 
