@@ -28,7 +28,7 @@ def section_height(beam) -> float:
 
 def locking_advice(scene) -> tuple[list[str], list[str]]:
     """(warnings, notes) for a shear-element scene in a regime the verification measures as
-    locking; empty for the cable element."""
+    locking; empty for the cable and the locking-free element (docs/theory.md, section 16)."""
     if scene.beam.element != "shear":
         return [], []
     warnings, notes = [], []
@@ -39,16 +39,17 @@ def locking_advice(scene) -> tuple[list[str], list[str]]:
             f"the shear element locks at this slenderness: element length / section height = "
             f"{ratio:.1f} (beam.length / beam.elements / beam.height), above "
             f"{SLENDER_ELEMENT:g}; large bending comes out too stiff (docs/verification.md: "
-            f"1e-2 of the curvature at 6.3, 0.13 m at 42). Use beam.element = 'cable' for a "
-            f"slender beam, or more than {math.ceil(b.length / (SLENDER_ELEMENT * section_height(b)))}"
-            f" elements")
+            f"1e-2 of the curvature at 6.3, 0.13 m at 42). Use beam.element = "
+            f"'shear_locking_free' (or 'cable', without shear) for a slender beam, or more than "
+            f"{math.ceil(b.length / (SLENDER_ELEMENT * section_height(b)))} elements")
     nu = scene.material.nu
     if nu != 0 and scene.material.law in ("svk", "paper"):
         stiffer = (1 - nu) / ((1 + nu) * (1 - 2 * nu))
         notes.append(
             f"material.law = '{scene.material.law}' with nu = {nu:g}: the shear element bends like "
             f"a beam of {stiffer:.3f} E I (Poisson locking, as the paper's element does; "
-            f"docs/theory.md, section 14); law = 'svk_split' bends with E I")
+            f"docs/theory.md, section 14); law = 'svk_split' or beam.element = "
+            f"'shear_locking_free' bends with E I")
     return warnings, notes
 
 

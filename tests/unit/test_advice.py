@@ -14,7 +14,7 @@ pytestmark = pytest.mark.unit
 
 def test_the_slender_pendulum_is_warned_of_locking_and_told_the_cable():
     warnings, _ = locking_advice(load_scene("examples/scenes/pendulum_slender.toml"))
-    assert len(warnings) == 1 and "beam.element = 'cable'" in warnings[0]
+    assert len(warnings) == 1 and "'shear_locking_free'" in warnings[0] and "'cable'" in warnings[0]
 
 
 @pytest.mark.parametrize("elements, warned", [(16, True), (32, False)])
