@@ -41,7 +41,7 @@ def load_example(name: str):
 arm = load_example("ocp_flexible_arm")
 
 
-@pytest.fixture(scope="module", params=["cable", "shear"])
+@pytest.fixture(scope="module", params=["cable", "shear", "shear_locking_free"])
 def model(request):
     return ocp_model(arm.arm_scene(request.param, 2), controls=["root_torque"])
 
@@ -76,7 +76,7 @@ def test_pin_inertia_is_that_of_a_rigid_rod(model):
     b, m = model.model.scene.beam, model.model.scene.material
     mass = m.rho * b.width * b.height * b.length
     expected = mass * b.length**2 / 3.0
-    if b.element == "shear":  # the cross-section's own rotary inertia, m h^2 / 12
+    if b.element != "cable":  # the deformable cross-section's own rotary inertia, m h^2 / 12
         expected += mass * b.height**2 / 12.0
     assert pin_inertia(model) == pytest.approx(expected, rel=1e-12)
 
@@ -88,9 +88,10 @@ def test_first_elastic_mode_is_the_pinned_free_bending_mode(model):
     assert omega[0] < 1e-6 * omega[-1]
     assert shapes.shape == (model.x.numel() // 2,) * 2
     exact = arm.first_bending_frequency(model.model.scene)
-    if model.model.scene.beam.element == "cable":
-        # Two cubic elements: measured +0.6 % (nu = 0). 2 % admits that and catches a wrong
-        # mass or stiffness (E I x 1.04 is +2 %).
+    if model.model.scene.beam.element != "shear":
+        # Two cubic elements: measured +0.62 % (cable, nu = 0), +0.62 % (shear_locking_free,
+        # whose centreline is the cable's). 2 % admits that and catches a wrong mass or
+        # stiffness (E I x 1.04 is +2 %).
         assert omega[1] == pytest.approx(exact, rel=0.02)
 
 

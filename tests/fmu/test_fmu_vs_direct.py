@@ -27,7 +27,7 @@ STOP = 0.3  # s: a third of the paper's swing; the tip has fallen ~0.4 m and mov
 # <= 0.33, ry_norm <= 0.05. A factor 25 leaves 4x room; a wrong output or restart is off by
 # orders of magnitude.
 AGREEMENT = 25.0
-MESHES = [("shear", 6), ("cable", 6), ("cable", 12), ("shear", 12)]
+MESHES = [("shear", 6), ("cable", 6), ("cable", 12), ("shear", 12), ("shear_locking_free", 6)]
 NO_RY = ["outputs.ry_norm_at=[]"]  # the cable element has none
 
 
