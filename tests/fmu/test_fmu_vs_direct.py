@@ -37,15 +37,22 @@ def fmus(tmp_path_factory):
     the structural parameters) and the default 12-element scene, whose output table has ry_norm
     at x = 0.4 m and 0.8 m as well."""
     return {"pendulum_6el": build(tmp_path_factory, "pendulum_6el", PENDULUM_6EL, NO_RY),
-            "pendulum": build(tmp_path_factory, "pendulum")}
+            "pendulum": build(tmp_path_factory, "pendulum"),
+            # built with the locking-free element (``ancf fmu build`` of such a scene), not
+            # switched to it by a start value
+            "pendulum_6el_lf": build(tmp_path_factory, "pendulum_6el_lf", PENDULUM_6EL,
+                                     [*NO_RY, "beam.element=shear_locking_free"])}
 
 
 @pytest.mark.parametrize("element, elements", MESHES)
 def test_every_output_agrees_with_the_direct_simulation(fmus, element, elements):
     default = element == "shear" and elements == 12
     scene = None if default else PENDULUM_6EL
-    fmu = fmus["pendulum" if default else "pendulum_6el"]
-    start = {} if default else {"element": element, "elements": elements}
+    built = "pendulum" if default else ("pendulum_6el_lf" if element == "shear_locking_free"
+                                        else "pendulum_6el")
+    fmu = fmus[built]
+    start = {} if default or built == "pendulum_6el_lf" else {"element": element,
+                                                               "elements": elements}
     r = simulate_fmu(str(fmu), stop_time=STOP, output_interval=0.01, start_values=start)
     d = direct(scene, [*([] if default else NO_RY), f"solver.t_end={STOP}",
                        f"beam.element={element}", f"beam.elements={elements}"])

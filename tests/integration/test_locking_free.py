@@ -11,11 +11,14 @@ Timoshenko's deep cantilever within 1 %; the fourth-order rate of the cable. Ref
 statics_references.py. Each tolerance is the target; the measured value is beside it.
 """
 
+import json
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from ancf_core.cli import main as cli_main
 from ancf_core.statics import solve_static
 
 from .statics_references import (E_STEEL, LENGTH, cantilever, circle_tip, elastica,
@@ -41,6 +44,9 @@ TIMOSHENKO_TOL = 1e-2  # relative, the target; measured -1.15e-9 on 4 to 32 elem
 # contains the linear cantilever's solution (cubic centreline, nodal shear strain interpolated)
 ORDER_MIN = 3.5  # observed order of the circle error 16 -> 32 elements: measured 4.00 (the cable
 # 4.00, the paper's element 3.5 still pre-asymptotic at 32); cubic Hermite gives 4
+SCENES = Path(__file__).resolve().parents[2] / "examples" / "scenes"
+RUN_TIP_DROP = (0.005, 0.02)  # m: the released pendulum's tip falls g t^2/2 = 0.012 m in 0.05 s
+# (a rigid bar pinned at one end: 3/2 of that at the tip, less the beam's bending); measured 0.0122
 POISSON_TOL = 1e-9  # relative change of the quarter-circle tip rotation from nu = 0 to 0.3: nu
 # enters only the shear modulus, which pure bending does not load (measured 1e-13)
 
@@ -105,3 +111,21 @@ def test_no_poisson_locking():
     at_03 = section_rotations(_solve(8, value=np.pi / 2, nu=0.3))[-1]
     assert at_03 == pytest.approx(at_0, rel=POISSON_TOL)
     assert np.linalg.norm(_tip(_solve(8, value=np.pi / 2)) - circle_tip(np.pi / 2)) < CIRCLE_TOL
+
+
+def test_cli_run_and_static_take_the_element(tmp_path, capsys):
+    """``ancf run`` (the default pendulum, 2 elements, 0.05 s) and ``ancf static`` (the shipped
+    tip-moment scene, the issue's command) with ``--set beam.element=shear_locking_free``."""
+    element = ["--set", f"beam.element={ELEMENT}"]
+    assert cli_main(["run", "--out", str(tmp_path / "run"), "--no-plots", *element,
+                     "--set", "beam.elements=2", "--set", "solver.t_end=0.05"]) == 0
+    assert json.loads((tmp_path / "run" / "run.json").read_text())["status"] == "ok"
+    rows = np.loadtxt(tmp_path / "run" / "results.csv", delimiter=",", skiprows=1)
+    assert RUN_TIP_DROP[0] < -rows[-1, 2] < RUN_TIP_DROP[1]
+    assert cli_main(["static", str(SCENES / "cantilever_tip_moment.toml"), *element,
+                     "--set", "beam.elements=16", "--set", "loads[0].value=1099.5574287564277",
+                     "--out", str(tmp_path / "static")]) == 0
+    lines = (tmp_path / "static" / "static.csv").read_text().splitlines()
+    last = dict(zip(lines[0].split(","), map(float, lines[-1].split(","))))
+    assert np.hypot(last["tip_x"], last["tip_y"]) < CIRCLE_TOL * LENGTH  # 2 pi E I / L: circle
+    assert "tip at (" in capsys.readouterr().out

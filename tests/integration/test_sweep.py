@@ -79,3 +79,12 @@ def test_a_sweep_runs_on_a_scheduler_records_failures_and_skips_what_is_done(tmp
                       progress=False)
     assert again == rows
     assert (tmp_path / "out" / "points" / "p0000" / "summary.json").stat().st_mtime_ns == stamp
+
+
+def test_a_sweep_runs_the_locking_free_element(tmp_path, cluster):
+    """The sweep machinery is element-blind: two values of E on 2 shear_locking_free elements."""
+    overrides = [*SHORT, "beam.element=shear_locking_free"]
+    rows = run_sweep(None, sweep_points({"material.E": ["7e5", "2e6"]}), tmp_path / "out",
+                     overrides=overrides, scheduler=cluster, progress=False)
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    assert float(rows[0]["tip_y"]) != float(rows[1]["tip_y"])  # E changed the motion
