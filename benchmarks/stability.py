@@ -11,8 +11,9 @@ provenance envelope as its header (:mod:`benchmarks.provenance`) to ``benchmarks
   (1 s) and on the default pendulum over 20 s.
 - ``mesh``: the default pendulum with 12, 24, 48 and 96 elements; tip paths against the 96 mesh
   and the observed order.
-- ``slender``: h/L = 1/500 (``examples/scenes/pendulum_slender.toml``) and h/L = 1/15, shear and
-  cable elements, tip paths against the 48-element cable (curvature-thickness locking).
+- ``slender``: h/L = 1/500 (``examples/scenes/pendulum_slender.toml``) and h/L = 1/15, shear,
+  shear_locking_free and cable elements, tip paths against the 48-element cable
+  (curvature-thickness locking, and the element without it).
 
 Every run is compiled (``solver.compiled = true``) after a warm-up run that puts the code in the
 on-disk cache, so CPU times (``time.process_time``) exclude compilation.
@@ -204,7 +205,8 @@ def study_mesh(quick: bool, prov: dict, out: Path | None) -> list[dict]:
 
 
 def study_slender(quick: bool, prov: dict, out: Path | None) -> list[dict]:
-    """h/L = 1/500 and 1/15 (svk_split, same bending group): shear and cable against 48 cables."""
+    """h/L = 1/500 and 1/15 (svk_split, same bending group): shear, shear_locking_free and cable
+    against 48 cables."""
     slender = load_scene(SCENES / "pendulum_slender.toml", overrides=["outputs.ry_norm_at=[]"])
     thick = load_scene(None, overrides=["material.law=svk_split", "outputs.ry_norm_at=[]",
                                         f"solver.rtol={DEFAULTS['rtol']}",
@@ -214,7 +216,8 @@ def study_slender(quick: bool, prov: dict, out: Path | None) -> list[dict]:
     for name, base in {"h/L = 1/500": slender, "h/L = 1/15": thick}.items():
         # the cables (the reference) at the defaults; the shear element at the scene's settings,
         # and once at the defaults to measure what those settings cost in accuracy
-        cases = [("cable", n, "defaults") for n in meshes] + [("shear", n, "scene") for n in meshes]
+        cases = ([("cable", n, "defaults") for n in meshes] + [("shear", n, "scene") for n in meshes]
+                 + [("shear_locking_free", n, "scene") for n in meshes])
         if name == "h/L = 1/500" and not quick:
             cases.append(("shear", meshes[0], "defaults"))
         runs = []
