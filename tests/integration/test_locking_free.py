@@ -28,19 +28,20 @@ pytestmark = pytest.mark.integration
 
 ELEMENT = "shear_locking_free"
 FULL = 2 * np.pi
-CIRCLE_TOL = 1e-3  # |tip - root| / L, the target; measured 6.9e-5, 9.8e-5, 3.5e-4 at
-# h/L = 1/10, 1/100, 1/1000 (16 elements): the O(h^4) error of the cubic centreline
+CIRCLE_TOL = 1e-3  # |tip - root| / L, the target; measured 6.9e-5, 9.8e-5, 3.3e-4 at
+# h/L = 1/10, 1/100, 1/1000 (16 elements): the O(h^4) error of the cubic centreline and, at
+# 1/1000, its membrane locking, the cable's (docs/theory.md section 16)
 CIRCLE_ROTATION = 6e-3  # rad: the tip-section rotation error that moves the tip by CIRCLE_TOL L
-# on the circle of radius L/(2 pi); measured -4.3e-4, -6.2e-4, -2.2e-3 (h/L = 1/10, 1/100, 1/1000):
+# on the circle of radius L/(2 pi); measured -4.3e-4, -6.2e-4, -2.1e-3 (h/L = 1/10, 1/100, 1/1000):
 # the cubic centreline cannot follow the arc exactly, and its mismatch loads the nodal shear
 PAPER_ELEMENT_OFF = 0.1  # |tip| / L of the paper's element, same case, h/L = 1/100: measured
 # 0.158 (issue 20: 0.16); asserted as a lower bound, so the contrast cannot quietly vanish
 ELASTICA_TOL = 1e-3  # |tip - elastica| / |tip deflection|, the target 0.1 %; measured 5.5e-5,
-# 4.8e-5, 6.6e-5 (alpha = 1, 3, 10; 16 elements), which is the extensible, shear-deformable
+# 4.7e-5, 6.4e-5 (alpha = 1, 3, 10; 16 elements), which is the extensible, shear-deformable
 # beam's own distance from the inextensible elastica (about (h/L)^2, not discretisation)
 DEEP_H = 0.2  # h/L of the deep cantilever
 DEEP_LOAD = 1e-4  # P L^2/(E I): small, so that the linear Timoshenko formula applies
-TIMOSHENKO_TOL = 1e-2  # relative, the target; measured -1.15e-9 on 4 to 32 elements: the element
+TIMOSHENKO_TOL = 1e-2  # relative, the target; measured -1.15e-9 on 4 and 16 elements: the element
 # contains the linear cantilever's solution (cubic centreline, nodal shear strain interpolated)
 ORDER_MIN = 3.5  # observed order of the circle error 16 -> 32 elements: measured 4.00 (the cable
 # 4.00, the paper's element 3.5 still pre-asymptotic at 32); cubic Hermite gives 4
