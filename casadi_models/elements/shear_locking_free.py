@@ -13,7 +13,7 @@ Nachbagauer, Pechstein, Irschik & Gerstmayr (Multibody Syst. Dyn. 26 (2011) 245-
     U = 1/2 int_0^l (E A G1^2 + k G A G2^2 + E I K^2) dx + 1/2 (l/2) E A (s_A^2 + s_B^2)
 
     d  = r_y / |r_y|                    cross-section direction
-    G1 = |r_x| - 1                      axial strain (stretch of the centreline), 5 Gauss points
+    G1 = (|r_x|^2 - 1) / 2              axial strain of the centreline (the cable's), 5 Gauss points
     G2 = linear between the nodes' d . r_x     shear strain (Reissner's), from the nodes
     K  = k_c - mean(k_c) + dtheta / l   curvature: its element mean is the cross-sections'
                                         relative rotation dtheta (from the nodes' r_y), its
@@ -24,10 +24,12 @@ k = 10 (1 + nu) / (12 + 11 nu) (Cowper's rectangle, 5/6 at nu = 0), G = E / (2 (
 energy reads r_y at the nodes only (direction and length): the shrinkage of a linearly
 interpolated r_y between turned sections, which locks the paper's element
 (curvature-thickness locking), stores no energy. The axial strain is the centreline's own
-stretch, not Reissner's t . r_x - 1 with t normal to the interpolated section: with the shear
-strain taken from the nodes, the projection left a wiggle of the centreline inside an element
-free of axial energy, which buckled under compression (the default pendulum's whip at 0.6 s,
-12 against 24 elements 0.3 m apart; with |r_x| - 1: 4e-4 m). No continuum Poisson coupling exists
+Green-Lagrange strain, as the cable's (so that at large stretch the axial law is the project's
+St. Venant-Kirchhoff one), not Reissner's t . r_x - 1 with t normal to the interpolated
+section: with the shear strain taken from the nodes, the projection left a wiggle of the
+centreline inside an element free of axial energy, which buckled under compression (the
+default pendulum's whip at 0.6 s, 12 against 24 elements 0.3 m apart; with the centreline's
+strain 4e-4 m). No continuum Poisson coupling exists
 (Poisson locking). The shear strain is zero at both nodes in pure bending and interpolated
 between them, so a bent slender beam carries no parasitic shear (shear locking). The material
 law (``"svk"``, ``"paper"``, ``"svk_split"``) does not enter, as for the cable. Derivation,
@@ -85,7 +87,8 @@ def _measures(e, l: float) -> list[tuple]:
             continue
         _, S_x, _, S_xx = S_fun(x, 0.0)
         r_x, r_xx = ca.mtimes(S_x, e), ca.mtimes(S_xx, e)
-        bending.append((w, ca.norm_2(r_x) - 1, _cross(r_x, r_xx) / ca.dot(r_x, r_x)))
+        rx_sq = ca.dot(r_x, r_x)
+        bending.append((w, 0.5 * (rx_sq - 1), _cross(r_x, r_xx) / rx_sq))
     k_mean = sum(w * k for w, _, k in bending) / l  # the same rule as the energy's: var >= 0
     out = [(g1, 0, k - k_mean + dtheta / l, 0) for _, g1, k in bending]
     for rule, x, _ in _points(l):
