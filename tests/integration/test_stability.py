@@ -91,7 +91,7 @@ SLENDER_DRIFT_REL = 1e-6
 # (-(kappa l)^2/8 per element, docs/verification.md); a growing cross-section mode would show as
 # O(1). Allow 3x.
 SLENDER_STRETCH = 1e-2
-# shear_locking_free, same runs: max ||r_y| - 1| at x = 0.4 and 0.8 m (nodes) measured 8e-10:
+# shear_locking_free, same runs: max ||r_y| - 1| at x = 0.4 and 0.8 m (nodes) measured 4e-10:
 # its section stretch is stiff (E A) and loaded only by the section's own inertia. Allow 1e-6.
 NODAL_STRETCH = 1e-6
 
@@ -211,9 +211,9 @@ def test_slender_shear_element_moves_like_the_cable(slender_runs):
 
 def test_slender_locking_free_element_moves_like_the_cable(slender_runs):
     """What the shear element cannot (above): 12 shear_locking_free elements of the h/L = 1/500
-    beam move with 12 cables (measured 9.2e-6 m at 0.5 s; over 1 s 1.87e-3 m from 48 cables,
+    beam move with 12 cables (measured 9.0e-6 m at 0.5 s; over 1 s 1.87e-3 m from 48 cables,
     the 12 cables' 1.89e-3 m, benchmarks.stability "slender"), with the drift bound of the
-    slender runs (measured 4.2e-7) and the nodal cross-section stretch at rounding (8e-10 at
+    slender runs (measured 3.2e-7) and the nodal cross-section stretch at rounding (4e-10 at
     x = 0.4, 0.8 m, both nodes)."""
     r = slender_runs["1/500", "shear_locking_free"]
     assert _distance(r, slender_runs["1/500", "cable"]) < CABLE_LIKE
