@@ -109,7 +109,10 @@ def strain_reference(e0, l, section):
     """Per point [w (m), G1_0, G2_0, K_0 (1/m), s_0] of the reference configuration ``e0``.
 
     The weights carry |X_x|, the reference arc length per unit x; for a straight reference
-    |X_x| = 1 and every reference measure is 0 (snapped, so that they fold into constants)."""
+    |X_x| = 1 and every reference measure is 0 (snapped, so that they fold into constants). A
+    curved reference is stress-free through the subtraction; its strains are then differences
+    of the measures (per unit x), which agree with strains relative to the curved reference to
+    first order (``Mesh`` builds straight references only)."""
     e0 = np.asarray(e0, float)
     ref = []
     for (rule, x, w), m0 in zip(_points(l), _measures(ca.DM(e0), l)):
