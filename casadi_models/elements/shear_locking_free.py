@@ -7,8 +7,9 @@ linearly. Mass, gravity, loads, joints and outputs are therefore those of the sh
 
 Strain energy: a structural (beam-theory) energy per reference length instead of the continuum
 energy, after Gerstmayr, Matikainen & Mikkola (Multibody Syst. Dyn. 20 (2008) 359-384, the
-geometrically exact element on these coordinates) with the strain-interpolation remedies of
-Nachbagauer, Pechstein, Irschik & Gerstmayr (Multibody Syst. Dyn. 26 (2011) 245-263)::
+geometrically exact element on these coordinates) with the strain interpolation from nodal
+values that Nachbagauer, Pechstein, Irschik & Gerstmayr (Multibody Syst. Dyn. 26 (2011) 245-263)
+use against shear and thickness locking (docs/theory.md section 16 says what was read)::
 
     U = 1/2 int_0^l (E A G1^2 + k G A G2^2 + E I K^2) dx + 1/2 (l/2) E A (s_A^2 + s_B^2)
 
