@@ -11,9 +11,11 @@ with ``beam.elements`` set: IPOPT's status and iterations, wall and CPU time of 
 (model, transcription, guess, IPOPT, both re-simulations), the NLP's size and the residual
 vibration of the optimal and of the rigid-optimal torque re-simulated by the project's integrator.
 
-    python -m benchmarks.ocp_scaling [--quick] [--elements 2 4 8 16] [--explicit 2 4] [--json FILE]
+    python -m benchmarks.ocp_scaling [--quick] [--element cable] [--elements 2 4 8 16]
+        [--explicit 2 4] [--json FILE]
 
-Writes ``benchmarks/data/ocp_scaling.json``. ``--quick``: 2 elements, 20 intervals of degree 3;
+The shear-deformable elements run on ``examples/scenes/flexible_arm.toml`` (their cross-sections
+quasi-static in the implicit form). Writes ``benchmarks/data/ocp_scaling.json``. ``--quick``: 2 elements, 20 intervals of degree 3;
 writes only with ``--json``. The machine's load is in the file's provenance: on a shared machine
 compare CPU times, not wall times.
 """
@@ -29,29 +31,33 @@ from ancf_core.scene import load_scene
 
 from benchmarks import provenance
 
-SCENE = provenance.ROOT / "examples" / "scenes" / "flexible_arm_cable.toml"
+SCENES = {"cable": provenance.ROOT / "examples" / "scenes" / "flexible_arm_cable.toml",
+          "shear": provenance.ROOT / "examples" / "scenes" / "flexible_arm.toml"}
 DATA = provenance.DATA / "ocp_scaling.json"
 
 
-def solve(elements: int, form: str, intervals=None, degree=None) -> dict:
+def solve(elements: int, form: str, intervals=None, degree=None, element="cable") -> dict:
     """One row."""
-    scene = load_scene(SCENE, overrides=[f"beam.elements={elements}"])
+    scene = load_scene(SCENES["cable" if element == "cable" else "shear"],
+                       overrides=[f"beam.elements={elements}", f"beam.element={element}"])
     r = rest_to_rest(scene, np.pi / 2, 0.22, intervals=intervals, degree=degree, form=form)
-    return {"elements": elements, "form": form, "status": r.status, "converged": r.converged,
+    return {"element": element, "elements": elements, "form": form, "status": r.status, "converged": r.converged,
             "iterations": r.iterations, "wall_time": r.wall_time, "cpu_time": r.cpu_time,
             "objective": r.objective, "residual": r.residual_vibration,
             "rigid_residual": r.rigid_residual_vibration,
-            "ratio": r.rigid_residual_vibration / r.residual_vibration}
+            "ratio": r.rigid_residual_vibration / r.residual_vibration,
+            "prediction_error": r.prediction_error}
 
 
 def markdown(rows) -> str:
     """The docs' table."""
-    out = ["| elements | form | IPOPT | iterations | CPU (s) | wall (s) | int tau^2 / rigid | "
-           "residual (m) | ratio rigid / optimal |", "|---:|---|---|---:|---:|---:|---:|---:|---:|"]
+    out = ["| element | elements | form | IPOPT | iterations | CPU (s) | wall (s) | "
+           "int tau^2 / rigid | residual (m) | ratio rigid / optimal | prediction error (m) |",
+           "|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
-        out.append(f"| {r['elements']} | {r['form']} | {r['status']} | {r['iterations']} | "
+        out.append(f"| {r['element']} | {r['elements']} | {r['form']} | {r['status']} | {r['iterations']} | "
                    f"{r['cpu_time']:.0f} | {r['wall_time']:.0f} | {r['objective']:.4f} | "
-                   f"{r['residual']:.2e} | {r['ratio']:.0f} |")
+                   f"{r['residual']:.2e} | {r['ratio']:.0f} | {r['prediction_error']:.1e} |")
     return "\n".join(out)
 
 
@@ -62,6 +68,7 @@ def main(argv=None) -> list:
     p.add_argument("--elements", type=int, nargs="*", default=[2, 4, 8, 16])
     p.add_argument("--explicit", type=int, nargs="*", default=[2, 4],
                    help="meshes also solved in the explicit form")
+    p.add_argument("--element", default="cable", help="cable, shear or shear_locking_free")
     p.add_argument("--json", default=None, help="default benchmarks/data/ocp_scaling.json")
     args = p.parse_args(argv)
     prov = provenance.envelope(provenance.command("benchmarks.ocp_scaling", argv))
@@ -71,7 +78,7 @@ def main(argv=None) -> list:
         [(n, "implicit") for n in args.elements] + [(n, "explicit") for n in args.explicit])
     rows = []
     for elements, form in jobs:
-        rows.append(solve(elements, form, **grid))
+        rows.append(solve(elements, form, element=args.element, **grid))
         r = rows[-1]
         print(f"{elements} elements, {form}: {r['status']}, {r['iterations']} iterations, "
               f"CPU {r['cpu_time']:.0f} s, wall {r['wall_time']:.0f} s, ratio {r['ratio']:.0f}",

@@ -138,7 +138,8 @@ if __name__ == "__main__":
     import argparse
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--element", default="cable", choices=("cable", "shear"))
+    parser.add_argument("--element", default="cable",
+                        choices=("cable", "shear", "shear_locking_free"))
     parser.add_argument("--elements", type=int, default=2)
     parser.add_argument("--N", type=int, default=40, help="collocation intervals")
     parser.add_argument("--T", type=float, default=0.22, help="manoeuvre time (s)")
