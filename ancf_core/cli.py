@@ -13,6 +13,7 @@ EPILOG = """examples:
   ancf run                                   the embedded default scene (the paper's pendulum)
   ancf run examples/scenes/pendulum_g50.toml --out out/g50
   ancf run --set beam.elements=6 --set solver.t_end=2 --out out/six
+  ancf run --sensitivity material.E --sensitivity gravity.g --out out/sens
   ancf info examples/scenes/pendulum_cable.toml
   ancf fmu build examples/scenes/pendulum_6el.toml --out pendulum.fmu
   ancf cache --clear                         remove the compiled model libraries
@@ -63,6 +64,10 @@ def _parser() -> argparse.ArgumentParser:
     _scene_args(run)
     run.add_argument("--out", default="results", help="output folder (default: results)")
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    run.add_argument("--sensitivity", action="append", default=[], metavar="KEY",
+                     help="add the columns d_<output>__d_KEY to results.csv: exact sensitivities "
+                          "(IDAS forward sensitivities) to a runtime parameter, e.g. material.E, "
+                          "gravity.g, material.damping, loads[0].value[1] (repeatable)")
     run.add_argument("--check", action="store_true",
                      help="run again at tolerances 100 times tighter and report the difference "
                           "of the node positions (an estimate of the error) and how long the "
@@ -133,6 +138,8 @@ def _run(args) -> int:
     from ancf_core.simulation import check_memory, simulate
 
     scene = load(args)
+    if args.sensitivity and not _keys_ok(scene, args.sensitivity, "--sensitivity"):
+        return 2
     check_memory(scene)
     out = prepare(args.out, [args.scene] if args.scene else [])
     model = build_model(scene)
@@ -140,7 +147,8 @@ def _run(args) -> int:
     status = 0
     with _sigterm_as_interrupt(), ResultsStream(out, model, scene.solver.compiled) as stream:
         try:
-            results = simulate(scene, model=model, on_output=stream)
+            results = simulate(scene, model=model, on_output=stream,
+                               sensitivities=args.sensitivity)
         except IntegrationError as err:
             print(f"ancf: {err}", file=sys.stderr)
             results = err.results
@@ -160,8 +168,26 @@ def _run(args) -> int:
         code += f", {s['compile_wall_time']:.1f} s to compile it first"
     print(f"t = {results['time'][-1]:g} s, {s.get('nsteps', 0)} steps, CPU {s.get('cpu_time', 0):.2f} s "
           f"({s.get('form')}, {code}); tip at ({results['tip_x'][-1]:.6f}, {results['tip_y'][-1]:.6f}) m")
+    if "sensitivities" in s:
+        keys = s["sensitivities"]["keys"]
+        print(f"sensitivities to {', '.join(keys)}: CPU {s['sensitivities']['cpu_time']:.2f} s, "
+              f"{len(keys) * (len(model.output_names) - 1)} columns d_<output>__d_<key>")
     print(f"wrote {out}/results.csv, scene.toml, run.json" + ("" if args.no_plots else ", plots"))
     return status
+
+
+def _keys_ok(scene, keys, option: str) -> bool:
+    """Whether ``keys`` are runtime parameters of ``scene``; else say which are not (and the
+    valid ones) on stderr: told before anything is built or written."""
+    from ancf_core.messages import SceneError
+    from ancf_core.sensitivities import check_keys
+
+    try:
+        check_keys(scene, keys, option)
+    except SceneError as err:
+        print(f"ancf: {option}:\n{err}", file=sys.stderr)
+        return False
+    return True
 
 
 def _sweep(args) -> int:

@@ -21,7 +21,7 @@ log = logging.getLogger(__name__)
 
 
 def simulate(scene, options: SolverOptions | None = None, *, progress: bool | None = None,
-             model: SceneModel | None = None, on_output=None) -> Results:
+             model: SceneModel | None = None, on_output=None, sensitivities=()) -> Results:
     """Simulate ``scene`` from rest in its reference configuration.
 
     Parameters
@@ -41,6 +41,11 @@ def simulate(scene, options: SolverOptions | None = None, *, progress: bool | No
     on_output : callable, optional
         ``on_output(t, e, v)`` at each output time as it is reached (e.g.
         :class:`ancf_core.results.ResultsStream`, which writes results.csv as the run goes).
+    sensitivities : sequence of str, optional
+        Scene keys of runtime parameters (``material.E``, ``gravity.g``, ``material.damping``,
+        ``loads[k].value[i]``): adds the columns ``d_<output>__d_<key>`` (output unit /
+        parameter unit), IDAS forward sensitivities through CasADi along this run
+        (:mod:`ancf_core.sensitivities`). The keys are checked before anything is built.
 
     Returns
     -------
@@ -55,6 +60,10 @@ def simulate(scene, options: SolverOptions | None = None, *, progress: bool | No
         When ``model`` was built from a scene that differs from ``scene`` beyond its solver.
     """
     options = options or SolverOptions.of(scene.solver)
+    if sensitivities:
+        from ancf_core.sensitivities import check_keys
+
+        sensitivities = check_keys(scene, sensitivities)
     tell_locking(scene)
     check_memory(scene, options.compiled)
     if model is None:
@@ -75,6 +84,10 @@ def simulate(scene, options: SolverOptions | None = None, *, progress: bool | No
     if advice:
         log.warning(advice)
         results.stats.setdefault("warnings", []).append(advice)
+    if sensitivities:
+        from ancf_core.sensitivities import with_sensitivities
+
+        results = with_sensitivities(results, scene, sensitivities, options)
     if traj.failure is not None:
         t_reached = float(traj.t[-1])
         raise IntegrationError(
