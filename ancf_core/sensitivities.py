@@ -275,7 +275,8 @@ class SensitivityModel:
         Sx = np.zeros((N, X.shape[0], k))  # the rest state does not depend on any parameter
         failure = None
         try:
-            Sx[1:] = self._segment(t, 0, N - 1, X, Sx[0], p0, scale)
+            if N > 1:  # an empty grid is no integration (and crashes CasADi's integrator)
+                Sx[1:] = self._segment(t, 0, N - 1, X, Sx[0], p0, scale)
         except RuntimeError:
             failure = self._locate(t, X, Sx, p0, scale)
         reached = N if failure is None else failure[0]
