@@ -29,7 +29,6 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
-from ancf_core import codecache
 from ancf_core.messages import SceneError, suggestion
 from ancf_core.parameters import NUMBER, parameter_table
 from ancf_core.solver_options import SolverOptions
@@ -128,7 +127,7 @@ class Sensitivities:
     t_reached : float
         Last output time (s) with sensitivities.
     stats : dict
-        CPU and wall times (s) of building and integrating, compiled or not.
+        CPU and wall times (s) of building and integrating, the form.
     """
 
     keys: tuple[str, ...]
@@ -149,9 +148,9 @@ class SensitivityModel:
     keys : sequence of str
         Scene keys of runtime parameters.
     options : SolverOptions, optional
-        Form, tolerances, order, step limit, compiled or not (default: the scene's ``[solver]``).
-        Compiled: CasADi generates and compiles C for the augmented DAE (``jit``), once per
-        SensitivityModel.
+        Form, tolerances, order and step limit (default: the scene's ``[solver]``). The
+        sensitivity integration runs interpreted whatever ``compiled`` says (CasADi's SX
+        virtual machine; see :meth:`_integrator` for why).
     """
 
     def __init__(self, scene, keys, options: SolverOptions | None = None):
@@ -165,6 +164,7 @@ class SensitivityModel:
         if DAMPING_KEY in self.keys and scene.material.damping <= 0:
             shaped = replace(scene, material=replace(scene.material, damping=DAMPING_PLACEHOLDER))
         self.model = model = build_model(shaped)
+        self._damped = shaped.material.damping > 0  # the model has a damping term
         self.outputs = model.output_names[1:]
         self._index = [_u_index(model, k) for k in self.keys]
         self._build(model)
@@ -230,16 +230,14 @@ class SensitivityModel:
                 "expand": True, "disable_internal_warnings": True}
         # the augmented integrator (states and k directions) is the one that runs: the
         # sensitivities have the states' size (relative parameters), so the states' tolerances
+        # The augmented Newton matrix: with its second-order terms (CasADi's default) or
+        # block-diagonal. Undamped, the block-diagonal one gives the same sensitivities 5.8x
+        # cheaper (0.2 s of the default pendulum: 0.95 s against 5.5 s); with damping its
+        # Newton iteration stalls (0.6 s at damping 0.01 s: 193 s against 6.4 s; measured)
         aug = {**opts, "abstolv": list(np.tile(atol, 1 + k)),
-               # the exact second-order terms of the augmented Newton matrix cost 5.8x the
-               # integration (0.2 s of the default pendulum: 5.5 s against 0.95 s) for the
-               # same sensitivities: the block-diagonal Newton matrix converges as well
-               "second_order_correction": False}
-        if codecache.use_compiled(o.compiled):
-            jit = {"jit": True, "compiler": "shell",
-                   "jit_options": {"flags": ["-O1"], "compiler": codecache.compiler()}}
-            opts.update(jit)
-            aug.update(jit)
+               "second_order_correction": self._damped}
+        # Interpreted (SX, expand): CasADi's jit of the augmented DAE took 4 min to compile
+        # (gcc -O1, default pendulum; its run then 0.5 s, measured) against 3 s interpreted
         opts["augmented_options"] = aug
         F = ca.integrator("sensitivities", "idas", self._dae_dict, 0.0, list(grid), opts)
         fwd = F.forward(k)
@@ -288,7 +286,6 @@ class SensitivityModel:
         values_out[:reached] = np.transpose(dy, (1, 0, 2)) / scale  # d/ds -> d/dp
         stats = {"cpu_time": time.process_time() - cpu0,
                  "wall_time": time.perf_counter() - wall0,
-                 "compiled": codecache.use_compiled(self.options.compiled),
                  "form": self.options.method, **self.stats}
         result = Sensitivities(self.keys, self.outputs, values_out, float(t[reached - 1]), stats)
         if failure is not None:
