@@ -14,7 +14,7 @@ import os
 from pathlib import Path
 
 WRITTEN = ("results.csv", "scene.toml", "run.json", "static.csv", "tip_position.png",
-           "energy.png", "configurations.png", "ry_norm.png")
+           "energy.png", "configurations.png", "ry_norm.png", "identification.json", "fitted.csv")
 """Every file name a command may write into its folder."""
 
 
