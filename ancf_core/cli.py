@@ -14,6 +14,7 @@ EPILOG = """examples:
   ancf run examples/scenes/pendulum_g50.toml --out out/g50
   ancf run --set beam.elements=6 --set solver.t_end=2 --out out/six
   ancf run --sensitivity material.E --sensitivity gravity.g --out out/sens
+  ancf identify --data measured.csv --fit material.E --fit material.damping --out out/fit
   ancf info examples/scenes/pendulum_cable.toml
   ancf fmu build examples/scenes/pendulum_6el.toml --out pendulum.fmu
   ancf cache --clear                         remove the compiled model libraries
@@ -107,6 +108,24 @@ def _parser() -> argparse.ArgumentParser:
                        help="an existing Dask scheduler (tcp://host:port) instead of local workers")
     sweep.add_argument("--out", default="sweep", help="output folder (default: sweep)")
     sweep.set_defaults(func=_sweep)
+    ident = sub.add_parser("identify", help="fit runtime parameters (material.E, "
+                           "material.damping, ...) to measured outputs by least squares on exact "
+                           "sensitivities; writes identification.json and fitted.csv")
+    _scene_args(ident)
+    ident.add_argument("--data", required=True, metavar="CSV",
+                       help="measured outputs: a header 'time,<output>,...' (output names of "
+                            "the scene, SI units), one row per time; '#' lines are comments")
+    ident.add_argument("--fit", action="append", default=[], required=True, metavar="KEY",
+                       help="a runtime parameter to fit, e.g. material.E (repeatable); it starts "
+                            "from the scene's value (--set KEY=VALUE for another start)")
+    ident.add_argument("--sigma", action="append", default=[], metavar="COLUMN=VALUE",
+                       help="scale of a column's residual (its units, default 1), to weigh "
+                            "columns of different units or noise")
+    ident.add_argument("--confidence", type=float, default=0.95,
+                       help="level of the confidence intervals (default 0.95)")
+    ident.add_argument("--max-runs", type=int, default=50, help="model runs allowed (default 50)")
+    ident.add_argument("--out", default="identification", help="output folder")
+    ident.set_defaults(func=_identify)
     cache = sub.add_parser("cache", help="the compiled model libraries: folder, count, size")
     cache.add_argument("--clear", action="store_true", help="remove them all")
     cache.set_defaults(func=_cache)
@@ -188,6 +207,54 @@ def _keys_ok(scene, keys, option: str) -> bool:
         print(f"ancf: {option}:\n{err}", file=sys.stderr)
         return False
     return True
+
+
+def _identify(args) -> int:
+    from ancf_core.identify import check_data, identify, read_measurements, write_identification
+    from ancf_core.integrate import IntegrationError
+    from ancf_core.messages import SceneError
+    from ancf_core.outfolder import prepare
+
+    scene = load(args)
+    if not _keys_ok(scene, args.fit, "--fit"):
+        return 2
+    sigma = {}
+    for text in args.sigma:
+        column, sep, value = text.partition("=")
+        try:
+            sigma[column.strip()] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep:
+            print(f"ancf: --sigma {text!r}: expected COLUMN=VALUE, e.g. tip_x=1e-3", file=sys.stderr)
+            return 2
+    try:
+        data = read_measurements(args.data)
+    except ValueError as err:
+        print(f"ancf: {err}", file=sys.stderr)
+        return 2
+    try:
+        check_data(scene, data, f"--data {args.data}")  # columns and times, before any model
+    except SceneError as err:
+        print(f"ancf: {err}", file=sys.stderr)
+        return 2
+    out = prepare(args.out, [args.scene, args.data] if args.scene else [args.data])
+    try:
+        result = identify(scene, data, args.fit, sigma=sigma, confidence=args.confidence,
+                          max_runs=args.max_runs)
+    except IntegrationError as err:
+        print(f"ancf: {err}", file=sys.stderr)
+        return 1
+    write_identification(result, out, str(args.data))
+    for k in result.keys:
+        lo, hi = result.intervals[k]
+        print(f"{k} = {result.estimates[k]:.6g} +- {result.standard_errors[k]:.3g} "
+              f"({100 * result.confidence:g} % interval [{lo:.6g}, {hi:.6g}]; start "
+              f"{result.start[k]:.6g})")
+    print(f"{'converged' if result.converged else 'NOT converged'} after {result.iterations} runs "
+          f"({result.message}); residual norm {result.residual_norm:.4g}")
+    print(f"wrote {out}/identification.json, fitted.csv, results.csv, scene.toml, run.json")
+    return 0 if result.converged else 1
 
 
 def _sweep(args) -> int:

@@ -164,7 +164,6 @@ class SensitivityModel:
         if DAMPING_KEY in self.keys and scene.material.damping <= 0:
             shaped = replace(scene, material=replace(scene.material, damping=DAMPING_PLACEHOLDER))
         self.model = model = build_model(shaped)
-        self._damped = shaped.material.damping > 0  # the model has a damping term
         self.outputs = model.output_names[1:]
         self._index = [_u_index(model, k) for k in self.keys]
         self._build(model)
@@ -230,12 +229,12 @@ class SensitivityModel:
                 "expand": True, "disable_internal_warnings": True}
         # the augmented integrator (states and k directions) is the one that runs: the
         # sensitivities have the states' size (relative parameters), so the states' tolerances
-        # The augmented Newton matrix: with its second-order terms (CasADi's default) or
-        # block-diagonal. Undamped, the block-diagonal one gives the same sensitivities 5.8x
-        # cheaper (0.2 s of the default pendulum: 0.95 s against 5.5 s); with damping its
-        # Newton iteration stalls (0.6 s at damping 0.01 s: 193 s against 6.4 s; measured)
-        aug = {**opts, "abstolv": list(np.tile(atol, 1 + k)),
-               "second_order_correction": self._damped}
+        # The augmented Newton matrix with its second-order terms (CasADi's default), not
+        # block-diagonal: the block-diagonal one was 5.8x cheaper on the undamped default
+        # pendulum (0.2 s: 0.95 s against 5.5 s) but its Newton iteration stalled with
+        # damping (0.6 s at damping 0.01 s: 193 s against 6.4 s) and with atol_v = 1e-5 m/s
+        # undamped (4 elements, 0.3 s: 13 s against 1.8 s; measured)
+        aug = {**opts, "abstolv": list(np.tile(atol, 1 + k)), "second_order_correction": True}
         # Interpreted (SX, expand): CasADi's jit of the augmented DAE took 4 min to compile
         # (gcc -O1, default pendulum; its run then 0.5 s, measured) against 3 s interpreted
         opts["augmented_options"] = aug

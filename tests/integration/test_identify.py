@@ -1,0 +1,114 @@
+"""Identification (``ancf_core.identify``, ``ancf identify``) on a small, fast case: the
+paper's pendulum, 4 shear elements, 0.3 s, its tip measured every 10 ms::
+
+    pin  o=====================================o  tip (x, y) measured
+       root (0, 0)          L = 1.2 m
+
+The "measurement" is the project's own run at known values; the fit starts from the scene's.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from ancf_core import model as model_module
+from ancf_core.cli import main
+from ancf_core.identify import identify, read_measurements
+from ancf_core.messages import SceneError
+from ancf_core.results import structured, write_csv
+from ancf_core.scene import load_scene
+from ancf_core.simulation import simulate
+
+SMALL = ["beam.elements=4", "solver.t_end=0.3", "solver.compiled=false",
+         # damped: the cross-section modes are stiff, their velocities held to 100 atol
+         "solver.atol_v=1e-5"]
+TRUE = {"material.E": 0.77e6, "material.damping": 0.01}
+# Noise-free data from the same model and options: the fit's only error is the optimiser's
+# stopping test (scipy's xtol 1e-8 on the scaled variables), not the integration's
+NOISE_FREE = 1e-6
+
+
+def _measured(noise=0.0, seed=3, columns=("tip_x", "tip_y"), values=TRUE):
+    truth = load_scene(None, overrides=[*SMALL, *(f"{k}={v!r}" for k, v in values.items())])
+    run = simulate(truth, progress=False)
+    rng = np.random.default_rng(seed)
+    t = run["time"][1:]
+    return structured(["time", *columns],
+                      [t, *(run[c][1:] + rng.normal(0.0, noise, t.size) if noise else run[c][1:]
+                            for c in columns)])
+
+
+def test_noise_free_data_give_back_the_values_it_was_made_with():
+    """From E = 0.7 MPa and no damping (where the scene has no damping term at all) to the
+    values of the run that made the data."""
+    scene = load_scene(None, overrides=SMALL)
+    assert scene.material.damping == 0.0
+    result = identify(scene, _measured(), fit=list(TRUE))
+    assert result.converged
+    for k, v in TRUE.items():
+        assert result.estimates[k] == pytest.approx(v, rel=NOISE_FREE)
+        assert result.start[k] == (0.7e6 if k == "material.E" else 0.0)
+    assert result.residual_norm < 1e-8  # m: the data are the model's own outputs
+
+
+def test_with_noise_the_intervals_hold_the_truth():
+    """1 mm of seeded noise: the 95 % intervals contain the true values, and their width is
+    that of the noise (the residual's rms is the noise's 1 mm within 20 %)."""
+    scene = load_scene(None, overrides=SMALL)
+    result = identify(scene, _measured(noise=1e-3), fit=list(TRUE))
+    assert result.converged
+    for k, v in TRUE.items():
+        lo, hi = result.intervals[k]
+        assert lo < v < hi
+        assert lo < result.estimates[k] < hi
+    for c in result.columns:
+        assert result.rms[c] == pytest.approx(1e-3, rel=0.2)
+    assert result.fitted.scene.material.E == result.estimates["material.E"]
+
+
+def test_bad_input_is_told_before_any_model_is_built(monkeypatch):
+    def no_model(*args, **kwargs):
+        raise AssertionError("a model was built")
+
+    monkeypatch.setattr(model_module, "build_model", no_model)
+    scene = load_scene(None, overrides=SMALL)
+    data = structured(["time", "tip_z"], [np.array([0.1, 0.05]), np.array([1.0, 2.0])])
+    with pytest.raises(SceneError) as err:
+        identify(scene, data, fit=["material.E"])
+    text = str(err.value)
+    assert "'tip_z'" in text and "tip_x" in text  # names the column, lists the outputs
+    assert "increasing" in text
+    with pytest.raises(SceneError, match=r"fit 'material.nu'.*valid keys are material.E"):
+        identify(scene, _measured_stub(), fit=["material.nu"])
+    with pytest.raises(SceneError, match=r"sigma 'tip_x' = -1.0: must be > 0"):
+        identify(scene, _measured_stub(), fit=["material.E"], sigma={"tip_x": -1.0})
+
+
+def _measured_stub():
+    t = np.linspace(0.01, 0.1, 10)
+    return structured(["time", "tip_x"], [t, np.ones_like(t)])
+
+
+def test_the_cli_writes_estimates_intervals_and_the_fitted_trajectory(tmp_path, capsys):
+    data = _measured(columns=("tip_y",), values={"material.E": 0.75e6})
+    path = tmp_path / "measured.csv"
+    write_csv(path, data)
+    assert read_measurements(path).dtype.names == ("time", "tip_y")
+    out = tmp_path / "fit"
+    args = ["identify", "--data", str(path), "--fit", "material.E", "--out", str(out)]
+    assert main([*args, *(x for s in SMALL for x in ("--set", s))]) == 0
+    info = json.loads((out / "identification.json").read_text())
+    E = info["parameters"]["material.E"]
+    assert E["estimate"] == pytest.approx(0.75e6, rel=NOISE_FREE) and E["unit"] == "Pa"
+    assert E["interval"][0] <= E["estimate"] <= E["interval"][1]
+    assert info["converged"] is True
+    header = (out / "fitted.csv").read_text().splitlines()[0]
+    assert header == "time,tip_y_measured,tip_y_fitted,tip_y_residual"
+    assert load_scene(out / "scene.toml").material.E == pytest.approx(E["estimate"])
+    assert "material.E = " in capsys.readouterr().out
+    bad = tmp_path / "bad"
+    assert main(["identify", "--data", str(path), "--fit", "material.EE", "--out", str(bad),
+                 *(x for s in SMALL for x in ("--set", s))]) == 2
+    assert "did you mean 'material.E'" in capsys.readouterr().err
+    assert not bad.exists()
