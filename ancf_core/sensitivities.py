@@ -15,9 +15,9 @@ E, g, ... included). Nothing is differenced. The trajectory itself is the plain 
 (:func:`ancf_core.simulation.simulate`), so the outputs' columns are those of a run without
 sensitivities.
 
-Each parameter is differentiated relative to its value, p_j = p_j0 (1 + s_j) (by s_j itself when
-p_j0 = 0), so that the sensitivity states have the size of the states and the integrator's
-absolute tolerances fit them.
+Each parameter is differentiated relative to its value, p_j = p_j0 (1 + s_j) (by a scale of its
+own where p_j0 = 0, :data:`ZERO_SCALES`), so that the sensitivity states have the size of the
+states and the integrator's absolute tolerances fit them.
 """
 
 from __future__ import annotations
@@ -100,6 +100,20 @@ def parameter_values(scene, keys) -> np.ndarray:
     table = {p.key: p.default for p in parameter_table(scene, ())}
     return np.array([table.get(k, 0.0) if k != DAMPING_KEY else scene.material.damping
                      for k in keys], float)
+
+
+ZERO_SCALES = {DAMPING_KEY: 1e-4}
+"""The scale (SI) by which a parameter is differentiated where its value is 0, else 1: the
+damping's (s). At 1 s, d/d damping at 0 failed IDACalcIC's line search (the augmented Newton
+matrix's second-order terms then hold E times the damping Jacobian over a 1 s time constant);
+1e-4 s is a small damping of this model's cross-section modes (measured: ok)."""
+
+
+def parameter_scales(keys, values) -> np.ndarray:
+    """The scales of :func:`parameter_values`: |value|, or :data:`ZERO_SCALES` (default 1) at 0."""
+    values = np.asarray(values, float)
+    zero = np.array([ZERO_SCALES.get(k, 1.0) for k in keys])
+    return np.where(values != 0, np.abs(values), zero)
 
 
 class SensitivityError(RuntimeError):
@@ -201,9 +215,12 @@ class SensitivityModel:
         dy = ca.mtimes(ca.jacobian(y, dae.x), Sx) + ca.jacobian(y, s)
         args = ca.substitute([dy], [s], [ca.MX.zeros(k)])
         self._dy = ca.Function("d_outputs", [dae.x, t, p0, scale, t_start, Sx], args)
-        u_at = ca.substitute(u, s, ca.MX.zeros(k))  # the values themselves, s = 0
-        self._z0 = ca.Function("z0", [dae.x, t, p0, scale, t_start],
-                               [self._consistent_z(model, dae, u_at, t + t_start)])
+        # consistent algebraic states and their sensitivities at a start: IDACalcIC starts
+        # from them (from zero sensitivities it failed its line search at damping 0, measured)
+        z = self._consistent_z(model, dae, u, t + t_start)
+        dz = ca.mtimes(ca.jacobian(z, dae.x), Sx) + ca.jacobian(z, s)
+        z, dz = ca.substitute([z, dz], [s], [ca.MX.zeros(k)])
+        self._z0 = ca.Function("z0", [dae.x, t, p0, scale, t_start, Sx], [z, dz])
 
     @staticmethod
     def _consistent_z(model, dae, u, t):
@@ -266,7 +283,7 @@ class SensitivityModel:
         t = np.asarray(t, float)
         p0 = parameter_values(self.scene, self.keys) if values is None else \
             np.asarray(values, float).ravel()
-        scale = np.where(p0 != 0, np.abs(p0), 1.0)
+        scale = parameter_scales(self.keys, p0)
         N, k, n_out = len(t), len(self.keys), len(self.outputs)
         X = np.array(self.dae.state.map(N)(np.asarray(e).T, np.asarray(v).T))
         Sx = np.zeros((N, X.shape[0], k))  # the rest state does not depend on any parameter
@@ -303,10 +320,11 @@ class SensitivityModel:
         fwd = self._integrator(grid)
         P = np.concatenate([np.zeros(k), p0, scale, [t[i0]]])
         x0 = X[:, i0]
-        z0 = np.array(self._z0(x0, 0.0, p0, scale, t[i0])).ravel()
+        z0, dz0 = (np.array(a) for a in self._z0(x0, 0.0, p0, scale, t[i0], S0))
         seeds = np.zeros((P.size, k))
         seeds[:k] = np.eye(k)
-        r = fwd(x0=x0, z0=z0, p=P, fwd_x0=S0, fwd_z0=np.zeros((z0.size, k)), fwd_p=seeds)
+        r = fwd(x0=x0, z0=z0.ravel(), p=P, fwd_x0=S0, fwd_z0=dz0.reshape(z0.size, k),
+                fwd_p=seeds)
         S = np.array(r["fwd_xf"]).reshape(x0.size, k, len(grid))  # direction-major columns
         return np.transpose(S, (2, 0, 1))
 
