@@ -72,3 +72,21 @@ def test_bounded_slew_holds_its_torque_limit_and_leaves_less_vibration():
     assert r.converged
     assert np.abs(r.torque).max() <= 20.9 * (1 + 1e-6)
     assert r.rigid_residual_vibration > 10.0 * r.residual_vibration
+
+
+# examples/identify_pendulum.py on a small case (4 shear elements, 0.3 s; the full case, 12
+# elements over 1 s, recovers E to 0.02 % and the damping to 0.3 %, docs/sweeps.md): what holds
+# on any case is that the fit converges from the scene's values and its 95 % intervals hold the
+# true values (with this seed; the noise is 1 mm, so the rms residual is 1 mm within 20 %)
+IDENTIFY_SMALL = ("beam.elements=4", "solver.t_end=0.3")
+
+
+def test_identification_recovers_e_and_damping_within_its_intervals():
+    r = load_example("identify_pendulum").main(overrides=IDENTIFY_SMALL)
+    assert r["converged"]
+    true = load_example("identify_pendulum").TRUE
+    for key, value in true.items():
+        lo, hi = r["intervals"][key]
+        assert lo < value < hi, (key, value, lo, hi)
+    for rms in r["result"].rms.values():
+        assert rms == pytest.approx(1e-3, rel=0.2)

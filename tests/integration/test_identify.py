@@ -5,6 +5,7 @@ paper's pendulum, 4 shear elements, 0.3 s, its tip measured every 10 ms::
        root (0, 0)          L = 1.2 m
 
 The "measurement" is the project's own run at known values; the fit starts from the scene's.
+With noise, the intervals are tested on examples/identify_pendulum.py (tests/test_examples.py).
 """
 
 import json
@@ -50,21 +51,6 @@ def test_noise_free_data_give_back_the_values_it_was_made_with():
         assert result.estimates[k] == pytest.approx(v, rel=NOISE_FREE)
         assert result.start[k] == (0.7e6 if k == "material.E" else 0.0)
     assert result.residual_norm < 1e-8  # m: the data are the model's own outputs
-
-
-def test_with_noise_the_intervals_hold_the_truth():
-    """1 mm of seeded noise: the 95 % intervals contain the true values, and their width is
-    that of the noise (the residual's rms is the noise's 1 mm within 20 %)."""
-    scene = load_scene(None, overrides=SMALL)
-    result = identify(scene, _measured(noise=1e-3), fit=list(TRUE))
-    assert result.converged
-    for k, v in TRUE.items():
-        lo, hi = result.intervals[k]
-        assert lo < v < hi
-        assert lo < result.estimates[k] < hi
-    for c in result.columns:
-        assert result.rms[c] == pytest.approx(1e-3, rel=0.2)
-    assert result.fitted.scene.material.E == result.estimates["material.E"]
 
 
 def test_bad_input_is_told_before_any_model_is_built(monkeypatch):
