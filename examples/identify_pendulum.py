@@ -18,13 +18,16 @@ The damped runs use ``solver.atol_v = 1e-5`` m/s (100 atol): the damping makes t
 cross-section modes stiff, and holding their velocities to atol = 1e-7 is a failure cycle
 (docs/performance.md, "Velocity tolerance on damped steel").
 
-Run ``python examples/identify_pendulum.py`` (about 2 minutes on two cores; it writes the
-estimates and the fitted trajectory with ``--out DIR``).
+Run ``python examples/identify_pendulum.py [--out DIR] [--set KEY=VALUE ...]`` (under 6 minutes
+on two shared cores, measured; ``--out`` writes the estimates and the fitted trajectory).
+``--measurement FILE`` writes the synthetic measurement only: ``examples/data/pendulum_tip_4el.csv``
+(4 elements, 0.3 s), which the README's ``ancf identify`` line fits, was made so.
 """
 
 from __future__ import annotations
 
 import argparse
+import time
 
 import numpy as np
 
@@ -89,13 +92,37 @@ def _plot(result) -> None:
     plt.show()
 
 
+def write_measurement(path, overrides=()) -> None:
+    """Write :func:`synthetic_measurement` as a CSV ``ancf identify --data`` reads, its making
+    in ``#`` lines."""
+    data = synthetic_measurement(overrides)
+    sets = "".join(f" --set {o}" for o in overrides)
+    with open(path, "w") as f:
+        f.write(f"# synthetic tip of the default pendulum{sets and ' with' + sets} at "
+                f"{', '.join(f'{k} = {v:g}' for k, v in TRUE.items())}, {NOISE * 1e3:g} mm "
+                f"noise (seed {SEED})\n# made by: python examples/identify_pendulum.py{sets} "
+                f"--measurement {path}\n")
+        f.write(",".join(data.dtype.names) + "\n")
+        np.savetxt(f, np.column_stack([data[n] for n in data.dtype.names]), delimiter=",",
+                   fmt="%.12g")
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=None, help="write identification.json, fitted.csv, ...")
     parser.add_argument("--show", action="store_true", help="plot the fit")
+    parser.add_argument("--set", dest="overrides", action="append", default=[],
+                        metavar="KEY=VALUE", help="a scene override (a smaller case)")
+    parser.add_argument("--measurement", default=None, metavar="CSV",
+                        help="only write the synthetic measurement to CSV")
     args = parser.parse_args()
-    if args.out:
-        from ancf_core.outfolder import prepare
+    if args.measurement:
+        write_measurement(args.measurement, args.overrides)
+    else:
+        if args.out:
+            from ancf_core.outfolder import prepare
 
-        prepare(args.out)
-    main(show_plot=args.show, out_dir=args.out)
+            prepare(args.out)
+        start = time.perf_counter()
+        main(show_plot=args.show, overrides=args.overrides, out_dir=args.out)
+        print(f"wall time {time.perf_counter() - start:.0f} s")
