@@ -77,6 +77,20 @@ def test_sensitivities_match_central_differences(damped, key):
     assert _worst(results, key, reference) < AGREEMENT
 
 
+@pytest.mark.parametrize("method", ["ggl", "eliminate"])
+def test_every_dae_form_gives_the_same_sensitivities(damped, method):
+    """The sensitivities are integrated on the run's own form: GGL and the eliminated ODE agree
+    with the index-1 form's within AGREEMENT (measured against differences: 2e-5 and 3e-7 of
+    a column). The constraint residual is left out: 0 in the eliminated form, noise in GGL."""
+    overrides, scene, results = damped
+    other = load_scene(None, overrides=[*overrides, *SENSITIVITY_TOLERANCES,
+                                        f"solver.method={method}"])
+    theirs = simulate(other, progress=False, sensitivities=["material.E"])
+    reference = {n: results[column_name(n, "material.E")] for n in results.names[1:14]
+                 if n != "constraint_residual"}
+    assert _worst(theirs, "material.E", reference) < AGREEMENT
+
+
 def test_the_outputs_are_those_of_the_plain_run(damped):
     _, scene, results = damped
     plain = simulate(scene, progress=False)
