@@ -18,7 +18,7 @@ The damped runs use ``solver.atol_v = 1e-5`` m/s (100 atol): the damping makes t
 cross-section modes stiff, and holding their velocities to atol = 1e-7 is a failure cycle
 (docs/performance.md, "Velocity tolerance on damped steel").
 
-Run ``python examples/identify_pendulum.py [--out DIR] [--set KEY=VALUE ...]`` (under 6 minutes
+Run ``python examples/identify_pendulum.py [--out DIR] [--set KEY=VALUE ...]`` (102 s wall
 on two shared cores, measured; ``--out`` writes the estimates and the fitted trajectory).
 ``--measurement FILE`` writes the synthetic measurement only: ``examples/data/pendulum_tip_4el.csv``
 (4 elements, 0.3 s), which the README's ``ancf identify`` line fits, was made so.
