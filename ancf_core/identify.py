@@ -198,8 +198,15 @@ class _Problem:
 
     def jacobian(self, values) -> np.ndarray:
         """d residual / d parameter (m x k), from the forward sensitivities along the run."""
+        from ancf_core.integrate import IntegrationError
+        from ancf_core.sensitivities import SensitivityError
+
         _, results = self.residual(values)
-        sens = self.sm.evaluate(results["time"], results.e, results.v, values)
+        try:
+            sens = self.sm.evaluate(results["time"], results.e, results.v, values)
+        except SensitivityError as err:
+            raise IntegrationError(f"at {dict(zip(self.keys, values))}: {err}", err.t_reached,
+                                   err.reason) from None
         self.jacobians += 1
         idx = [self.sm.outputs.index(c) for c in self.columns]
         J = sens.values[self.rows][:, idx, :] / self.sigma[None, :, None]  # (N, c, k)
@@ -256,31 +263,14 @@ def identify(scene, data, fit, *, sigma=None, start=None, options: SolverOptions
     Raises SceneError naming every bad key, column or value before any model is built.
     """
     import scipy.optimize
-    import scipy.stats
 
     data = read_measurements(data) if isinstance(data, (str, Path)) else data
     keys = check_keys(scene, fit, "fit")
     columns = check_data(scene, data)
-    problems = [f"sigma {c!r}: not a measured column ({', '.join(columns)})"
-                for c in (sigma or {}) if c not in columns]
-    problems += [f"sigma {c!r} = {v!r}: must be > 0" for c, v in (sigma or {}).items()
-                 if not float(v) > 0]
-    problems += [f"start {k!r}: not among the fitted keys {keys}" for k in (start or {})
-                 if k not in keys]
-    if not 0 < confidence < 1:
-        problems.append(f"confidence = {confidence!r}: must be in (0, 1)")
-    m = len(data) * len(columns)
-    if m <= len(keys):
-        problems.append(f"data: {m} measured values for {len(keys)} parameters; need more")
-    p_start = parameter_values(scene, keys)
-    for j, k in enumerate(keys):
-        p_start[j] = float((start or {}).get(k, p_start[j]))
-        if k in POSITIVE and not (p_start[j] > 0 or k == DAMPING_KEY and p_start[j] == 0):
-            problems.append(f"start {k} = {p_start[j]!r}: must be > 0")
-    if problems:
-        raise SceneError(problems)
+    p_start = _start_values(scene, data, keys, columns, sigma or {}, start or {}, confidence)
     options = options or SolverOptions.of(scene.solver)
     problem = _Problem(scene, data, keys, sigma or {}, options)
+    # theta: log p for a positive parameter that starts > 0, else p over its scale
     log_fit = np.array([k in POSITIVE and p > 0 for k, p in zip(keys, p_start)])
     scale = np.where(p_start != 0, np.abs(p_start), 1.0)
 
@@ -299,15 +289,9 @@ def identify(scene, data, fit, *, sigma=None, start=None, options: SolverOptions
         max_nfev=max_runs)
     p = values(sol.x)
     r, fitted = problem.residual(p)
-    J = problem.jacobian(p)  # in the parameters themselves, for their covariance
-    dof = m - len(keys)
-    s2 = float(r @ r) / dof
-    cov = s2 * np.linalg.pinv(J.T @ J)
-    se = np.sqrt(np.diag(cov))
-    half = scipy.stats.t.ppf(0.5 + confidence / 2, dof) * se
+    se, half, corr = _statistics(r, problem.jacobian(p), confidence)
     rms = {c: float(np.sqrt(np.mean((r.reshape(len(columns), -1)[i] * problem.sigma[i]) ** 2)))
            for i, c in enumerate(columns)}
-    corr = cov / np.outer(se, se) if np.all(se > 0) else np.full_like(cov, np.nan)
     return Identification(
         keys, dict(zip(keys, map(float, p))), dict(zip(keys, map(float, p_start))),
         dict(zip(keys, map(float, se))),
@@ -315,6 +299,44 @@ def identify(scene, data, fit, *, sigma=None, start=None, options: SolverOptions
         confidence, corr, columns, {c: float(s) for c, s in zip(columns, problem.sigma)},
         float(np.linalg.norm(r)), rms, problem.runs, problem.jacobians, bool(sol.status > 0),
         str(sol.message), fitted, data)
+
+
+def _start_values(scene, data, keys, columns, sigma, start, confidence) -> np.ndarray:
+    """The start values (SI) of ``keys``; SceneError naming every bad sigma, start, confidence
+    or too short data."""
+    problems = [f"sigma {c!r}: not a measured column ({', '.join(columns)})"
+                for c in sigma if c not in columns]
+    problems += [f"sigma {c!r} = {v!r}: must be > 0" for c, v in sigma.items()
+                 if not float(v) > 0]
+    problems += [f"start {k!r}: not among the fitted keys {keys}" for k in start
+                 if k not in keys]
+    if not 0 < confidence < 1:
+        problems.append(f"confidence = {confidence!r}: must be in (0, 1)")
+    m = len(data) * len(columns)
+    if m <= len(keys):
+        problems.append(f"data: {m} measured values for {len(keys)} parameters; need more")
+    p_start = parameter_values(scene, keys)
+    for j, k in enumerate(keys):
+        p_start[j] = float(start.get(k, p_start[j]))
+        if k in POSITIVE and not (p_start[j] > 0 or k == DAMPING_KEY and p_start[j] == 0):
+            problems.append(f"start {k} = {p_start[j]!r}: must be > 0")
+    if problems:
+        raise SceneError(problems)
+    return p_start
+
+
+def _statistics(r, J, confidence):
+    """(standard errors, interval half-widths, correlation) of the estimates from the residual
+    ``r`` (m,) and its Jacobian ``J`` (m x k) in the parameters at the optimum."""
+    import scipy.stats
+
+    m, k = J.shape
+    dof = m - k
+    cov = float(r @ r) / dof * np.linalg.pinv(J.T @ J)
+    se = np.sqrt(np.diag(cov))
+    half = scipy.stats.t.ppf(0.5 + confidence / 2, dof) * se
+    corr = cov / np.outer(se, se) if np.all(se > 0) else np.full_like(cov, np.nan)
+    return se, half, corr
 
 
 def write_identification(result: Identification, out, data_name: str | None = None) -> Path:

@@ -244,16 +244,16 @@ class SensitivityModel:
                 "max_multistep_order": int(o.max_order), "calc_ic": True,
                 "first_time": FIRST_TIME, "suppress_algebraic": SUPPRESS_ALGEBRAIC,
                 "expand": True, "disable_internal_warnings": True}
-        # the augmented integrator (states and k directions) is the one that runs: the
-        # sensitivities have the states' size (relative parameters), so the states' tolerances
-        # The augmented Newton matrix with its second-order terms (CasADi's default), not
+        # The augmented integrator (states and k directions) is the one that runs: the
+        # sensitivities have the states' size (relative parameters), so the states'
+        # tolerances. Its Newton matrix with the second-order terms (CasADi's default), not
         # block-diagonal: the block-diagonal one was 5.8x cheaper on the undamped default
         # pendulum (0.2 s: 0.95 s against 5.5 s) but its Newton iteration stalled with
         # damping (0.6 s at damping 0.01 s: 193 s against 6.4 s) and with atol_v = 1e-5 m/s
-        # undamped (4 elements, 0.3 s: 13 s against 1.8 s; measured)
+        # undamped (4 elements, 0.3 s: 13 s against 1.8 s; measured).
         aug = {**opts, "abstolv": list(np.tile(atol, 1 + k)), "second_order_correction": True}
-        # Interpreted (SX, expand): CasADi's jit of the augmented DAE took 4 min to compile
-        # (gcc -O1, default pendulum; its run then 0.5 s, measured) against 3 s interpreted
+        # Interpreted (SX, expand), never CasADi's jit: on the default pendulum with two keys
+        # it took 249 s wall, nearly all compiling the augmented DAE, against 9.4 s (measured)
         opts["augmented_options"] = aug
         F = ca.integrator("sensitivities", "idas", self._dae_dict, 0.0, list(grid), opts)
         fwd = F.forward(k)
