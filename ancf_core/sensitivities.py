@@ -252,8 +252,9 @@ class SensitivityModel:
         # damping (0.6 s at damping 0.01 s: 193 s against 6.4 s) and with atol_v = 1e-5 m/s
         # undamped (4 elements, 0.3 s: 13 s against 1.8 s; measured).
         aug = {**opts, "abstolv": list(np.tile(atol, 1 + k)), "second_order_correction": True}
-        # Interpreted (SX, expand), never CasADi's jit: on the default pendulum with two keys
-        # it took 249 s wall, nearly all compiling the augmented DAE, against 9.4 s (measured)
+        # Interpreted (SX, expand), never CasADi's jit: with it, 1 s of the default pendulum
+        # (keys E and damping) took 249 s wall, gcc compiling the augmented DAE at -O1 in it,
+        # against 7.5-9.4 s interpreted for one or two keys (measured)
         opts["augmented_options"] = aug
         F = ca.integrator("sensitivities", "idas", self._dae_dict, 0.0, list(grid), opts)
         fwd = F.forward(k)
