@@ -98,3 +98,16 @@ def test_the_cli_writes_estimates_intervals_and_the_fitted_trajectory(tmp_path, 
                  *(x for s in SMALL for x in ("--set", s))]) == 2
     assert "did you mean 'material.E'" in capsys.readouterr().err
     assert not bad.exists()
+
+
+def test_a_measured_file_is_read_with_comments_and_refused_with_its_name(tmp_path):
+    good = tmp_path / "good.csv"
+    good.write_text("# measured at the lab\ntime,tip_y\n0.01,-0.1\n# a note\n0.02,-0.2\n")
+    data = read_measurements(good, load_scene(None, overrides=SMALL))
+    assert data["tip_y"].tolist() == [-0.1, -0.2]
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time,tip_y\n0.01,abc\n")
+    with pytest.raises(ValueError, match=r"--data .*bad.csv: not a number"):
+        read_measurements(bad)
+    with pytest.raises(ValueError, match=r"--data .*missing.csv: cannot be read"):
+        read_measurements(tmp_path / "missing.csv")
