@@ -12,7 +12,8 @@ The default pendulum (12 shear elements, 1 s), undamped and damped (Kelvin-Voigt
 
     python -m benchmarks.sensitivity_cost [--quick] [--json FILE]
 
-About 5 minutes on two cores (``--quick``: 0.2 s of motion, writes only with ``--json``).
+About 3 minutes on two cores (166 s measured; ``--quick``: 0.2 s of motion, writes only with
+``--json``).
 Writes ``benchmarks/data/sensitivity_cost.json``; docs/sweeps.md, "Exact sensitivities", quotes it.
 """
 
