@@ -210,7 +210,8 @@ def _keys_ok(scene, keys, option: str) -> bool:
 
 
 def _identify(args) -> int:
-    from ancf_core.identify import check_data, identify, read_measurements, write_identification
+    from ancf_core.identify import (check_data, identify, parse_sigma, read_measurements,
+                                    write_identification)
     from ancf_core.integrate import IntegrationError
     from ancf_core.messages import SceneError
     from ancf_core.outfolder import prepare
@@ -218,17 +219,8 @@ def _identify(args) -> int:
     scene = load(args)
     if not _keys_ok(scene, args.fit, "--fit"):
         return 2
-    sigma = {}
-    for text in args.sigma:
-        column, sep, value = text.partition("=")
-        try:
-            sigma[column.strip()] = float(value)
-        except ValueError:
-            sep = ""
-        if not sep:
-            print(f"ancf: --sigma {text!r}: expected COLUMN=VALUE, e.g. tip_x=1e-3", file=sys.stderr)
-            return 2
     try:
+        sigma = parse_sigma(args.sigma)
         data = read_measurements(args.data)
     except ValueError as err:
         print(f"ancf: {err}", file=sys.stderr)

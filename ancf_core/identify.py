@@ -127,6 +127,21 @@ def read_measurements(path, scene=None) -> np.ndarray:
     return data
 
 
+def parse_sigma(texts) -> dict[str, float]:
+    """``["tip_x=1e-3", ...]`` (``--sigma``) -> ``{"tip_x": 0.001}`` (column units); ValueError
+    naming a setting that is not COLUMN=NUMBER."""
+    sigma = {}
+    for text in texts:
+        column, sep, value = text.partition("=")
+        try:
+            sigma[column.strip()] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep or not column.strip():
+            raise ValueError(f"--sigma {text!r}: expected COLUMN=VALUE, e.g. tip_x=1e-3")
+    return sigma
+
+
 def check_data(scene, data, source: str = "data") -> tuple[str, ...]:
     """The measured columns of ``data`` (every field but ``time``) when they are outputs of
     ``scene`` and the times are >= 0 and increasing, the values finite; else SceneError naming
