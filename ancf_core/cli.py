@@ -13,6 +13,8 @@ EPILOG = """examples:
   ancf run                                   the embedded default scene (the paper's pendulum)
   ancf run examples/scenes/pendulum_g50.toml --out out/g50
   ancf run --set beam.elements=6 --set solver.t_end=2 --out out/six
+  ancf run --sensitivity material.E --sensitivity gravity.g --out out/sens
+  ancf identify --data measured.csv --fit material.E --fit material.damping --out out/fit
   ancf info examples/scenes/pendulum_cable.toml
   ancf fmu build examples/scenes/pendulum_6el.toml --out pendulum.fmu
   ancf cache --clear                         remove the compiled model libraries
@@ -63,6 +65,10 @@ def _parser() -> argparse.ArgumentParser:
     _scene_args(run)
     run.add_argument("--out", default="results", help="output folder (default: results)")
     run.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    run.add_argument("--sensitivity", action="append", default=[], metavar="KEY",
+                     help="add the columns d_<output>__d_KEY to results.csv: exact sensitivities "
+                          "(IDAS forward sensitivities) to a runtime parameter, e.g. material.E, "
+                          "gravity.g, material.damping, loads[0].value[1] (repeatable)")
     run.add_argument("--check", action="store_true",
                      help="run again at tolerances 100 times tighter and report the difference "
                           "of the node positions (an estimate of the error) and how long the "
@@ -102,6 +108,24 @@ def _parser() -> argparse.ArgumentParser:
                        help="an existing Dask scheduler (tcp://host:port) instead of local workers")
     sweep.add_argument("--out", default="sweep", help="output folder (default: sweep)")
     sweep.set_defaults(func=_sweep)
+    ident = sub.add_parser("identify", help="fit runtime parameters (material.E, "
+                           "material.damping, ...) to measured outputs by least squares on exact "
+                           "sensitivities; writes identification.json and fitted.csv")
+    _scene_args(ident)
+    ident.add_argument("--data", required=True, metavar="CSV",
+                       help="measured outputs: a header 'time,<output>,...' (output names of "
+                            "the scene, SI units), one row per time; '#' lines are comments")
+    ident.add_argument("--fit", action="append", default=[], required=True, metavar="KEY",
+                       help="a runtime parameter to fit, e.g. material.E (repeatable); it starts "
+                            "from the scene's value (--set KEY=VALUE for another start)")
+    ident.add_argument("--sigma", action="append", default=[], metavar="COLUMN=VALUE",
+                       help="scale of a column's residual (its units, default 1), to weigh "
+                            "columns of different units or noise")
+    ident.add_argument("--confidence", type=float, default=0.95,
+                       help="level of the confidence intervals (default 0.95)")
+    ident.add_argument("--max-runs", type=int, default=50, help="model runs allowed (default 50)")
+    ident.add_argument("--out", default="identification", help="output folder")
+    ident.set_defaults(func=_identify)
     cache = sub.add_parser("cache", help="the compiled model libraries: folder, count, size")
     cache.add_argument("--clear", action="store_true", help="remove them all")
     cache.set_defaults(func=_cache)
@@ -133,6 +157,8 @@ def _run(args) -> int:
     from ancf_core.simulation import check_memory, simulate
 
     scene = load(args)
+    if args.sensitivity and not _keys_ok(scene, args.sensitivity, "--sensitivity"):
+        return 2
     check_memory(scene)
     out = prepare(args.out, [args.scene] if args.scene else [])
     model = build_model(scene)
@@ -140,7 +166,8 @@ def _run(args) -> int:
     status = 0
     with _sigterm_as_interrupt(), ResultsStream(out, model, scene.solver.compiled) as stream:
         try:
-            results = simulate(scene, model=model, on_output=stream)
+            results = simulate(scene, model=model, on_output=stream,
+                               sensitivities=args.sensitivity)
         except IntegrationError as err:
             print(f"ancf: {err}", file=sys.stderr)
             results = err.results
@@ -160,8 +187,66 @@ def _run(args) -> int:
         code += f", {s['compile_wall_time']:.1f} s to compile it first"
     print(f"t = {results['time'][-1]:g} s, {s.get('nsteps', 0)} steps, CPU {s.get('cpu_time', 0):.2f} s "
           f"({s.get('form')}, {code}); tip at ({results['tip_x'][-1]:.6f}, {results['tip_y'][-1]:.6f}) m")
+    if "sensitivities" in s:
+        keys = s["sensitivities"]["keys"]
+        print(f"sensitivities to {', '.join(keys)}: CPU {s['sensitivities']['cpu_time']:.2f} s, "
+              f"{len(keys) * (len(model.output_names) - 1)} columns d_<output>__d_<key>")
     print(f"wrote {out}/results.csv, scene.toml, run.json" + ("" if args.no_plots else ", plots"))
     return status
+
+
+def _keys_ok(scene, keys, option: str) -> bool:
+    """Whether ``keys`` are runtime parameters of ``scene``; else say which are not (and the
+    valid ones) on stderr: told before anything is built or written."""
+    from ancf_core.messages import SceneError
+    from ancf_core.sensitivities import check_keys
+
+    try:
+        check_keys(scene, keys, option)
+    except SceneError as err:
+        print(f"ancf: {option}:\n{err}", file=sys.stderr)
+        return False
+    return True
+
+
+def _identify(args) -> int:
+    from ancf_core.identify import (check_data, identify, parse_sigma, read_measurements,
+                                    write_identification)
+    from ancf_core.integrate import IntegrationError
+    from ancf_core.messages import SceneError
+    from ancf_core.outfolder import prepare
+
+    scene = load(args)
+    if not _keys_ok(scene, args.fit, "--fit"):
+        return 2
+    try:
+        sigma = parse_sigma(args.sigma)
+        data = read_measurements(args.data)
+    except ValueError as err:
+        print(f"ancf: {err}", file=sys.stderr)
+        return 2
+    try:
+        check_data(scene, data, f"--data {args.data}")  # columns and times, before any model
+    except SceneError as err:
+        print(f"ancf: {err}", file=sys.stderr)
+        return 2
+    out = prepare(args.out, [args.scene, args.data] if args.scene else [args.data])
+    try:
+        result = identify(scene, data, args.fit, sigma=sigma, confidence=args.confidence,
+                          max_runs=args.max_runs)
+    except IntegrationError as err:
+        print(f"ancf: {err}", file=sys.stderr)
+        return 1
+    write_identification(result, out, str(args.data))
+    for k in result.keys:
+        lo, hi = result.intervals[k]
+        print(f"{k} = {result.estimates[k]:.6g} +- {result.standard_errors[k]:.3g} "
+              f"({100 * result.confidence:g} % interval [{lo:.6g}, {hi:.6g}]; start "
+              f"{result.start[k]:.6g})")
+    print(f"{'converged' if result.converged else 'NOT converged'} after {result.iterations} runs "
+          f"({result.message}); residual norm {result.residual_norm:.4g}")
+    print(f"wrote {out}/identification.json, fitted.csv, results.csv, scene.toml, run.json")
+    return 0 if result.converged else 1
 
 
 def _sweep(args) -> int:
