@@ -239,3 +239,22 @@ def test_quasi_static_section_drops_only_the_rotary_inertia():
     np.testing.assert_allclose(P @ shapes, np.eye(shapes.shape[1]), atol=1e-9)
     with pytest.raises(ValueError, match="quasi_static_section"):
         ocp_model(arm.arm_scene("cable", 2), form="implicit", quasi_static_section=True)
+
+
+@pytest.mark.parametrize("element", ["shear"])
+def test_the_shear_element_converges_with_quasi_static_sections(element):
+    """2 shear-deformable elements on the small grid (20 intervals of Radau IIA(3)): with the
+    cross-sections quasi-static IPOPT converges (measured 48 iterations; with them dynamic it
+    stopped at 500) and the torque, re-simulated with the full model, leaves less vibration
+    than the rigid optimum. Measured 3.5e-3 against 1.9e-2 m (ratio 5.5): on this grid the
+    discretisation error dominates (the OCP's own motion is 2.4e-3 m from the full model's; the
+    cable on the same grid: 1.7e-3 m); on the default grid the ratio is 205
+    (docs/optimal_control.md). A ratio of 3 and a prediction error of 5e-3 m leave room for
+    platform differences and catch a wrong reduced model (the full model's prediction error
+    would then be of the vibration's size, 1e-2 m)."""
+    from ancf_core.rest_to_rest import rest_to_rest
+
+    r = rest_to_rest(arm.arm_scene(element, 2), np.pi / 2, 0.22, intervals=20, degree=3)
+    assert r.converged
+    assert r.rigid_residual_vibration > 3.0 * r.residual_vibration
+    assert r.prediction_error < 5e-3
