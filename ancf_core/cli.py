@@ -49,7 +49,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"ancf: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("ancf: interrupted before the run started; nothing written", file=sys.stderr)
+        print("ancf: interrupted before the run returned (run.json says what was written)",
+              file=sys.stderr)
         return INTERRUPTED_STATUS
     finally:
         root.removeHandler(handler)

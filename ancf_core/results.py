@@ -126,6 +126,7 @@ class ResultsStream:
         self._u = model.default_u()
         self._file = open(self.out / "results.csv", "w", buffering=1 << 16)
         self._file.write(",".join(model.output_names) + "\n")
+        self.t_last = None  # s, time of the last row written
         self._flushed = time.perf_counter()
         (self.out / "scene.toml").write_text(dump_scene(model.scene))
         running = {"status": "running", "written": ["results.csv", "scene.toml", "run.json"],
@@ -139,6 +140,7 @@ class ResultsStream:
             self._function = outputs_function(self.model, self.compiled)
         y = np.asarray(self._function(e, v, t, self._u)).ravel()
         self._file.write(",".join(CSV_FORMAT % x for x in (t, *y)) + "\n")
+        self.t_last = float(t)
         if time.perf_counter() - self._flushed > FLUSH_INTERVAL:
             self._file.flush()
             self._flushed = time.perf_counter()
@@ -150,8 +152,15 @@ class ResultsStream:
     def __enter__(self) -> "ResultsStream":
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, kind, value, trace) -> None:
         self.close()
+        if kind is not None and issubclass(kind, KeyboardInterrupt):
+            # stopped before the run could end it (e.g. while the model was still being
+            # prepared): say so instead of leaving "running" behind
+            info = json.loads((self.out / "run.json").read_text())
+            info.update(status="interrupted", t_reached=self.t_last,
+                        failure="interrupted (SIGINT or SIGTERM) before the run returned")
+            (self.out / "run.json").write_text(json.dumps(info, indent=2))
 
 
 def structured(names, columns) -> np.ndarray:

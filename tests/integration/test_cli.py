@@ -184,7 +184,7 @@ def test_a_reused_folder_holds_no_file_of_the_earlier_run(tmp_path, capsys):
 
 
 # --- interrupts: the first SIGINT or SIGTERM stops at the next output and keeps the results
-INTERRUPT_AFTER = 2.0  # s after the model summary: the 20 s interpreted run is far from done
+INTERRUPT_AFTER = 0.5  # s after the first rows: the 20 s interpreted run is far from done
 
 
 @pytest.mark.parametrize("signum", ["SIGINT", "SIGTERM"])
@@ -198,7 +198,15 @@ def test_a_signal_stops_the_run_at_an_output_and_keeps_it(tmp_path, signum):
            "run", "--out", str(tmp_path), "--no-plots", "--set", "solver.t_end=20",
            "--set", "solver.compiled=false"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    proc.stdout.readline()  # the model summary: the run has started
+    proc.stdout.readline()  # the model summary: the run is being prepared
+    # wait until it is stepping (a row after t = 0 in results.csv): a fixed sleep hit the
+    # model's preparation on a loaded machine
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        rows = (tmp_path / "results.csv").read_text().splitlines()
+        if len(rows) > 2:
+            break
+        time.sleep(0.1)
     time.sleep(INTERRUPT_AFTER)
     proc.send_signal(getattr(signal, signum))
     out, err = proc.communicate(timeout=120)
@@ -241,6 +249,19 @@ def test_the_streamed_rows_are_the_rows_of_the_finished_file(tmp_path):
         results = simulate(scene, model=model, on_output=stream)
     write_csv(tmp_path / "final.csv", results.data)
     assert (tmp_path / "results.csv").read_text() == (tmp_path / "final.csv").read_text()
+
+
+def test_an_interrupt_before_the_run_returns_leaves_an_interrupted_run_json(tmp_path):
+    """A Ctrl-C that lands while the run is still being prepared (before its first output) does
+    not leave run.json saying "running"."""
+    from ancf_core.results import ResultsStream
+
+    model = build_model(load_scene(None, overrides=["solver.compiled=false"]))
+    with pytest.raises(KeyboardInterrupt):
+        with ResultsStream(tmp_path, model):
+            raise KeyboardInterrupt
+    info = json.loads((tmp_path / "run.json").read_text())
+    assert info["status"] == "interrupted" and info["t_reached"] is None
 
 
 def test_a_bad_scene_file_is_named_in_the_message(tmp_path, capsys):
