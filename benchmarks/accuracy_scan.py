@@ -1,0 +1,146 @@
+"""Scan of solver settings on one scene: node-position error against CPU for every setting.
+
+The error of a run is the largest distance (m) of any node from the same node of a converged run
+of the same model and mesh (``REFERENCE``, checked against a run 10x looser), over the scene's
+output times: what ``solver.accuracy`` promises (docs/scenes.md). The scan crosses the DAE form,
+the BDF order and the tolerances (``grid``); CPU is the integration's (``stats["cpu_time"]``,
+the least of ``repeats`` runs) on the compiled model, loaded before timing.
+
+    python -m benchmarks.accuracy_scan SCENE.toml [--set key=value ...] [--json FILE]
+
+Used by :mod:`benchmarks.accuracy_calibration`, which runs it over the shipped scenes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from ancf_core.integrate import IntegrationError
+from ancf_core.model import build_model
+from ancf_core.scene import load_scene
+from ancf_core.simulation import simulate
+from ancf_core.solver_options import SolverOptions
+
+REFERENCE = {"rtol": 1e-10, "atol": 1e-12, "atol_v": 0.0, "max_order": 5}
+"""Tolerances of the converged run; the reference check at 10x looser is in the JSON."""
+RTOLS = [10.0 ** (-k / 2) for k in range(4, 19)]  # 1e-2 .. 1e-9, half decades
+ORDERS = (2, 3, 5)
+ATOL_RATIOS = (1.0, 1e-2)  # atol = rtol x ratio (m, and - for the slopes)
+VEL_RATIOS = (None, 1.0, 10.0, 100.0)  # atol_v = rtol x ratio (m/s); None: atol_v = atol
+
+
+def node_positions(results, scene) -> np.ndarray:
+    """Node positions (m) of ``results``: array (times, nodes, 2)."""
+    n = len(results["time"])
+    per_node = results.e.shape[1] // (scene.beam.elements + 1)
+    return results.e.reshape(n, -1, per_node)[:, :, :2]
+
+
+def position_error(results, reference, scene) -> float:
+    """Largest node distance (m) of ``results`` from ``reference`` over the times both reached;
+    inf when ``results`` stopped early."""
+    a, b = node_positions(results, scene), node_positions(reference, scene)
+    if len(a) < len(b):
+        return math.inf
+    return float(np.linalg.norm(a - b, axis=2).max())
+
+
+def grid(forms) -> list[dict]:
+    """The settings scanned: every form x order x rtol x atol ratio x velocity ratio."""
+    out = []
+    for form, order, rtol, ar, vr in itertools.product(forms, ORDERS, RTOLS, ATOL_RATIOS,
+                                                        VEL_RATIOS):
+        atol = rtol * ar
+        atol_v = 0.0 if vr is None else rtol * vr
+        if vr is not None and atol_v <= atol:
+            continue  # the same as atol_v = atol, or a tighter velocity than position tolerance
+        out.append({"method": form, "max_order": order, "rtol": rtol, "atol": atol,
+                    "atol_v": atol_v})
+    return out
+
+
+class Runner:
+    """Runs one scene at given solver settings on a model built (and compiled) once."""
+
+    def __init__(self, scene):
+        self.scene = replace(scene, solver=replace(scene.solver, max_steps=10_000_000))
+        self.models = {}
+
+    def options(self, setting: dict) -> SolverOptions:
+        """The scene's options with ``setting`` (solver keys) applied, compiled."""
+        return SolverOptions.of(self.scene.solver, compiled=True).but(**setting)
+
+    def run(self, setting: dict, repeats: int = 1):
+        """(results or None, least CPU s, steps, failure) of the scene at ``setting``."""
+        options = self.options(setting)
+        form = options.method
+        if form not in self.models:
+            self.models[form] = build_model(replace(self.scene, solver=replace(
+                self.scene.solver, method=form)))
+        model = self.models[form]
+        scene = model.scene
+        best, results, failure = math.inf, None, None
+        for _ in range(repeats):
+            try:
+                r = simulate(scene, options, progress=False, model=model)
+            except IntegrationError as err:
+                return err.results, math.inf, err.results.stats.get("nsteps"), str(err)
+            best = min(best, r.stats["cpu_time"])
+            results = r
+        return results, best, results.stats["nsteps"], failure
+
+
+def scan(scene, forms=None, settings=None, repeats: int = 2, log=print) -> dict:
+    """Reference, its check and every setting of ``settings`` (default :func:`grid`) on
+    ``scene``: ``{"reference_check_m", "rows": [{setting, error_m, cpu_s, steps}]}``."""
+    runner = Runner(scene)
+    forms = forms or (scene.solver.method,)
+    ref, _, _, failure = runner.run({**REFERENCE, "method": forms[0]})
+    if failure:
+        raise RuntimeError(f"reference run failed: {failure}")
+    check, _, _, _ = runner.run({**REFERENCE, "method": forms[0], "rtol": REFERENCE["rtol"] * 10,
+                                 "atol": REFERENCE["atol"] * 10})
+    out = {"reference": REFERENCE, "reference_check_m": position_error(check, ref, scene),
+           "rows": []}
+    for setting in settings or grid(forms):
+        results, cpu, steps, failure = runner.run(setting, repeats)
+        err = position_error(results, ref, scene) if results is not None else math.inf
+        row = {**setting, "error_m": None if math.isinf(err) else err,
+               "cpu_s": None if math.isinf(cpu) else cpu, "steps": steps, "failure": failure}
+        out["rows"].append(row)
+        log(f"  {setting}: error {err:.2e} m, CPU {cpu:.4f} s, {steps} steps")
+    return out
+
+
+def cheapest(rows: list[dict], target: float) -> dict | None:
+    """The least-CPU row whose error is at most ``target`` (m), None if no row reaches it."""
+    ok = [r for r in rows if r["error_m"] is not None and r["cpu_s"] is not None
+          and r["error_m"] <= target]
+    return min(ok, key=lambda r: r["cpu_s"]) if ok else None
+
+
+def main(argv=None) -> dict:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("scene", nargs="?")
+    p.add_argument("--set", action="append", default=[], dest="overrides")
+    p.add_argument("--forms", nargs="*", default=None)
+    p.add_argument("--json", default=None)
+    args = p.parse_args(argv)
+    scene = load_scene(args.scene, overrides=args.overrides)
+    result = scan(scene, args.forms)
+    for target in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
+        print(target, cheapest(result["rows"], target))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(result, f, indent=1)
+    return result
+
+
+if __name__ == "__main__":
+    main()
