@@ -14,12 +14,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ancf_core.accuracy import CHOSEN_KEYS, check_settings
 from ancf_core.solver_options import SolverOptions
 
 log = logging.getLogger(__name__)
 
 CHECK_FACTOR = 100.0
-"""The reference run's rtol, atol and atol_v are the run's divided by this."""
+"""The reference run is this much more accurate: its rtol, atol and atol_v are the run's divided
+by it, or those :mod:`ancf_core.accuracy` chooses for ``solver.accuracy`` divided by it."""
 HORIZON_DISTANCE = 1e-3
 """Position difference (m) beyond which the two runs count as different trajectories."""
 
@@ -39,12 +41,18 @@ class AccuracyCheck:
     horizon : float or None
         First output time (s) at which ``position_error`` exceeds :data:`HORIZON_DISTANCE`,
         None when it never does.
+    requested : float or None
+        The scene's ``solver.accuracy`` (m), which the estimate is held against.
+    set_by_scene : tuple of str
+        The tolerance keys the scene set itself (not chosen from the accuracy).
     """
 
     t: np.ndarray
     position_error: np.ndarray
     reference: SolverOptions
     horizon: float | None
+    requested: float | None = None
+    set_by_scene: tuple[str, ...] = ()
 
     @property
     def error_max(self) -> float:
@@ -57,10 +65,25 @@ class AccuracyCheck:
                 "position_error_end": float(self.position_error[-1]) if self.t.size else 0.0,
                 "horizon": self.horizon, "horizon_distance": HORIZON_DISTANCE,
                 "reference_rtol": self.reference.rtol, "reference_atol": self.reference.atol,
-                "reference_atol_v": self.reference.atol_v}
+                "reference_atol_v": self.reference.atol_v,
+                "reference_max_order": self.reference.max_order,
+                "requested_m": self.requested, "within_request": self.within_request}
+
+    @property
+    def within_request(self) -> bool | None:
+        """Whether the estimate is at most the requested accuracy (None: nothing requested)."""
+        return None if self.requested is None else self.error_max <= self.requested
 
     def advice(self) -> str | None:
-        """A warning when the runs part beyond :data:`HORIZON_DISTANCE`, else None."""
+        """A warning when the estimate exceeds the requested accuracy or the runs part beyond
+        :data:`HORIZON_DISTANCE`, else None."""
+        if self.within_request is False:
+            return (f"the estimated error {self.error_max:.3g} m (largest node distance from a "
+                    f"run {CHECK_FACTOR:g}x more accurate) exceeds solver.accuracy = "
+                    f"{self.requested:g} m"
+                    + (f"; the scene sets {', '.join(self.set_by_scene)} itself, which the "
+                       f"accuracy does not override" if self.set_by_scene else
+                       "; ask for a smaller solver.accuracy (docs/performance.md, \"Accuracy\")"))
         if self.horizon is None:
             return None
         return (f"from t = {self.horizon:.4g} s on the run and one at rtol / {CHECK_FACTOR:g} differ "
@@ -80,8 +103,7 @@ def check_accuracy(scene, results, options: SolverOptions | None = None,
     from ancf_core.simulation import simulate
 
     options = options or SolverOptions.of(scene.solver)
-    reference = options.but(rtol=options.rtol / factor, atol=options.atol / factor,
-                            atol_v=options.atol_v / factor)
+    reference = check_settings(scene.solver, options, scene.beam.length, factor)
     tight = simulate(scene, reference, progress=False, model=model)
     n = min(len(results["time"]), len(tight["time"]))
     per_node = len(results.e[0]) // (scene.beam.elements + 1)
@@ -90,7 +112,10 @@ def check_accuracy(scene, results, options: SolverOptions | None = None,
     error = np.linalg.norm(a - b, axis=2).max(axis=1)
     beyond = np.nonzero(error > HORIZON_DISTANCE)[0]
     t = np.asarray(results["time"][:n])
-    check = AccuracyCheck(t, error, reference, float(t[beyond[0]]) if beyond.size else None)
+    chosen = dict(scene.solver.chosen or ())
+    check = AccuracyCheck(t, error, reference, float(t[beyond[0]]) if beyond.size else None,
+                          scene.solver.accuracy,
+                          tuple(k for k in CHOSEN_KEYS if k not in chosen))
     if check.advice():
         log.warning(check.advice())
     return check

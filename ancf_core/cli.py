@@ -288,8 +288,11 @@ def _check(scene, results, model) -> None:
         results.stats.setdefault("warnings", []).append(check.advice())
     within = ("within 1 mm over the whole run" if check.horizon is None
               else f"within 1 mm up to t = {check.horizon:.4g} s")
+    verdict = ("" if check.requested is None else
+               f" (solver.accuracy {check.requested:g} m: "
+               f"{'met' if check.within_request else 'NOT met'})")
     print(f"check at rtol {check.reference.rtol:g}: node positions differ by at most "
-          f"{check.error_max:.3g} m, {within}")
+          f"{check.error_max:.3g} m{verdict}, {within}")
 
 
 @contextlib.contextmanager

@@ -23,6 +23,8 @@ from pathlib import Path
 from typing import Any
 
 from casadi_models import vocabulary
+from ancf_core.accuracy import DEFAULT_ACCURACY
+from ancf_core.accuracy import resolve as resolve_solver
 from ancf_core.overrides import apply_overrides
 from ancf_core.messages import SceneError
 from ancf_core.scene_toml import toml_value
@@ -228,9 +230,12 @@ class SolverSpec:
         End time (s), > 0; the run starts at 0.
     dt_out : float
         Output interval (s), in (0, t_end].
-    rtol, atol : float
+    accuracy : float
+        The largest node-position error (m) accepted over the run, > 0: it chooses ``max_order``,
+        ``rtol``, ``atol`` and ``atol_v`` where they are None (:mod:`ancf_core.accuracy`).
+    rtol, atol : float or None
         Relative (-) and absolute (units of the states) tolerances, > 0.
-    atol_v : float
+    atol_v : float or None
         Absolute tolerance of the velocities (m/s), >= 0; 0 uses ``atol`` for them too. A looser
         value lets the integrator step over the stiff axial and cross-section vibrations.
     method : str
@@ -238,24 +243,34 @@ class SolverSpec:
         or ``"eliminate"`` (joint coordinates removed).
     baumgarte : float
         Baumgarte stabilisation rate (1/s), >= 0; 0 switches it off.
-    max_order : int
+    max_order : int or None
         Maximum BDF order, 1..5.
     compiled : bool or str
         Compile the model with a C compiler: ``True``, ``False`` or ``"auto"`` (if one is found).
     max_steps : int
         Maximum number of integrator steps between two output times, >= 1.
+    chosen : tuple of (str, value) or None
+        The keys a :class:`Scene` took from ``accuracy``, with their values (set by the scene,
+        :func:`ancf_core.accuracy.resolve`); a scene's ``solver`` always has all keys set.
     """
 
     t_end: float = 1.0
     dt_out: float = 0.01
-    rtol: float = 1e-5
-    atol: float = 1e-7
-    atol_v: float = 0.0
+    accuracy: float = DEFAULT_ACCURACY
+    rtol: float | None = None
+    atol: float | None = None
+    atol_v: float | None = None
     method: str = "index1"
     baumgarte: float = 0.0
-    max_order: int = 5
+    max_order: int | None = None
     compiled: bool | str = "auto"
     max_steps: int = 100000
+    chosen: tuple[tuple[str, Any], ...] | None = None
+
+    def __post_init__(self) -> None:
+        if self.chosen is not None:
+            _as_tuple(self, "chosen")
+            object.__setattr__(self, "chosen", tuple(tuple(kv) for kv in self.chosen))
 
 
 @dataclass(frozen=True)
@@ -321,6 +336,7 @@ class Scene:
         _as_tuple(self, "loads")
         _as_tuple(self, "inputs")
         check_mapping(scene_to_mapping(self), _defaults(self.name))
+        object.__setattr__(self, "solver", resolve_solver(self.solver, self.beam.length))
 
     def node_index(self, at: Node) -> int:
         """Index 0..elements of a node given by index or name (``"root"``, ``"tip"``)."""
@@ -437,6 +453,10 @@ def scene_to_mapping(scene: Scene) -> dict[str, Any]:
     tables["beam"] = {k: v for k, v in tables["beam"].items() if k not in drop and v is not None}
     # a joint carries only the keys of its kind; the others are None and TOML has no null
     tables["joints"] = [{k: v for k, v in j.items() if v is not None} for j in tables["joints"]]
+    # keys chosen from solver.accuracy are not the user's: left out, they are chosen again
+    chosen = dict(scene.solver.chosen or ())
+    tables["solver"] = {k: v for k, v in tables["solver"].items()
+                        if v is not None and k != "chosen" and k not in chosen}
     return {"scene": {"name": scene.name, "description": scene.description}, **tables}
 
 

@@ -222,6 +222,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "solver": {
         "t_end": Key(_float, "s", rule=_positive),
         "dt_out": Key(_float, "s", rule=_positive),
+        "accuracy": Key(_float, "m", rule=_positive),
         "rtol": Key(_float, "-", rule=_positive),
         "atol": Key(_float, "-", rule=_positive),
         "atol_v": Key(_float, "m/s", rule=_non_negative),

@@ -33,6 +33,9 @@ RTOLS = [10.0 ** (-k / 2) for k in range(4, 19)]  # 1e-2 .. 1e-9, half decades
 ORDERS = (2, 3, 5)
 ATOL_RATIOS = (1.0, 1e-2)  # atol = rtol x ratio (m, and - for the slopes)
 VEL_RATIOS = (None, 1.0, 10.0, 100.0)  # atol_v = rtol x ratio (m/s); None: atol_v = atol
+MAX_STEPS = 20_000
+"""Steps allowed per output interval in the scan: a setting that needs more is never the cheapest
+(the references take far fewer), and an unbounded one can crawl for an hour at tiny steps."""
 
 
 def node_positions(results, scene) -> np.ndarray:
@@ -51,15 +54,17 @@ def position_error(results, reference, scene) -> float:
     return float(np.linalg.norm(a - b, axis=2).max())
 
 
-def grid(forms) -> list[dict]:
+def grid(forms, orders=ORDERS, vel_ratios=VEL_RATIOS) -> list[dict]:
     """The settings scanned: every form x order x rtol x atol ratio x velocity ratio."""
     out = []
-    for form, order, rtol, ar, vr in itertools.product(forms, ORDERS, RTOLS, ATOL_RATIOS,
-                                                        VEL_RATIOS):
+    for form, order, rtol, ar, vr in itertools.product(forms, orders, RTOLS, ATOL_RATIOS,
+                                                        vel_ratios):
         atol = rtol * ar
         atol_v = 0.0 if vr is None else rtol * vr
         if vr is not None and atol_v <= atol:
             continue  # the same as atol_v = atol, or a tighter velocity than position tolerance
+        if order <= 2 and rtol < 1e-7:
+            continue  # BDF-2 takes 10-100x the steps of BDF-5 there: never the cheapest
         out.append({"method": form, "max_order": order, "rtol": rtol, "atol": atol,
                     "atol_v": atol_v})
     return out
@@ -69,16 +74,16 @@ class Runner:
     """Runs one scene at given solver settings on a model built (and compiled) once."""
 
     def __init__(self, scene):
-        self.scene = replace(scene, solver=replace(scene.solver, max_steps=10_000_000))
+        self.scene = scene
         self.models = {}
 
     def options(self, setting: dict) -> SolverOptions:
         """The scene's options with ``setting`` (solver keys) applied, compiled."""
         return SolverOptions.of(self.scene.solver, compiled=True).but(**setting)
 
-    def run(self, setting: dict, repeats: int = 1):
+    def run(self, setting: dict, repeats: int = 1, max_steps: int = MAX_STEPS):
         """(results or None, least CPU s, steps, failure) of the scene at ``setting``."""
-        options = self.options(setting)
+        options = self.options({"max_steps": max_steps, **setting})
         form = options.method
         if form not in self.models:
             self.models[form] = build_model(replace(self.scene, solver=replace(
@@ -101,11 +106,11 @@ def scan(scene, forms=None, settings=None, repeats: int = 2, log=print) -> dict:
     ``scene``: ``{"reference_check_m", "rows": [{setting, error_m, cpu_s, steps}]}``."""
     runner = Runner(scene)
     forms = forms or (scene.solver.method,)
-    ref, _, _, failure = runner.run({**REFERENCE, "method": forms[0]})
+    ref, _, _, failure = runner.run({**REFERENCE, "method": forms[0]}, max_steps=10_000_000)
     if failure:
         raise RuntimeError(f"reference run failed: {failure}")
     check, _, _, _ = runner.run({**REFERENCE, "method": forms[0], "rtol": REFERENCE["rtol"] * 10,
-                                 "atol": REFERENCE["atol"] * 10})
+                                 "atol": REFERENCE["atol"] * 10}, max_steps=10_000_000)
     out = {"reference": REFERENCE, "reference_check_m": position_error(check, ref, scene),
            "rows": []}
     for setting in settings or grid(forms):
@@ -130,10 +135,13 @@ def main(argv=None) -> dict:
     p.add_argument("scene", nargs="?")
     p.add_argument("--set", action="append", default=[], dest="overrides")
     p.add_argument("--forms", nargs="*", default=None)
+    p.add_argument("--orders", nargs="*", type=int, default=list(ORDERS))
+    p.add_argument("--repeats", type=int, default=2)
     p.add_argument("--json", default=None)
     args = p.parse_args(argv)
     scene = load_scene(args.scene, overrides=args.overrides)
-    result = scan(scene, args.forms)
+    forms = args.forms or [scene.solver.method]
+    result = scan(scene, forms, grid(forms, args.orders), repeats=args.repeats)
     for target in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
         print(target, cheapest(result["rows"], target))
     if args.json:
