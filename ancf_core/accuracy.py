@@ -5,9 +5,9 @@ The mapping (:func:`settings_for`) was fitted on the scan of every shipped scene
 family of settings that reached it on every scene at the least CPU. What it encodes:
 
 - Loose accuracies go to BDF order 2: it is L-stable, so it steps over the beam's fast axial and
-  shear vibrations and damps them, where BDF-5 must either resolve them or go unstable; the
-  velocities get a loose tolerance (``atol_v``) for the same reason.
-- Tight accuracies go to BDF-5 (its error falls as h^5; at order 2 1e-7 m takes 10-40x the steps).
+  shear vibrations and damps them, where BDF-5 must either resolve them or go unstable.
+- Tight accuracies go to BDF-5 (its error falls as h^5; at order 2 1e-7 m takes 10-40x the
+  steps), with the velocities held 10x looser than the positions.
 - The tolerances are relative to the beam's length ``L``: coordinates are of order L (positions)
   and 1 (slopes), so a relative tolerance ``rtol`` moves a node by about ``rtol L``.
 
@@ -33,14 +33,14 @@ LOW_ORDER_ABOVE = 3e-4
 """Relative accuracy (accuracy / L) from which BDF order 2 is the cheaper (the scan's crossover
 lies between 1e-4 and 1e-3 on every scene)."""
 
-LOW_ORDER_RTOL = 0.3
-"""rtol / (accuracy / L) at BDF order 2: its global error was at most 3x rtol L."""
+RTOL_PER_ACCURACY = 1.0
+"""rtol / (accuracy / L) at either order: rtol is the largest tolerance of the scan's grid (half
+decades) not above accuracy / L. At BDF-5 the global error stayed below rtol L on every scene;
+at BDF order 2 below 0.6 rtol L (the order-2 steps the fast modes' damping adds keep it small)."""
 
-HIGH_ORDER_RTOL = 1.0
-"""rtol / (accuracy / L) at BDF-5, whose global error stayed below rtol L."""
-
-VELOCITY_RATIO = 10.0
-"""atol_v / (rtol * 1 m/s): the velocities held 10x looser than the positions."""
+VELOCITY_RATIO = {2: 1.0, 5: 10.0}
+"""atol_v / atol per BDF order: at order 2 a looser velocity tolerance gained nothing the scan
+could measure, at BDF-5 10x looser velocities saved 10-30 % of the steps within the accuracy."""
 
 
 def _half_decade_below(x: float) -> float:
@@ -56,10 +56,13 @@ def settings_for(accuracy: float, length: float) -> dict:
     if not length > 0:
         raise ValueError(f"length={length!r} must be > 0")
     relative = accuracy / length
-    low = relative >= LOW_ORDER_ABOVE
-    rtol = _half_decade_below((LOW_ORDER_RTOL if low else HIGH_ORDER_RTOL) * relative)
-    return {"max_order": 2 if low else 5, "rtol": rtol, "atol": rtol,
-            "atol_v": VELOCITY_RATIO * rtol}
+    order = 2 if relative >= LOW_ORDER_ABOVE else 5
+    rtol = _half_decade_below(RTOL_PER_ACCURACY * relative)
+    # positions are held to rtol L in absolute terms too, slopes (of order 1) to rtol; a beam
+    # shorter than 1 m takes the positions' (smaller) value for both
+    atol = rtol if length >= 1.0 else _half_decade_below(rtol * length)
+    return {"max_order": order, "rtol": rtol, "atol": atol,
+            "atol_v": VELOCITY_RATIO[order] * atol}
 
 
 def resolve(spec, length: float):

@@ -101,18 +101,29 @@ class Runner:
         return results, best, results.stats["nsteps"], failure
 
 
-def scan(scene, forms=None, settings=None, repeats: int = 2, log=print) -> dict:
-    """Reference, its check and every setting of ``settings`` (default :func:`grid`) on
-    ``scene``: ``{"reference_check_m", "rows": [{setting, error_m, cpu_s, steps}]}``."""
-    runner = Runner(scene)
-    forms = forms or (scene.solver.method,)
-    ref, _, _, failure = runner.run({**REFERENCE, "method": forms[0]}, max_steps=10_000_000)
+def reference_run(runner, form: str, rtol: float = REFERENCE["rtol"]):
+    """(results, check in m) of the converged run at ``rtol`` (atol = rtol / 100), the check
+    being its node distance from a run at 10x looser tolerances."""
+    ref_setting = {**REFERENCE, "method": form, "rtol": rtol, "atol": rtol / 100}
+    ref, _, _, failure = runner.run(ref_setting, max_steps=10_000_000)
     if failure:
         raise RuntimeError(f"reference run failed: {failure}")
-    check, _, _, _ = runner.run({**REFERENCE, "method": forms[0], "rtol": REFERENCE["rtol"] * 10,
-                                 "atol": REFERENCE["atol"] * 10}, max_steps=10_000_000)
-    out = {"reference": REFERENCE, "reference_check_m": position_error(check, ref, scene),
-           "rows": []}
+    check, _, _, _ = runner.run({**ref_setting, "rtol": rtol * 10, "atol": rtol / 10},
+                                max_steps=10_000_000)
+    return ref, position_error(check, ref, runner.scene)
+
+
+def scan(scene, forms=None, settings=None, repeats: int = 2, log=print,
+         reference_rtol: float = REFERENCE["rtol"]) -> dict:
+    """Reference, its check and every setting of ``settings`` (default :func:`grid`) on
+    ``scene``: ``{"reference_check_m", "rows": [{setting, error_m, cpu_s, steps}]}``.
+    ``reference_rtol``: the stiff steel scenes stall at 1e-10 (their residual's round-off
+    exceeds it) and take 1e-8."""
+    runner = Runner(scene)
+    forms = forms or (scene.solver.method,)
+    ref, check_m = reference_run(runner, forms[0], reference_rtol)
+    out = {"reference": {**REFERENCE, "rtol": reference_rtol, "atol": reference_rtol / 100},
+           "reference_check_m": check_m, "rows": []}
     for setting in settings or grid(forms):
         results, cpu, steps, failure = runner.run(setting, repeats)
         err = position_error(results, ref, scene) if results is not None else math.inf
@@ -137,11 +148,13 @@ def main(argv=None) -> dict:
     p.add_argument("--forms", nargs="*", default=None)
     p.add_argument("--orders", nargs="*", type=int, default=list(ORDERS))
     p.add_argument("--repeats", type=int, default=2)
+    p.add_argument("--reference-rtol", type=float, default=REFERENCE["rtol"])
     p.add_argument("--json", default=None)
     args = p.parse_args(argv)
     scene = load_scene(args.scene, overrides=args.overrides)
     forms = args.forms or [scene.solver.method]
-    result = scan(scene, forms, grid(forms, args.orders), repeats=args.repeats)
+    result = scan(scene, forms, grid(forms, args.orders), repeats=args.repeats,
+                  reference_rtol=args.reference_rtol)
     for target in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
         print(target, cheapest(result["rows"], target))
     if args.json:

@@ -18,6 +18,7 @@ from ancf_core.scene import (
     default_scene, dump_scene, equivalent_rectangle, load_scene, load_scene_mapping, node_index,
     parse_scene, scene_to_mapping,
 )
+from ancf_core.accuracy import DEFAULT_ACCURACY, settings_for
 from ancf_core.schema import SCHEMA
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -55,8 +56,10 @@ def test_default_section_is_the_rectangle_of_the_errata():
 
 def test_solver_defaults():
     s = default_scene().solver
-    assert (s.rtol, s.atol, s.method, s.baumgarte) == (1e-5, 1e-7, "index1", 0.0)
-    assert (s.max_order, s.compiled, s.max_steps) == (5, "auto", 100000)
+    assert (s.accuracy, s.method, s.baumgarte) == (DEFAULT_ACCURACY, "index1", 0.0)
+    assert (s.compiled, s.max_steps) == ("auto", 100000)
+    # every tolerance of the default scene comes from the accuracy
+    assert dict(s.chosen) == settings_for(DEFAULT_ACCURACY, default_scene().beam.length)
 
 
 def test_scene_modules_do_not_import_casadi():
@@ -221,7 +224,9 @@ def test_schema_keys_are_the_dataclass_fields():
              "outputs": OutputSpec,
              "fmu": FmuSpec}
     for table, spec in specs.items():
-        assert set(SCHEMA[table]) == {f.name for f in dataclasses.fields(spec)}, table
+        provenance = {"chosen"} if spec is SolverSpec else set()  # set by the scene, not a key
+        assert set(SCHEMA[table]) == {f.name for f in dataclasses.fields(spec)} - provenance, \
+            table
     assert set(SCHEMA) == set(specs) | {"scene"}
 
 

@@ -1,0 +1,215 @@
+"""Calibration of ``solver.accuracy``: on every shipped scene and accuracy, the error the mapping
+reaches and its CPU against the cheapest setting the scan finds for that error.
+
+For each scene of ``SCENES``: the scan of :mod:`benchmarks.accuracy_scan` (read from
+``benchmarks/data/accuracy_scan/NAME.json``, run and written there when missing), then the scene
+with its own ``rtol``, ``atol``, ``atol_v`` and ``max_order`` removed and ``solver.accuracy`` set
+to each of ``ACCURACIES``: the error of that run (largest node distance from the scan's
+reference, the same converged run) must be at most the accuracy, and its CPU is divided by the
+least CPU of any scanned setting whose error is at most the accuracy (1.0: the mapping found the
+cheapest; the scan's own timings are the least of two runs, as here).
+
+    python -m benchmarks.accuracy_calibration [--scenes NAME ...] [--json F]
+    python -m benchmarks.accuracy_calibration --fit       # the mapping's family, fitted on scans
+    python -m benchmarks.accuracy_calibration --scaling   # default accuracy, 6..96 elements
+
+``--fit`` searches the family the mapping belongs to (order switch, rtol per accuracy, atol and
+atol_v ratios) on the stored scans alone and prints the members with the least worst-case CPU
+ratio that reach every accuracy: the evidence for the constants of ``ancf_core/accuracy.py``.
+``--scaling``: CPU per simulated second of the pendulum at the default accuracy, 6 to 96 elements.
+Writes ``benchmarks/data/accuracy_calibration.json`` (``accuracy_scaling.json``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+from pathlib import Path
+
+from ancf_core.accuracy import CHOSEN_KEYS, DEFAULT_ACCURACY, settings_for
+from ancf_core.scene import load_scene, load_scene_mapping, parse_scene
+
+from benchmarks import accuracy_scan, provenance
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "benchmarks" / "data"
+SCANS = DATA / "accuracy_scan"
+
+SCENES = {
+    "pendulum": (None, {}),
+    "pendulum_6el": ("examples/scenes/pendulum_6el.toml", {}),
+    "pendulum_96el": ("examples/scenes/pendulum_96el.toml", {"orders": (2, 5), "repeats": 1}),
+    "pendulum_cable": ("examples/scenes/pendulum_cable.toml", {}),
+    "pendulum_g50": ("examples/scenes/pendulum_g50.toml", {}),
+    "pendulum_printed_inertia": ("examples/scenes/pendulum_printed_inertia.toml", {}),
+    "pendulum_slender": ("examples/scenes/pendulum_slender.toml",
+                         {"orders": (2, 5), "repeats": 1, "reference_rtol": 1e-9}),
+    "pendulum_steel": ("examples/scenes/pendulum_steel.toml",
+                       {"orders": (2, 5), "repeats": 1, "reference_rtol": 1e-8}),
+    "cantilever_tip_force": ("examples/scenes/cantilever_tip_force.toml",
+                             {"orders": (2, 5), "repeats": 1, "reference_rtol": 1e-8}),
+    "cantilever_tip_moment": ("examples/scenes/cantilever_tip_moment.toml",
+                              {"orders": (2, 5), "repeats": 1, "reference_rtol": 1e-8}),
+    "slider_crank": ("examples/scenes/slider_crank.toml", {"reference_rtol": 1e-9}),
+}
+"""Name: (scene file, scan options). The steel scenes stall at a reference rtol of 1e-10 (their
+residual's round-off exceeds it) and take 1e-8, far below the 1e-6 m asked for at most."""
+
+ACCURACIES = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
+"""The accuracies (m) calibrated; the default (:data:`DEFAULT_ACCURACY`) is added to them."""
+CPU_RATIO_GOAL = 1.5
+"""The mapping's CPU at most this times the scan's cheapest for the same error."""
+
+
+def scene_at(path, accuracy: float):
+    """The scene of ``path`` (None: the default) with ``solver.accuracy`` = ``accuracy`` (m) and
+    none of its own tolerance keys, so that the mapping chooses all of them."""
+    mapping = load_scene_mapping(path)
+    solver = {k: v for k, v in mapping.get("solver", {}).items() if k not in CHOSEN_KEYS}
+    mapping["solver"] = {**solver, "accuracy": accuracy}
+    return parse_scene(mapping, Path(path).stem if path else "pendulum")
+
+
+def stored_scan(name: str, path, options: dict) -> dict:
+    """The scan of scene ``name``: from ``SCANS/name.json``, or run and written there."""
+    file = SCANS / f"{name}.json"
+    if file.exists():
+        return json.loads(file.read_text())
+    scene = load_scene(path)
+    forms = [scene.solver.method]
+    result = accuracy_scan.scan(
+        scene, forms, accuracy_scan.grid(forms, options.get("orders", accuracy_scan.ORDERS)),
+        repeats=options.get("repeats", 2), log=lambda *_: None,
+        reference_rtol=options.get("reference_rtol", accuracy_scan.REFERENCE["rtol"]))
+    SCANS.mkdir(parents=True, exist_ok=True)
+    file.write_text(json.dumps(result, indent=1))
+    return result
+
+
+def calibrate(name: str, path, options: dict, log=print) -> dict:
+    """Scene ``name`` at every accuracy: the mapping's settings, error (m), CPU (s), and the
+    scan's cheapest setting for that error."""
+    scan = stored_scan(name, path, options)
+    rows = []
+    runner = None
+    for accuracy in sorted({*ACCURACIES, DEFAULT_ACCURACY}, reverse=True):
+        scene = scene_at(path, accuracy)
+        if runner is None:  # one model and one reference for all accuracies
+            runner = accuracy_scan.Runner(scene)
+            reference, _ = accuracy_scan.reference_run(
+                runner, scene.solver.method, scan["reference"]["rtol"])
+        setting = {k: getattr(scene.solver, k) for k in CHOSEN_KEYS}
+        results, cpu, steps, failure = runner.run(setting, options.get("repeats", 2),
+                                                  max_steps=scene.solver.max_steps)
+        error = accuracy_scan.position_error(results, reference, scene) if results else math.inf
+        best = accuracy_scan.cheapest(scan["rows"], accuracy)
+        row = {"scene": name, "accuracy_m": accuracy, **setting, "error_m": error, "cpu_s": cpu,
+               "steps": steps, "failure": failure,
+               "cheapest": best, "cpu_ratio": cpu / best["cpu_s"] if best else None}
+        rows.append(row)
+        log(f"{name:26s} {accuracy:.0e} m: order {setting['max_order']} rtol "
+            f"{setting['rtol']:.1e} -> error {error:.2e} m ({error / accuracy:.2f} of it), CPU "
+            f"{cpu * 1e3:.1f} ms = {row['cpu_ratio'] or math.nan:.2f} x the cheapest")
+    return {"scene": name, "reference_check_m": scan["reference_check_m"], "rows": rows}
+
+
+# --- the family the mapping was chosen from -----------------------------------------------------
+
+def _grid_key(order, rtol, atol, atol_v) -> tuple:
+    half = lambda x: round(2 * math.log10(x))  # noqa: E731 - the scan's half-decade grid
+    return order, half(rtol), half(atol), None if atol_v == 0 else half(atol_v)
+
+
+def family(threshold, per_accuracy, atol_ratio, velocity_low, velocity_high):
+    """One member of the mapping's family: accuracy (m), length (m) -> setting on the scan's
+    grid (``atol`` = ``atol_ratio`` rtol; ``atol_v`` = ratio x rtol, None: = atol)."""
+    def mapping(accuracy, length):
+        relative = accuracy / length
+        low = relative >= threshold
+        rtol = 10.0 ** (math.floor(2 * math.log10(per_accuracy * relative) + 1e-9) / 2)
+        ratio = velocity_low if low else velocity_high
+        return (2 if low else 5, rtol, rtol * atol_ratio, 0.0 if ratio is None else rtol * ratio)
+    return mapping
+
+
+def fit(scans: dict, lengths: dict, accuracies=ACCURACIES) -> list[tuple]:
+    """Every member of :func:`family` judged on the stored scans alone: (worst CPU ratio to the
+    cheapest, worst error / accuracy, parameters), members that reach every accuracy first."""
+    index = {n: {_grid_key(r["max_order"], r["rtol"], r["atol"], r["atol_v"]): r
+                 for r in s["rows"]} for n, s in scans.items()}
+    out = []
+    for params in itertools.product((1e-4, 3e-4, 1e-3), (0.3, 1.0, 3.0), (1.0, 1e-2),
+                                    (None, 10.0, 100.0), (None, 1.0, 10.0, 100.0)):
+        mapping = family(*params)
+        worst_error, worst_cpu = 0.0, 0.0
+        for n, scan in scans.items():
+            for accuracy in accuracies:
+                row = index[n].get(_grid_key(*mapping(accuracy, lengths[n])))
+                best = accuracy_scan.cheapest(scan["rows"], accuracy)
+                if row is None or row["error_m"] is None or best is None:
+                    worst_error = math.inf
+                    continue
+                worst_error = max(worst_error, row["error_m"] / accuracy)
+                worst_cpu = max(worst_cpu, row["cpu_s"] / best["cpu_s"])
+        out.append((worst_cpu if worst_error <= 1 else math.inf, worst_error, params))
+    return sorted(out, key=lambda c: (c[0], c[1]))
+
+
+# --- cost against mesh at the default accuracy --------------------------------------------------
+
+def scaling(elements=(6, 12, 24, 48, 96), t_end: float = 1.0, accuracy=DEFAULT_ACCURACY,
+            log=print) -> list[dict]:
+    """CPU per simulated second (s/s) and steps of the pendulum at ``accuracy`` (m), compiled."""
+    rows = []
+    for n in elements:
+        path_overrides = [f"beam.elements={n}", "outputs.ry_norm_at=[]", f"solver.t_end={t_end}",
+                          f"solver.accuracy={accuracy}"]
+        scene = load_scene(None, overrides=path_overrides)
+        runner = accuracy_scan.Runner(scene)
+        setting = {k: getattr(scene.solver, k) for k in CHOSEN_KEYS}
+        _, cpu, steps, failure = runner.run(setting, repeats=2, max_steps=scene.solver.max_steps)
+        rows.append({"elements": n, **setting, "cpu_per_sim_s": cpu / t_end, "steps": steps,
+                     "failure": failure})
+        log(f"{n:3d} elements: {cpu / t_end:.3f} s per simulated s, {steps} steps")
+    return rows
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--scenes", nargs="*", default=list(SCENES))
+    p.add_argument("--fit", action="store_true")
+    p.add_argument("--scaling", action="store_true")
+    p.add_argument("--json", default=None)
+    args = p.parse_args(argv)
+    if args.fit:
+        scans = {n: json.loads((SCANS / f"{n}.json").read_text()) for n in args.scenes
+                 if (SCANS / f"{n}.json").exists()}
+        lengths = {n: load_scene(SCENES[n][0]).beam.length for n in scans}
+        ranked = fit(scans, lengths)
+        print(f"scans: {', '.join(scans)}")
+        for worst_cpu, worst_error, params in ranked[:10]:
+            print(f"worst CPU ratio {worst_cpu:.2f}, worst error/accuracy {worst_error:.2f}: "
+                  f"threshold, rtol per accuracy, atol ratio, atol_v ratios = {params}")
+        return ranked
+    if args.scaling:
+        rows = scaling()
+        out = Path(args.json or DATA / "accuracy_scaling.json")
+        out.write_text(json.dumps({"provenance": provenance.record(), "accuracy_m":
+                                   DEFAULT_ACCURACY, "rows": rows}, indent=1))
+        return rows
+    results = [calibrate(n, *SCENES[n]) for n in args.scenes]
+    out = Path(args.json or DATA / "accuracy_calibration.json")
+    out.write_text(json.dumps({"provenance": provenance.record(), "scenes": results}, indent=1,
+                              default=float))
+    print("| scene | accuracy (m) | order | rtol | error (m) | CPU (ms) | x cheapest |")
+    print("|---|---|---|---|---|---|---|")
+    for r in (r for s in results for r in s["rows"]):
+        print(f"| {r['scene']} | {r['accuracy_m']:.0e} | {r['max_order']} | {r['rtol']:.1e} | "
+              f"{r['error_m']:.1e} | {r['cpu_s'] * 1e3:.1f} | {r['cpu_ratio'] or math.nan:.2f} |")
+    return results
+
+
+if __name__ == "__main__":
+    main()
