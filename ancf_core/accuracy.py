@@ -5,11 +5,14 @@ The mapping (:func:`settings_for`) was fitted on the scan of every shipped scene
 family of settings that reached it on every scene at the least CPU. What it encodes:
 
 - Loose accuracies go to BDF order 2: it is L-stable, so it steps over the beam's fast axial and
-  shear vibrations and damps them, where BDF-5 must either resolve them or go unstable.
+  shear vibrations and damps them, where BDF-5 must either resolve them or go unstable. Where
+  loose ends depends on the mesh: the finer the mesh, the faster its fastest modes.
 - Tight accuracies go to BDF-5 (its error falls as h^5; at order 2 1e-7 m takes 10-40x the
-  steps), with the velocities held 10x looser than the positions.
+  steps). The velocities are held 10x looser than the positions at both orders.
 - The tolerances are relative to the beam's length ``L``: coordinates are of order L (positions)
-  and 1 (slopes), so a relative tolerance ``rtol`` moves a node by about ``rtol L``.
+  and 1 (slopes), so a relative tolerance ``rtol`` moves a node by about ``rtol L``; the global
+  error is a multiple of that which depends on the motion, hence the safety factors of
+  :data:`RTOL_PER_ACCURACY`.
 
 Explicit ``rtol``, ``atol``, ``atol_v`` or ``max_order`` in ``[solver]`` override the mapping key
 by key (:func:`resolve`), except that a scene which sets ``atol`` and not ``atol_v`` holds the
@@ -22,25 +25,27 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-DEFAULT_ACCURACY = 1e-7
-"""Default ``solver.accuracy`` (m): the default pendulum reached 1.3e-7 m at the earlier fixed
-defaults (rtol 1e-5, atol 1e-7); the default keeps that accuracy or better."""
+DEFAULT_ACCURACY = 1e-6
+"""Default ``solver.accuracy`` (m). On the default pendulum it gives 3e-8 m: better than the
+1.3e-7 m of the earlier fixed defaults (rtol 1e-5, atol 1e-7), at about their cost."""
 
 CHOSEN_KEYS = ("max_order", "rtol", "atol", "atol_v")
 """The ``[solver]`` keys :func:`settings_for` chooses when the scene does not set them."""
 
-LOW_ORDER_ABOVE = 3e-4
-"""Relative accuracy (accuracy / L) from which BDF order 2 is the cheaper (the scan's crossover
-lies between 1e-4 and 1e-3 on every scene)."""
+LOW_ORDER_ABOVE = 1.2e-2
+"""BDF order 2 when accuracy / L times the number of elements is at least this. The crossover
+moves with the mesh: order 2 was the cheaper at 1e-2 m and 1e-3 m on 6 and 12 elements, down
+to 1e-5 m on 96 (BDF-5's step is held by the finer mesh's faster modes)."""
 
-RTOL_PER_ACCURACY = 1.0
-"""rtol / (accuracy / L) at either order: rtol is the largest tolerance of the scan's grid (half
-decades) not above accuracy / L. At BDF-5 the global error stayed below rtol L on every scene;
-at BDF order 2 below 0.6 rtol L (the order-2 steps the fast modes' damping adds keep it small)."""
+RTOL_PER_ACCURACY = {2: 0.03, 5: 0.3}
+"""rtol / (accuracy / L) per BDF order, rounded down to the scan's half decades. The smallest
+factors that kept every scanned scene within its accuracy (worst: the pendulum at g = 50 m/s^2,
+0.8 of 1e-2 m at order 2 and 0.74 of 1e-7 m at BDF-5; its error per rtol is 10-30x the default
+pendulum's, as its motion's sensitivity grows faster)."""
 
-VELOCITY_RATIO = {2: 1.0, 5: 10.0}
-"""atol_v / atol per BDF order: at order 2 a looser velocity tolerance gained nothing the scan
-could measure, at BDF-5 10x looser velocities saved 10-30 % of the steps within the accuracy."""
+VELOCITY_RATIO = 10.0
+"""atol_v / atol: velocities held 10x looser than positions; the fine meshes' fast modes then
+do not set the step (96 elements: 3x fewer steps at 1e-3 m)."""
 
 
 def _half_decade_below(x: float) -> float:
@@ -48,24 +53,24 @@ def _half_decade_below(x: float) -> float:
     return 10.0 ** (math.floor(2.0 * math.log10(x) + 1e-9) / 2.0)
 
 
-def settings_for(accuracy: float, length: float) -> dict:
+def settings_for(accuracy: float, length: float, elements: int) -> dict:
     """BDF order and tolerances for a largest node-position error of ``accuracy`` (m) on a beam
-    of length ``length`` (m): ``{"max_order", "rtol" (-), "atol" (m, -), "atol_v" (m/s)}``."""
+    of length ``length`` (m) in ``elements`` elements:
+    ``{"max_order", "rtol" (-), "atol" (m, -), "atol_v" (m/s)}``."""
     if not accuracy > 0 or not math.isfinite(accuracy):
         raise ValueError(f"accuracy={accuracy!r} must be a positive number of metres")
     if not length > 0:
         raise ValueError(f"length={length!r} must be > 0")
     relative = accuracy / length
-    order = 2 if relative >= LOW_ORDER_ABOVE else 5
-    rtol = _half_decade_below(RTOL_PER_ACCURACY * relative)
+    order = 2 if relative * elements >= LOW_ORDER_ABOVE else 5
+    rtol = _half_decade_below(RTOL_PER_ACCURACY[order] * relative)
     # positions are held to rtol L in absolute terms too, slopes (of order 1) to rtol; a beam
     # shorter than 1 m takes the positions' (smaller) value for both
     atol = rtol if length >= 1.0 else _half_decade_below(rtol * length)
-    return {"max_order": order, "rtol": rtol, "atol": atol,
-            "atol_v": VELOCITY_RATIO[order] * atol}
+    return {"max_order": order, "rtol": rtol, "atol": atol, "atol_v": VELOCITY_RATIO * atol}
 
 
-def resolve(spec, length: float):
+def resolve(spec, length: float, elements: int):
     """``spec`` (a :class:`ancf_core.scene.SolverSpec`) with every key of :data:`CHOSEN_KEYS` it
     leaves unset (None) taken from :func:`settings_for` at its ``accuracy``. The keys taken are
     recorded in ``spec.chosen`` with their values: one still at its recorded value is chosen
@@ -75,7 +80,7 @@ def resolve(spec, length: float):
              if getattr(spec, k) is None or (k in earlier and getattr(spec, k) == earlier[k])]
     if not unset:
         return replace(spec, chosen=None) if spec.chosen else spec
-    settings = settings_for(spec.accuracy, length)
+    settings = settings_for(spec.accuracy, length, elements)
     if "atol_v" in unset and "atol" not in unset:
         settings["atol_v"] = 0.0  # the velocities at the user's atol
     chosen = {k: settings[k] for k in unset}
@@ -93,13 +98,13 @@ def report(spec, options) -> dict:
             "run_as_chosen": all(getattr(options, k) == v for k, v in chosen.items())}
 
 
-def check_settings(spec, options, length: float, factor: float):
+def check_settings(spec, options, length: float, elements: int, factor: float):
     """The options of an a-posteriori check run ``factor`` times more accurate than ``options``
-    (of a scene whose ``[solver]`` is ``spec``, on a beam ``length`` m long):
+    (of a scene whose ``[solver]`` is ``spec``, on a beam ``length`` m long in ``elements``):
     the mapping at ``accuracy / factor`` for keys chosen from the accuracy (so the order can
     rise with it), the run's tolerances divided by ``factor`` for the keys the scene set."""
     chosen = dict(spec.chosen or ())
-    tighter = settings_for(spec.accuracy / factor, length) if chosen else {}
+    tighter = settings_for(spec.accuracy / factor, length, elements) if chosen else {}
     changes = {}
     for k in ("rtol", "atol", "atol_v"):
         changes[k] = tighter[k] if k in chosen and k in tighter else getattr(options, k) / factor

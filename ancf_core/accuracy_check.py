@@ -77,6 +77,10 @@ class AccuracyCheck:
     def advice(self) -> str | None:
         """A warning when the estimate exceeds the requested accuracy or the runs part beyond
         :data:`HORIZON_DISTANCE`, else None."""
+        messages = [m for m in (self._request_advice(), self._horizon_advice()) if m]
+        return "; and ".join(messages) if messages else None
+
+    def _request_advice(self) -> str | None:
         if self.within_request is False:
             return (f"the estimated error {self.error_max:.3g} m (largest node distance from a "
                     f"run {CHECK_FACTOR:g}x more accurate) exceeds solver.accuracy = "
@@ -84,6 +88,9 @@ class AccuracyCheck:
                     + (f"; the scene sets {', '.join(self.set_by_scene)} itself, which the "
                        f"accuracy does not override" if self.set_by_scene else
                        "; ask for a smaller solver.accuracy (docs/performance.md, \"Accuracy\")"))
+        return None
+
+    def _horizon_advice(self) -> str | None:
         if self.horizon is None:
             return None
         return (f"from t = {self.horizon:.4g} s on the run and one at rtol / {CHECK_FACTOR:g} differ "
@@ -103,7 +110,8 @@ def check_accuracy(scene, results, options: SolverOptions | None = None,
     from ancf_core.simulation import simulate
 
     options = options or SolverOptions.of(scene.solver)
-    reference = check_settings(scene.solver, options, scene.beam.length, factor)
+    reference = check_settings(scene.solver, options, scene.beam.length,
+                               scene.beam.elements, factor)
     tight = simulate(scene, reference, progress=False, model=model)
     n = min(len(results["time"]), len(tight["time"]))
     per_node = len(results.e[0]) // (scene.beam.elements + 1)

@@ -336,7 +336,7 @@ class Scene:
         _as_tuple(self, "loads")
         _as_tuple(self, "inputs")
         check_mapping(scene_to_mapping(self), _defaults(self.name))
-        object.__setattr__(self, "solver", resolve_solver(self.solver, self.beam.length))
+        object.__setattr__(self, "solver", resolve_solver(self.solver, self.beam.length, self.beam.elements))
 
     def node_index(self, at: Node) -> int:
         """Index 0..elements of a node given by index or name (``"root"``, ``"tip"``)."""

@@ -140,7 +140,8 @@ def fit(scans: dict, lengths: dict, accuracies=ACCURACIES) -> list[tuple]:
     index = {n: {_grid_key(r["max_order"], r["rtol"], r["atol"], r["atol_v"]): r
                  for r in s["rows"]} for n, s in scans.items()}
     out = []
-    for params in itertools.product((1e-4, 3e-4, 1e-3), (0.3, 1.0, 3.0), (1.0, 1e-2),
+    for params in itertools.product((1e-4, 3e-4, 1e-3, 3e-3, 1e-2, math.inf),
+                                    (0.03, 0.1, 0.3, 1.0), (1.0, 1e-2),
                                     (None, 10.0, 100.0), (None, 1.0, 10.0, 100.0)):
         mapping = family(*params)
         worst_error, worst_cpu = 0.0, 0.0

@@ -47,6 +47,8 @@ PARAMETERS = (
     ("beam", "length", "m", "beam length"),
     ("beam", "width", "m", "cross-section width (out of plane)"),
     ("beam", "height", "m", "cross-section height (in plane)"),
+    ("solver", "accuracy", "m", "largest node-position error accepted over the run: chooses the "
+     "BDF order and the tolerances rtol, atol left at their start values"),
     ("solver", "rtol", "1", "relative tolerance of the integrator"),
     ("solver", "atol", "1", "absolute tolerance of the integrator (m, m/s)"),
 )

@@ -9,6 +9,8 @@ import json
 import numpy as np
 import pytest
 
+from ancf_core.accuracy import settings_for
+
 from ancf_core.solver_options import SolverOptions
 from ancf_core.cli import main
 from ancf_core.model import build_model
@@ -201,12 +203,7 @@ def test_a_signal_stops_the_run_at_an_output_and_keeps_it(tmp_path, signum):
     proc.stdout.readline()  # the model summary: the run is being prepared
     # wait until it is stepping (a row after t = 0 in results.csv): a fixed sleep hit the
     # model's preparation on a loaded machine
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:
-        rows = (tmp_path / "results.csv").read_text().splitlines()
-        if len(rows) > 2:
-            break
-        time.sleep(0.1)
+    _wait_until_stepping(tmp_path / "results.csv")
     time.sleep(INTERRUPT_AFTER)
     proc.send_signal(getattr(signal, signum))
     out, err = proc.communicate(timeout=120)
@@ -216,6 +213,18 @@ def test_a_signal_stops_the_run_at_an_output_and_keeps_it(tmp_path, signum):
     _, rows = _csv(tmp_path / "results.csv")
     assert rows[-1, 0] == pytest.approx(info["t_reached"])
     assert "Traceback" not in err
+
+
+def _wait_until_stepping(csv, timeout=120.0):
+    """Until ``csv`` holds a row after t = 0 (flushed every 0.5 s of wall time): a fixed sleep
+    hit the model's preparation on a loaded machine."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if csv.exists() and len(csv.read_text().splitlines()) > 2:
+            return
+        time.sleep(0.1)
 
 
 def test_a_killed_run_keeps_the_rows_it_computed(tmp_path):
@@ -231,6 +240,7 @@ def test_a_killed_run_keeps_the_rows_it_computed(tmp_path):
            "--set", "solver.compiled=false"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     proc.stdout.readline()
+    _wait_until_stepping(tmp_path / "results.csv")
     time.sleep(INTERRUPT_AFTER)
     proc.send_signal(signal.SIGKILL)
     proc.communicate(timeout=60)
@@ -278,5 +288,9 @@ def test_check_writes_its_estimate_into_run_info(tmp_path, capsys):
     assert _run(tmp_path, "--no-plots", "--check") == 0
     check = json.loads((tmp_path / "run.json").read_text())["solver"]["check"]
     assert check["horizon"] is None and 0 < check["position_error_max"] < 1e-5
-    assert check["reference_rtol"] == pytest.approx(1e-7)
-    assert "check at rtol 1e-07" in capsys.readouterr().out
+    # the check runs the mapping at a hundredth of the accuracy
+    scene = load_scene(None)
+    tight = settings_for(scene.solver.accuracy / 100, scene.beam.length, scene.beam.elements)
+    assert check["reference_rtol"] == pytest.approx(tight["rtol"])
+    assert check["requested_m"] == scene.solver.accuracy and check["within_request"]
+    assert f"check at rtol {tight['rtol']:g}" in capsys.readouterr().out

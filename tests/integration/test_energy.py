@@ -50,9 +50,10 @@ def _pendulum(element="shear", overrides=()):
 
 def _energy_drift(scene, rtol):
     """(ptp of T + U + V, max |V|) (J) of a run at ``rtol`` (atol = ATOL_PER_RTOL rtol)."""
-    solver = dataclasses.replace(scene.solver, rtol=rtol, atol=ATOL_PER_RTOL * rtol)
-    r = simulate(dataclasses.replace(scene, solver=solver),
-                 SolverOptions.of(solver, compiled=False), progress=False)
+    # the scene resolves the solver: with atol set, the velocities are held to it (atol_v = 0)
+    scene = dataclasses.replace(scene, solver=dataclasses.replace(
+        scene.solver, rtol=rtol, atol=ATOL_PER_RTOL * rtol))
+    r = simulate(scene, SolverOptions.of(scene.solver, compiled=False), progress=False)
     return np.ptp(r["energy_total"]), np.abs(r["energy_potential"]).max()
 
 

@@ -54,9 +54,14 @@ CANTILEVER_RUN = ["beam.elements=4", "solver.t_end=0.05", "solver.dt_out=0.001",
 SCIPY_RTOL, SCIPY_ATOL = 1e-8, 1e-10  # the reference: 100x tighter than the scene's 1e-6, 1e-8
 
 
+PINNED = ["solver.rtol=1e-5", "solver.atol=1e-7"]
+"""The tolerances the bounds per rtol were measured at (velocities at atol, BDF-5): fixed here,
+not left to solver.accuracy, whose velocities are held looser."""
+
+
 def _pendulum(element, *overrides):
     extra = [] if element == "shear" else ["beam.element=cable"]
-    return load_scene(None, overrides=[*extra, "outputs.ry_norm_at=[]", *overrides])
+    return load_scene(None, overrides=[*extra, *PINNED, "outputs.ry_norm_at=[]", *overrides])
 
 
 def _run(scene, form):

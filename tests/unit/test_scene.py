@@ -59,7 +59,7 @@ def test_solver_defaults():
     assert (s.accuracy, s.method, s.baumgarte) == (DEFAULT_ACCURACY, "index1", 0.0)
     assert (s.compiled, s.max_steps) == ("auto", 100000)
     # every tolerance of the default scene comes from the accuracy
-    assert dict(s.chosen) == settings_for(DEFAULT_ACCURACY, default_scene().beam.length)
+    assert dict(s.chosen) == settings_for(DEFAULT_ACCURACY, default_scene().beam.length, 12)
 
 
 def test_scene_modules_do_not_import_casadi():

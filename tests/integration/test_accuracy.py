@@ -1,0 +1,52 @@
+"""solver.accuracy on a run: the error reached is at most the one asked for, against a converged
+run of the same model and mesh, and the a-posteriori check says so (docs/performance.md,
+"Accuracy")."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ancf_core.accuracy_check import check_accuracy
+from ancf_core.model import build_model
+from ancf_core.scene import load_scene
+from ancf_core.simulation import simulate
+from ancf_core.solver_options import SolverOptions
+
+BASE = ["beam.elements=6", "solver.t_end=0.3", "outputs.ry_norm_at=[]", "solver.compiled=false"]
+
+
+def _nodes(results, scene):
+    n = len(results["time"])
+    return results.e.reshape(n, scene.beam.elements + 1, -1)[:, :, :2]
+
+
+@pytest.fixture(scope="module")
+def converged():
+    scene = load_scene(None, overrides=[*BASE, "solver.rtol=1e-10", "solver.atol=1e-12"])
+    model = build_model(scene)
+    return model, _nodes(simulate(scene, progress=False, model=model), scene)
+
+
+@pytest.mark.parametrize("accuracy", [1e-2, 1e-4, 1e-6])
+def test_the_error_reached_is_within_the_accuracy(converged, accuracy):
+    model, reference = converged
+    scene = load_scene(None, overrides=[*BASE, f"solver.accuracy={accuracy}"])
+    r = simulate(scene, SolverOptions.of(scene.solver), progress=False, model=model)
+    error = np.linalg.norm(_nodes(r, scene) - reference, axis=2).max()
+    # the mapping's safety factors kept every scanned scene below its accuracy; a run that
+    # reaches less than a thousandth of it would say the mapping pays far too much
+    assert 1e-3 * accuracy < error <= accuracy, error
+    assert r.stats["accuracy"]["requested_m"] == accuracy and r.stats["accuracy"]["run_as_chosen"]
+
+
+@pytest.mark.expected_warning("the check's warning is what is tested; rtol 1e-2 also drifts")
+def test_the_check_warns_when_explicit_tolerances_miss_the_accuracy():
+    scene = load_scene(None, overrides=[*BASE, "solver.accuracy=1e-6", "solver.rtol=1e-2",
+                                        "solver.atol=1e-2"])
+    model = build_model(scene)
+    r = simulate(scene, progress=False, model=model)
+    check = check_accuracy(scene, r, model=model)
+    assert check.within_request is False and check.error_max > 1e-6
+    assert "exceeds solver.accuracy = 1e-06 m" in check.advice()
+    assert "sets rtol, atol" in check.advice()  # the explicit keys are named
