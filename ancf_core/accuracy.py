@@ -53,17 +53,19 @@ def _half_decade_below(x: float) -> float:
     return 10.0 ** (math.floor(2.0 * math.log10(x) + 1e-9) / 2.0)
 
 
-def settings_for(accuracy: float, length: float, elements: int) -> dict:
+def settings_for(accuracy: float, length: float, elements: int, order: int | None = None) -> dict:
     """BDF order and tolerances for a largest node-position error of ``accuracy`` (m) on a beam
     of length ``length`` (m) in ``elements`` elements:
-    ``{"max_order", "rtol" (-), "atol" (m, -), "atol_v" (m/s)}``."""
+    ``{"max_order", "rtol" (-), "atol" (m, -), "atol_v" (m/s)}``. ``order``: a BDF order the
+    scene fixed; the tolerances are then those of that order (up to 2: order 2's)."""
     if not accuracy > 0 or not math.isfinite(accuracy):
         raise ValueError(f"accuracy={accuracy!r} must be a positive number of metres")
     if not length > 0:
         raise ValueError(f"length={length!r} must be > 0")
     relative = accuracy / length
-    order = 2 if relative * elements >= LOW_ORDER_ABOVE else 5
-    rtol = _half_decade_below(RTOL_PER_ACCURACY[order] * relative)
+    chosen = 2 if relative * elements >= LOW_ORDER_ABOVE else 5
+    order = chosen if order is None else int(order)
+    rtol = _half_decade_below(RTOL_PER_ACCURACY[2 if order <= 2 else 5] * relative)
     # positions are held to rtol L in absolute terms too, slopes (of order 1) to rtol; a beam
     # shorter than 1 m takes the positions' (smaller) value for both
     atol = rtol if length >= 1.0 else _half_decade_below(rtol * length)
@@ -80,7 +82,8 @@ def resolve(spec, length: float, elements: int):
              if getattr(spec, k) is None or (k in earlier and getattr(spec, k) == earlier[k])]
     if not unset:
         return replace(spec, chosen=None) if spec.chosen else spec
-    settings = settings_for(spec.accuracy, length, elements)
+    fixed_order = None if "max_order" in unset else spec.max_order
+    settings = settings_for(spec.accuracy, length, elements, fixed_order)
     if "atol_v" in unset and "atol" not in unset:
         settings["atol_v"] = 0.0  # the velocities at the user's atol
     chosen = {k: settings[k] for k in unset}

@@ -188,6 +188,7 @@ def _run(args) -> int:
         code += f", {s['compile_wall_time']:.1f} s to compile it first"
     print(f"t = {results['time'][-1]:g} s, {s.get('nsteps', 0)} steps, CPU {s.get('cpu_time', 0):.2f} s "
           f"({s.get('form')}, {code}); tip at ({results['tip_x'][-1]:.6f}, {results['tip_y'][-1]:.6f}) m")
+    print(_settings_line(scene.solver))
     if "sensitivities" in s:
         keys = s["sensitivities"]["keys"]
         print(f"sensitivities to {', '.join(keys)}: CPU {s['sensitivities']['cpu_time']:.2f} s, "
@@ -276,6 +277,15 @@ def _sweep(args) -> int:
     done = sum(r["status"] == "ok" for r in rows)
     print(f"{done} of {len(rows)} points ok; wrote {out}/sweep.csv and {out}/points/")
     return 0 if done == len(rows) else 1
+
+
+def _settings_line(solver) -> str:
+    """What the run integrated with, and which of it ``solver.accuracy`` chose."""
+    chosen = dict(solver.chosen or ())
+    keys = ", ".join(f"{k} {getattr(solver, k):g}" for k in ("max_order", "rtol", "atol", "atol_v"))
+    own = [k for k in ("max_order", "rtol", "atol", "atol_v") if k not in chosen]
+    return (f"solver.accuracy {solver.accuracy:g} m: {keys}"
+            + (f" ({', '.join(own)} set by the scene)" if own else ""))
 
 
 def _check(scene, results, model) -> None:

@@ -13,9 +13,10 @@ cheapest; the scan's own timings are the least of two runs, as here).
     python -m benchmarks.accuracy_calibration --fit       # the mapping's family, fitted on scans
     python -m benchmarks.accuracy_calibration --scaling   # default accuracy, 6..96 elements
 
-``--fit`` searches the family the mapping belongs to (order switch, rtol per accuracy, atol and
-atol_v ratios) on the stored scans alone and prints the members with the least worst-case CPU
-ratio that reach every accuracy: the evidence for the constants of ``ancf_core/accuracy.py``.
+``--fit`` searches the family the mapping belongs to (order switch, rtol per accuracy and order,
+atol and atol_v ratios) on the stored scans alone and prints the members that reach every
+accuracy on every scan, most cases within 1.5x of the cheapest first, and the shipped member:
+the evidence for the constants of ``ancf_core/accuracy.py``.
 ``--scaling``: CPU per simulated second of the pendulum at the default accuracy, 6 to 96 elements.
 Writes ``benchmarks/data/accuracy_calibration.json`` (``accuracy_scaling.json``).
 """
@@ -122,40 +123,52 @@ def _grid_key(order, rtol, atol, atol_v) -> tuple:
     return order, half(rtol), half(atol), None if atol_v == 0 else half(atol_v)
 
 
-def family(threshold, per_accuracy, atol_ratio, velocity_low, velocity_high):
-    """One member of the mapping's family: accuracy (m), length (m) -> setting on the scan's
-    grid (``atol`` = ``atol_ratio`` rtol; ``atol_v`` = ratio x rtol, None: = atol)."""
-    def mapping(accuracy, length):
+def family(threshold, per_accuracy_2, per_accuracy_5, atol_ratio, velocity_2, velocity_5):
+    """One member of the mapping's family: (accuracy (m), length (m), elements) -> setting on
+    the scan's grid. Order 2 when accuracy / length x elements >= ``threshold``; rtol the
+    half decade below ``per_accuracy_<order>`` accuracy / length; ``atol`` = ``atol_ratio``
+    rtol; ``atol_v`` = ``velocity_<order>`` atol (None: atol_v = atol)."""
+    def mapping(accuracy, length, elements):
         relative = accuracy / length
-        low = relative >= threshold
-        rtol = 10.0 ** (math.floor(2 * math.log10(per_accuracy * relative) + 1e-9) / 2)
-        ratio = velocity_low if low else velocity_high
-        return (2 if low else 5, rtol, rtol * atol_ratio, 0.0 if ratio is None else rtol * ratio)
+        order = 2 if relative * elements >= threshold else 5
+        factor, ratio = ((per_accuracy_2, velocity_2) if order == 2
+                         else (per_accuracy_5, velocity_5))
+        rtol = 10.0 ** (math.floor(2 * math.log10(factor * relative) + 1e-9) / 2)
+        atol = rtol * atol_ratio
+        return order, rtol, atol, 0.0 if ratio is None else atol * ratio
     return mapping
 
 
-def fit(scans: dict, lengths: dict, accuracies=ACCURACIES) -> list[tuple]:
-    """Every member of :func:`family` judged on the stored scans alone: (worst CPU ratio to the
-    cheapest, worst error / accuracy, parameters), members that reach every accuracy first."""
+SHIPPED = (1.2e-2, 0.03, 0.3, 1.0, 10.0, 10.0)
+"""The member of :func:`family` that ``ancf_core/accuracy.py`` implements (for beams >= 1 m)."""
+
+
+def fit(scans: dict, meshes: dict, accuracies=(*ACCURACIES, DEFAULT_ACCURACY)) -> list[tuple]:
+    """Every member of :func:`family` judged on the stored scans alone (``meshes``: scene ->
+    (length m, elements)): (worst CPU ratio to the cheapest, worst error / accuracy, cases
+    within both goals, parameters), the members that reach every accuracy first."""
     index = {n: {_grid_key(r["max_order"], r["rtol"], r["atol"], r["atol_v"]): r
                  for r in s["rows"]} for n, s in scans.items()}
+    best = {(n, a): accuracy_scan.cheapest(s["rows"], a) for n, s in scans.items()
+            for a in accuracies}
     out = []
-    for params in itertools.product((1e-4, 3e-4, 1e-3, 3e-3, 1e-2, math.inf),
-                                    (0.03, 0.1, 0.3, 1.0), (1.0, 1e-2),
-                                    (None, 10.0, 100.0), (None, 1.0, 10.0, 100.0)):
+    for params in itertools.product((1.2e-3, 3.6e-3, 1.2e-2, 3.6e-2, 1.2e-1),
+                                    (0.03, 0.1, 0.3, 1.0), (0.03, 0.1, 0.3, 1.0), (1.0, 1e-2),
+                                    (None, 10.0, 100.0), (None, 10.0, 100.0)):
         mapping = family(*params)
-        worst_error, worst_cpu = 0.0, 0.0
-        for n, scan in scans.items():
+        worst_error, worst_cpu, good = 0.0, 0.0, 0
+        for n in scans:
             for accuracy in accuracies:
-                row = index[n].get(_grid_key(*mapping(accuracy, lengths[n])))
-                best = accuracy_scan.cheapest(scan["rows"], accuracy)
-                if row is None or row["error_m"] is None or best is None:
+                row = index[n].get(_grid_key(*mapping(accuracy, *meshes[n])))
+                cheapest = best[(n, accuracy)]
+                if row is None or row["error_m"] is None or cheapest is None:
                     worst_error = math.inf
                     continue
-                worst_error = max(worst_error, row["error_m"] / accuracy)
-                worst_cpu = max(worst_cpu, row["cpu_s"] / best["cpu_s"])
-        out.append((worst_cpu if worst_error <= 1 else math.inf, worst_error, params))
-    return sorted(out, key=lambda c: (c[0], c[1]))
+                error, cpu = row["error_m"] / accuracy, row["cpu_s"] / cheapest["cpu_s"]
+                worst_error, worst_cpu = max(worst_error, error), max(worst_cpu, cpu)
+                good += error <= 1 and cpu <= CPU_RATIO_GOAL
+        out.append((worst_cpu if worst_error <= 1 else math.inf, worst_error, good, params))
+    return sorted(out, key=lambda c: (c[0] == math.inf, -c[2], c[0]))
 
 
 # --- cost against mesh at the default accuracy --------------------------------------------------
@@ -187,12 +200,19 @@ def main(argv=None):
     if args.fit:
         scans = {n: json.loads((SCANS / f"{n}.json").read_text()) for n in args.scenes
                  if (SCANS / f"{n}.json").exists()}
-        lengths = {n: load_scene(SCENES[n][0]).beam.length for n in scans}
-        ranked = fit(scans, lengths)
-        print(f"scans: {', '.join(scans)}")
-        for worst_cpu, worst_error, params in ranked[:10]:
-            print(f"worst CPU ratio {worst_cpu:.2f}, worst error/accuracy {worst_error:.2f}: "
-                  f"threshold, rtol per accuracy, atol ratio, atol_v ratios = {params}")
+        beams = {n: load_scene(SCENES[n][0]).beam for n in scans}
+        # the family's atol = ratio x rtol is the mapping's only on beams of 1 m or more
+        meshes = {n: (b.length, b.elements) for n, b in beams.items() if b.length >= 1.0}
+        scans = {n: scans[n] for n in meshes}
+        ranked = fit(scans, meshes)
+        cases = len(scans) * (len(ACCURACIES) + 1)
+        print(f"scans: {', '.join(scans)} ({cases} cases)")
+        shipped = next(c for c in ranked if c[3] == SHIPPED)
+        for worst_cpu, worst_error, good, params in [*ranked[:8], shipped]:
+            print(f"{'shipped: ' if params == SHIPPED else ''}{good} of {cases} within both "
+                  f"goals, worst CPU ratio {worst_cpu:.2f}, worst error/accuracy "
+                  f"{worst_error:.2f}: (threshold, rtol per accuracy at 2, at 5, atol ratio, "
+                  f"atol_v ratios at 2, at 5) = {params}")
         return ranked
     if args.scaling:
         rows = scaling()
