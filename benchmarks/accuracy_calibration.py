@@ -12,6 +12,7 @@ cheapest; the scan's own timings are the least of two runs, as here).
     python -m benchmarks.accuracy_calibration [--scenes NAME ...] [--json F]
     python -m benchmarks.accuracy_calibration --fit       # the mapping's family, fitted on scans
     python -m benchmarks.accuracy_calibration --scaling   # default accuracy, 6..96 elements
+    python -m benchmarks.accuracy_calibration --markdown  # the table of the stored data
 
 ``--fit`` searches the family the mapping belongs to (order switch, rtol per accuracy and order,
 atol and atol_v ratios) on the stored scans alone and prints the members that reach every
@@ -53,7 +54,7 @@ SCENES = {
                              {"orders": (2, 5), "repeats": 1, "reference_rtol": 1e-8}),
     "cantilever_tip_moment": ("examples/scenes/cantilever_tip_moment.toml",
                               {"orders": (2, 5), "repeats": 1, "reference_rtol": 1e-8}),
-    "slider_crank": ("examples/scenes/slider_crank.toml", {"reference_rtol": 1e-9}),
+    "slider_crank": ("examples/scenes/slider_crank.toml", {"orders": (2, 5), "reference_rtol": 1e-9}),
 }
 """Name: (scene file, scan options). The steel scenes stall at a reference rtol of 1e-10 (their
 residual's round-off exceeds it) and take 1e-8, far below the 1e-6 m asked for at most."""
@@ -195,6 +196,7 @@ def main(argv=None):
     p.add_argument("--scenes", nargs="*", default=list(SCENES))
     p.add_argument("--fit", action="store_true")
     p.add_argument("--scaling", action="store_true")
+    p.add_argument("--markdown", action="store_true", help="the table of the stored data")
     p.add_argument("--json", default=None)
     args = p.parse_args(argv)
     if args.fit:
@@ -220,16 +222,38 @@ def main(argv=None):
         out.write_text(json.dumps({"provenance": provenance.record(), "accuracy_m":
                                    DEFAULT_ACCURACY, "rows": rows}, indent=1))
         return rows
+    if args.markdown:
+        stored = json.loads(Path(args.json or DATA / "accuracy_calibration.json").read_text())
+        print(markdown(stored["scenes"]))
+        return stored
     results = [calibrate(n, *SCENES[n]) for n in args.scenes]
     out = Path(args.json or DATA / "accuracy_calibration.json")
     out.write_text(json.dumps({"provenance": provenance.record(), "scenes": results}, indent=1,
                               default=float))
-    print("| scene | accuracy (m) | order | rtol | error (m) | CPU (ms) | x cheapest |")
-    print("|---|---|---|---|---|---|---|")
-    for r in (r for s in results for r in s["rows"]):
-        print(f"| {r['scene']} | {r['accuracy_m']:.0e} | {r['max_order']} | {r['rtol']:.1e} | "
-              f"{r['error_m']:.1e} | {r['cpu_s'] * 1e3:.1f} | {r['cpu_ratio'] or math.nan:.2f} |")
+    print(markdown(results))
     return results
+
+
+def markdown(results: list[dict]) -> str:
+    """The calibration as a Markdown table: per scene, the error reached (as a fraction of the
+    accuracy) and the CPU (as a multiple of the scan's cheapest) at each accuracy."""
+    accuracies = sorted({r["accuracy_m"] for s in results for r in s["rows"]}, reverse=True)
+    head = "| scene (reference check, m) | " + " | ".join(f"{a:.0e} m" for a in accuracies) + " |"
+    lines = [head, "|---|" + "---|" * len(accuracies)]
+    for s in results:
+        cells = []
+        for a in accuracies:
+            r = next((r for r in s["rows"] if r["accuracy_m"] == a), None)
+            if r is None or not math.isfinite(r["error_m"]):
+                cells.append("failed" if r else "-")
+                continue
+            ratio = "no scanned setting reaches it" if r["cpu_ratio"] is None \
+                else f"{r['cpu_ratio']:.2f}x"
+            mark = "" if r["error_m"] <= a else " **over**"
+            cells.append(f"o{r['max_order']} {r['rtol']:.0e}: {r['error_m'] / a:.2f}{mark}, "
+                         f"{ratio}")
+        lines.append(f"| {s['scene']} ({s['reference_check_m']:.0e}) | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

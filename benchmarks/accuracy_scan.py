@@ -7,6 +7,7 @@ the BDF order and the tolerances (``grid``); CPU is the integration's (``stats["
 the least of ``repeats`` runs) on the compiled model, loaded before timing.
 
     python -m benchmarks.accuracy_scan SCENE.toml [--set key=value ...] [--json FILE]
+    python -m benchmarks.accuracy_scan --quick     # 6 elements, 0.2 s, 3 tolerances (~20 s)
 
 Used by :mod:`benchmarks.accuracy_calibration`, which runs it over the shipped scenes.
 """
@@ -34,8 +35,8 @@ ORDERS = (2, 3, 5)
 ATOL_RATIOS = (1.0, 1e-2)  # atol = rtol x ratio (m, and - for the slopes)
 VEL_RATIOS = (None, 1.0, 10.0, 100.0)  # atol_v = rtol x ratio (m/s); None: atol_v = atol
 MAX_STEPS = 20_000
-"""Steps allowed per output interval in the scan: a setting that needs more is never the cheapest
-(the references take far fewer), and an unbounded one can crawl for an hour at tiny steps."""
+"""Steps allowed per output interval by default (:meth:`Runner.run`); the scan caps each
+setting at 5x the reference's average instead (:func:`scan`)."""
 
 
 def node_positions(results, scene) -> np.ndarray:
@@ -54,10 +55,10 @@ def position_error(results, reference, scene) -> float:
     return float(np.linalg.norm(a - b, axis=2).max())
 
 
-def grid(forms, orders=ORDERS, vel_ratios=VEL_RATIOS) -> list[dict]:
+def grid(forms, orders=ORDERS, vel_ratios=VEL_RATIOS, rtols=RTOLS) -> list[dict]:
     """The settings scanned: every form x order x rtol x atol ratio x velocity ratio."""
     out = []
-    for form, order, rtol, ar, vr in itertools.product(forms, orders, RTOLS, ATOL_RATIOS,
+    for form, order, rtol, ar, vr in itertools.product(forms, orders, rtols, ATOL_RATIOS,
                                                         vel_ratios):
         atol = rtol * ar
         atol_v = 0.0 if vr is None else rtol * vr
@@ -124,8 +125,12 @@ def scan(scene, forms=None, settings=None, repeats: int = 2, log=print,
     ref, check_m = reference_run(runner, forms[0], reference_rtol)
     out = {"reference": {**REFERENCE, "rtol": reference_rtol, "atol": reference_rtol / 100},
            "reference_check_m": check_m, "rows": []}
+    # a setting that needs several times the reference's steps is never the cheapest: capped at
+    # 5x the reference's average per output interval, a crawling setting fails in seconds
+    cap = max(200, 5 * ref.stats["nsteps"] // max(1, len(ref["time"]) - 1))
+    out["max_steps_per_output"] = cap
     for setting in settings or grid(forms):
-        results, cpu, steps, failure = runner.run(setting, repeats)
+        results, cpu, steps, failure = runner.run(setting, repeats, max_steps=cap)
         err = position_error(results, ref, scene) if results is not None else math.inf
         row = {**setting, "error_m": None if math.isinf(err) else err,
                "cpu_s": None if math.isinf(cpu) else cpu, "steps": steps, "failure": failure}
@@ -150,10 +155,18 @@ def main(argv=None) -> dict:
     p.add_argument("--repeats", type=int, default=2)
     p.add_argument("--reference-rtol", type=float, default=REFERENCE["rtol"])
     p.add_argument("--json", default=None)
+    p.add_argument("--quick", action="store_true",
+                   help="the 6-element pendulum's 0.2 s, rtol 1e-3/1e-5/1e-7, orders 2 and 5")
     args = p.parse_args(argv)
-    scene = load_scene(args.scene, overrides=args.overrides)
+    overrides = args.overrides
+    if args.quick:
+        args.scene = args.scene or "examples/scenes/pendulum_6el.toml"
+        overrides = ["solver.t_end=0.2", *overrides]
+        args.orders, args.repeats = [2, 5], 1
+    scene = load_scene(args.scene, overrides=overrides)
     forms = args.forms or [scene.solver.method]
-    result = scan(scene, forms, grid(forms, args.orders), repeats=args.repeats,
+    rtols = [1e-3, 1e-5, 1e-7] if args.quick else RTOLS
+    result = scan(scene, forms, grid(forms, args.orders, rtols=rtols), repeats=args.repeats,
                   reference_rtol=args.reference_rtol)
     for target in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
         print(target, cheapest(result["rows"], target))
