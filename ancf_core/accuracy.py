@@ -8,7 +8,7 @@ family of settings that reached it on every scene at the least CPU. What it enco
   shear vibrations and damps them, where BDF-5 must either resolve them or go unstable. Where
   loose ends depends on the mesh: the finer the mesh, the faster its fastest modes.
 - Tight accuracies go to BDF-5 (its error falls as h^5; at order 2 1e-7 m takes 10-40x the
-  steps). The velocities are held 10x looser than the positions at both orders.
+  steps). The velocities are held looser than the positions (100x at order 2, 10x at BDF-5).
 - The tolerances are relative to the beam's length ``L``: coordinates are of order L (positions)
   and 1 (slopes), so a relative tolerance ``rtol`` moves a node by about ``rtol L``; the global
   error is a multiple of that which depends on the motion, hence the safety factors of
@@ -25,27 +25,29 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
-DEFAULT_ACCURACY = 1e-6
-"""Default ``solver.accuracy`` (m). On the default pendulum it gives 3e-8 m: better than the
-1.3e-7 m of the earlier fixed defaults (rtol 1e-5, atol 1e-7), at about their cost."""
+DEFAULT_ACCURACY = 1e-5
+"""Default ``solver.accuracy`` (m). On the default pendulum it gives 3.2e-8 m: better than the
+1.3e-7 m of the earlier fixed defaults (rtol 1e-5, atol 1e-7), at about their cost; the margin
+is what the stiff steel cantilever needs at the same request."""
 
 CHOSEN_KEYS = ("max_order", "rtol", "atol", "atol_v")
 """The ``[solver]`` keys :func:`settings_for` chooses when the scene does not set them."""
 
 LOW_ORDER_ABOVE = 1.2e-2
 """BDF order 2 when accuracy / L times the number of elements is at least this. The crossover
-moves with the mesh: order 2 was the cheaper at 1e-2 m and 1e-3 m on 6 and 12 elements, down
-to 1e-5 m on 96 (BDF-5's step is held by the finer mesh's faster modes)."""
+moves with the mesh: order 2 was the cheaper at 1e-2 m on 6 and 12 elements, down to 1e-5 m on
+96 (BDF-5's step is held by the finer mesh's faster modes)."""
 
-RTOL_PER_ACCURACY = {2: 0.03, 5: 0.3}
-"""rtol / (accuracy / L) per BDF order, rounded down to the scan's half decades. The smallest
-factors that kept every scanned scene within its accuracy (worst: the pendulum at g = 50 m/s^2,
-0.8 of 1e-2 m at order 2 and 0.74 of 1e-7 m at BDF-5; its error per rtol is 10-30x the default
-pendulum's, as its motion's sensitivity grows faster)."""
+RTOL_PER_ACCURACY = {2: 0.003, 5: 0.03}
+"""rtol / (accuracy / L) per BDF order, rounded down to the scan's half decades: the largest
+factors of the fit that kept every scanned scene within its accuracy. The global error per unit
+of rtol L differs 300x between scenes: 0.1-0.3 on the default pendulum, 2-6 at g = 50 m/s^2,
+30-60 on the damped steel cantilever under a tip moment, which sets these factors (0.69 of
+1e-6 m at BDF-5, 0.57 of 1e-2 m at order 2)."""
 
-VELOCITY_RATIO = 10.0
-"""atol_v / atol: velocities held 10x looser than positions; the fine meshes' fast modes then
-do not set the step (96 elements: 3x fewer steps at 1e-3 m)."""
+VELOCITY_RATIO = {2: 100.0, 5: 10.0}
+"""atol_v / atol per BDF order: the velocities held looser than the positions, so that the fine
+meshes' fast modes do not set the step (order 2 on 96 elements: 3x fewer steps at 1e-3 m)."""
 
 
 def _half_decade_below(x: float) -> float:
@@ -69,7 +71,8 @@ def settings_for(accuracy: float, length: float, elements: int, order: int | Non
     # positions are held to rtol L in absolute terms too, slopes (of order 1) to rtol; a beam
     # shorter than 1 m takes the positions' (smaller) value for both
     atol = rtol if length >= 1.0 else _half_decade_below(rtol * length)
-    return {"max_order": order, "rtol": rtol, "atol": atol, "atol_v": VELOCITY_RATIO * atol}
+    return {"max_order": order, "rtol": rtol, "atol": atol,
+            "atol_v": VELOCITY_RATIO[2 if order <= 2 else 5] * atol}
 
 
 def resolve(spec, length: float, elements: int):

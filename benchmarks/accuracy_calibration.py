@@ -140,7 +140,7 @@ def family(threshold, per_accuracy_2, per_accuracy_5, atol_ratio, velocity_2, ve
     return mapping
 
 
-SHIPPED = (1.2e-2, 0.03, 0.3, 1.0, 10.0, 10.0)
+SHIPPED = (1.2e-2, 0.003, 0.03, 1.0, 100.0, 10.0)
 """The member of :func:`family` that ``ancf_core/accuracy.py`` implements (for beams >= 1 m)."""
 
 
@@ -154,15 +154,18 @@ def fit(scans: dict, meshes: dict, accuracies=(*ACCURACIES, DEFAULT_ACCURACY)) -
             for a in accuracies}
     out = []
     for params in itertools.product((1.2e-3, 3.6e-3, 1.2e-2, 3.6e-2, 1.2e-1),
-                                    (0.03, 0.1, 0.3, 1.0), (0.03, 0.1, 0.3, 1.0), (1.0, 1e-2),
+                                    (0.003, 0.01, 0.03, 0.1, 0.3, 1.0),
+                                    (0.003, 0.01, 0.03, 0.1, 0.3, 1.0), (1.0, 1e-2),
                                     (None, 10.0, 100.0), (None, 10.0, 100.0)):
         mapping = family(*params)
         worst_error, worst_cpu, good = 0.0, 0.0, 0
         for n in scans:
             for accuracy in accuracies:
-                row = index[n].get(_grid_key(*mapping(accuracy, *meshes[n])))
                 cheapest = best[(n, accuracy)]
-                if row is None or row["error_m"] is None or cheapest is None:
+                if cheapest is None:
+                    continue  # no scanned setting reaches it: below what the reference checks
+                row = index[n].get(_grid_key(*mapping(accuracy, *meshes[n])))
+                if row is None or row["error_m"] is None:
                     worst_error = math.inf
                     continue
                 error, cpu = row["error_m"] / accuracy, row["cpu_s"] / cheapest["cpu_s"]
@@ -207,7 +210,8 @@ def main(argv=None):
         meshes = {n: (b.length, b.elements) for n, b in beams.items() if b.length >= 1.0}
         scans = {n: scans[n] for n in meshes}
         ranked = fit(scans, meshes)
-        cases = len(scans) * (len(ACCURACIES) + 1)
+        cases = sum(accuracy_scan.cheapest(s["rows"], a) is not None for s in scans.values()
+                    for a in {*ACCURACIES, DEFAULT_ACCURACY})
         print(f"scans: {', '.join(scans)} ({cases} cases)")
         shipped = next(c for c in ranked if c[3] == SHIPPED)
         for worst_cpu, worst_error, good, params in [*ranked[:8], shipped]:
