@@ -220,20 +220,19 @@ def main(argv=None):
                   f"{worst_error:.2f}: (threshold, rtol per accuracy at 2, at 5, atol ratio, "
                   f"atol_v ratios at 2, at 5) = {params}")
         return ranked
+    prov = provenance.envelope(provenance.command("benchmarks.accuracy_calibration", argv))
     if args.scaling:
         rows = scaling()
-        out = Path(args.json or DATA / "accuracy_scaling.json")
-        out.write_text(json.dumps({"provenance": provenance.record(), "accuracy_m":
-                                   DEFAULT_ACCURACY, "rows": rows}, indent=1))
+        provenance.write_json(args.json or DATA / "accuracy_scaling.json",
+                              {"accuracy_m": DEFAULT_ACCURACY, "rows": rows}, prov)
         return rows
     if args.markdown:
         stored = json.loads(Path(args.json or DATA / "accuracy_calibration.json").read_text())
         print(markdown(stored["scenes"]))
         return stored
     results = [calibrate(n, *SCENES[n]) for n in args.scenes]
-    out = Path(args.json or DATA / "accuracy_calibration.json")
-    out.write_text(json.dumps({"provenance": provenance.record(), "scenes": results}, indent=1,
-                              default=float))
+    provenance.write_json(args.json or DATA / "accuracy_calibration.json", {"scenes": results},
+                          prov)
     print(markdown(results))
     return results
 
