@@ -253,9 +253,16 @@ def markdown(results: list[dict]) -> str:
             ratio = "no scanned setting reaches it" if r["cpu_ratio"] is None \
                 else f"{r['cpu_ratio']:.2f}x"
             mark = "" if r["error_m"] <= a else " **over**"
-            cells.append(f"o{r['max_order']} {r['rtol']:.0e}: {r['error_m'] / a:.2f}{mark}, "
+            cells.append(f"o{r['max_order']} {r['rtol']:.0e}: {r['error_m'] / a:.2g}{mark}, "
                          f"{ratio}")
         lines.append(f"| {s['scene']} ({s['reference_check_m']:.0e}) | " + " | ".join(cells) + " |")
+    checked = [r for s in results for r in s["rows"] if r["cpu_ratio"] is not None]
+    within = sum(r["error_m"] <= r["accuracy_m"] for r in checked)
+    cheap = sum(r["error_m"] <= r["accuracy_m"] and r["cpu_ratio"] <= CPU_RATIO_GOAL
+                for r in checked)
+    lines.append(f"\nOf the {len(checked)} cases some scanned setting reaches: error within the "
+                 f"accuracy in {within}, and CPU within {CPU_RATIO_GOAL:g}x the cheapest as well "
+                 f"in {cheap}.")
     return "\n".join(lines)
 
 
