@@ -85,8 +85,8 @@ def stored_scan(name: str, path, options: dict) -> dict:
         scene, forms, accuracy_scan.grid(forms, options.get("orders", accuracy_scan.ORDERS)),
         repeats=options.get("repeats", 2), log=lambda *_: None,
         reference_rtol=options.get("reference_rtol", accuracy_scan.REFERENCE["rtol"]))
-    SCANS.mkdir(parents=True, exist_ok=True)
-    file.write_text(json.dumps(result, indent=1))
+    provenance.write_json(file, result, provenance.envelope(
+        f"benchmarks.accuracy_scan.scan on {name} (from benchmarks.accuracy_calibration)"))
     return result
 
 

@@ -28,6 +28,8 @@ from ancf_core.scene import load_scene
 from ancf_core.simulation import simulate
 from ancf_core.solver_options import SolverOptions
 
+from benchmarks import provenance
+
 REFERENCE = {"rtol": 1e-10, "atol": 1e-12, "atol_v": 0.0, "max_order": 5}
 """Tolerances of the converged run; the reference check at 10x looser is in the JSON."""
 RTOLS = [10.0 ** (-k / 2) for k in range(4, 19)]  # 1e-2 .. 1e-9, half decades
@@ -158,6 +160,7 @@ def main(argv=None) -> dict:
     p.add_argument("--quick", action="store_true",
                    help="the 6-element pendulum's 0.2 s, rtol 1e-3/1e-5/1e-7, orders 2 and 5")
     args = p.parse_args(argv)
+    prov = provenance.envelope(provenance.command("benchmarks.accuracy_scan", argv))
     overrides = args.overrides
     if args.quick:
         args.scene = args.scene or "examples/scenes/pendulum_6el.toml"
@@ -171,8 +174,7 @@ def main(argv=None) -> dict:
     for target in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
         print(target, cheapest(result["rows"], target))
     if args.json:
-        with open(args.json, "w") as f:
-            json.dump(result, f, indent=1)
+        provenance.write_json(args.json, result, prov)
     return result
 
 
