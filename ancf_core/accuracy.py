@@ -1,8 +1,9 @@
 """``solver.accuracy``: from the position error a user accepts (m) to the integrator's settings.
 
-The mapping (:func:`settings_for`) was fitted on the scan of every shipped scene
-(``benchmarks/accuracy_calibration.py``, table in docs/performance.md): for each accuracy it is the
-family of settings that reached it on every scene at the least CPU. What it encodes:
+The mapping (:func:`settings_for`) is the member of a family of mappings, scored on the scans of
+the shipped scenes (``benchmarks/accuracy_calibration.py --fit``; docs/performance.md,
+"Accuracy"), that kept every scene within its accuracy with the most cases within 1.5x of the
+cheapest scanned setting. What it encodes:
 
 - Loose accuracies go to BDF order 2: it is L-stable, so it steps over the beam's fast axial and
   shear vibrations and damps them, where BDF-5 must either resolve them or go unstable. Where
@@ -16,8 +17,9 @@ family of settings that reached it on every scene at the least CPU. What it enco
 
 Explicit ``rtol``, ``atol``, ``atol_v`` or ``max_order`` in ``[solver]`` override the mapping key
 by key (:func:`resolve`), except that a scene which sets ``atol`` and not ``atol_v`` holds the
-velocities to its ``atol`` (``atol_v = 0``, as before the mapping existed); the scene's ``method`` (the DAE form) is never changed: the index-1
-form is the cheapest where it applies (docs/performance.md, "DAE forms").
+velocities to its ``atol`` (``atol_v = 0``, as before the mapping existed). The scene's
+``method`` (the DAE form) is never changed: the index-1 form is the cheapest where it applies
+(docs/performance.md, "Work-precision on the default pendulum").
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ RTOL_PER_ACCURACY = {2: 0.003, 5: 0.03}
 factors of the fit that kept every scanned scene within its accuracy. The global error per unit
 of rtol L differs 300x between scenes: 0.1-0.3 on the default pendulum, 2-6 at g = 50 m/s^2,
 30-60 on the damped steel cantilever under a tip moment, which sets these factors (0.69 of
-1e-6 m at BDF-5, 0.57 of 1e-2 m at order 2)."""
+1e-4 m and of 1e-5 m at BDF-5, 0.57 of 1e-2 m at order 2)."""
 
 VELOCITY_RATIO = {2: 100.0, 5: 10.0}
 """atol_v / atol per BDF order: the velocities held looser than the positions, so that the fine
@@ -110,7 +112,9 @@ def check_settings(spec, options, length: float, elements: int, factor: float):
     the mapping at ``accuracy / factor`` for keys chosen from the accuracy (so the order can
     rise with it), the run's tolerances divided by ``factor`` for the keys the scene set."""
     chosen = dict(spec.chosen or ())
-    tighter = settings_for(spec.accuracy / factor, length, elements) if chosen else {}
+    fixed_order = None if "max_order" in chosen else options.max_order
+    tighter = settings_for(spec.accuracy / factor, length, elements, fixed_order) if chosen \
+        else {}
     changes = {}
     for k in ("rtol", "atol", "atol_v"):
         changes[k] = tighter[k] if k in chosen and k in tighter else getattr(options, k) / factor

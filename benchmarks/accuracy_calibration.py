@@ -54,7 +54,8 @@ SCENES = {
                              {"orders": (2, 5), "repeats": 1, "reference_rtol": 1e-8}),
     "cantilever_tip_moment": ("examples/scenes/cantilever_tip_moment.toml",
                               {"orders": (2, 5), "repeats": 1, "reference_rtol": 1e-8}),
-    "slider_crank": ("examples/scenes/slider_crank.toml", {"orders": (2, 5), "reference_rtol": 1e-9}),
+    "slider_crank": ("examples/scenes/slider_crank.toml",
+                     {"orders": (2, 5), "reference_rtol": 1e-9}),
 }
 """Name: (scene file, scan options). The steel scenes stall at a reference rtol of 1e-10 (their
 residual's round-off exceeds it) and take 1e-8, far below the 1e-6 m asked for at most."""

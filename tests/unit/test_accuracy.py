@@ -46,7 +46,8 @@ def test_a_finer_mesh_switches_to_order_two_at_tighter_accuracies():
 
 def test_tolerances_scale_with_the_beam_length():
     """The same relative accuracy on a beam 10x longer gives the same relative tolerance."""
-    assert settings_for(1e-5, 1.0, 12)["rtol"] == pytest.approx(settings_for(1e-4, 10.0, 12)["rtol"])
+    same = settings_for(1e-4, 10.0, 12)["rtol"]
+    assert settings_for(1e-5, 1.0, 12)["rtol"] == pytest.approx(same)
 
 
 @pytest.mark.parametrize("bad", [0.0, -1e-3, float("nan"), float("inf")])
@@ -109,6 +110,14 @@ def test_the_check_run_is_the_mapping_at_a_hundredth_of_the_accuracy():
                            100.0)
     expected = settings_for(1e-5, scene.beam.length, scene.beam.elements)
     assert {k: getattr(tight, k) for k in CHOSEN_KEYS} == expected
+
+
+def test_the_check_keeps_an_order_the_scene_fixed():
+    scene = load_scene(None, overrides=["solver.accuracy=1e-3", "solver.max_order=2"])
+    tight = check_settings(scene.solver, SolverOptions.of(scene.solver), scene.beam.length,
+                           scene.beam.elements, 100.0)
+    expected = settings_for(1e-5, scene.beam.length, scene.beam.elements, order=2)
+    assert tight.max_order == 2 and tight.rtol == expected["rtol"]
 
 
 def test_the_check_divides_the_tolerances_the_scene_set():
