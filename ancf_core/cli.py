@@ -188,7 +188,6 @@ def _run(args) -> int:
         code += f", {s['compile_wall_time']:.1f} s to compile it first"
     print(f"t = {results['time'][-1]:g} s, {s.get('nsteps', 0)} steps, CPU {s.get('cpu_time', 0):.2f} s "
           f"({s.get('form')}, {code}); tip at ({results['tip_x'][-1]:.6f}, {results['tip_y'][-1]:.6f}) m")
-    print(_settings_line(scene.solver))
     if "sensitivities" in s:
         keys = s["sensitivities"]["keys"]
         print(f"sensitivities to {', '.join(keys)}: CPU {s['sensitivities']['cpu_time']:.2f} s, "
@@ -404,6 +403,7 @@ def summary(model) -> str:
         f"  L = {mesh.length:g} m, b x h = {b.section.b:g} x {b.section.h:g} m, mass {mass:.6g} kg, "
         f"E = {m.E:g} Pa, nu = {m.nu:g}, law {m.law}",
         f"  joints: {joints}; g = {model.scene.gravity.g:g} m/s^2",
+        f"  {model.scene.solver.method}, {_settings_line(model.scene.solver)}",
         f"  outputs: {', '.join(model.output_names)}",
     ])
 
