@@ -145,8 +145,13 @@ def run_fmu(path: Path, t_end: float, h: float, repeats: int = REPEATS) -> dict:
             "pin": np.column_stack([r["pin_fx"], r["pin_fy"]])}
 
 
+FORMER_DEFAULTS = ("solver.rtol=1e-5", "solver.atol=1e-7")
+"""The tolerances docs/fmu.md's tables were measured at (the fixed defaults before
+solver.accuracy): pinned, so that a rerun measures the same settings."""
+
+
 def overhead(elements: int, steps, tmp: Path, repeats: int = REPEATS) -> list[dict]:
-    overrides = [f"beam.elements={elements}", "outputs.ry_norm_at=[]"]
+    overrides = [f"beam.elements={elements}", "outputs.ry_norm_at=[]", *FORMER_DEFAULTS]
     scene = load_scene(None, overrides=overrides)
     reference = simulate(load_scene(None, overrides=[*overrides, *REFERENCE]), progress=False)
     path = build_fmu(None, tmp / f"pendulum_{elements}.fmu", overrides=overrides)
