@@ -101,6 +101,13 @@ class AccuracyCheck:
                 f"trajectory is valid\")")
 
 
+def node_positions(results, scene) -> np.ndarray:
+    """Node positions (m) of a run of ``scene``: array (output times, nodes, 2)."""
+    n = len(results["time"])
+    per_node = results.e.shape[1] // (scene.beam.elements + 1)
+    return np.asarray(results.e).reshape(n, -1, per_node)[:, :, :2]
+
+
 def check_accuracy(scene, results, options: SolverOptions | None = None,
                    factor: float = CHECK_FACTOR, model=None) -> AccuracyCheck:
     """Run ``scene`` again at tolerances ``factor`` times tighter than ``options`` (default: the
@@ -114,9 +121,7 @@ def check_accuracy(scene, results, options: SolverOptions | None = None,
                                scene.beam.elements, factor)
     tight = simulate(scene, reference, progress=False, model=model)
     n = min(len(results["time"]), len(tight["time"]))
-    per_node = len(results.e[0]) // (scene.beam.elements + 1)
-    a = results.e[:n].reshape(n, -1, per_node)[:, :, :2]
-    b = tight.e[:n].reshape(n, -1, per_node)[:, :, :2]
+    a, b = node_positions(results, scene)[:n], node_positions(tight, scene)[:n]
     error = np.linalg.norm(a - b, axis=2).max(axis=1)
     beyond = np.nonzero(error > HORIZON_DISTANCE)[0]
     t = np.asarray(results["time"][:n])

@@ -21,6 +21,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from ancf_core.accuracy_check import node_positions
 from ancf_core.integrate import IntegrationError
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
@@ -38,13 +39,6 @@ VEL_RATIOS = (None, 1.0, 10.0, 100.0)  # atol_v = rtol x ratio (m/s); None: atol
 MAX_STEPS = 20_000
 """Steps allowed per output interval by default (:meth:`Runner.run`); the scan caps each
 setting at 5x the reference's average instead (:func:`scan`)."""
-
-
-def node_positions(results, scene) -> np.ndarray:
-    """Node positions (m) of ``results``: array (times, nodes, 2)."""
-    n = len(results["time"])
-    per_node = results.e.shape[1] // (scene.beam.elements + 1)
-    return results.e.reshape(n, -1, per_node)[:, :, :2]
 
 
 def position_error(results, reference, scene) -> float:

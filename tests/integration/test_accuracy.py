@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ancf_core.accuracy_check import check_accuracy
+from ancf_core.accuracy_check import check_accuracy, node_positions
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
 from ancf_core.simulation import simulate
@@ -16,16 +16,11 @@ from ancf_core.solver_options import SolverOptions
 BASE = ["beam.elements=6", "solver.t_end=0.3", "outputs.ry_norm_at=[]", "solver.compiled=false"]
 
 
-def _nodes(results, scene):
-    n = len(results["time"])
-    return results.e.reshape(n, scene.beam.elements + 1, -1)[:, :, :2]
-
-
 @pytest.fixture(scope="module")
 def converged():
     scene = load_scene(None, overrides=[*BASE, "solver.rtol=1e-10", "solver.atol=1e-12"])
     model = build_model(scene)
-    return model, _nodes(simulate(scene, progress=False, model=model), scene)
+    return model, node_positions(simulate(scene, progress=False, model=model), scene)
 
 
 @pytest.mark.parametrize("accuracy", [1e-2, 1e-4, 1e-6])
@@ -33,7 +28,7 @@ def test_the_error_reached_is_within_the_accuracy(converged, accuracy):
     model, reference = converged
     scene = load_scene(None, overrides=[*BASE, f"solver.accuracy={accuracy}"])
     r = simulate(scene, SolverOptions.of(scene.solver), progress=False, model=model)
-    error = np.linalg.norm(_nodes(r, scene) - reference, axis=2).max()
+    error = np.linalg.norm(node_positions(r, scene) - reference, axis=2).max()
     # the mapping's safety factors kept every scanned scene below its accuracy; a run that
     # reaches less than a thousandth of it would say the mapping pays far too much
     assert 1e-3 * accuracy < error <= accuracy, error
