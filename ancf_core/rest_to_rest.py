@@ -63,9 +63,13 @@ IPOPT = {
     # took 40-120 (2 cable elements, N = 40).
     "ipopt.theta_max_fact": 1.0,
     # MUMPS pivot tolerance (default 1e-6): the collocation rows of the stiff axial modes make
-    # the KKT matrix badly scaled; with the default MUMPS misjudged its inertia and IPOPT kept
-    # regularising the Hessian (delta_w ~ 0.1) and crawled (300 iterations, unconverged).
-    "ipopt.mumps_pivtol": 1e-4,
+    # the KKT matrix badly scaled, and with small pivots MUMPS miscounts its negative
+    # eigenvalues by 1-4 whatever the Hessian's regularisation, so IPOPT raised delta_w to 1e13
+    # in 14 trial factorisations per iteration and crawled. Measured, 90 degrees in 0.22 s:
+    # 8 cable elements 75 iterations and 697 s CPU at 1e-4, 27 iterations and 57 s at 1e-2
+    # (no regularisation; 0.5 s per iteration in MUMPS instead of 14 s); 2 elements 55
+    # iterations at both (at 1e-6: 300, unconverged).
+    "ipopt.mumps_pivtol": 1e-2,
     "ipopt.max_iter": 500,
     "ipopt.print_level": 0,
     "ipopt.sb": "yes",  # no banner
