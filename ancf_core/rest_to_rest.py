@@ -20,8 +20,10 @@ angle a in the time T from rest to rest, minimising int_0^T tau^2 dt, optionally
   velocities scaled by the peak rigid rate, the torque by the peak rigid-optimal torque;
 - terminal conditions on the rigid rotation and the elastic modes the grid resolves
   (omega h < :data:`MODE_CUTOFF`), about the rigidly turned rest state;
-- an initial guess simulated by the project's integrator and polished by Newton on each
-  interval's collocation equations;
+- an initial guess: the rigid sine-acceleration torque (:func:`sine_torque`, clipped to the
+  bound) simulated by the project's integrator and polished by Newton on each interval's
+  collocation equations; if IPOPT fails from it, one restart from the torque that is optimal for
+  the arm's linear modal model (:func:`linear_optimum`);
 - IPOPT with the exact Hessian and the options of :data:`IPOPT`.
 
 The result is checked the way a user would: both the optimal torque and the rigid-body optimum
@@ -88,7 +90,10 @@ class RestToRest:
     status : str
         IPOPT's return status.
     iterations : int
-        IPOPT iterations.
+        IPOPT iterations of the call (all starts).
+    starts : tuple
+        (guess, iterations, IPOPT status) of each start: ``"sine"``, then ``"linear"`` only if
+        IPOPT failed from the first.
     objective : float
         int tau^2 dt over that of the rigid arm's optimum under the same bound (-).
     t, torque : numpy.ndarray
@@ -125,6 +130,7 @@ class RestToRest:
     wall_time: float
     prediction_error: float = float("nan")
     cpu_time: float = float("nan")
+    starts: tuple = ()
     runs: dict = field(default_factory=dict, compare=False, repr=False)
 
 
@@ -153,12 +159,25 @@ def rest_to_rest(scene, angle: float, duration: float, *, torque_bound: float | 
     stepper = Stepper(ocp.model, SolverOptions.of(ocp.model.scene.solver,
                                                   compiled=compiler() is not None))
     t_grid = np.linspace(0.0, duration, N + 1)
-    guess = sine_torque(t_grid, duration, I_pin, angle)
-    if torque_bound is not None:
-        guess = np.clip(guess, -torque_bound, torque_bound)
-    sol = tr.solver(x0=_initial_guess(tr, stepper, guess), lbg=0.0, ubg=0.0,
-                    lbx=tr.lbx, ubx=tr.ubx)
-    stats = tr.solver.stats()
+    # Two starts, measured on the tasks of benchmarks/ocp_tasks.py and the shear element (MUMPS
+    # pivtol 1e-2): from the smooth sine torque every task converged but 90 degrees in 2 periods
+    # with the bound (500 iterations); from the linear optimum that one converged (252) and 90
+    # degrees in 4 periods took 9 iterations instead of 54, but 2 shear elements on 20 intervals
+    # of degree 5 failed (the linear optimum's ramp to 22 N m in the first interval rings the
+    # unresolved modes) and on degree 3 ended in a worse optimum. So the sine first, the linear
+    # optimum only as the restart.
+    starts = []
+    for name, make in (("sine", lambda: sine_torque(t_grid, duration, I_pin, angle)),
+                       ("linear", lambda: linear_optimum(ocp, angle, duration, N))):
+        guess = make()
+        if torque_bound is not None:
+            guess = np.clip(guess, -torque_bound, torque_bound)
+        sol = tr.solver(x0=_initial_guess(tr, stepper, guess), lbg=0.0, ubg=0.0,
+                        lbx=tr.lbx, ubx=tr.ubx)
+        stats = tr.solver.stats()
+        starts.append((name, int(stats["iter_count"]), stats["return_status"]))
+        if stats["success"]:
+            break
     inner = tr.u_scale * np.array(sol["x"][-(N - 1):]).ravel()
     torque = np.concatenate([[0.0], inner, [0.0]])
     h = duration / N
@@ -173,7 +192,8 @@ def rest_to_rest(scene, angle: float, duration: float, *, torque_bound: float | 
                                    for k in ("tip_x", "tip_y")])
     return RestToRest(
         converged=bool(stats["success"]), status=stats["return_status"],
-        iterations=int(stats["iter_count"]), objective=float(sol["f"]), t=t_grid, torque=torque,
+        iterations=sum(n for _, n, _ in starts), objective=float(sol["f"]), t=t_grid,
+        torque=torque, starts=tuple(starts),
         residual_vibration=residual["optimal"], rigid_residual_vibration=residual["rigid"],
         prediction_error=float(np.hypot(*(predicted - resimulated).T).max()),
         held_modes=tr.modes, wall_time=time.perf_counter() - start,
@@ -231,8 +251,67 @@ def rigid_optimum(I_pin: float, angle: float, T: float, bound: float | None = No
 
 def sine_torque(t, T: float, I_pin: float, angle: float):
     """tau(t) (N m) of the rigid turn theta(t) = a (t/T - sin(2 pi t/T) / (2 pi)): zero at both
-    ends, the initial guess."""
+    ends, the first initial guess."""
     return I_pin * angle * 2.0 * np.pi / T**2 * np.sin(2.0 * np.pi * np.asarray(t) / T)
+
+
+def linear_optimum(ocp, angle: float, T: float, N: int, cutoff: float = MODE_CUTOFF,
+                   samples: int = 64) -> np.ndarray:
+    """Grid torques (N + 1 values, N m, zero at both ends) minimising int tau^2 dt for the arm's
+    linear modal model: the modes about the rest state with omega T / N below ``cutoff``
+    (those the terminal conditions hold), each eta'' + c eta' + omega^2 eta = b tau with
+    c = phi' D phi and b = phi' B (D = -dF/dw, B the generalized force of a unit root torque),
+    turned by ``angle`` (rad) and at rest at T in every such mode. The torque is linear between
+    the grid points, as in the OCP.
+
+    A rotating arm is not linear (centrifugal stiffening, large deflections), but the body-frame
+    modal model is its first approximation; its torque, simulated, starts IPOPT far closer to
+    the terminal conditions than a rigid-body torque, which rings the first mode.
+    """
+    nq = ocp.x.numel() // 2
+    x0 = ocp.x_rest
+    omega, shapes = elastic_modes(ocp, x0)
+    held = omega * T / N < cutoff
+    P = modal_projection(ocp, shapes)[held]
+    args = [ocp.x, ocp.u] + ([ocp.p] if ocp.parameters else [])
+    F = ocp.force(*args)
+    jac = ca.Function("dF_dw", args, [F, ca.jacobian(F, ocp.x)[:, nq:]])
+    values = [x0, np.zeros(ocp.u.numel())]
+    if ocp.parameters:
+        table = {t.key: t.default for t in ocp.model.parameters}
+        values.append([table[k] for k in ocp.parameters])
+    F0, D = (np.array(v) for v in jac(*values))
+    F1 = np.array(jac(values[0], np.ones(ocp.u.numel()), *values[2:])[0])
+    B = (F1 - F0).ravel()  # the root torque is the OCP's only control
+    Phi = shapes[:, held]
+    m = np.einsum("ij,ij->j", Phi, np.array(ocp.M) @ Phi)
+    b = Phi.T @ B / m
+    c = np.einsum("ij,ij->j", Phi, -D @ Phi) / m
+    # target: the rigid mode turned by the angle, everything else at rest
+    target = np.zeros(2 * held.sum())
+    target[: held.sum()] = angle * (P @ rigid_rotation(ocp, 0.0, 1.0)[nq:])
+    # responses at T to the hat function of each interior grid point (fine trapezoid sampling)
+    h = T / N
+    s = np.linspace(0.0, T, N * samples + 1)
+    hats = np.clip(1.0 - np.abs(s[None, :] / h - np.arange(1, N)[:, None]), 0.0, None)
+    A = np.zeros((2 * held.sum(), N - 1))
+    for i, (w_i, c_i) in enumerate(zip(omega[held], c)):
+        G = np.array([[0.0, 1.0], [-w_i**2, -c_i]])
+        lam, V = np.linalg.eig(G)
+        Vinv = np.linalg.inv(V) if w_i * T >= 1e-6 else None
+        # exp(G (T - s)) [0, 1]: the displacement and rate responses to a unit impulse at s
+        if w_i * T < 1e-6:  # the rigid rotation: a double root at 0
+            E = np.array([T - s, np.ones_like(s)])
+        else:
+            E = np.real(np.einsum("ij,js,j->is", V, np.exp(np.outer(lam, T - s)),
+                                  Vinv @ [0.0, 1.0]))
+        A[i] = b[i] * trapezoid(E[0] * hats, s, axis=1)
+        A[held.sum() + i] = b[i] * trapezoid(E[1] * hats, s, axis=1)
+    W = h * (np.diag(np.full(N - 1, 2.0 / 3.0)) + np.diag(np.full(N - 2, 1.0 / 6.0), 1)
+             + np.diag(np.full(N - 2, 1.0 / 6.0), -1))
+    WA = np.linalg.solve(W, A.T)
+    inner = WA @ np.linalg.lstsq(A @ WA, target, rcond=None)[0]
+    return np.concatenate([[0.0], inner, [0.0]])
 
 
 def midpoint_torques(grid_torques, T: float, per_interval: int) -> np.ndarray:

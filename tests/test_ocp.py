@@ -258,3 +258,80 @@ def test_the_shear_element_converges_with_quasi_static_sections(element):
     assert r.converged
     assert r.rigid_residual_vibration > 3.0 * r.residual_vibration
     assert r.prediction_error < 5e-3
+
+
+def test_the_linear_optimum_brings_the_modal_model_to_rest_at_the_target():
+    """The restart guess: integrated independently (each held mode's eta'' + c eta' + w^2 eta =
+    b tau by scipy's Radau, the torque linear between grid points), the torque turns the rigid
+    mode by the target and leaves every held mode at rest; and it is the minimum of int tau^2:
+    adding a torque that keeps the terminal state raises the cost. 1e-6 of the rigid turn:
+    the hat responses are sampled by 64-point trapezoids per interval (error ~ (h/64)^2 w^2 /12,
+    1e-7 for the 410 rad/s mode), the integration runs at rtol 1e-10."""
+    from scipy.integrate import solve_ivp
+
+    from ancf_core.rest_to_rest import linear_optimum
+
+    ocp = ocp_model(arm.arm_scene("cable", 2), controls=["root_torque"])
+    T, N, angle = 0.22, 20, np.pi / 2
+    tau = linear_optimum(ocp, angle, T, N)
+    t = np.linspace(0.0, T, N + 1)
+    assert tau[0] == tau[-1] == 0.0 and len(tau) == N + 1
+    nq = ocp.x.numel() // 2
+    omega, shapes = elastic_modes(ocp, ocp.x_rest)
+    held = omega * T / N < 3.0
+    Phi = shapes[:, held]
+    M = np.array(ocp.M)
+    m = np.einsum("ij,ij->j", Phi, M @ Phi)
+    F = ocp.force(ocp.x, ocp.u)
+    dF = ca.Function("dF", [ocp.x, ocp.u], [F, ca.jacobian(F, ocp.x)[:, nq:]])
+    F0, D = (np.array(v) for v in dF(ocp.x_rest, 0.0))
+    b = Phi.T @ (np.array(dF(ocp.x_rest, 1.0)[0]) - F0).ravel() / m
+    c = np.einsum("ij,ij->j", Phi, -D @ Phi) / m
+    w = omega[held]
+    k = len(w)
+
+    def rhs(s, y):
+        u = np.interp(s, t, tau)
+        return np.concatenate([y[k:], b * u - c * y[k:] - w**2 * y[:k]])
+
+    end = solve_ivp(rhs, (0.0, T), np.zeros(2 * k), method="Radau", rtol=1e-10, atol=1e-12,
+                    max_step=T / N / 4).y[:, -1]
+    rigid_turn = angle * (modal_projection(ocp, shapes)[held] @ rigid_rotation(ocp, 0.0, 1.0)[nq:])
+    scale = abs(rigid_turn[0])
+    np.testing.assert_allclose(end[:k], rigid_turn, atol=1e-6 * scale)
+    np.testing.assert_allclose(end[k:] * T, 0.0, atol=1e-6 * scale)
+    # Minimal: along any torque change that leaves the terminal state alone (the null space of
+    # the terminal map, each hat's response integrated as above) the cost, a fine trapezoid of
+    # the piecewise-linear torque, is stationary. 1e-6: the terminal map's integration error.
+    from scipy.linalg import null_space
+
+    def terminal(u_grid):
+        sol = solve_ivp(lambda s, y: np.concatenate([y[k:], b * np.interp(s, t, u_grid)
+                                                     - c * y[k:] - w**2 * y[:k]]),
+                        (0.0, T), np.zeros(2 * k), method="Radau", rtol=1e-10, atol=1e-12,
+                        max_step=T / N / 4)
+        return sol.y[:, -1]
+
+    A = np.column_stack([terminal(np.eye(N + 1)[i]) for i in range(1, N)])
+    Z = null_space(A)
+    fine = np.linspace(0.0, T, 20001)
+
+    def cost(inner):
+        return np.trapezoid(np.interp(fine, t, np.concatenate([[0.0], inner, [0.0]])) ** 2, fine)
+
+    slopes = [(cost(tau[1:-1] + z) - cost(tau[1:-1] - z)) / 2.0 for z in Z.T]
+    assert np.max(np.abs(slopes)) < 1e-6 * np.linalg.norm(tau) * np.sqrt(T)
+
+
+def test_a_failed_start_is_restarted_from_the_linear_optimum_and_reported():
+    """With 3 IPOPT iterations allowed neither start can converge: the call says so, reports
+    both starts in order, counts the iterations of both, and still returns a re-simulated
+    result."""
+    from ancf_core.rest_to_rest import rest_to_rest
+
+    r = rest_to_rest(arm.arm_scene("cable", 2), np.pi / 2, 0.22, intervals=10, degree=3,
+                     ipopt={"ipopt.max_iter": 3})
+    assert not r.converged and r.status == "Maximum_Iterations_Exceeded"
+    assert [s[0] for s in r.starts] == ["sine", "linear"]
+    assert r.iterations == sum(s[1] for s in r.starts) == 6
+    assert np.isfinite(r.residual_vibration)
