@@ -46,18 +46,19 @@ def solve(elements: int, form: str, intervals=None, degree=None, element="cable"
             "objective": r.objective, "residual": r.residual_vibration,
             "rigid_residual": r.rigid_residual_vibration,
             "ratio": r.rigid_residual_vibration / r.residual_vibration,
-            "prediction_error": r.prediction_error}
+            "prediction_error": r.prediction_error, "starts": [list(x) for x in r.starts]}
 
 
 def markdown(rows) -> str:
     """The docs' table."""
     out = ["| element | elements | form | IPOPT | iterations | CPU (s) | wall (s) | "
-           "int tau^2 / rigid | residual (m) | ratio rigid / optimal | prediction error (m) |",
-           "|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+           "int tau^2 / rigid | residual (m) | ratio rigid / optimal | prediction error (m) | starts |",
+           "|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---|"]
     for r in rows:
         out.append(f"| {r['element']} | {r['elements']} | {r['form']} | {r['status']} | {r['iterations']} | "
                    f"{r['cpu_time']:.0f} | {r['wall_time']:.0f} | {r['objective']:.4f} | "
-                   f"{r['residual']:.2e} | {r['ratio']:.0f} | {r['prediction_error']:.1e} |")
+                   f"{r['residual']:.2e} | {r['ratio']:.0f} | {r['prediction_error']:.1e} | "
+                   f"{', '.join(s[0] for s in r.get('starts', [])) or '-'} |")
     return "\n".join(out)
 
 

@@ -70,18 +70,24 @@ def solve(task, overrides=(), intervals=None, degree=None) -> dict:
             "iterations": r.iterations, "wall_time": r.wall_time, "objective": r.objective,
             "residual": r.residual_vibration, "rigid_residual": r.rigid_residual_vibration,
             "ratio": r.rigid_residual_vibration / r.residual_vibration,
-            "peak_torque": float(np.abs(r.torque).max())}
+            "peak_torque": float(np.abs(r.torque).max()),
+            "starts": [list(x) for x in r.starts]}
+
+
+def _starts(row) -> str:
+    """The guesses IPOPT started from, with their iterations: "sine 54" or "sine 500, linear 252"."""
+    return ", ".join(f"{name} {n}" for name, n, _ in row.get("starts", [])) or "-"
 
 
 def markdown(data: dict) -> str:
     """The docs' table from the data file."""
     rows = ["| elements | angle (deg) | T (periods) | bound (N m) | converged | iterations | "
-            "wall (s) | int tau^2 / rigid | residual (m) | rigid residual (m) | ratio |",
-            "|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|"]
+            "starts | wall (s) | int tau^2 / rigid | residual (m) | rigid residual (m) | ratio |",
+            "|---:|---:|---:|---:|---|---:|---|---:|---:|---:|---:|---:|"]
     for r in data["tasks"]:
         bound = "-" if r["torque_bound"] is None else f"{r['torque_bound']:.3g}"
         rows.append(f"| {r['elements']} | {r['angle_deg']} | {r['periods']} | {bound} | "
-                    f"{'yes' if r['converged'] else 'no'} | {r['iterations']} | "
+                    f"{'yes' if r['converged'] else 'no'} | {r['iterations']} | {_starts(r)} | "
                     f"{r['wall_time']:.0f} | {r['objective']:.3f} | {r['residual']:.2e} | "
                     f"{r['rigid_residual']:.2e} | {r['ratio']:.0f} |")
     p = data["perturbed"]
