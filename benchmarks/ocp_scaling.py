@@ -15,8 +15,9 @@ vibration of the optimal and of the rigid-optimal torque re-simulated by the pro
         [--explicit 2 4] [--json FILE]
 
 The shear-deformable elements run on ``examples/scenes/flexible_arm.toml`` (their cross-sections
-quasi-static in the implicit form). Writes ``benchmarks/data/ocp_scaling.json``. ``--quick``: 2 elements, 20 intervals of degree 3;
-writes only with ``--json``. The machine's load is in the file's provenance: on a shared machine
+quasi-static in the implicit form). Writes ``benchmarks/data/ocp_scaling.json`` (cable),
+``ocp_scaling_shear.json`` or ``ocp_scaling_locking_free.json``. ``--quick``: 2 elements, 20
+intervals of degree 3; writes only with ``--json``. The machine's load is in the file's provenance: on a shared machine
 compare CPU times, not wall times.
 """
 
@@ -34,6 +35,9 @@ from benchmarks import provenance
 SCENES = {"cable": provenance.ROOT / "examples" / "scenes" / "flexible_arm_cable.toml",
           "shear": provenance.ROOT / "examples" / "scenes" / "flexible_arm.toml"}
 DATA = provenance.DATA / "ocp_scaling.json"
+# each element its own file, so that a shear study leaves the cable's table as it was
+DATA_BY_ELEMENT = {"cable": DATA, "shear": provenance.DATA / "ocp_scaling_shear.json",
+                   "shear_locking_free": provenance.DATA / "ocp_scaling_locking_free.json"}
 
 
 def solve(elements: int, form: str, intervals=None, degree=None, element="cable") -> dict:
@@ -73,7 +77,9 @@ def main(argv=None) -> list:
     p.add_argument("--json", default=None, help="default benchmarks/data/ocp_scaling.json")
     args = p.parse_args(argv)
     prov = provenance.envelope(provenance.command("benchmarks.ocp_scaling", argv))
-    path = provenance.output(args.json, DATA, args.quick)
+    if args.element not in DATA_BY_ELEMENT:
+        p.error(f"--element {args.element!r}: one of {', '.join(DATA_BY_ELEMENT)}")
+    path = provenance.output(args.json, DATA_BY_ELEMENT[args.element], args.quick)
     grid = {"intervals": 20, "degree": 3} if args.quick else {}
     jobs = [(2, "implicit")] if args.quick else (
         [(n, "implicit") for n in args.elements] + [(n, "explicit") for n in args.explicit])
