@@ -30,6 +30,7 @@ Each CPU time is the least of 5 runs. Prints Markdown tables and writes
     python -m benchmarks.fmu_overhead [--elements 6 12 24] [--steps 1e-3 1e-2] [--json FILE]
     python -m benchmarks.fmu_overhead --quick     # 6 elements, h = 1e-2 s, 1 run each
     python -m benchmarks.fmu_overhead --markdown  # the tables of the stored data, no runs
+    python -m benchmarks.fmu_overhead --accuracy 1e-3 --elements 12   # at solver.accuracy
 
 About 4-5 minutes in full; ``--quick`` writes only with ``--json``.
 """
@@ -150,8 +151,10 @@ FORMER_DEFAULTS = ("solver.rtol=1e-5", "solver.atol=1e-7")
 solver.accuracy): pinned, so that a rerun measures the same settings."""
 
 
-def overhead(elements: int, steps, tmp: Path, repeats: int = REPEATS) -> list[dict]:
-    overrides = [f"beam.elements={elements}", "outputs.ry_norm_at=[]", *FORMER_DEFAULTS]
+def overhead(elements: int, steps, tmp: Path, repeats: int = REPEATS,
+             accuracy: float | None = None) -> list[dict]:
+    settings = FORMER_DEFAULTS if accuracy is None else (f"solver.accuracy={accuracy!r}",)
+    overrides = [f"beam.elements={elements}", "outputs.ry_norm_at=[]", *settings]
     scene = load_scene(None, overrides=overrides)
     reference = simulate(load_scene(None, overrides=[*overrides, *REFERENCE]), progress=False)
     path = build_fmu(None, tmp / f"pendulum_{elements}.fmu", overrides=overrides)
@@ -213,6 +216,8 @@ def markdown(result: dict) -> str:
         h = f"{r['h']:g}" if r["h"] else "-"
         lines.append(f"| {r['elements']} | {r['mode']} | {h} | {r['cpu']:.3f} | {r['ratio']:.2f} "
                      f"| {r['tip_error']:.1e} | {r['pin_error']:.1e} |")
+    if not result.get("input_jumps"):
+        return "\n".join(lines)
     lines += ["", "| at an input jump | CPU (s) | restarts | retries | tip error (m) |",
               "|---|---|---|---|---|"]
     for r in result["input_jumps"]:
@@ -230,8 +235,13 @@ def main(argv=None) -> dict:
                         help="only print the tables of the stored JSON (no runs)")
     parser.add_argument("--quick", action="store_true",
                         help="6 elements, h = 1e-2 s, one timed run each; writes only with --json")
+    parser.add_argument("--accuracy", type=float, default=None,
+                        help="solver.accuracy (m) instead of the pinned former defaults; "
+                             "no input-jump table; default file fmu_overhead_accuracy_<m>.json")
     parser.add_argument("--json", default=None, help=f"default {DATA.relative_to(provenance.ROOT)}")
     args = parser.parse_args(argv)
+    if args.accuracy is not None and not args.accuracy > 0.0:
+        parser.error(f"--accuracy {args.accuracy!r}: a length in m above 0")
     if args.markdown:
         result = json.loads(Path(args.json or DATA).read_text())
         print(markdown(result))
@@ -240,10 +250,14 @@ def main(argv=None) -> dict:
                                extra=("pythonfmu", "fmpy"))
     elements, steps, repeats = ([6], [1e-2], 1) if args.quick else (args.elements, args.steps, REPEATS)
     with tempfile.TemporaryDirectory(prefix="fmu_overhead_") as tmp:
-        rows = [row for n in elements for row in overhead(n, steps, Path(tmp), repeats)]
-    jumps = input_jumps(repeats=repeats)
-    result = provenance.stamped({"overhead": rows, "input_jumps": jumps}, prov)
-    path = provenance.output(args.json, DATA, args.quick)
+        rows = [row for n in elements
+                for row in overhead(n, steps, Path(tmp), repeats, args.accuracy)]
+    jumps = input_jumps(repeats=repeats) if args.accuracy is None else []
+    result = provenance.stamped({"overhead": rows, "input_jumps": jumps,
+                                 "accuracy": args.accuracy}, prov)
+    default = DATA if args.accuracy is None else DATA.with_name(
+        f"fmu_overhead_accuracy_{args.accuracy:g}.json")
+    path = provenance.output(args.json, default, args.quick)
     if path:
         provenance.write_json(path, result, prov)
     print(markdown(result))
