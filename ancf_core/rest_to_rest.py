@@ -142,7 +142,9 @@ def rest_to_rest(scene, angle: float, duration: float, *, torque_bound: float | 
 
     ``scene`` must pin the beam at its root (its first joint); its ``fmu.inputs`` are replaced by
     ``root_torque``. ``intervals`` (default :data:`INTERVALS`) torque intervals of Radau IIA of
-    ``degree`` (default :data:`DEGREE`); ``ipopt`` adds or overrides options of :data:`IPOPT`.
+    ``degree`` (default :data:`DEGREE`); ``ipopt`` adds or overrides options of :data:`IPOPT`
+    (for both starts: if IPOPT fails from the sine guess, it starts once more from
+    :func:`linear_optimum`; ``RestToRest.starts`` says which ran).
     Raises ValueError for a task the rigid arm cannot do within the bound.
     """
     start, cpu = time.perf_counter(), time.process_time()
