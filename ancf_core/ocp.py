@@ -299,18 +299,26 @@ def modal_projection(ocp: OcpModel, shapes) -> np.ndarray:
     return MS.T / np.einsum("ij,ij->j", shapes, MS)[:, None]
 
 
-def stiffness(ocp: OcpModel, x) -> np.ndarray:
-    """The tangent stiffness -dF/dq (N/m, N, N m) at the state x (n_q x n_q, dense), zero
-    controls and the scene's parameter values."""
+def linearization(ocp: OcpModel, x, u=None) -> tuple[np.ndarray, ...]:
+    """The generalized force and its derivatives at the state x and controls u (default zero),
+    the scene's parameter values: F (N, N m), K = -dF/dq, D = -dF/dw and B = dF/du (dense).
+    About an equilibrium they are the linear model M dw' = B du - K dq - D dw."""
     nq = ocp.x.numel() // 2
     args = [ocp.x, ocp.u] + ([ocp.p] if ocp.parameters else [])
     F = ocp.force(*args)
-    J = ca.Function("dF", args, [ca.jacobian(F, ocp.x)[:, :nq]])
-    values = [x, np.zeros(ocp.u.numel())]
+    J = ca.jacobian(F, ocp.x)
+    fn = ca.Function("linearization", args, [F, -J[:, :nq], -J[:, nq:], ca.jacobian(F, ocp.u)])
+    values = [x, np.zeros(ocp.u.numel()) if u is None else u]
     if ocp.parameters:
         table = {t.key: t.default for t in ocp.model.parameters}
         values.append([table[k] for k in ocp.parameters])
-    return -np.array(J(*values))
+    return tuple(np.array(v) for v in fn(*values))
+
+
+def stiffness(ocp: OcpModel, x) -> np.ndarray:
+    """The tangent stiffness -dF/dq (N/m, N, N m) at the state x (n_q x n_q, dense), zero
+    controls and the scene's parameter values."""
+    return linearization(ocp, x)[1]
 
 
 @dataclass(frozen=True)
