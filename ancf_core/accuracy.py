@@ -6,8 +6,9 @@ the shipped scenes (``benchmarks/accuracy_calibration.py --fit``; docs/performan
 cheapest scanned setting. What it encodes:
 
 - Loose accuracies go to BDF order 2: it is L-stable, so it steps over the beam's fast axial and
-  shear vibrations and damps them, where BDF-5 must either resolve them or go unstable. Where
-  loose ends depends on the mesh: the finer the mesh, the faster its fastest modes.
+  shear vibrations and damps them, where BDF-5 must resolve them (it is unstable on an undamped
+  mode for 0.71 < h omega < 9.4). Where loose ends depends on the fastest mode BDF-5 would have to
+  resolve (:func:`fastest_frequency`): the finer the mesh or the stiffer the material, the sooner.
 - Tight accuracies go to BDF-5 (its error falls as h^5; at order 2 1e-7 m takes 10-40x the
   steps). The velocities are held looser than the positions (100x at order 2, 10x at BDF-5).
 - The tolerances are relative to the beam's length ``L``: coordinates are of order L (positions)
@@ -35,10 +36,18 @@ is what the stiff steel cantilever needs at the same request."""
 CHOSEN_KEYS = ("max_order", "rtol", "atol", "atol_v")
 """The ``[solver]`` keys :func:`settings_for` chooses when the scene does not set them."""
 
-LOW_ORDER_ABOVE = 1.2e-2
-"""BDF order 2 when accuracy / L times the number of elements is at least this. The crossover
-moves with the mesh: order 2 was the cheaper at 1e-2 m on 6 and 12 elements, down to 1e-5 m on
-96 (BDF-5's step is held by the finer mesh's faster modes)."""
+LOW_ORDER_ABOVE = 1.7
+"""BDF order 2 when accuracy / L times :func:`fastest_frequency` (rad/s) is at least this (rad/s).
+The crossover moves with the fastest mode: order 2 was the cheaper at 1e-2 m on 6 and 12 shear
+elements of the soft pendulum (fastest 860 and 1700 rad/s), down to 1e-5 m on 96 (13600 rad/s).
+On the soft pendulum the value is the former switch on the element count (1.2e-2 x elements,
+142 rad/s per element); with the frequency it also covers stiff materials and damping."""
+
+DAMPED_SECTOR = math.radians(51.84)
+"""BDF-5 is stable on every eigenvalue h lambda within this angle of the negative real axis
+(A(alpha)-stability; tests/unit/test_accuracy.py). A mode of damping ratio zeta has its
+eigenvalue at arccos(zeta) from that axis: BDF-5 steps over it whatever h once zeta >= cos(alpha),
+0.618."""
 
 RTOL_PER_ACCURACY = {2: 0.003, 5: 0.03}
 """rtol / (accuracy / L) per BDF order, rounded down to the scan's half decades: the largest
@@ -57,17 +66,40 @@ def _half_decade_below(x: float) -> float:
     return 10.0 ** (math.floor(2.0 * math.log10(x) + 1e-9) / 2.0)
 
 
-def settings_for(accuracy: float, length: float, elements: int, order: int | None = None) -> dict:
+def fastest_frequency(beam, material) -> float:
+    """The fastest natural frequency (rad/s) BDF-5 would have to resolve on a beam (a
+    :class:`ancf_core.scene.BeamSpec`) of ``material`` (a :class:`ancf_core.scene.MaterialSpec`):
+    the element bound of :func:`casadi_models.spectrum.element_frequency_bound`, or, with
+    Kelvin-Voigt damping ``beta`` (s; modal damping ratio beta omega / 2), the frequency above
+    which the modes are damped into BDF-5's stable sector, 2 cos(alpha) / beta, if lower."""
+    # imported here: loading and checking a scene does not load casadi (tests/unit/test_scene.py)
+    from casadi_models.elements import element_type
+    from casadi_models.material import Material
+    from casadi_models.section import Section
+    from casadi_models.spectrum import element_frequency_bound
+
+    bound = element_frequency_bound(
+        element_type(beam.element), beam.length / beam.elements, Section(beam.width, beam.height),
+        Material(material.E, material.nu, material.rho, material.law))
+    if material.damping > 0:
+        bound = min(bound, 2.0 * math.cos(DAMPED_SECTOR) / material.damping)
+    return bound
+
+
+def settings_for(accuracy: float, length: float, fastest: float, order: int | None = None) -> dict:
     """BDF order and tolerances for a largest node-position error of ``accuracy`` (m) on a beam
-    of length ``length`` (m) in ``elements`` elements:
-    ``{"max_order", "rtol" (-), "atol" (m, -), "atol_v" (m/s)}``. ``order``: a BDF order the
-    scene fixed; the tolerances are then those of that order (up to 2: order 2's)."""
+    of length ``length`` (m) whose fastest mode to resolve is ``fastest`` (rad/s,
+    :func:`fastest_frequency`): ``{"max_order", "rtol" (-), "atol" (m, -), "atol_v" (m/s)}``.
+    ``order``: a BDF order the scene fixed; the tolerances are then those of that order (up to 2:
+    order 2's)."""
     if not accuracy > 0 or not math.isfinite(accuracy):
         raise ValueError(f"accuracy={accuracy!r} must be a positive number of metres")
     if not length > 0:
         raise ValueError(f"length={length!r} must be > 0")
+    if not fastest > 0 or not math.isfinite(fastest):
+        raise ValueError(f"fastest={fastest!r} must be a positive frequency in rad/s")
     relative = accuracy / length
-    chosen = 2 if relative * elements >= LOW_ORDER_ABOVE else 5
+    chosen = 2 if relative * fastest >= LOW_ORDER_ABOVE else 5
     order = chosen if order is None else int(order)
     rtol = _half_decade_below(RTOL_PER_ACCURACY[2 if order <= 2 else 5] * relative)
     # positions are held to rtol L in absolute terms too, slopes (of order 1) to rtol; a beam
@@ -77,9 +109,10 @@ def settings_for(accuracy: float, length: float, elements: int, order: int | Non
             "atol_v": VELOCITY_RATIO[2 if order <= 2 else 5] * atol}
 
 
-def resolve(spec, length: float, elements: int):
+def resolve(spec, length: float, fastest):
     """``spec`` (a :class:`ancf_core.scene.SolverSpec`) with every key of :data:`CHOSEN_KEYS` it
-    leaves unset (None) taken from :func:`settings_for` at its ``accuracy``. The keys taken are
+    leaves unset (None) taken from :func:`settings_for` at its ``accuracy``, on a beam ``length``
+    m long whose fastest mode is ``fastest()`` rad/s (a callable: asked only when needed). The keys taken are
     recorded in ``spec.chosen`` with their values: one still at its recorded value is chosen
     again when the accuracy changes, one given a new value is the user's."""
     earlier = dict(spec.chosen or ())
@@ -88,7 +121,7 @@ def resolve(spec, length: float, elements: int):
     if not unset:
         return replace(spec, chosen=None) if spec.chosen else spec
     fixed_order = None if "max_order" in unset else spec.max_order
-    settings = settings_for(spec.accuracy, length, elements, fixed_order)
+    settings = settings_for(spec.accuracy, length, fastest(), fixed_order)
     if "atol_v" in unset and "atol" not in unset:
         settings["atol_v"] = 0.0  # the velocities at the user's atol
     chosen = {k: settings[k] for k in unset}
@@ -106,14 +139,15 @@ def report(spec, options) -> dict:
             "run_as_chosen": all(getattr(options, k) == v for k, v in chosen.items())}
 
 
-def check_settings(spec, options, length: float, elements: int, factor: float):
+def check_settings(spec, options, length: float, fastest: float, factor: float):
     """The options of an a-posteriori check run ``factor`` times more accurate than ``options``
-    (of a scene whose ``[solver]`` is ``spec``, on a beam ``length`` m long in ``elements``):
+    (of a scene whose ``[solver]`` is ``spec``, on a beam ``length`` m long whose fastest mode is
+    ``fastest`` rad/s):
     the mapping at ``accuracy / factor`` for keys chosen from the accuracy (so the order can
     rise with it), the run's tolerances divided by ``factor`` for the keys the scene set."""
     chosen = dict(spec.chosen or ())
     fixed_order = None if "max_order" in chosen else options.max_order
-    tighter = settings_for(spec.accuracy / factor, length, elements, fixed_order) if chosen \
+    tighter = settings_for(spec.accuracy / factor, length, fastest, fixed_order) if chosen \
         else {}
     changes = {}
     for k in ("rtol", "atol", "atol_v"):

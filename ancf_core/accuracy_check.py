@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ancf_core.accuracy import CHOSEN_KEYS, check_settings
+from ancf_core.accuracy import CHOSEN_KEYS, check_settings, fastest_frequency
 from ancf_core.solver_options import SolverOptions
 
 log = logging.getLogger(__name__)
@@ -118,7 +118,7 @@ def check_accuracy(scene, results, options: SolverOptions | None = None,
 
     options = options or SolverOptions.of(scene.solver)
     reference = check_settings(scene.solver, options, scene.beam.length,
-                               scene.beam.elements, factor)
+                               fastest_frequency(scene.beam, scene.material), factor)
     tight = simulate(scene, reference, progress=False, model=model)
     n = min(len(results["time"]), len(tight["time"]))
     a, b = node_positions(results, scene)[:n], node_positions(tight, scene)[:n]

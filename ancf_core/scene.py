@@ -24,7 +24,7 @@ from typing import Any
 
 from casadi_models import vocabulary
 from ancf_core.accuracy import DEFAULT_ACCURACY
-from ancf_core.accuracy import resolve as resolve_solver
+from ancf_core.accuracy import fastest_frequency, resolve as resolve_solver
 from ancf_core.overrides import apply_overrides
 from ancf_core.messages import SceneError
 from ancf_core.scene_toml import toml_value
@@ -336,7 +336,8 @@ class Scene:
         _as_tuple(self, "loads")
         _as_tuple(self, "inputs")
         check_mapping(scene_to_mapping(self), _defaults(self.name))
-        object.__setattr__(self, "solver", resolve_solver(self.solver, self.beam.length, self.beam.elements))
+        object.__setattr__(self, "solver", resolve_solver(
+            self.solver, self.beam.length, lambda: fastest_frequency(self.beam, self.material)))
 
     def node_index(self, at: Node) -> int:
         """Index 0..elements of a node given by index or name (``"root"``, ``"tip"``)."""

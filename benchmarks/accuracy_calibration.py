@@ -30,7 +30,7 @@ import json
 import math
 from pathlib import Path
 
-from ancf_core.accuracy import CHOSEN_KEYS, DEFAULT_ACCURACY, settings_for
+from ancf_core.accuracy import CHOSEN_KEYS, DEFAULT_ACCURACY, fastest_frequency
 from ancf_core.scene import load_scene, load_scene_mapping, parse_scene
 
 from benchmarks import accuracy_scan, provenance
@@ -126,13 +126,14 @@ def _grid_key(order, rtol, atol, atol_v) -> tuple:
 
 
 def family(threshold, per_accuracy_2, per_accuracy_5, atol_ratio, velocity_2, velocity_5):
-    """One member of the mapping's family: (accuracy (m), length (m), elements) -> setting on
-    the scan's grid. Order 2 when accuracy / length x elements >= ``threshold``; rtol the
+    """One member of the mapping's family: (accuracy (m), length (m), fastest mode (rad/s)) ->
+    setting on the scan's grid. Order 2 when accuracy / length x fastest >= ``threshold``
+    (rad/s); rtol the
     half decade below ``per_accuracy_<order>`` accuracy / length; ``atol`` = ``atol_ratio``
     rtol; ``atol_v`` = ``velocity_<order>`` atol (None: atol_v = atol)."""
-    def mapping(accuracy, length, elements):
+    def mapping(accuracy, length, fastest):
         relative = accuracy / length
-        order = 2 if relative * elements >= threshold else 5
+        order = 2 if relative * fastest >= threshold else 5
         factor, ratio = ((per_accuracy_2, velocity_2) if order == 2
                          else (per_accuracy_5, velocity_5))
         rtol = 10.0 ** (math.floor(2 * math.log10(factor * relative) + 1e-9) / 2)
@@ -141,20 +142,20 @@ def family(threshold, per_accuracy_2, per_accuracy_5, atol_ratio, velocity_2, ve
     return mapping
 
 
-SHIPPED = (1.2e-2, 0.003, 0.03, 1.0, 100.0, 10.0)
+SHIPPED = (1.7, 0.003, 0.03, 1.0, 100.0, 10.0)
 """The member of :func:`family` that ``ancf_core/accuracy.py`` implements (for beams >= 1 m)."""
 
 
 def fit(scans: dict, meshes: dict, accuracies=(*ACCURACIES, DEFAULT_ACCURACY)) -> list[tuple]:
     """Every member of :func:`family` judged on the stored scans alone (``meshes``: scene ->
-    (length m, elements)): (worst CPU ratio to the cheapest, worst error / accuracy, cases
+    (length m, fastest mode rad/s)): (worst CPU ratio to the cheapest, worst error / accuracy, cases
     within both goals, parameters), the members that reach every accuracy first."""
     index = {n: {_grid_key(r["max_order"], r["rtol"], r["atol"], r["atol_v"]): r
                  for r in s["rows"]} for n, s in scans.items()}
     best = {(n, a): accuracy_scan.cheapest(s["rows"], a) for n, s in scans.items()
             for a in accuracies}
     out = []
-    for params in itertools.product((1.2e-3, 3.6e-3, 1.2e-2, 3.6e-2, 1.2e-1),
+    for params in itertools.product((0.17, 0.5, 1.7, 5.0, 17.0),
                                     (0.003, 0.01, 0.03, 0.1, 0.3, 1.0),
                                     (0.003, 0.01, 0.03, 0.1, 0.3, 1.0), (1.0, 1e-2),
                                     (None, 10.0, 100.0), (None, 10.0, 100.0)):
@@ -206,9 +207,10 @@ def main(argv=None):
     if args.fit:
         scans = {n: json.loads((SCANS / f"{n}.json").read_text()) for n in args.scenes
                  if (SCANS / f"{n}.json").exists()}
-        beams = {n: load_scene(SCENES[n][0]).beam for n in scans}
+        loaded = {n: load_scene(SCENES[n][0]) for n in scans}
         # the family's atol = ratio x rtol is the mapping's only on beams of 1 m or more
-        meshes = {n: (b.length, b.elements) for n, b in beams.items() if b.length >= 1.0}
+        meshes = {n: (s.beam.length, fastest_frequency(s.beam, s.material))
+                  for n, s in loaded.items() if s.beam.length >= 1.0}
         scans = {n: scans[n] for n in meshes}
         ranked = fit(scans, meshes)
         cases = sum(accuracy_scan.cheapest(s["rows"], a) is not None for s in scans.values()

@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-from ancf_core.accuracy import settings_for
+from ancf_core.accuracy import fastest_frequency, settings_for
 
 from ancf_core.solver_options import SolverOptions
 from ancf_core.cli import main
@@ -290,7 +290,8 @@ def test_check_writes_its_estimate_into_run_info(tmp_path, capsys):
     assert check["horizon"] is None and 0 < check["position_error_max"] < 1e-5
     # the check runs the mapping at a hundredth of the accuracy
     scene = load_scene(None)
-    tight = settings_for(scene.solver.accuracy / 100, scene.beam.length, scene.beam.elements)
+    tight = settings_for(scene.solver.accuracy / 100, scene.beam.length,
+                         fastest_frequency(scene.beam, scene.material))
     assert check["reference_rtol"] == pytest.approx(tight["rtol"])
     assert check["requested_m"] == scene.solver.accuracy and check["within_request"]
     assert f"check at rtol {tight['rtol']:g}" in capsys.readouterr().out

@@ -6,19 +6,28 @@ from __future__ import annotations
 import tomllib
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
-from ancf_core.accuracy import (CHOSEN_KEYS, DEFAULT_ACCURACY, LOW_ORDER_ABOVE, check_settings,
-                                settings_for)
+import math
+
+from ancf_core.accuracy import (CHOSEN_KEYS, DEFAULT_ACCURACY, DAMPED_SECTOR, LOW_ORDER_ABOVE,
+                                check_settings, fastest_frequency, settings_for)
 from ancf_core.scene import SceneError, default_scene, dump_scene, load_scene, parse_scene
 from ancf_core.solver_options import SolverOptions
 
 ACCURACIES = [10.0 ** -k for k in range(1, 10)]
+PENDULUM_FASTEST = 1705.0  # rad/s: the bound of the default pendulum's 12 elements
+
+
+def fastest(scene) -> float:
+    """The fastest mode (rad/s) the mapping sees on ``scene``."""
+    return fastest_frequency(scene.beam, scene.material)
 
 
 @pytest.mark.parametrize("length", [0.3, 1.2, 10.0])
 def test_tolerances_shrink_with_the_accuracy_asked_for(length):
-    settings = [settings_for(a, length, 12) for a in ACCURACIES]
+    settings = [settings_for(a, length, PENDULUM_FASTEST) for a in ACCURACIES]
     rtols = [s["rtol"] for s in settings]
     assert rtols == sorted(rtols, reverse=True)
     # strictly smaller within one BDF order (order 2 is held 10x tighter, so its last rtol can
@@ -33,27 +42,74 @@ def test_tolerances_shrink_with_the_accuracy_asked_for(length):
 
 
 def test_order_two_for_loose_accuracies_and_five_for_tight_ones():
-    length, elements = 1.0, 10
-    assert settings_for(10 * LOW_ORDER_ABOVE / elements, length, elements)["max_order"] == 2
-    assert settings_for(LOW_ORDER_ABOVE / elements / 10, length, elements)["max_order"] == 5
+    length, omega = 1.0, 1000.0
+    assert settings_for(10 * LOW_ORDER_ABOVE / omega, length, omega)["max_order"] == 2
+    assert settings_for(LOW_ORDER_ABOVE / omega / 10, length, omega)["max_order"] == 5
 
 
 def test_a_finer_mesh_switches_to_order_two_at_tighter_accuracies():
     """BDF-5's step is held by the fast modes of a fine mesh: order 2 takes over earlier."""
-    assert settings_for(1e-4, 1.2, 12)["max_order"] == 5
-    assert settings_for(1e-4, 1.2, 192)["max_order"] == 2
+    coarse = load_scene(None, overrides=["solver.accuracy=1e-4"])
+    fine = load_scene(None, overrides=["solver.accuracy=1e-4", "beam.elements=192"])
+    assert coarse.solver.max_order == 5 and fine.solver.max_order == 2
+
+
+def test_a_stiffer_material_switches_to_order_two_at_tighter_accuracies():
+    """Steel's fastest modes are 460x the soft pendulum's (sqrt(E / rho)): at 1e-5 m BDF-5 would
+    take ~1e6 steps on the steel pendulum (docs/performance.md, "Accuracy")."""
+    soft = load_scene(None, overrides=["solver.accuracy=1e-5"])
+    steel = load_scene(None, overrides=["solver.accuracy=1e-5", "material.E=2.1e11",
+                                        "material.rho=7850"])
+    assert fastest(steel) / fastest(soft) == pytest.approx(math.sqrt(2.1e11 / 7850 / (0.7e6 / 5540)),
+                                                           rel=1e-6)
+    assert soft.solver.max_order == 5 and steel.solver.max_order == 2
+
+
+def test_damping_caps_the_frequency_bdf5_must_resolve():
+    """Kelvin-Voigt damping beta gives mode omega the damping ratio beta omega / 2: above
+    2 cos(alpha) / beta the modes lie in BDF-5's stable sector and need no resolving."""
+    steel = load_scene(None, overrides=["material.E=2.1e11", "material.rho=7850"])
+    damped = load_scene(None, overrides=["material.E=2.1e11", "material.rho=7850",
+                                         "material.damping=2e-3"])
+    assert fastest(damped) == pytest.approx(2 * math.cos(DAMPED_SECTOR) / 2e-3)
+    assert fastest(damped) < fastest(steel)
+
+
+def _bdf_growth(order: int, z: complex) -> float:
+    """Largest root modulus of BDF-``order`` applied to y' = lambda y with h lambda = z."""
+    coefficients = np.zeros(order + 1, dtype=complex)  # of y_{n+1}, y_n, ..., y_{n+1-order}
+    for j in range(1, order + 1):
+        for i in range(j + 1):
+            coefficients[i] += (-1) ** i * math.comb(j, i) / j
+    coefficients[0] -= z
+    return float(np.abs(np.roots(coefficients)).max())
+
+
+def test_bdf5_stability_where_the_mapping_assumes_it():
+    """The stability facts the mapping rests on, from BDF-5's characteristic polynomial:
+    unstable on an undamped mode (h lambda = i h omega) for 0.71 < h omega < 9.4, stable above
+    and below; stable on every ray within DAMPED_SECTOR of the negative real axis, not beyond
+    it; BDF-2 stable on the whole imaginary axis."""
+    assert _bdf_growth(5, 0.70j) <= 1 + 1e-12 and _bdf_growth(5, 9.5j) <= 1 + 1e-12
+    assert all(_bdf_growth(5, 1j * w) > 1 for w in np.linspace(0.72, 9.38, 200))
+    radii = np.geomspace(1e-3, 1e3, 400)
+    inside = np.exp(1j * (math.pi - DAMPED_SECTOR + 1e-3))
+    outside = np.exp(1j * (math.pi - DAMPED_SECTOR - 1e-2))
+    assert max(_bdf_growth(5, r * inside) for r in radii) <= 1 + 1e-9
+    assert max(_bdf_growth(5, r * outside) for r in radii) > 1
+    assert max(_bdf_growth(2, 1j * w) for w in radii) <= 1 + 1e-12
 
 
 def test_tolerances_scale_with_the_beam_length():
     """The same relative accuracy on a beam 10x longer gives the same relative tolerance."""
-    same = settings_for(1e-4, 10.0, 12)["rtol"]
-    assert settings_for(1e-5, 1.0, 12)["rtol"] == pytest.approx(same)
+    same = settings_for(1e-4, 10.0, PENDULUM_FASTEST)["rtol"]
+    assert settings_for(1e-5, 1.0, PENDULUM_FASTEST)["rtol"] == pytest.approx(same)
 
 
 @pytest.mark.parametrize("bad", [0.0, -1e-3, float("nan"), float("inf")])
 def test_a_non_positive_accuracy_is_refused(bad):
     with pytest.raises(ValueError, match="accuracy"):
-        settings_for(bad, 1.0, 12)
+        settings_for(bad, 1.0, PENDULUM_FASTEST)
 
 
 def test_scene_refuses_a_bad_accuracy_naming_the_key():
@@ -63,14 +119,14 @@ def test_scene_refuses_a_bad_accuracy_naming_the_key():
 
 def test_keys_the_scene_leaves_out_come_from_the_accuracy():
     scene = load_scene(None, overrides=["solver.accuracy=1e-3"])
-    expected = settings_for(1e-3, scene.beam.length, scene.beam.elements)
+    expected = settings_for(1e-3, scene.beam.length, fastest(scene))
     assert {k: getattr(scene.solver, k) for k in CHOSEN_KEYS} == expected
     assert dict(scene.solver.chosen) == expected
 
 
 def test_an_explicit_key_overrides_the_accuracy_and_the_others_are_still_chosen():
     scene = load_scene(None, overrides=["solver.accuracy=1e-3", "solver.rtol=1e-9"])
-    expected = settings_for(1e-3, scene.beam.length, scene.beam.elements)
+    expected = settings_for(1e-3, scene.beam.length, fastest(scene))
     assert scene.solver.rtol == 1e-9
     assert scene.solver.max_order == expected["max_order"] and scene.solver.atol == expected["atol"]
     assert "rtol" not in dict(scene.solver.chosen)
@@ -86,11 +142,11 @@ def test_a_scene_that_sets_atol_holds_the_velocities_to_it():
 def test_changing_the_accuracy_of_a_scene_chooses_again_only_what_was_chosen():
     scene = default_scene()
     loose = replace(scene, solver=replace(scene.solver, accuracy=1e-2))
-    assert loose.solver.rtol == settings_for(1e-2, scene.beam.length, scene.beam.elements)["rtol"]
+    assert loose.solver.rtol == settings_for(1e-2, scene.beam.length, fastest(scene))["rtol"]
     mine = replace(loose, solver=replace(loose.solver, rtol=1e-9))
     again = replace(mine, solver=replace(mine.solver, accuracy=1e-6))
     assert again.solver.rtol == 1e-9  # the user's, kept
-    assert again.solver.atol == settings_for(1e-6, scene.beam.length, scene.beam.elements)["atol"]
+    assert again.solver.atol == settings_for(1e-6, scene.beam.length, fastest(scene))["atol"]
 
 
 def test_the_written_scene_keeps_the_chosen_keys_chosen():
@@ -106,24 +162,24 @@ def test_the_written_scene_keeps_the_chosen_keys_chosen():
 def test_the_check_run_is_the_mapping_at_a_hundredth_of_the_accuracy():
     scene = load_scene(None, overrides=["solver.accuracy=1e-3"])
     options = SolverOptions.of(scene.solver)
-    tight = check_settings(scene.solver, options, scene.beam.length, scene.beam.elements,
+    tight = check_settings(scene.solver, options, scene.beam.length, fastest(scene),
                            100.0)
-    expected = settings_for(1e-5, scene.beam.length, scene.beam.elements)
+    expected = settings_for(1e-5, scene.beam.length, fastest(scene))
     assert {k: getattr(tight, k) for k in CHOSEN_KEYS} == expected
 
 
 def test_the_check_keeps_an_order_the_scene_fixed():
     scene = load_scene(None, overrides=["solver.accuracy=1e-3", "solver.max_order=2"])
     tight = check_settings(scene.solver, SolverOptions.of(scene.solver), scene.beam.length,
-                           scene.beam.elements, 100.0)
-    expected = settings_for(1e-5, scene.beam.length, scene.beam.elements, order=2)
+                           fastest(scene), 100.0)
+    expected = settings_for(1e-5, scene.beam.length, fastest(scene), order=2)
     assert tight.max_order == 2 and tight.rtol == expected["rtol"]
 
 
 def test_the_check_divides_the_tolerances_the_scene_set():
     scene = load_scene(None, overrides=["solver.rtol=1e-4", "solver.atol=1e-6"])
     options = SolverOptions.of(scene.solver)
-    tight = check_settings(scene.solver, options, scene.beam.length, scene.beam.elements,
+    tight = check_settings(scene.solver, options, scene.beam.length, fastest(scene),
                            100.0)
     assert tight.rtol == pytest.approx(1e-6) and tight.atol == pytest.approx(1e-8)
 

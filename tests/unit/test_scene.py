@@ -18,7 +18,7 @@ from ancf_core.scene import (
     default_scene, dump_scene, equivalent_rectangle, load_scene, load_scene_mapping, node_index,
     parse_scene, scene_to_mapping,
 )
-from ancf_core.accuracy import DEFAULT_ACCURACY, settings_for
+from ancf_core.accuracy import DEFAULT_ACCURACY, fastest_frequency, settings_for
 from ancf_core.schema import SCHEMA
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -59,7 +59,8 @@ def test_solver_defaults():
     assert (s.accuracy, s.method, s.baumgarte) == (DEFAULT_ACCURACY, "index1", 0.0)
     assert (s.compiled, s.max_steps) == ("auto", 100000)
     # every tolerance of the default scene comes from the accuracy
-    assert dict(s.chosen) == settings_for(DEFAULT_ACCURACY, default_scene().beam.length, 12)
+    assert dict(s.chosen) == settings_for(DEFAULT_ACCURACY, default_scene().beam.length,
+                                          fastest_frequency(default_scene().beam, default_scene().material))
 
 
 def test_scene_modules_do_not_import_casadi():
