@@ -39,6 +39,13 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "benchmarks" / "data"
 SCANS = DATA / "accuracy_scan"
 
+STIFF = {"orders": (2,), "repeats": 1, "vel_ratios": (10.0, 100.0),
+         "accuracies": (1e-2, 1e-3, 1e-4, 1e-5)}
+"""Scan options of the stiff, undamped scenes (steel, slender): BDF-5 takes ~10^6 steps there at
+every rtol (its step is held by modes of 10^5-10^6 rad/s) and order 2 with the velocities at
+atol takes minutes per run, so the scan is order 2 with loose velocities; 1e-6 m, where the
+mapping chooses BDF-5, is not run (hours)."""
+
 SCENES = {
     "pendulum": (None, {}),
     "pendulum_6el": ("examples/scenes/pendulum_6el.toml", {}),
@@ -47,18 +54,21 @@ SCENES = {
     "pendulum_g50": ("examples/scenes/pendulum_g50.toml", {}),
     "pendulum_printed_inertia": ("examples/scenes/pendulum_printed_inertia.toml", {}),
     "pendulum_slender": ("examples/scenes/pendulum_slender.toml",
-                         {"orders": (2, 5), "repeats": 1, "reference_rtol": 1e-9}),
+                         {**STIFF, "reference_rtol": 1e-9}),
     "pendulum_steel": ("examples/scenes/pendulum_steel.toml",
-                       {"orders": (2, 5), "repeats": 1, "reference_rtol": 1e-8}),
+                       {**STIFF, "reference_rtol": 1e-8}),
     "cantilever_tip_force": ("examples/scenes/cantilever_tip_force.toml",
                              {"orders": (2, 5), "repeats": 1, "reference_rtol": 1e-8}),
     "cantilever_tip_moment": ("examples/scenes/cantilever_tip_moment.toml",
                               {"orders": (2, 5), "repeats": 1, "reference_rtol": 1e-8}),
     "slider_crank": ("examples/scenes/slider_crank.toml",
-                     {"orders": (2, 5), "reference_rtol": 1e-9}),
+                     {"orders": (2,), "reference_rtol": 1e-9}),
 }
 """Name: (scene file, scan options). The steel scenes stall at a reference rtol of 1e-10 (their
-residual's round-off exceeds it) and take 1e-8, far below the 1e-6 m asked for at most."""
+residual's round-off exceeds it) and take 1e-8, far below the 1e-6 m asked for at most. The
+slider-crank's and the stiff scenes' scans leave BDF-5 out: it took 0.8-1.1 million steps
+(36-55 s) on the slider-crank at every rtol of an unfinished scan, against 0.2-0.9 s at order 2
+(docs/performance.md, "Accuracy")."""
 
 ACCURACIES = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
 """The accuracies (m) calibrated; the default (:data:`DEFAULT_ACCURACY`) is added to them."""
@@ -83,7 +93,8 @@ def stored_scan(name: str, path, options: dict) -> dict:
     scene = load_scene(path)
     forms = [scene.solver.method]
     result = accuracy_scan.scan(
-        scene, forms, accuracy_scan.grid(forms, options.get("orders", accuracy_scan.ORDERS)),
+        scene, forms, accuracy_scan.grid(forms, options.get("orders", accuracy_scan.ORDERS),
+                                         options.get("vel_ratios", accuracy_scan.VEL_RATIOS)),
         repeats=options.get("repeats", 2), log=lambda *_: None,
         reference_rtol=options.get("reference_rtol", accuracy_scan.REFERENCE["rtol"]))
     provenance.write_json(file, result, provenance.envelope(
@@ -97,7 +108,8 @@ def calibrate(name: str, path, options: dict, log=print) -> dict:
     scan = stored_scan(name, path, options)
     rows = []
     runner = None
-    for accuracy in sorted({*ACCURACIES, DEFAULT_ACCURACY}, reverse=True):
+    for accuracy in sorted({*options.get("accuracies", ACCURACIES), DEFAULT_ACCURACY},
+                           reverse=True):
         scene = scene_at(path, accuracy)
         if runner is None:  # one model and one reference for all accuracies
             runner = accuracy_scan.Runner(scene)
