@@ -66,6 +66,23 @@ def _half_decade_below(x: float) -> float:
     return 10.0 ** (math.floor(2.0 * math.log10(x) + 1e-9) / 2.0)
 
 
+def bdf_growth(order: int, z: complex) -> float:
+    """Largest root modulus (-) of fixed-step BDF of ``order`` (1..6) on y' = lambda y with
+    h lambda = ``z``: above 1 the step amplifies that mode. The root condition behind
+    :data:`DAMPED_SECTOR` and the unstable band 0.71 < h omega < 9.4 of BDF-5 on an undamped
+    mode (tests/unit/test_accuracy.py)."""
+    import numpy as np
+
+    if not 1 <= int(order) <= 6:
+        raise ValueError(f"order={order!r} must be 1..6")
+    coefficients = np.zeros(order + 1, dtype=complex)  # of y_{n+1}, y_n, ..., y_{n+1-order}
+    for j in range(1, order + 1):  # sum_j nabla^j / j
+        for i in range(j + 1):
+            coefficients[i] += (-1) ** i * math.comb(j, i) / j
+    coefficients[0] -= z
+    return float(np.abs(np.roots(coefficients)).max())
+
+
 def fastest_frequency(beam, material) -> float:
     """The fastest natural frequency (rad/s) BDF-5 would have to resolve on a beam (a
     :class:`ancf_core.scene.BeamSpec`) of ``material`` (a :class:`ancf_core.scene.MaterialSpec`):

@@ -12,7 +12,8 @@ import pytest
 import math
 
 from ancf_core.accuracy import (CHOSEN_KEYS, DEFAULT_ACCURACY, DAMPED_SECTOR, LOW_ORDER_ABOVE,
-                                check_settings, fastest_frequency, settings_for)
+                                bdf_growth, check_settings, fastest_frequency,
+                                settings_for)
 from ancf_core.scene import SceneError, default_scene, dump_scene, load_scene, parse_scene
 from ancf_core.solver_options import SolverOptions
 
@@ -75,14 +76,10 @@ def test_damping_caps_the_frequency_bdf5_must_resolve():
     assert fastest(damped) < fastest(steel)
 
 
-def _bdf_growth(order: int, z: complex) -> float:
-    """Largest root modulus of BDF-``order`` applied to y' = lambda y with h lambda = z."""
-    coefficients = np.zeros(order + 1, dtype=complex)  # of y_{n+1}, y_n, ..., y_{n+1-order}
-    for j in range(1, order + 1):
-        for i in range(j + 1):
-            coefficients[i] += (-1) ** i * math.comb(j, i) / j
-    coefficients[0] -= z
-    return float(np.abs(np.roots(coefficients)).max())
+def test_bdf_growth_of_backward_euler_is_its_amplification_factor():
+    """BDF-1: y_{n+1} = y_n / (1 - h lambda), one root."""
+    for z in (-1.0, 0.5j, -3 + 2j, 0.3):
+        assert bdf_growth(1, z) == pytest.approx(1 / abs(1 - z))
 
 
 def test_bdf5_stability_where_the_mapping_assumes_it():
@@ -90,14 +87,14 @@ def test_bdf5_stability_where_the_mapping_assumes_it():
     unstable on an undamped mode (h lambda = i h omega) for 0.71 < h omega < 9.4, stable above
     and below; stable on every ray within DAMPED_SECTOR of the negative real axis, not beyond
     it; BDF-2 stable on the whole imaginary axis."""
-    assert _bdf_growth(5, 0.70j) <= 1 + 1e-12 and _bdf_growth(5, 9.5j) <= 1 + 1e-12
-    assert all(_bdf_growth(5, 1j * w) > 1 for w in np.linspace(0.72, 9.38, 200))
+    assert bdf_growth(5, 0.70j) <= 1 + 1e-12 and bdf_growth(5, 9.5j) <= 1 + 1e-12
+    assert all(bdf_growth(5, 1j * w) > 1 for w in np.linspace(0.72, 9.38, 200))
     radii = np.geomspace(1e-3, 1e3, 400)
     inside = np.exp(1j * (math.pi - DAMPED_SECTOR + 1e-3))
     outside = np.exp(1j * (math.pi - DAMPED_SECTOR - 1e-2))
-    assert max(_bdf_growth(5, r * inside) for r in radii) <= 1 + 1e-9
-    assert max(_bdf_growth(5, r * outside) for r in radii) > 1
-    assert max(_bdf_growth(2, 1j * w) for w in radii) <= 1 + 1e-12
+    assert max(bdf_growth(5, r * inside) for r in radii) <= 1 + 1e-9
+    assert max(bdf_growth(5, r * outside) for r in radii) > 1
+    assert max(bdf_growth(2, 1j * w) for w in radii) <= 1 + 1e-12
 
 
 def test_tolerances_scale_with_the_beam_length():

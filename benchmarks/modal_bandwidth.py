@@ -1,0 +1,128 @@
+"""Which modes an accuracy needs resolved, against the fastest mode BDF-5 must resolve.
+
+The pendulum at rest, pinned, linearised (K = -dQ/de, M of eq. 7): for every mode, the largest
+node displacement of its response to the release, gravity switched on at t = 0 on the straight
+beam, 2 |phi' Q_g| / omega^2 times the mode's largest node amplitude (phi mass-normalised; the
+linear step response). Per mesh and accuracy: the fastest mode whose release response exceeds the
+accuracy (what an integrator must follow to reach it), against the mesh's fastest mode and the
+element bound (casadi_models/spectrum.py), and BDF-5's unstable band 0.71 < h omega < 9.4
+(ancf_core.accuracy.bdf_growth). With the step counts of
+``benchmarks/data/accuracy_scaling.json`` it gives the mean h omega_max of the default-accuracy
+runs: BDF-5's step sits at its stability edge, not where the accuracy would put it.
+
+    python -m benchmarks.modal_bandwidth [--elements 6 12 24 48 96] [--json F]   # ~1 min
+
+The linear response leaves out what the large swing adds (centrifugal stiffening, the axial
+modes it excites); it is the lower bound of what must be resolved, not the whole of it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import casadi as ca
+import numpy as np
+import scipy.linalg as sla
+
+from ancf_core.accuracy import bdf_growth, fastest_frequency
+from ancf_core.model import build_model
+from ancf_core.scene import load_scene
+
+from benchmarks import provenance
+from benchmarks.accuracy_calibration import DATA
+
+ACCURACIES = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7)
+
+
+def release_modes(scene) -> tuple[np.ndarray, np.ndarray]:
+    """(omega rad/s, release displacement m) of every flexible mode of ``scene`` at rest: the
+    largest node displacement of the mode's linear response to the scene's gravity applied at
+    t = 0 (2 |phi' Q| / omega^2 times the largest node amplitude of the mass-normalised phi)."""
+    model = build_model(scene)
+    s = model.system
+    u = model.default_u() if s.u.numel() else ca.DM()
+    f = ca.Function("lin", [s.e, s.v, s.t, s.u], [ca.jacobian(s.Q, s.e), s.Q, ca.jacobian(s.C, s.e)])
+    K, Q, Ce = (np.array(x) for x in f(model.beam.e0, 0, 0, u))
+    M = np.array(ca.DM(s.M).full())
+    N = sla.null_space(Ce)  # the joints' admissible motions
+    omega2, psi = sla.eigh(N.T @ -K @ N, N.T @ M @ N)
+    phi = N @ psi
+    per_node = len(model.beam.e0) // (scene.beam.elements + 1)
+    flexible = omega2 > 1e-6 * omega2.max()
+    out_w, out_d = [], []
+    for k in np.flatnonzero(flexible):
+        nodes = phi[:, k].reshape(-1, per_node)[:, :2]
+        amplitude = np.linalg.norm(nodes, axis=1).max()
+        out_w.append(np.sqrt(omega2[k]))
+        out_d.append(2 * abs(phi[:, k] @ Q.ravel()) / omega2[k] * amplitude)
+    return np.array(out_w), np.array(out_d)
+
+
+def unstable_band(order: int = 5) -> tuple[float, float]:
+    """The interval of h omega (-) on which BDF-``order`` amplifies an undamped mode."""
+    hw = np.linspace(1e-3, 20.0, 20001)
+    bad = hw[[bdf_growth(order, 1j * x) > 1 + 1e-12 for x in hw]]
+    return float(bad.min()), float(bad.max())
+
+
+def study(elements, log=print) -> dict:
+    """Per mesh: fastest mode, element bound, and per accuracy the fastest mode above it."""
+    scaling_file = DATA / "accuracy_scaling.json"
+    steps = {r["elements"]: r["steps"] for r in json.loads(scaling_file.read_text())["rows"]} \
+        if scaling_file.exists() else {}
+    band = unstable_band(5)
+    rows = []
+    for n in elements:
+        scene = load_scene(None, overrides=[f"beam.elements={n}", "outputs.ry_norm_at=[]"])
+        omega, release = release_modes(scene)
+        row = {"elements": n, "omega_max": float(omega.max()),
+               "bound": fastest_frequency(scene.beam, scene.material), "needed": {}}
+        for a in ACCURACIES:
+            above = omega[release > a]
+            row["needed"][f"{a:.0e}"] = {"omega": float(above.max()) if len(above) else 0.0,
+                                         "modes": int(len(above))}
+        if n in steps:  # the default-accuracy run's mean step times the fastest mode
+            row["default_steps_per_s"] = steps[n]
+            row["mean_h_omega_max"] = row["omega_max"] / steps[n] * scene.solver.t_end
+        rows.append(row)
+        log(f"{n:3d} elements: omega_max {row['omega_max']:.0f} rad/s (bound {row['bound']:.0f}), "
+            + ", ".join(f"{k} m: {v['omega']:.0f} rad/s ({v['modes']} modes)"
+                        for k, v in row["needed"].items())
+            + (f"; default run: {steps[n]} steps, mean h omega_max {row['mean_h_omega_max']:.2f}"
+               if n in steps else ""))
+    return {"bdf5_unstable_h_omega": band, "rows": rows}
+
+
+def markdown(result: dict) -> str:
+    """The study as a Markdown table."""
+    accs = list(result["rows"][0]["needed"])
+    lines = ["| elements | fastest mode (rad/s) | element bound (rad/s) | "
+             + " | ".join(f"fastest above {a} m (modes)" for a in accs)
+             + " | default run: steps (1 s), mean h omega_max |",
+             "|---:|---:|---:|" + "---:|" * len(accs) + "---|"]
+    for r in result["rows"]:
+        cells = [f"{r['needed'][a]['omega']:.0f} ({r['needed'][a]['modes']})" for a in accs]
+        run = (f"{r['default_steps_per_s']}, {r['mean_h_omega_max']:.2f}"
+               if "mean_h_omega_max" in r else "-")
+        lines.append(f"| {r['elements']} | {r['omega_max']:.0f} | {r['bound']:.0f} | "
+                     + " | ".join(cells) + f" | {run} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> dict:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--elements", nargs="*", type=int, default=[6, 12, 24, 48, 96])
+    p.add_argument("--json", default=str(DATA / "modal_bandwidth.json"))
+    args = p.parse_args(argv)
+    prov = provenance.envelope(provenance.command("benchmarks.modal_bandwidth", argv))
+    result = study(args.elements)
+    band = result["bdf5_unstable_h_omega"]
+    print(f"BDF-5 amplifies an undamped mode for {band[0]:.2f} < h omega < {band[1]:.2f}")
+    print(markdown(result))
+    provenance.write_json(args.json, result, prov)
+    return result
+
+
+if __name__ == "__main__":
+    main()
