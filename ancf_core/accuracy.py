@@ -145,15 +145,19 @@ def resolve(spec, length: float, fastest):
     return replace(spec, **chosen, chosen=tuple(chosen.items()))
 
 
-def report(spec, options) -> dict:
+def report(spec, options, fastest: float | None = None) -> dict:
     """For run.json (``solver.accuracy``): the accuracy asked for (m), the keys chosen from it and
-    the ones the scene set, and whether the run used the chosen values (``options``, the
-    :class:`ancf_core.solver_options.SolverOptions` that ran)."""
+    the ones the scene set, whether the run used the chosen values (``options``, the
+    :class:`ancf_core.solver_options.SolverOptions` that ran) and, when given, the fastest mode
+    (rad/s, :func:`fastest_frequency`) the order was chosen on."""
     chosen = dict(spec.chosen or ())
-    return {"requested_m": spec.accuracy,
-            "chosen": chosen,
-            "set_by_scene": [k for k in CHOSEN_KEYS if k not in chosen],
-            "run_as_chosen": all(getattr(options, k) == v for k, v in chosen.items())}
+    out = {"requested_m": spec.accuracy,
+           "chosen": chosen,
+           "set_by_scene": [k for k in CHOSEN_KEYS if k not in chosen],
+           "run_as_chosen": all(getattr(options, k) == v for k, v in chosen.items())}
+    if fastest is not None:
+        out["fastest_mode_rad_s"] = fastest
+    return out
 
 
 def check_settings(spec, options, length: float, fastest: float, factor: float):

@@ -287,6 +287,15 @@ def _settings_line(solver) -> str:
             + (f" ({', '.join(own)} set by the scene)" if own else ""))
 
 
+def _fastest_line(scene) -> str:
+    """The fastest mode the BDF order is chosen on (``solver.accuracy``, docs/scenes.md)."""
+    from ancf_core.accuracy import fastest_frequency
+
+    damped = " (capped by material.damping)" if scene.material.damping > 0 else ""
+    return (f"  fastest mode BDF-5 would resolve: {fastest_frequency(scene.beam, scene.material):.4g}"
+            f" rad/s{damped}")
+
+
 def _check(scene, results, model) -> None:
     """``--check``: the a-posteriori estimate into run.json (``solver.check``), told on stdout."""
     from ancf_core.accuracy_check import check_accuracy
@@ -404,6 +413,7 @@ def summary(model) -> str:
         f"E = {m.E:g} Pa, nu = {m.nu:g}, law {m.law}",
         f"  joints: {joints}; g = {model.scene.gravity.g:g} m/s^2",
         f"  {model.scene.solver.method}, {_settings_line(model.scene.solver)}",
+        _fastest_line(model.scene),
         f"  outputs: {', '.join(model.output_names)}",
     ])
 

@@ -10,7 +10,7 @@ import time
 import numpy as np
 
 from ancf_core import codecache
-from ancf_core.accuracy import report as accuracy_report
+from ancf_core.accuracy import fastest_frequency, report as accuracy_report
 from ancf_core.compiled import outputs_function, outputs_request, prepare
 from ancf_core.integrate import IntegrationError, integrate, output_times
 from ancf_core.stepper import engine_request
@@ -80,7 +80,10 @@ def simulate(scene, options: SolverOptions | None = None, *, progress: bool | No
                      on_output=on_output)
     traj.stats["compile_wall_time"] = prepared  # finding (or first compiling) the libraries
     traj.stats["options"] = dataclasses.asdict(options)
-    traj.stats["accuracy"] = accuracy_report(scene.solver, options)
+    order_chosen = "max_order" in dict(scene.solver.chosen or ())
+    traj.stats["accuracy"] = accuracy_report(
+        scene.solver, options,
+        fastest_frequency(scene.beam, scene.material) if order_chosen else None)
     results = evaluate_outputs(model, traj.t, traj.e, traj.v, traj.stats, traj.failure,
                                compiled=traj.stats["compiled"], scene=scene)
     advice = energy_drift_advice(results, scene, options)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ancf_core.accuracy import fastest_frequency
 from ancf_core.accuracy_check import check_accuracy, node_positions
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
@@ -33,6 +34,9 @@ def test_the_error_reached_is_within_the_accuracy(converged, accuracy):
     # reaches less than a thousandth of it would say the mapping pays far too much
     assert 1e-3 * accuracy < error <= accuracy, error
     assert r.stats["accuracy"]["requested_m"] == accuracy and r.stats["accuracy"]["run_as_chosen"]
+    # the mode the order was chosen on is reported with the choice
+    assert r.stats["accuracy"]["fastest_mode_rad_s"] == fastest_frequency(scene.beam,
+                                                                           scene.material)
 
 
 @pytest.mark.expected_warning("the check's warning is what is tested; rtol 1e-2 also drifts")

@@ -295,3 +295,10 @@ def test_check_writes_its_estimate_into_run_info(tmp_path, capsys):
     assert check["reference_rtol"] == pytest.approx(tight["rtol"])
     assert check["requested_m"] == scene.solver.accuracy and check["within_request"]
     assert f"check at rtol {tight['rtol']:g}" in capsys.readouterr().out
+
+
+def test_info_tells_the_mode_the_bdf_order_is_chosen_on(capsys):
+    assert main(["info"]) == 0
+    scene = load_scene(None)
+    fastest = fastest_frequency(scene.beam, scene.material)
+    assert f"fastest mode BDF-5 would resolve: {fastest:.4g} rad/s" in capsys.readouterr().out
