@@ -19,7 +19,7 @@ from pathlib import Path
 PACKAGES = ("casadi_models", "ancf_core")
 MODULES = ("ancf_core.scene", "ancf_core.outputs", "ancf_core.model", "ancf_core.stepper",
            "ancf_core.compiled", "ancf_core.codecache", "ancf_core.solver_options",
-           "ancf_core.parameters")
+           "ancf_core.parameters", "casadi_models.spectrum")
 """What the slave runs; their imports come along (casadi, numpy, scipy, tqdm; no matplotlib)."""
 
 

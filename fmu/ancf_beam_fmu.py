@@ -73,7 +73,8 @@ class AncfBeam(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         folder = Path(self.resources) if self.resources else Path(__file__).resolve().parent
-        self.scene = _scene.load_scene(folder / "scene.toml")
+        with _bundle_in_use():  # the scene's checks import from the bundle, not the host
+            self.scene = _scene.load_scene(folder / "scene.toml")
         self.modelName = "ancf_beam"
         solver = self.scene.solver
         self.default_experiment = DefaultExperiment(0.0, solver.t_end, solver.dt_out, solver.rtol)
@@ -188,6 +189,11 @@ class AncfBeam(Fmi2Slave):
 
     def configured_scene(self):
         """The bundled scene with the parameter values set by the importer (validated)."""
+        # the scene's checks and its solver.accuracy import from the bundle, not the host
+        with _bundle_in_use():
+            return self._configured_scene()
+
+    def _configured_scene(self):
         s = self.scene
         tables = {t: getattr(s, t) for t in ("beam", "material", "gravity", "solver")}
         for table, key, _, _ in PARAMETERS:
