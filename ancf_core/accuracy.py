@@ -10,7 +10,7 @@ cheapest scanned setting. What it encodes:
   mode for 0.71 < h omega < 9.4). Where loose ends depends on the fastest mode BDF-5 would have to
   resolve (:func:`fastest_frequency`): the finer the mesh or the stiffer the material, the sooner.
 - Tight accuracies go to BDF-5 (its error falls as h^5; at order 2 1e-7 m takes 10-40x the
-  steps). The velocities are held looser than the positions (100x at order 2, 10x at BDF-5).
+  steps). The velocities are held 10x looser than the positions.
 - The tolerances are relative to the beam's length ``L``: coordinates are of order L (positions)
   and 1 (slopes), so a relative tolerance ``rtol`` moves a node by about ``rtol L``; the global
   error is a multiple of that which depends on the motion, hence the safety factors of
@@ -56,9 +56,12 @@ of rtol L differs 300x between scenes: 0.1-0.3 on the default pendulum, 2-6 at g
 30-60 on the damped steel cantilever under a tip moment, which sets these factors (0.69 of
 1e-4 m and of 1e-5 m at BDF-5, 0.57 of 1e-2 m at order 2)."""
 
-VELOCITY_RATIO = {2: 100.0, 5: 10.0}
-"""atol_v / atol per BDF order: the velocities held looser than the positions, so that the fine
-meshes' fast modes do not set the step (order 2 on 96 elements: 3x fewer steps at 1e-3 m)."""
+VELOCITY_RATIO = {2: 10.0, 5: 10.0}
+"""atol_v / atol per BDF order: the velocities held looser than the positions, so that the fast
+modes do not set the step. 10, not the 100 that is cheaper on the soft pendulums (3x fewer steps
+on 96 elements at 1e-3 m): at order 2 with 100 the undamped steel pendulum missed 1e-2 to 1e-4 m
+by 2.3-15x (its loosely held velocities drift the swing), with 10 it reaches 0.30-0.53 of them
+(``benchmarks/accuracy_calibration.py --fit`` on the scans with the steel pendulum's)."""
 
 
 def _half_decade_below(x: float) -> float:
