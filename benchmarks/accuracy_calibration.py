@@ -13,6 +13,7 @@ cheapest; the scan's own timings are the least of two runs, as here).
     python -m benchmarks.accuracy_calibration --fit       # the mapping's family, fitted on scans
     python -m benchmarks.accuracy_calibration --scaling   # default accuracy, 6..96 elements
     python -m benchmarks.accuracy_calibration --markdown  # the table of the stored data
+    python -m benchmarks.accuracy_calibration --update --scenes NAME ...  # rerun some scenes
 
 ``--fit`` searches the family the mapping belongs to (order switch, rtol per accuracy and order,
 atol and atol_v ratios) on the stored scans alone and prints the members that reach every
@@ -214,6 +215,9 @@ def main(argv=None):
     p.add_argument("--fit", action="store_true")
     p.add_argument("--scaling", action="store_true")
     p.add_argument("--markdown", action="store_true", help="the table of the stored data")
+    p.add_argument("--update", action="store_true",
+                   help="rerun only --scenes and keep the file's other scenes (each scene keeps "
+                        "the provenance of its own run)")
     p.add_argument("--json", default=None)
     args = p.parse_args(argv)
     if args.fit:
@@ -245,9 +249,16 @@ def main(argv=None):
         stored = json.loads(Path(args.json or DATA / "accuracy_calibration.json").read_text())
         print(markdown(stored["scenes"]))
         return stored
-    results = [calibrate(n, *SCENES[n]) for n in args.scenes]
-    provenance.write_json(args.json or DATA / "accuracy_calibration.json", {"scenes": results},
-                          prov)
+    file = Path(args.json or DATA / "accuracy_calibration.json")
+    results = []
+    for n in args.scenes:
+        results.append({**calibrate(n, *SCENES[n]), "provenance": prov})
+    if args.update and file.exists():  # the other scenes as stored, each with its provenance
+        stored = json.loads(file.read_text())
+        kept = {s["scene"]: {"provenance": stored["provenance"], **s} for s in stored["scenes"]}
+        kept.update({r["scene"]: r for r in results})
+        results = [kept[n] for n in SCENES if n in kept]
+    provenance.write_json(file, {"scenes": results}, prov)
     print(markdown(results))
     return results
 
