@@ -36,12 +36,13 @@ is what the stiff steel cantilever needs at the same request."""
 CHOSEN_KEYS = ("max_order", "rtol", "atol", "atol_v")
 """The ``[solver]`` keys :func:`settings_for` chooses when the scene does not set them."""
 
-LOW_ORDER_ABOVE = 1.7
+LOW_ORDER_ABOVE = 5.0
 """BDF order 2 when accuracy / L times :func:`fastest_frequency` (rad/s) is at least this (rad/s).
 The crossover moves with the fastest mode: order 2 was the cheaper at 1e-2 m on 6 and 12 shear
-elements of the soft pendulum (fastest 860 and 1700 rad/s), down to 1e-5 m on 96 (13600 rad/s).
-On the soft pendulum the value is the former switch on the element count (1.2e-2 x elements,
-142 rad/s per element); with the frequency it also covers stiff materials and damping."""
+elements of the soft pendulum (fastest 860 and 1700 rad/s), down to 1e-3 m on 96 (13600 rad/s);
+on the steel pendulum (784000 rad/s) and the slider-crank (2.6e6 rad/s) down to 1e-5 m and
+beyond. The fit ranks 1.7 and 5 equal in cases within the goals; 5 has the lower mean cost (the
+cable pendulum at 1e-3 m stays at BDF-5)."""
 
 DAMPED_SECTOR = math.radians(51.84)
 """BDF-5 is stable on every eigenvalue h lambda within this angle of the negative real axis

@@ -155,14 +155,15 @@ def family(threshold, per_accuracy_2, per_accuracy_5, atol_ratio, velocity_2, ve
     return mapping
 
 
-SHIPPED = (1.7, 0.003, 0.03, 1.0, 10.0, 10.0)
+SHIPPED = (5.0, 0.003, 0.03, 1.0, 10.0, 10.0)
 """The member of :func:`family` that ``ancf_core/accuracy.py`` implements (for beams >= 1 m)."""
 
 
 def fit(scans: dict, meshes: dict, accuracies=(*ACCURACIES, DEFAULT_ACCURACY)) -> list[tuple]:
     """Every member of :func:`family` judged on the stored scans alone (``meshes``: scene ->
-    (length m, fastest mode rad/s)): (worst CPU ratio to the cheapest, worst error / accuracy, cases
-    within both goals, parameters), the members that reach every accuracy first."""
+    (length m, fastest mode rad/s)): (worst CPU ratio to the cheapest, worst error / accuracy,
+    cases within both goals, geometric mean of the CPU ratios, parameters), the members that
+    reach every accuracy first, then the most cases within both goals, then the lowest mean."""
     index = {n: {_grid_key(r["max_order"], r["rtol"], r["atol"], r["atol_v"]): r
                  for r in s["rows"]} for n, s in scans.items()}
     best = {(n, a): accuracy_scan.cheapest(s["rows"], a) for n, s in scans.items()
@@ -173,7 +174,7 @@ def fit(scans: dict, meshes: dict, accuracies=(*ACCURACIES, DEFAULT_ACCURACY)) -
                                     (0.003, 0.01, 0.03, 0.1, 0.3, 1.0), (1.0, 1e-2),
                                     (None, 10.0, 100.0), (None, 10.0, 100.0)):
         mapping = family(*params)
-        worst_error, worst_cpu, good = 0.0, 0.0, 0
+        worst_error, worst_cpu, good, logs = 0.0, 0.0, 0, []
         for n in scans:
             for accuracy in accuracies:
                 cheapest = best[(n, accuracy)]
@@ -186,8 +187,12 @@ def fit(scans: dict, meshes: dict, accuracies=(*ACCURACIES, DEFAULT_ACCURACY)) -
                 error, cpu = row["error_m"] / accuracy, row["cpu_s"] / cheapest["cpu_s"]
                 worst_error, worst_cpu = max(worst_error, error), max(worst_cpu, cpu)
                 good += error <= 1 and cpu <= CPU_RATIO_GOAL
-        out.append((worst_cpu if worst_error <= 1 else math.inf, worst_error, good, params))
-    return sorted(out, key=lambda c: (c[0] == math.inf, -c[2], c[0]))
+                logs.append(math.log(cpu))
+        mean = math.exp(sum(logs) / len(logs)) if logs else math.inf
+        out.append((worst_cpu if worst_error <= 1 else math.inf, worst_error, good, mean, params))
+    # ties in the count go to the lower geometric mean of the CPU ratios, not to the worst one:
+    # the worst is a single scene's (the steel pendulum's erratic cheapest, 500x)
+    return sorted(out, key=lambda c: (c[0] == math.inf, -c[2], c[3]))
 
 
 # --- cost against mesh at the default accuracy --------------------------------------------------
@@ -232,12 +237,12 @@ def main(argv=None):
         cases = sum(accuracy_scan.cheapest(s["rows"], a) is not None for s in scans.values()
                     for a in {*ACCURACIES, DEFAULT_ACCURACY})
         print(f"scans: {', '.join(scans)} ({cases} cases)")
-        shipped = next(c for c in ranked if c[3] == SHIPPED)
-        for worst_cpu, worst_error, good, params in [*ranked[:8], shipped]:
+        shipped = next(c for c in ranked if c[4] == SHIPPED)
+        for worst_cpu, worst_error, good, mean, params in [*ranked[:8], shipped]:
             print(f"{'shipped: ' if params == SHIPPED else ''}{good} of {cases} within both "
-                  f"goals, worst CPU ratio {worst_cpu:.2f}, worst error/accuracy "
-                  f"{worst_error:.2f}: (threshold, rtol per accuracy at 2, at 5, atol ratio, "
-                  f"atol_v ratios at 2, at 5) = {params}")
+                  f"goals, CPU ratio geometric mean {mean:.2f}, worst {worst_cpu:.2f}, worst "
+                  f"error/accuracy {worst_error:.2f}: (threshold, rtol per accuracy at 2, at 5, "
+                  f"atol ratio, atol_v ratios at 2, at 5) = {params}")
         return ranked
     prov = provenance.envelope(provenance.command("benchmarks.accuracy_calibration", argv))
     if args.scaling:

@@ -50,8 +50,8 @@ def test_order_two_for_loose_accuracies_and_five_for_tight_ones():
 
 def test_a_finer_mesh_switches_to_order_two_at_tighter_accuracies():
     """BDF-5's step is held by the fast modes of a fine mesh: order 2 takes over earlier."""
-    coarse = load_scene(None, overrides=["solver.accuracy=1e-4"])
-    fine = load_scene(None, overrides=["solver.accuracy=1e-4", "beam.elements=192"])
+    coarse = load_scene(None, overrides=["solver.accuracy=1e-3"])
+    fine = load_scene(None, overrides=["solver.accuracy=1e-3", "beam.elements=96"])
     assert coarse.solver.max_order == 5 and fine.solver.max_order == 2
 
 
