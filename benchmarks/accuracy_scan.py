@@ -8,6 +8,7 @@ the least of ``repeats`` runs) on the compiled model, loaded before timing.
 
     python -m benchmarks.accuracy_scan SCENE.toml [--set key=value ...] [--json FILE]
     python -m benchmarks.accuracy_scan --quick     # 6 elements, 0.2 s, 3 tolerances (~20 s)
+    python -m benchmarks.accuracy_scan SCENE.toml --orders 5 --rtols 1e-6 --json F --append
 
 Used by :mod:`benchmarks.accuracy_calibration`, which runs it over the shipped scenes.
 """
@@ -16,7 +17,9 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import json
 import math
+from pathlib import Path
 from dataclasses import replace
 
 import numpy as np
@@ -150,6 +153,12 @@ def main(argv=None) -> dict:
     p.add_argument("--repeats", type=int, default=2)
     p.add_argument("--reference-rtol", type=float, default=REFERENCE["rtol"])
     p.add_argument("--json", default=None)
+    p.add_argument("--rtols", nargs="*", type=float, default=None, help="instead of the grid's")
+    p.add_argument("--vel-ratios", nargs="*", type=float, default=None,
+                   help="atol_v / rtol (0: atol_v = atol) instead of the grid's")
+    p.add_argument("--append", action="store_true",
+                   help="add the settings to the scan in --json: its reference is run again at "
+                        "the stored tolerances, settings already there are skipped")
     p.add_argument("--quick", action="store_true",
                    help="the 6-element pendulum's 0.2 s, rtol 1e-3/1e-5/1e-7, orders 2 and 5")
     args = p.parse_args(argv)
@@ -161,9 +170,22 @@ def main(argv=None) -> dict:
         args.orders, args.repeats = [2, 5], 1
     scene = load_scene(args.scene, overrides=overrides)
     forms = args.forms or [scene.solver.method]
-    rtols = [1e-3, 1e-5, 1e-7] if args.quick else RTOLS
-    result = scan(scene, forms, grid(forms, args.orders, rtols=rtols), repeats=args.repeats,
+    rtols = args.rtols or ([1e-3, 1e-5, 1e-7] if args.quick else RTOLS)
+    vel_ratios = VEL_RATIOS if args.vel_ratios is None else \
+        tuple(None if r == 0 else r for r in args.vel_ratios)
+    settings = grid(forms, args.orders, vel_ratios, rtols)
+    stored = None
+    if args.append:
+        stored = json.loads(Path(args.json).read_text())
+        have = {tuple(sorted((k, r[k]) for k in settings[0])) for r in stored["rows"]}
+        settings = [x for x in settings if tuple(sorted(x.items())) not in have]
+        args.reference_rtol = stored["reference"]["rtol"]
+    result = scan(scene, forms, settings, repeats=args.repeats,
                   reference_rtol=args.reference_rtol)
+    if stored is not None:
+        # the file's envelope is now the appending run's; the earlier rows keep theirs
+        result["rows"] = stored["rows"] + result["rows"]
+        result["earlier_provenance"] = stored.get("earlier_provenance", stored["provenance"])
     for target in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
         print(target, cheapest(result["rows"], target))
     if args.json:
