@@ -159,22 +159,27 @@ SHIPPED = (5.0, 0.003, 0.03, 1.0, 10.0, 10.0)
 """The member of :func:`family` that ``ancf_core/accuracy.py`` implements (for beams >= 1 m)."""
 
 
-def fit(scans: dict, meshes: dict, accuracies=(*ACCURACIES, DEFAULT_ACCURACY)) -> list[tuple]:
+def fit(scans: dict, meshes: dict, accuracies=tuple(sorted({*ACCURACIES, DEFAULT_ACCURACY}))
+        ) -> list[dict]:
     """Every member of :func:`family` judged on the stored scans alone (``meshes``: scene ->
-    (length m, fastest mode rad/s)): (worst CPU ratio to the cheapest, worst error / accuracy,
-    cases within both goals, geometric mean of the CPU ratios, parameters), the members that
-    reach every accuracy first, then the most cases within both goals, then the lowest mean."""
+    (length m, fastest mode rad/s)): ``{"params", "missed", "unscanned", "good", "mean",
+    "worst_cpu", "worst_error"}`` with ``missed`` the (scene, accuracy m, error / accuracy) it
+    does not reach, ``unscanned`` the (scene, accuracy m) whose setting the scan does not hold
+    (the calibration runs them), ``good`` its cases within both goals and ``mean`` the geometric
+    mean of its CPU ratios to the cheapest. Ranked by fewest misses and unscanned together, then
+    most cases within both goals, then lowest mean (not the worst ratio: that is one scene's,
+    the steel pendulum's erratic cheapest at 500x)."""
     index = {n: {_grid_key(r["max_order"], r["rtol"], r["atol"], r["atol_v"]): r
                  for r in s["rows"]} for n, s in scans.items()}
     best = {(n, a): accuracy_scan.cheapest(s["rows"], a) for n, s in scans.items()
             for a in accuracies}
     out = []
-    for params in itertools.product((0.17, 0.5, 1.7, 5.0, 17.0),
+    for params in itertools.product((0.17, 0.5, 1.7, 5.0, 17.0, 50.0, 170.0, 500.0),
                                     (0.003, 0.01, 0.03, 0.1, 0.3, 1.0),
                                     (0.003, 0.01, 0.03, 0.1, 0.3, 1.0), (1.0, 1e-2),
                                     (None, 10.0, 100.0), (None, 10.0, 100.0)):
         mapping = family(*params)
-        worst_error, worst_cpu, good, logs = 0.0, 0.0, 0, []
+        missed, unscanned, good, logs, worst_cpu, worst_error = [], [], 0, [], 0.0, 0.0
         for n in scans:
             for accuracy in accuracies:
                 cheapest = best[(n, accuracy)]
@@ -182,17 +187,20 @@ def fit(scans: dict, meshes: dict, accuracies=(*ACCURACIES, DEFAULT_ACCURACY)) -
                     continue  # no scanned setting reaches it: below what the reference checks
                 row = index[n].get(_grid_key(*mapping(accuracy, *meshes[n])))
                 if row is None or row["error_m"] is None:
-                    worst_error = math.inf
+                    unscanned.append((n, accuracy))
                     continue
                 error, cpu = row["error_m"] / accuracy, row["cpu_s"] / cheapest["cpu_s"]
+                if error > 1:
+                    missed.append((n, accuracy, round(error, 2)))
                 worst_error, worst_cpu = max(worst_error, error), max(worst_cpu, cpu)
                 good += error <= 1 and cpu <= CPU_RATIO_GOAL
                 logs.append(math.log(cpu))
-        mean = math.exp(sum(logs) / len(logs)) if logs else math.inf
-        out.append((worst_cpu if worst_error <= 1 else math.inf, worst_error, good, mean, params))
-    # ties in the count go to the lower geometric mean of the CPU ratios, not to the worst one:
-    # the worst is a single scene's (the steel pendulum's erratic cheapest, 500x)
-    return sorted(out, key=lambda c: (c[0] == math.inf, -c[2], c[3]))
+        out.append({"params": params, "missed": missed, "unscanned": unscanned, "good": good,
+                    "mean": math.exp(sum(logs) / len(logs)) if logs else math.inf,
+                    "worst_cpu": worst_cpu, "worst_error": worst_error})
+    # a setting the scan does not hold counts as a miss: not shown to reach its accuracy
+    return sorted(out, key=lambda c: (len(c["missed"]) + len(c["unscanned"]), -c["good"],
+                                      c["mean"]))
 
 
 # --- cost against mesh at the default accuracy --------------------------------------------------
@@ -237,12 +245,12 @@ def main(argv=None):
         cases = sum(accuracy_scan.cheapest(s["rows"], a) is not None for s in scans.values()
                     for a in {*ACCURACIES, DEFAULT_ACCURACY})
         print(f"scans: {', '.join(scans)} ({cases} cases)")
-        shipped = next(c for c in ranked if c[4] == SHIPPED)
-        for worst_cpu, worst_error, good, mean, params in [*ranked[:8], shipped]:
-            print(f"{'shipped: ' if params == SHIPPED else ''}{good} of {cases} within both "
-                  f"goals, CPU ratio geometric mean {mean:.2f}, worst {worst_cpu:.2f}, worst "
-                  f"error/accuracy {worst_error:.2f}: (threshold, rtol per accuracy at 2, at 5, "
-                  f"atol ratio, atol_v ratios at 2, at 5) = {params}")
+        shipped = next(c for c in ranked if c["params"] == SHIPPED)
+        for c in [*ranked[:8], shipped]:
+            print(f"{'shipped: ' if c['params'] == SHIPPED else ''}{c['good']} of {cases} within "
+                  f"both goals, missed {c['missed']}, unscanned {c['unscanned']}, CPU ratio geometric "
+                  f"mean {c['mean']:.2f}, worst {c['worst_cpu']:.2f}: (threshold, rtol per "
+                  f"accuracy at 2, at 5, atol ratio, atol_v ratios at 2, at 5) = {c['params']}")
         return ranked
     prov = provenance.envelope(provenance.command("benchmarks.accuracy_calibration", argv))
     if args.scaling:
