@@ -53,8 +53,10 @@ def position_error(results, reference, scene) -> float:
     return float(np.linalg.norm(a - b, axis=2).max())
 
 
-def grid(forms, orders=ORDERS, vel_ratios=VEL_RATIOS, rtols=RTOLS) -> list[dict]:
-    """The settings scanned: every form x order x rtol x atol ratio x velocity ratio."""
+def grid(forms, orders=ORDERS, vel_ratios=VEL_RATIOS, rtols=RTOLS,
+         order2_floor: float | None = 1e-7) -> list[dict]:
+    """The settings scanned: every form x order x rtol x atol ratio x velocity ratio; order 2
+    only down to ``order2_floor`` (None: every rtol)."""
     out = []
     for form, order, rtol, ar, vr in itertools.product(forms, orders, rtols, ATOL_RATIOS,
                                                         vel_ratios):
@@ -62,7 +64,7 @@ def grid(forms, orders=ORDERS, vel_ratios=VEL_RATIOS, rtols=RTOLS) -> list[dict]
         atol_v = 0.0 if vr is None else rtol * vr
         if vr is not None and atol_v <= atol:
             continue  # the same as atol_v = atol, or a tighter velocity than position tolerance
-        if order <= 2 and rtol < 1e-7:
+        if order <= 2 and order2_floor is not None and rtol < order2_floor:
             continue  # BDF-2 takes 10-100x the steps of BDF-5 there: never the cheapest
         out.append({"method": form, "max_order": order, "rtol": rtol, "atol": atol,
                     "atol_v": atol_v})
@@ -173,7 +175,8 @@ def main(argv=None) -> dict:
     rtols = args.rtols or ([1e-3, 1e-5, 1e-7] if args.quick else RTOLS)
     vel_ratios = VEL_RATIOS if args.vel_ratios is None else \
         tuple(None if r == 0 else r for r in args.vel_ratios)
-    settings = grid(forms, args.orders, vel_ratios, rtols)
+    settings = grid(forms, args.orders, vel_ratios, rtols,
+                    order2_floor=None if args.rtols else 1e-7)  # rtols asked for are run
     stored = None
     if args.append:
         stored = json.loads(Path(args.json).read_text())
