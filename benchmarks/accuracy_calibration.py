@@ -175,8 +175,8 @@ def fit(scans: dict, meshes: dict, accuracies=tuple(sorted({*ACCURACIES, DEFAULT
             for a in accuracies}
     out = []
     for params in itertools.product((0.17, 0.5, 1.7, 5.0, 17.0, 50.0, 170.0, 500.0),
-                                    (0.003, 0.01, 0.03, 0.1, 0.3, 1.0),
-                                    (0.003, 0.01, 0.03, 0.1, 0.3, 1.0), (1.0, 1e-2),
+                                    (0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 1.0),
+                                    (0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 1.0), (1.0, 1e-2),
                                     (None, 10.0, 100.0), (None, 10.0, 100.0)):
         mapping = family(*params)
         missed, unscanned, good, logs, worst_cpu, worst_error = [], [], 0, [], 0.0, 0.0
