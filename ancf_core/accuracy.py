@@ -50,12 +50,13 @@ DAMPED_SECTOR = math.radians(51.84)
 eigenvalue at arccos(zeta) from that axis: BDF-5 steps over it whatever h once zeta >= cos(alpha),
 0.618."""
 
-RTOL_PER_ACCURACY = {2: 0.003, 5: 0.03}
+RTOL_PER_ACCURACY = {2: 0.001, 5: 0.03}
 """rtol / (accuracy / L) per BDF order, rounded down to the scan's half decades: the largest
 factors of the fit that kept every scanned scene within its accuracy. The global error per unit
-of rtol L differs 300x between scenes: 0.1-0.3 on the default pendulum, 2-6 at g = 50 m/s^2,
-30-60 on the damped steel cantilever under a tip moment, which sets these factors (0.69 of
-1e-4 m and of 1e-5 m at BDF-5, 0.57 of 1e-2 m at order 2)."""
+of rtol L differs 1000x between scenes: 0.1-0.3 on the default pendulum, 2-6 at g = 50 m/s^2,
+30-60 on the damped steel cantilever under a tip moment, which sets BDF-5's factor (0.69 of
+1e-4 m and of 1e-5 m); at order 2 the undamped slender pendulum sets it (at 0.003 it missed
+1e-4 m by 1.38x: 1.4e-4 m at rtol 1e-7, 8.6e-7 m at 3.2e-8)."""
 
 VELOCITY_RATIO = {2: 10.0, 5: 10.0}
 """atol_v / atol per BDF order: the velocities held looser than the positions, so that the fast

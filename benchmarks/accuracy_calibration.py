@@ -155,7 +155,7 @@ def family(threshold, per_accuracy_2, per_accuracy_5, atol_ratio, velocity_2, ve
     return mapping
 
 
-SHIPPED = (5.0, 0.003, 0.03, 1.0, 10.0, 10.0)
+SHIPPED = (5.0, 0.001, 0.03, 1.0, 10.0, 10.0)
 """The member of :func:`family` that ``ancf_core/accuracy.py`` implements (for beams >= 1 m)."""
 
 

@@ -29,13 +29,11 @@ def fastest(scene) -> float:
 @pytest.mark.parametrize("length", [0.3, 1.2, 10.0])
 def test_tolerances_shrink_with_the_accuracy_asked_for(length):
     settings = [settings_for(a, length, PENDULUM_FASTEST) for a in ACCURACIES]
-    rtols = [s["rtol"] for s in settings]
-    assert rtols == sorted(rtols, reverse=True)
-    # strictly smaller within one BDF order (order 2 is held 10x tighter, so its last rtol can
-    # equal BDF-5's first)
+    # strictly smaller within one BDF order; across the switch rtol rises, since order 2 is
+    # held 30x tighter for the same accuracy (its error per rtol is larger on stiff scenes)
     for order in (2, 5):
         same = [s["rtol"] for s in settings if s["max_order"] == order]
-        assert len(set(same)) == len(same)
+        assert same == sorted(same, reverse=True) and len(set(same)) == len(same)
     for a, s in zip(ACCURACIES, settings):
         # a relative tolerance moves a node by about rtol L: never more than the accuracy
         assert s["rtol"] * length <= a
