@@ -62,7 +62,7 @@ VELOCITY_RATIO = {2: 10.0, 5: 10.0}
 """atol_v / atol per BDF order: the velocities held looser than the positions, so that the fast
 modes do not set the step. 10, not the 100 that is cheaper on the soft pendulums (3x fewer steps
 on 96 elements at 1e-3 m): at order 2 with 100 the undamped steel pendulum missed 1e-2 to 1e-4 m
-by 2.3-15x (its loosely held velocities drift the swing), with 10 it reaches 0.30-0.53 of them
+by 2.3-15x, with 10 it reaches 0.30-0.53 of them
 (``benchmarks/accuracy_calibration.py --fit`` on the scans with the steel pendulum's)."""
 
 
@@ -134,9 +134,9 @@ def settings_for(accuracy: float, length: float, fastest: float, order: int | No
 def resolve(spec, length: float, fastest):
     """``spec`` (a :class:`ancf_core.scene.SolverSpec`) with every key of :data:`CHOSEN_KEYS` it
     leaves unset (None) taken from :func:`settings_for` at its ``accuracy``, on a beam ``length``
-    m long whose fastest mode is ``fastest()`` rad/s (a callable: asked only when needed). The keys taken are
-    recorded in ``spec.chosen`` with their values: one still at its recorded value is chosen
-    again when the accuracy changes, one given a new value is the user's."""
+    m long whose fastest mode is ``fastest()`` rad/s (a callable: asked only when needed). The
+    keys taken are recorded in ``spec.chosen`` with their values: one still at its recorded
+    value is chosen again when the accuracy changes, one given a new value is the user's."""
     earlier = dict(spec.chosen or ())
     unset = [k for k in CHOSEN_KEYS
              if getattr(spec, k) is None or (k in earlier and getattr(spec, k) == earlier[k])]

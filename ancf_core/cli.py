@@ -292,8 +292,8 @@ def _fastest_line(scene) -> str:
     from ancf_core.accuracy import fastest_frequency
 
     damped = " (capped by material.damping)" if scene.material.damping > 0 else ""
-    return (f"  fastest mode BDF-5 would resolve: {fastest_frequency(scene.beam, scene.material):.4g}"
-            f" rad/s{damped}")
+    omega = fastest_frequency(scene.beam, scene.material)
+    return f"  fastest mode BDF-5 would resolve: {omega:.4g} rad/s{damped}"
 
 
 def _check(scene, results, model) -> None:

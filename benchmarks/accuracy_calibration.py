@@ -248,9 +248,10 @@ def main(argv=None):
         shipped = next(c for c in ranked if c["params"] == SHIPPED)
         for c in [*ranked[:8], shipped]:
             print(f"{'shipped: ' if c['params'] == SHIPPED else ''}{c['good']} of {cases} within "
-                  f"both goals, missed {c['missed']}, unscanned {c['unscanned']}, CPU ratio geometric "
-                  f"mean {c['mean']:.2f}, worst {c['worst_cpu']:.2f}: (threshold, rtol per "
-                  f"accuracy at 2, at 5, atol ratio, atol_v ratios at 2, at 5) = {c['params']}")
+                  f"both goals, missed {c['missed']}, unscanned {c['unscanned']}, CPU ratio "
+                  f"geometric mean {c['mean']:.2f}, worst {c['worst_cpu']:.2f}: (threshold, "
+                  f"rtol per accuracy at 2, at 5, atol ratio, atol_v ratios at 2, at 5) = "
+                  f"{c['params']}")
         return ranked
     prov = provenance.envelope(provenance.command("benchmarks.accuracy_calibration", argv))
     if args.scaling:

@@ -42,7 +42,8 @@ def release_modes(scene) -> tuple[np.ndarray, np.ndarray]:
     model = build_model(scene)
     s = model.system
     u = model.default_u() if s.u.numel() else ca.DM()
-    f = ca.Function("lin", [s.e, s.v, s.t, s.u], [ca.jacobian(s.Q, s.e), s.Q, ca.jacobian(s.C, s.e)])
+    f = ca.Function("lin", [s.e, s.v, s.t, s.u],
+                    [ca.jacobian(s.Q, s.e), s.Q, ca.jacobian(s.C, s.e)])
     K, Q, Ce = (np.array(x) for x in f(model.beam.e0, 0, 0, u))
     M = np.array(ca.DM(s.M).full())
     N = sla.null_space(Ce)  # the joints' admissible motions

@@ -34,8 +34,7 @@ def element_frequency_bound(element: ElementType, l: float, section: Section,
     hessian = ca.Function("K_e", [e], [ca.hessian(energy(e, ref), e)[0]])
     K = np.array(hessian(e0), dtype=float)
     M = element.mass_matrix(e0, l, section, material.rho)
-    # K phi = omega^2 M phi as a standard problem through M = C C'; numpy's LAPACK, not scipy's:
-    # scipy.linalg loaded inside an FMU made its host crash at exit (tests/fmu/test_c_host.py)
+    # K phi = omega^2 M phi as a standard symmetric problem through M = C C'
     C = np.linalg.cholesky(M)
     A = np.linalg.solve(C, np.linalg.solve(C, 0.5 * (K + K.T)).T)
     omega2 = np.linalg.eigvalsh(0.5 * (A + A.T))

@@ -59,8 +59,8 @@ def test_a_stiffer_material_switches_to_order_two_at_tighter_accuracies():
     soft = load_scene(None, overrides=["solver.accuracy=1e-5"])
     steel = load_scene(None, overrides=["solver.accuracy=1e-5", "material.E=2.1e11",
                                         "material.rho=7850"])
-    assert fastest(steel) / fastest(soft) == pytest.approx(math.sqrt(2.1e11 / 7850 / (0.7e6 / 5540)),
-                                                           rel=1e-6)
+    wave_speeds = math.sqrt(2.1e11 / 7850 / (0.7e6 / 5540))
+    assert fastest(steel) / fastest(soft) == pytest.approx(wave_speeds, rel=1e-6)
     assert soft.solver.max_order == 5 and steel.solver.max_order == 2
 
 
