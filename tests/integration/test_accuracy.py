@@ -51,3 +51,28 @@ def test_the_check_warns_when_explicit_tolerances_miss_the_accuracy():
     assert check.within_request is False and check.error_max > 1e-6
     assert "exceeds solver.accuracy = 1e-06 m" in check.advice()
     assert "sets rtol, atol" in check.advice()  # the explicit keys are named
+
+
+@pytest.mark.expected_warning("the slider-crank's rod is at l/h = 4.7: the locking warning is right")
+def test_a_stiff_undamped_scene_gets_order_two_and_reaches_its_accuracy():
+    """The slider-crank (steel, fastest mode 2.6e6 rad/s) with its own tolerances removed: the
+    accuracy chooses order 2 on the fastest mode, steps over it and reaches 1 mm against a run
+    100x tighter. With the former switch on the element count it got BDF-5, whose step is held
+    at 0.71 / omega_max: ~1e6 steps in 0.2 s (docs/performance.md, "Accuracy")."""
+    from ancf_core.scene import load_scene_mapping, parse_scene
+
+    mapping = load_scene_mapping("examples/scenes/slider_crank.toml")
+    solver = {k: v for k, v in mapping["solver"].items()
+              if k not in ("max_order", "rtol", "atol", "atol_v")}
+    mapping["solver"] = {**solver, "accuracy": 1e-3, "t_end": 0.05, "compiled": False}
+    scene = parse_scene(mapping, "slider_crank")
+    assert scene.solver.max_order == 2
+    model = build_model(scene)
+    r = simulate(scene, progress=False, model=model)
+    tight = simulate(scene, SolverOptions.of(scene.solver).but(rtol=3e-8, atol=3e-9, atol_v=3e-8),
+                     progress=False, model=model)
+    error = np.linalg.norm(node_positions(r, scene) - node_positions(tight, scene), axis=2).max()
+    assert error <= 1e-3
+    # stepping over the fast modes: 8421 steps measured; BDF-5 took 0.8-1.1 million steps in the
+    # scene's 0.2 s (docs/performance.md), ~2e5 per 0.05 s: the bound sits between, 2x and 1/10
+    assert r.stats["nsteps"] < 18000
