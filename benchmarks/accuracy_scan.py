@@ -19,8 +19,8 @@ import argparse
 import itertools
 import json
 import math
-from pathlib import Path
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -179,9 +179,12 @@ def main(argv=None) -> dict:
                     order2_floor=None if args.rtols else 1e-7)  # rtols asked for are run
     stored = None
     if args.append:
+        if not args.json or not Path(args.json).exists():
+            p.error(f"--append needs --json naming a stored scan, not {args.json!r}")
         stored = json.loads(Path(args.json).read_text())
-        have = {tuple(sorted((k, r[k]) for k in settings[0])) for r in stored["rows"]}
-        settings = [x for x in settings if tuple(sorted(x.items())) not in have]
+        keys = ("method", "max_order", "rtol", "atol", "atol_v")
+        have = {tuple(r[k] for k in keys) for r in stored["rows"]}
+        settings = [x for x in settings if tuple(x[k] for k in keys) not in have]
         args.reference_rtol = stored["reference"]["rtol"]
     result = scan(scene, forms, settings, repeats=args.repeats,
                   reference_rtol=args.reference_rtol)
