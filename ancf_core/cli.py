@@ -315,20 +315,26 @@ def _check(scene, results, model) -> None:
 
 @contextlib.contextmanager
 def _sigterm_as_interrupt():
-    """SIGTERM raises KeyboardInterrupt, as Ctrl-C does: the run stops at its next output and
-    writes what it computed (a batch system's kill, not only a terminal's)."""
+    """SIGINT and SIGTERM stop the run at its next output, which writes what it computed (a
+    batch system's kill, not only a terminal's Ctrl-C): the handler asks the integration loop to
+    stop (:func:`ancf_core.integrate.request_stop`) and raises KeyboardInterrupt for whatever
+    else is running (model build, statics)."""
+    from ancf_core.integrate import request_stop
+
     def interrupt(signum, frame):
+        request_stop()
         raise KeyboardInterrupt
 
     try:
-        previous = signal.signal(signal.SIGTERM, interrupt)
-    except ValueError:  # not the main thread: leave SIGTERM alone
+        previous = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
+    except ValueError:  # not the main thread: leave the signals alone
         yield
         return
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def _static(args) -> int:

@@ -19,13 +19,23 @@ from ancf_core.model import SceneModel
 from ancf_core.solver_options import SolverOptions
 from ancf_core.stepper import IntegrationError, Stepper
 
-__all__ = ["INTERRUPTED", "IntegrationError", "Trajectory", "integrate",
+__all__ = ["INTERRUPTED", "IntegrationError", "Trajectory", "integrate", "request_stop",
            "failure_cycle_advice"]
 
 log = logging.getLogger(__name__)
 
 INTERRUPTED = "interrupted (SIGINT or SIGTERM)"
 """The failure of a run stopped by the user: it ends at the last output before the signal."""
+
+_STOP = {"requested": False}
+
+
+def request_stop() -> None:
+    """Ask the running :func:`integrate` to stop at its next output time, as interrupted. For a
+    signal handler: the KeyboardInterrupt it also raises can be lost when it lands inside an
+    integrator callback called from C (a landing check saw the SIGINT test's 20 s run go on to
+    its end)."""
+    _STOP["requested"] = True
 
 # Share of IDA steps that fail its error test above which a run is in a failure cycle: the
 # damped steel cantilevers at atol_v = atol failed 50-92 % of their steps (12x the cost of the
@@ -121,6 +131,7 @@ def integrate(model: SceneModel, options: SolverOptions, times, u=None,
     if on_output is not None:
         on_output(0.0, E[0], V[0])
     failure = None
+    _STOP["requested"] = False
     bar = tqdm(total=len(times) - 1, unit="out", disable=None if progress is None else not progress)
     for t_out in times[1:]:
         try:
@@ -137,6 +148,9 @@ def integrate(model: SceneModel, options: SolverOptions, times, u=None,
         if on_output is not None:
             on_output(float(t_out), E[-1], V[-1])
         bar.update(1)
+        if _STOP["requested"]:  # a signal whose KeyboardInterrupt did not reach this loop
+            failure = INTERRUPTED
+            break
     bar.close()
     stats = stepper.stats()
     stats.update(cpu_time=time.process_time() - cpu0, wall_time=time.perf_counter() - wall0,

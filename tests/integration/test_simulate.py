@@ -141,3 +141,24 @@ def test_signal_mistakes_are_scene_errors():
     with pytest.raises(SceneError, match="also an FMU input"):
         load_scene(None, overrides=["inputs=[{name='root_torque', t=[0.0], value=[1.0]}]",
                                     "fmu.inputs=['root_torque']"])
+
+
+def test_a_stop_requested_during_a_run_ends_it_at_the_next_output_as_interrupted():
+    """What a signal handler asks for (ancf_core.integrate.request_stop), without the
+    KeyboardInterrupt it also raises: the run ends after the output at which the stop came and
+    keeps every output before it."""
+    from ancf_core.integrate import INTERRUPTED, IntegrationError, request_stop
+
+    scene = load_scene(None, overrides=["beam.elements=4", "solver.t_end=0.1",
+                                        "outputs.ry_norm_at=[]", "solver.compiled=false"])
+
+    def stop_at_five_hundredths(t, e, v):
+        if t >= 0.05 - 1e-12:
+            request_stop()
+
+    with pytest.raises(IntegrationError) as err:
+        simulate(scene, progress=False, on_output=stop_at_five_hundredths)
+    assert err.value.reason == INTERRUPTED
+    assert err.value.results["time"][-1] == pytest.approx(0.05)
+    # the next run starts with no stop pending
+    assert simulate(scene, progress=False)["time"][-1] == pytest.approx(0.1)
