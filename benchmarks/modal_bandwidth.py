@@ -21,13 +21,12 @@ from __future__ import annotations
 import argparse
 import json
 
-import casadi as ca
 import numpy as np
-import scipy.linalg as sla
 
 from ancf_core.accuracy import bdf_growth, fastest_frequency
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
+from casadi_models.spectrum import rest_modes
 
 from benchmarks import provenance
 from benchmarks.accuracy_calibration import DATA
@@ -40,23 +39,17 @@ def release_modes(scene) -> tuple[np.ndarray, np.ndarray]:
     largest node displacement of the mode's linear response to the scene's gravity applied at
     t = 0 (2 |phi' Q| / omega^2 times the largest node amplitude of the mass-normalised phi)."""
     model = build_model(scene)
-    s = model.system
-    u = model.default_u() if s.u.numel() else ca.DM()
-    f = ca.Function("lin", [s.e, s.v, s.t, s.u],
-                    [ca.jacobian(s.Q, s.e), s.Q, ca.jacobian(s.C, s.e)])
-    K, Q, Ce = (np.array(x) for x in f(model.beam.e0, 0, 0, u))
-    M = np.array(ca.DM(s.M).full())
-    N = sla.null_space(Ce)  # the joints' admissible motions
-    omega2, psi = sla.eigh(N.T @ -K @ N, N.T @ M @ N)
-    phi = N @ psi
+    u = model.default_u() if model.system.u.numel() else None
+    omega, phi, Q = rest_modes(model.system, model.beam.e0, u)
+    omega2 = omega ** 2
     per_node = len(model.beam.e0) // (scene.beam.elements + 1)
     flexible = omega2 > 1e-6 * omega2.max()
     out_w, out_d = [], []
     for k in np.flatnonzero(flexible):
         nodes = phi[:, k].reshape(-1, per_node)[:, :2]
         amplitude = np.linalg.norm(nodes, axis=1).max()
-        out_w.append(np.sqrt(omega2[k]))
-        out_d.append(2 * abs(phi[:, k] @ Q.ravel()) / omega2[k] * amplitude)
+        out_w.append(omega[k])
+        out_d.append(2 * abs(phi[:, k] @ Q) / omega2[k] * amplitude)
     return np.array(out_w), np.array(out_d)
 
 

@@ -39,3 +39,22 @@ def element_frequency_bound(element: ElementType, l: float, section: Section,
     A = np.linalg.solve(C, np.linalg.solve(C, 0.5 * (K + K.T)).T)
     omega2 = np.linalg.eigvalsh(0.5 * (A + A.T))
     return float(np.sqrt(max(omega2.max(), 0.0)))
+
+
+def rest_modes(system, e0, u=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The modes of a mechanical system (:class:`casadi_models.dae.MechanicalSystem`) linearised
+    at rest at ``e0``: K = -dQ/de and M restricted to the joints' admissible motions (the null
+    space of C_e), K phi = omega^2 M phi. Returns the frequencies (rad/s, ascending, rigid modes
+    first at ~0), the mass-normalised shapes (n x modes, one column each) and Q(e0) (N, N m),
+    the load at rest. ``u``: the inputs (default none)."""
+    import scipy.linalg as sla
+
+    s = system
+    u = ca.DM() if u is None else u
+    lin = ca.Function("lin", [s.e, s.v, s.t, s.u],
+                      [ca.jacobian(s.Q, s.e), s.Q, ca.jacobian(s.C, s.e)])
+    K, Q, Ce = (np.array(x) for x in lin(e0, 0, 0, u))
+    M = np.array(ca.DM(s.M).full())
+    N = sla.null_space(Ce) if Ce.size else np.eye(len(e0))
+    omega2, psi = sla.eigh(N.T @ -K @ N, N.T @ M @ N)
+    return np.sqrt(np.maximum(omega2, 0.0)), N @ psi, Q.ravel()

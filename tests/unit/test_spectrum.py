@@ -1,16 +1,13 @@
 """The element bound of a mesh's fastest natural frequency (casadi_models/spectrum.py), against
 the generalised eigenvalues of the assembled, pinned mesh (K = -dQ/de at rest, M of eq. 7)."""
 
-import casadi as ca
-import numpy as np
 import pytest
-import scipy.linalg
 
 from ancf_core.accuracy import fastest_frequency
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
 from casadi_models import CABLE, SHEAR, Material, Section
-from casadi_models.spectrum import element_frequency_bound
+from casadi_models.spectrum import element_frequency_bound, rest_modes
 
 # The bound is the largest eigenvalue of the free element; assembling shares nodes, which lowers
 # the fastest mode by 20-40 % (measured: 1.28 on 6 shear elements, 1.37 on 96). Looser than
@@ -21,14 +18,9 @@ TIGHTNESS = 1.6
 def _assembled_fastest(scene) -> float:
     """Largest natural frequency (rad/s) of the scene's beam with its joints, at rest."""
     model = build_model(scene)
-    s = model.system
-    u = model.default_u() if s.u.numel() else ca.DM()
-    f = ca.Function("f", [s.e, s.v, s.t, s.u], [ca.jacobian(s.Q, s.e), ca.jacobian(s.C, s.e)])
-    K, Ce = (np.array(x) for x in f(model.beam.e0, 0, 0, u))
-    M = np.array(ca.DM(s.M).full())
-    N = scipy.linalg.null_space(Ce)
-    omega2 = scipy.linalg.eigh(N.T @ -K @ N, N.T @ M @ N, eigvals_only=True)
-    return float(np.sqrt(omega2.max()))
+    u = model.default_u() if model.system.u.numel() else None
+    omega, _, _ = rest_modes(model.system, model.beam.e0, u)
+    return float(omega.max())
 
 
 @pytest.mark.parametrize("element,elements", [("shear", 6), ("shear", 12), ("cable", 12),
