@@ -14,10 +14,11 @@ The eliminated ODE's Jacobian is dense (the inverse of the reduced mass matrix),
 grows as n^3 and is not what a sparse Radau IIA on the index-1 DAE would cost: read the step
 counts, which such an integrator would share (the same method, step control and error estimate).
 
-    python -m benchmarks.radau_mesh [--elements 6 12 24] [--rtols 1e-1 1e-2 1e-3] [--json F]
+    python -m benchmarks.radau_mesh [--elements 6 12 24] [--rtols 1e-1 1e-2 1e-3]
+        [--vel-ratios 1 100] [--json F]
     python -m benchmarks.radau_mesh --markdown     # the table of the stored data
 
-~1.5 min; 48 elements add ~4 min per rtol. Needs ``pip install -e ".[bench]"`` (Assimulo's
+~3 min; 48 elements add ~4 min per setting. Cells of the table: steps, Jacobians, node error. Needs ``pip install -e ".[bench]"`` (Assimulo's
 wheels are published as ``assimulo-testing``). Writes ``benchmarks/data/radau_mesh.json``.
 """
 
@@ -45,9 +46,10 @@ def scene_of(elements: int, t_end: float = 1.0):
                                        f"solver.t_end={t_end}"])
 
 
-def radau_run(model, rtol: float, reference) -> dict:
-    """One RADAU5 run of ``model`` at ``rtol`` (atol = rtol / 100): its counts, CPU (s) and node
-    error (m) against ``reference`` (Results of the same scene)."""
+def radau_run(model, rtol: float, reference, vel_ratio: float = 1.0) -> dict:
+    """One RADAU5 run of ``model`` at ``rtol``: its counts, CPU (s) and node error (m) against
+    ``reference`` (Results of the same scene). atol = rtol / 100 on the coordinates (m, -) and
+    ``vel_ratio`` times that on their rates (m/s, 1/s), as ``solver.atol_v`` does for IDA."""
     from assimulo.problem import Explicit_Problem
     from assimulo.solvers import Radau5ODE
 
@@ -60,7 +62,9 @@ def radau_run(model, rtol: float, reference) -> dict:
     solver = Radau5ODE(problem)
     solver.verbosity = 50  # quiet
     solver.usejac = True
-    solver.rtol, solver.atol = rtol, rtol * 1e-2
+    half = x0.size // 2  # x = [q; w]
+    solver.rtol = rtol
+    solver.atol = np.r_[np.full(half, rtol * 1e-2), np.full(half, rtol * 1e-2 * vel_ratio)]
     cpu = time.process_time()
     t, X = solver.simulate(float(times[-1]), ncp_list=times)
     cpu = time.process_time() - cpu
@@ -71,51 +75,51 @@ def radau_run(model, rtol: float, reference) -> dict:
     e, v = dae.split(X[:, at], times, u)
     results = evaluate_outputs(model, times, e, v, {}, compiled=True)
     stats = solver.statistics
-    return {"rtol": rtol, "steps": int(stats["nsteps"]), "jacobians": int(stats["njacs"]),
+    return {"rtol": rtol, "vel_ratio": vel_ratio, "steps": int(stats["nsteps"]), "jacobians": int(stats["njacs"]),
             "lu": int(stats["nlus"]), "error_test_failures": int(stats["nerrfails"]),
             "rhs": int(stats["nfcns"]), "cpu_s": cpu,
             "error_m": accuracy_scan.position_error(results, reference, model.scene)}
 
 
-def study(elements, rtols, log=print) -> dict:
-    """Per mesh: the unknowns of the ODE, the reference check (m) and one RADAU5 run per rtol;
-    per rtol, the exponent of steps against elements (log-log fit)."""
+def study(elements, rtols, vel_ratios=(1.0,), log=print) -> dict:
+    """Per mesh: the reference check (m) and one RADAU5 run per rtol and velocity ratio; per
+    setting, the exponent of steps against elements (log-log fit)."""
     rows = []
     for n in elements:
         scene = scene_of(n)
         reference, check = accuracy_scan.reference_run(accuracy_scan.Runner(scene), "index1")
         model = build_model(scene)
         runs = []
-        for rtol in rtols:
-            r = radau_run(model, rtol, reference)
-            runs.append(r)
-            log(f"{n:3d} elements, rtol {rtol:g}: {r['steps']} steps, {r['jacobians']} "
-                f"Jacobians, {r['error_m']:.2e} m, {r['cpu_s']:.1f} s")
+        for vel_ratio in vel_ratios:
+            for rtol in rtols:
+                r = radau_run(model, rtol, reference, vel_ratio)
+                runs.append(r)
+                log(f"{n:3d} elements, rtol {rtol:g}, atol_v {vel_ratio:g} atol: {r['steps']} "
+                    f"steps, {r['jacobians']} Jacobians, {r['error_m']:.2e} m, {r['cpu_s']:.1f} s")
         rows.append({"elements": n, "reference_check_m": check, "runs": runs})
-    growth = {}
-    for k, rtol in enumerate(rtols):
-        steps = [row["runs"][k]["steps"] for row in rows]
-        if len(rows) > 1:
-            growth[str(rtol)] = float(np.polyfit(np.log(elements), np.log(steps), 1)[0])
+    growth = []
+    if len(rows) > 1:
+        for k in range(len(rows[0]["runs"])):
+            steps = [row["runs"][k]["steps"] for row in rows]
+            growth.append(float(np.polyfit(np.log(elements), np.log(steps), 1)[0]))
     return {"rows": rows, "steps_exponent": growth}
 
 
 def markdown(result: dict, scaling: dict | None = None) -> str:
     """The study as a Markdown table; ``scaling``: accuracy_scaling.json's rows, whose BDF-5
     steps at the default accuracy are set beside."""
-    rtols = [r["rtol"] for r in result["rows"][0]["runs"]]
+    settings = [(r["rtol"], r["vel_ratio"]) for r in result["rows"][0]["runs"]]
     bdf = {r["elements"]: r["steps"] for r in (scaling or {}).get("rows", [])}
-    lines = ["| elements | " + " | ".join(f"RADAU5 rtol {r:g}: steps, Jacobians, error (m)"
-                                         for r in rtols)
+    lines = ["| elements | " + " | ".join(f"rtol {r:g}, atol_v {v:g} atol" for r, v in settings)
              + " | BDF-5 at the default accuracy: steps |",
-             "|---:|" + "---|" * len(rtols) + "---:|"]
+             "|---:|" + "---|" * len(settings) + "---:|"]
     for row in result["rows"]:
         cells = [f"{r['steps']}, {r['jacobians']}, {r['error_m']:.1e}" for r in row["runs"]]
         lines.append(f"| {row['elements']} | " + " | ".join(cells)
                      + f" | {bdf.get(row['elements'], '-')} |")
     exps = result["steps_exponent"]
     if exps:
-        lines.append("| steps ~ n^ | " + " | ".join(f"{exps[str(r)]:.2f}" for r in rtols)
+        lines.append("| steps ~ n^ | " + " | ".join(f"{x:.2f}" for x in exps)
                      + f" | {_exponent(bdf, [row['elements'] for row in result['rows']])} |")
     return "\n".join(lines)
 
@@ -132,6 +136,8 @@ def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--elements", nargs="*", type=int, default=[6, 12, 24])
     p.add_argument("--rtols", nargs="*", type=float, default=[1e-1, 1e-2, 1e-3])
+    p.add_argument("--vel-ratios", nargs="*", type=float, default=[1.0, 100.0],
+                   help="atol of the rates as multiples of atol")
     p.add_argument("--markdown", action="store_true", help="the table of the stored data")
     p.add_argument("--json", default=str(DATA / "radau_mesh.json"))
     args = p.parse_args(argv)
@@ -141,11 +147,12 @@ def main(argv=None) -> dict:
         result = json.loads(open(args.json).read())
         print(markdown(result, scaling))
         return result
-    if any(not math.isfinite(r) or r <= 0 for r in args.rtols):
-        p.error(f"--rtols must be positive, got {args.rtols}")
+    for name, values in (("--rtols", args.rtols), ("--vel-ratios", args.vel_ratios)):
+        if any(not math.isfinite(v) or v <= 0 for v in values):
+            p.error(f"{name} must be positive, got {values}")
     prov = provenance.envelope(provenance.command("benchmarks.radau_mesh", argv),
                                extra=("assimulo-testing",))
-    result = study(args.elements, args.rtols)
+    result = study(args.elements, args.rtols, args.vel_ratios)
     print(markdown(result, scaling))
     provenance.write_json(args.json, result, prov)
     return result
