@@ -31,7 +31,8 @@ class SceneModel:
     scene : Scene
         The scene it was built from.
     beam : BeamModel
-        The assembled beam.
+        The assembled beam, per unit Young's modulus (E is an entry of the inputs u): its
+        elastic force and energy times E are the scene's; use ``system`` for the full forces.
     system : MechanicalSystem
         M e'' = Q + C_e' lambda, C = 0, with the scene's loads, joints and inputs.
     joints : tuple of Constraint

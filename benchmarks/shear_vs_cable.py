@@ -41,15 +41,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
-import scipy.linalg as sla
 
 from ancf_core.solver_options import SolverOptions
 from ancf_core.integrate import IntegrationError
 from ancf_core.model import build_model
 from ancf_core.scene import load_scene
 from ancf_core.simulation import simulate
+from casadi_models.spectrum import rest_modes
 
 from benchmarks import provenance
 
@@ -173,13 +172,11 @@ def at_level(sweep: dict, level: float) -> dict:
 
 def frequencies(scene) -> np.ndarray:
     """Angular frequencies (rad/s) of the pinned beam linearised at rest, ascending."""
-    beam = build_model(scene).beam
-    e = ca.MX.sym("e", beam.n)
-    K = -np.array(ca.Function("K", [e], [ca.jacobian(beam.elastic_force(e), e)])(beam.e0))
-    M = np.array(ca.densify(beam.M))
-    free = np.setdiff1d(np.arange(beam.n), beam.mesh.node_dofs("root")[:2])
-    w2 = sla.eigh(K[np.ix_(free, free)], M[np.ix_(free, free)], eigvals_only=True)
-    return np.sqrt(np.clip(w2, 0.0, None))
+    model = build_model(scene)
+    # the model's beam carries unit Young's modulus (E is a parameter of the system), so the
+    # stiffness comes from the system's Q, not from model.beam
+    u = model.default_u() if model.system.u.numel() else None
+    return rest_modes(model.system, model.beam.e0, u)[0]
 
 
 def part_stiffness() -> dict:
