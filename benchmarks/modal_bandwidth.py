@@ -11,9 +11,12 @@ element bound (casadi_models/spectrum.py), and BDF-5's unstable band 0.71 < h om
 runs: BDF-5's step sits at its stability edge, not where the accuracy would put it.
 
     python -m benchmarks.modal_bandwidth [--elements 6 12 24 48 96] [--json F]   # ~1 min
+    python -m benchmarks.modal_bandwidth --motion   # and the converged run's lines, ~10 min
 
 The linear response leaves out what the large swing adds (centrifugal stiffening, the axial
 modes it excites); it is the lower bound of what must be resolved, not the whole of it.
+``--motion`` adds what the swing does excite: the spectral lines of the converged nonlinear run
+(:func:`motion_lines`).
 """
 
 from __future__ import annotations
@@ -60,8 +63,38 @@ def unstable_band(order: int = 5) -> tuple[float, float]:
     return float(bad.min()), float(bad.max())
 
 
-def study(elements, log=print) -> dict:
-    """Per mesh: fastest mode, element bound, and per accuracy the fastest mode above it."""
+def motion_lines(scene, accuracies=ACCURACIES, dt: float = 2e-4) -> dict:
+    """Per accuracy (m), the fastest spectral line (rad/s) of the converged nonlinear run of
+    ``scene`` (``accuracy_scan.REFERENCE``, outputs ``dt`` s apart over 1 s) whose amplitude
+    exceeds it: the deflection of every node from the root-tip chord, Blackman-windowed, the
+    largest line amplitude over the nodes. What the swing excites, unlike :func:`release_modes`'
+    linear response; the window's leakage stays below 1e-7 m here (the lines end well below
+    the Nyquist frequency)."""
+    from ancf_core.accuracy_check import node_positions
+
+    from benchmarks import accuracy_scan
+
+    scene = load_scene(None, overrides=[f"beam.elements={scene.beam.elements}",
+                                        "outputs.ry_norm_at=[]", "solver.t_end=1.0",
+                                        f"solver.dt_out={dt}"])
+    results, _, _, failure = accuracy_scan.Runner(scene).run(
+        {**accuracy_scan.REFERENCE, "method": "index1"}, max_steps=10_000_000)
+    if failure:
+        raise RuntimeError(f"converged run failed: {failure}")
+    P = node_positions(results, scene)
+    chord = P[:, -1] - P[:, 0]
+    normal = np.stack([-chord[:, 1], chord[:, 0]], axis=1) / np.linalg.norm(chord, axis=1)[:, None]
+    deflection = np.einsum("tnk,tk->tn", P - P[:, :1], normal)
+    window = np.blackman(len(deflection))
+    lines = np.fft.rfft((deflection - deflection.mean(axis=0)) * window[:, None], axis=0)
+    amplitude = 2 * np.abs(lines).max(axis=1) / window.sum()
+    omega = 2 * np.pi * np.fft.rfftfreq(len(deflection), dt)
+    return {f"{a:.0e}": float(omega[amplitude > a].max(initial=0.0)) for a in accuracies}
+
+
+def study(elements, motion: bool = False, log=print) -> dict:
+    """Per mesh: fastest mode, element bound, and per accuracy the fastest mode above it;
+    ``motion``: also :func:`motion_lines` (a converged run of 1 s per mesh, ~5 min on 96)."""
     scaling_file = DATA / "accuracy_scaling.json"
     steps = {r["elements"]: r["steps"] for r in json.loads(scaling_file.read_text())["rows"]} \
         if scaling_file.exists() else {}
@@ -76,6 +109,8 @@ def study(elements, log=print) -> dict:
             above = omega[release > a]
             row["needed"][f"{a:.0e}"] = {"omega": float(above.max()) if len(above) else 0.0,
                                          "modes": int(len(above))}
+        if motion:
+            row["motion_lines"] = motion_lines(scene)
         if n in steps:  # the default-accuracy run's mean step times the fastest mode
             row["default_steps_per_s"] = steps[n]
             row["mean_h_omega_max"] = row["omega_max"] / steps[n] * scene.solver.t_end
@@ -84,7 +119,8 @@ def study(elements, log=print) -> dict:
             + ", ".join(f"{k} m: {v['omega']:.0f} rad/s ({v['modes']} modes)"
                         for k, v in row["needed"].items())
             + (f"; default run: {steps[n]} steps, mean h omega_max {row['mean_h_omega_max']:.2f}"
-               if n in steps else ""))
+               if n in steps else "")
+            + (f"; converged run's lines: {row['motion_lines']}" if motion else ""))
     return {"bdf5_unstable_h_omega": band, "rows": rows}
 
 
@@ -101,16 +137,26 @@ def markdown(result: dict) -> str:
                if "mean_h_omega_max" in r else "-")
         lines.append(f"| {r['elements']} | {r['omega_max']:.0f} | {r['bound']:.0f} | "
                      + " | ".join(cells) + f" | {run} |")
+    moving = [r for r in result["rows"] if "motion_lines" in r]
+    if moving:
+        accs = list(moving[0]["motion_lines"])
+        lines += ["", "| elements | " + " | ".join(f"converged run: fastest line above {a} m "
+                                                   "(rad/s)" for a in accs) + " |",
+                  "|---:|" + "---:|" * len(accs)]
+        lines += [f"| {r['elements']} | " + " | ".join(f"{r['motion_lines'][a]:.0f}" for a in accs)
+                  + " |" for r in moving]
     return "\n".join(lines)
 
 
 def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--elements", nargs="*", type=int, default=[6, 12, 24, 48, 96])
+    p.add_argument("--motion", action="store_true",
+                   help="also the spectral lines of the converged nonlinear run (~10 min)")
     p.add_argument("--json", default=str(DATA / "modal_bandwidth.json"))
     args = p.parse_args(argv)
     prov = provenance.envelope(provenance.command("benchmarks.modal_bandwidth", argv))
-    result = study(args.elements)
+    result = study(args.elements, motion=args.motion)
     band = result["bdf5_unstable_h_omega"]
     print(f"BDF-5 amplifies an undamped mode for {band[0]:.2f} < h omega < {band[1]:.2f}")
     print(markdown(result))
