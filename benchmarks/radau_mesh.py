@@ -75,8 +75,8 @@ def radau_run(model, rtol: float, reference, vel_ratio: float = 1.0) -> dict:
     e, v = dae.split(X[:, at], times, u)
     results = evaluate_outputs(model, times, e, v, {}, compiled=True)
     stats = solver.statistics
-    return {"rtol": rtol, "vel_ratio": vel_ratio, "steps": int(stats["nsteps"]), "jacobians": int(stats["njacs"]),
-            "lu": int(stats["nlus"]), "error_test_failures": int(stats["nerrfails"]),
+    return {"rtol": rtol, "vel_ratio": vel_ratio, "steps": int(stats["nsteps"]),
+            "jacobians": int(stats["njacs"]), "lu": int(stats["nlus"]), "error_test_failures": int(stats["nerrfails"]),
             "rhs": int(stats["nfcns"]), "cpu_s": cpu,
             "error_m": accuracy_scan.position_error(results, reference, model.scene)}
 
