@@ -18,8 +18,9 @@ counts, which such an integrator would share (the same method, step control and 
         [--vel-ratios 1 100] [--json F]
     python -m benchmarks.radau_mesh --markdown     # the table of the stored data
 
-~3 min; 48 elements add ~4 min per setting. Cells of the table: steps, Jacobians, node error. Needs ``pip install -e ".[bench]"`` (Assimulo's
-wheels are published as ``assimulo-testing``). Writes ``benchmarks/data/radau_mesh.json``.
+~3 min; 48 elements add ~4 min per setting. Cells of the table: steps, Jacobians, node error.
+Needs ``pip install -e ".[bench]"`` (Assimulo's wheels are published as ``assimulo-testing``).
+Writes ``benchmarks/data/radau_mesh.json``.
 """
 
 from __future__ import annotations
@@ -76,8 +77,8 @@ def radau_run(model, rtol: float, reference, vel_ratio: float = 1.0) -> dict:
     results = evaluate_outputs(model, times, e, v, {}, compiled=True)
     stats = solver.statistics
     return {"rtol": rtol, "vel_ratio": vel_ratio, "steps": int(stats["nsteps"]),
-            "jacobians": int(stats["njacs"]), "lu": int(stats["nlus"]), "error_test_failures": int(stats["nerrfails"]),
-            "rhs": int(stats["nfcns"]), "cpu_s": cpu,
+            "jacobians": int(stats["njacs"]), "lu": int(stats["nlus"]),
+            "error_test_failures": int(stats["nerrfails"]), "rhs": int(stats["nfcns"]), "cpu_s": cpu,
             "error_m": accuracy_scan.position_error(results, reference, model.scene)}
 
 
