@@ -11,7 +11,7 @@ element bound (casadi_models/spectrum.py), and BDF-5's unstable band 0.71 < h om
 runs: BDF-5's step sits at its stability edge, not where the accuracy would put it.
 
     python -m benchmarks.modal_bandwidth [--elements 6 12 24 48 96] [--json F]   # ~1 min
-    python -m benchmarks.modal_bandwidth --motion   # and the converged run's lines, ~10 min
+    python -m benchmarks.modal_bandwidth --motion   # and the converged run's lines, ~3 min
 
 The linear response leaves out what the large swing adds (centrifugal stiffening, the axial
 modes it excites); it is the lower bound of what must be resolved, not the whole of it.
@@ -94,7 +94,7 @@ def motion_lines(scene, accuracies=ACCURACIES, dt: float = 2e-4) -> dict:
 
 def study(elements, motion: bool = False, log=print) -> dict:
     """Per mesh: fastest mode, element bound, and per accuracy the fastest mode above it;
-    ``motion``: also :func:`motion_lines` (a converged run of 1 s per mesh, ~5 min on 96)."""
+    ``motion``: also :func:`motion_lines` (a converged run of 1 s per mesh, ~1 min on 96)."""
     scaling_file = DATA / "accuracy_scaling.json"
     steps = {r["elements"]: r["steps"] for r in json.loads(scaling_file.read_text())["rows"]} \
         if scaling_file.exists() else {}
@@ -152,7 +152,7 @@ def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--elements", nargs="*", type=int, default=[6, 12, 24, 48, 96])
     p.add_argument("--motion", action="store_true",
-                   help="also the spectral lines of the converged nonlinear run (~10 min)")
+                   help="also the spectral lines of the converged nonlinear run (~2 min more)")
     p.add_argument("--json", default=str(DATA / "modal_bandwidth.json"))
     args = p.parse_args(argv)
     prov = provenance.envelope(provenance.command("benchmarks.modal_bandwidth", argv))
