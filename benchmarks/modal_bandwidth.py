@@ -63,9 +63,10 @@ def unstable_band(order: int = 5) -> tuple[float, float]:
     return float(bad.min()), float(bad.max())
 
 
-def motion_lines(scene, accuracies=ACCURACIES, dt: float = 2e-4) -> dict:
-    """Per accuracy (m), the fastest spectral line (rad/s) of the converged nonlinear run of
-    ``scene`` (``accuracy_scan.REFERENCE``, outputs ``dt`` s apart over 1 s) whose amplitude
+def motion_lines(elements: int, accuracies=ACCURACIES, dt: float = 2e-4) -> dict:
+    """Per accuracy (m), the fastest spectral line (rad/s) of the converged nonlinear run of the
+    default pendulum on ``elements`` elements (``accuracy_scan.REFERENCE``, outputs ``dt`` s
+    apart over 1 s) whose amplitude
     exceeds it: the deflection of every node from the root-tip chord, Blackman-windowed, the
     largest line amplitude over the nodes. What the swing excites, unlike :func:`release_modes`'
     linear response; the window's leakage stays below 1e-7 m here (the lines end well below
@@ -74,7 +75,7 @@ def motion_lines(scene, accuracies=ACCURACIES, dt: float = 2e-4) -> dict:
 
     from benchmarks import accuracy_scan
 
-    scene = load_scene(None, overrides=[f"beam.elements={scene.beam.elements}",
+    scene = load_scene(None, overrides=[f"beam.elements={elements}",
                                         "outputs.ry_norm_at=[]", "solver.t_end=1.0",
                                         f"solver.dt_out={dt}"])
     results, _, _, failure = accuracy_scan.Runner(scene).run(
@@ -110,7 +111,7 @@ def study(elements, motion: bool = False, log=print) -> dict:
             row["needed"][f"{a:.0e}"] = {"omega": float(above.max()) if len(above) else 0.0,
                                          "modes": int(len(above))}
         if motion:
-            row["motion_lines"] = motion_lines(scene)
+            row["motion_lines"] = motion_lines(n)
         if n in steps:  # the default-accuracy run's mean step times the fastest mode
             row["default_steps_per_s"] = steps[n]
             row["mean_h_omega_max"] = row["omega_max"] / steps[n] * scene.solver.t_end
