@@ -66,11 +66,10 @@ def unstable_band(order: int = 5) -> tuple[float, float]:
 def motion_lines(elements: int, accuracies=ACCURACIES, dt: float = 2e-4) -> dict:
     """Per accuracy (m), the fastest spectral line (rad/s) of the converged nonlinear run of the
     default pendulum on ``elements`` elements (``accuracy_scan.REFERENCE``, outputs ``dt`` s
-    apart over 1 s) whose amplitude
-    exceeds it: the deflection of every node from the root-tip chord, Blackman-windowed, the
-    largest line amplitude over the nodes. What the swing excites, unlike :func:`release_modes`'
-    linear response; the window's leakage stays below 1e-7 m here (the lines end well below
-    the Nyquist frequency)."""
+    apart over 1 s) whose amplitude exceeds it: the deflection of every node from the root-tip
+    chord, Blackman-windowed, the largest line amplitude over the nodes. What the swing excites,
+    unlike :func:`release_modes`' linear response; the window's leakage stays below 1e-7 m here
+    (the lines end well below the Nyquist frequency)."""
     from ancf_core.accuracy_check import node_positions
 
     from benchmarks import accuracy_scan
