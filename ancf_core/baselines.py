@@ -57,6 +57,12 @@ def ode_functions(model: SceneModel):
     return dae, rhs, jac
 
 
+def rest_state(dae, model: SceneModel) -> np.ndarray:
+    """x0 = [q; w] of the eliminated ODE ``dae`` (:func:`ode_functions`) for ``model`` at rest in
+    its reference configuration (m, -; m/s, 1/s)."""
+    return np.array(dae.state(model.beam.e0, np.zeros(model.system.n))).ravel()
+
+
 def compiled_ode_functions(model: SceneModel):
     """:func:`ode_functions` with rhs and Jacobian from the code cache (compiled C)."""
     from ancf_core import codecache
@@ -117,7 +123,7 @@ def simulate_scipy(scene, method: str = "Radau", rtol: float | None = None,
     dae, rhs, jac = compiled_ode_functions(model) if compiled else ode_functions(model)
     build_cpu = time.process_time() - cpu0
     u = model.default_u()
-    x0 = np.array(dae.state(model.beam.e0, np.zeros(model.system.n))).ravel()
+    x0 = rest_state(dae, model)
     times = output_times(solver)
 
     def fun(t, x):

@@ -77,6 +77,13 @@ CPU_RATIO_GOAL = 1.5
 """The mapping's CPU at most this times the scan's cheapest for the same error."""
 
 
+def pendulum_mesh(elements: int, *overrides: str):
+    """The default pendulum on ``elements`` elements, without the r_y outputs, with further
+    ``overrides`` ("key=value"): the scene of the mesh studies."""
+    return load_scene(None, overrides=[f"beam.elements={elements}", "outputs.ry_norm_at=[]",
+                                       *overrides])
+
+
 def scene_at(path, accuracy: float):
     """The scene of ``path`` (None: the default) with ``solver.accuracy`` = ``accuracy`` (m) and
     none of its own tolerance keys, so that the mapping chooses all of them."""
@@ -210,9 +217,7 @@ def scaling(elements=(6, 12, 24, 48, 96), t_end: float = 1.0, accuracy=DEFAULT_A
     """CPU per simulated second (s/s) and steps of the pendulum at ``accuracy`` (m), compiled."""
     rows = []
     for n in elements:
-        path_overrides = [f"beam.elements={n}", "outputs.ry_norm_at=[]", f"solver.t_end={t_end}",
-                          f"solver.accuracy={accuracy}"]
-        scene = load_scene(None, overrides=path_overrides)
+        scene = pendulum_mesh(n, f"solver.t_end={t_end}", f"solver.accuracy={accuracy}")
         runner = accuracy_scan.Runner(scene)
         setting = {k: getattr(scene.solver, k) for k in CHOSEN_KEYS}
         _, cpu, steps, failure = runner.run(setting, repeats=2, max_steps=scene.solver.max_steps)

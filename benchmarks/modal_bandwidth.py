@@ -28,11 +28,10 @@ import numpy as np
 
 from ancf_core.accuracy import bdf_growth, fastest_frequency
 from ancf_core.model import build_model
-from ancf_core.scene import load_scene
 from casadi_models.spectrum import rest_modes
 
 from benchmarks import provenance
-from benchmarks.accuracy_calibration import DATA
+from benchmarks.accuracy_calibration import DATA, pendulum_mesh
 
 ACCURACIES = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7)
 
@@ -74,9 +73,7 @@ def motion_lines(elements: int, accuracies=ACCURACIES, dt: float = 2e-4) -> dict
 
     from benchmarks import accuracy_scan
 
-    scene = load_scene(None, overrides=[f"beam.elements={elements}",
-                                        "outputs.ry_norm_at=[]", "solver.t_end=1.0",
-                                        f"solver.dt_out={dt}"])
+    scene = pendulum_mesh(elements, "solver.t_end=1.0", f"solver.dt_out={dt}")
     results, _, _, failure = accuracy_scan.Runner(scene).run(
         {**accuracy_scan.REFERENCE, "method": "index1"}, max_steps=10_000_000)
     if failure:
@@ -101,7 +98,7 @@ def study(elements, motion: bool = False, log=print) -> dict:
     band = unstable_band(5)
     rows = []
     for n in elements:
-        scene = load_scene(None, overrides=[f"beam.elements={n}", "outputs.ry_norm_at=[]"])
+        scene = pendulum_mesh(n)
         omega, release = release_modes(scene)
         row = {"elements": n, "omega_max": float(omega.max()),
                "bound": fastest_frequency(scene.beam, scene.material), "needed": {}}

@@ -35,7 +35,7 @@ import numpy as np
 import scipy.integrate
 import scipy.sparse as sp
 
-from ancf_core.baselines import compiled_ode_functions, output_times
+from ancf_core.baselines import compiled_ode_functions, output_times, rest_state
 from ancf_core import codecache
 from ancf_core.model import build_model
 from ancf_core.scene import default_scene
@@ -54,7 +54,7 @@ def scipy_counts(model, rtol: float, ref: np.ndarray) -> dict:
     """Accepted steps, evaluations, factorisations, CPU (s) and tip error (m) of scipy's Radau."""
     dae, rhs, jac = compiled_ode_functions(model)
     u = model.default_u()
-    x0 = np.array(dae.state(model.beam.e0, np.zeros(model.system.n))).ravel()
+    x0 = rest_state(dae, model)
     times = output_times(model.scene.solver)
     solver = scipy.integrate.Radau(lambda t, x: np.array(rhs(t, x, u)).ravel(), 0.0, x0,
                                    float(times[-1]), rtol=rtol, atol=rtol * 1e-2,
@@ -136,7 +136,7 @@ def unit_costs(model, h: float = 1e-2) -> dict:
     dae = build_dae(model.system, "index1", 0.0)
     F = resolve_dae(model, dae, "chunk", chunk_dae, True)  # (t, x, z, p, u) -> (ode, alg, ...)
     u = model.default_u()
-    x0 = np.array(dae.state(model.beam.e0, np.zeros(model.system.n))).ravel()
+    x0 = rest_state(dae, model)
     z0 = dae.initial_algebraic(model.system, model.beam.e0, np.zeros(model.system.n), 0.0, u)
     nx, nz, N = x0.size, z0.size, 2000
     p = np.concatenate([u, [0.0]])  # the chunk DAE's p: the model's u, then the time offset

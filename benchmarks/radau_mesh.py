@@ -32,19 +32,12 @@ import time
 
 import numpy as np
 
-from ancf_core.baselines import compiled_ode_functions, output_times
+from ancf_core.baselines import compiled_ode_functions, output_times, rest_state
 from ancf_core.model import build_model
-from ancf_core.scene import load_scene
 from ancf_core.simulation import evaluate_outputs
 
 from benchmarks import accuracy_scan, provenance
-from benchmarks.accuracy_calibration import DATA
-
-
-def scene_of(elements: int, t_end: float = 1.0):
-    """The default pendulum on ``elements`` elements over ``t_end`` (s), as the scaling runs."""
-    return load_scene(None, overrides=[f"beam.elements={elements}", "outputs.ry_norm_at=[]",
-                                       f"solver.t_end={t_end}"])
+from benchmarks.accuracy_calibration import DATA, pendulum_mesh
 
 
 def radau_run(model, rtol: float, reference, vel_ratio: float = 1.0) -> dict:
@@ -56,7 +49,7 @@ def radau_run(model, rtol: float, reference, vel_ratio: float = 1.0) -> dict:
 
     dae, rhs, jac = compiled_ode_functions(model)
     u = model.default_u()
-    x0 = np.array(dae.state(model.beam.e0, np.zeros(model.system.n))).ravel()
+    x0 = rest_state(dae, model)
     times = output_times(model.scene.solver)
     problem = Explicit_Problem(lambda t, x: np.array(rhs(t, x, u)).ravel(), x0, 0.0)
     problem.jac = lambda t, x: np.array(jac(t, x, u))
@@ -87,7 +80,7 @@ def study(elements, rtols, vel_ratios=(1.0,), log=print) -> dict:
     setting, the exponent of steps against elements (log-log fit)."""
     rows = []
     for n in elements:
-        scene = scene_of(n)
+        scene = pendulum_mesh(n, "solver.t_end=1.0")
         reference, check = accuracy_scan.reference_run(accuracy_scan.Runner(scene), "index1")
         model = build_model(scene)
         runs = []
