@@ -25,18 +25,15 @@ from __future__ import annotations
 
 import argparse
 import logging
-import sys
-from pathlib import Path
 
 import numpy as np
 
 from ancf_core.statics import solve_static
 
 from benchmarks import provenance
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "integration"))
-from statics_references import (E_STEEL, cantilever, circle_tip, elastica,  # noqa: E402
-                                extensible_circle_tip, section_rotations, timoshenko_tip)
+from tests.integration.statics_references import (E_STEEL, cantilever, circle_tip, elastica,
+                                                  extensible_circle_tip, section_rotations,
+                                                  timoshenko_tip)
 
 ELEMENTS = ("shear_locking_free", "shear", "cable")
 FULL = 2 * np.pi

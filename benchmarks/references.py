@@ -1,19 +1,11 @@
-"""References the studies and the tests compare with: closed forms and converged runs.
+"""The default pendulum's converged tip, the reference of the speed-against-error studies.
 
-- The flexible slider-crank (``examples/scenes/slider_crank.toml``): the crank's start-up, the
-  rigid kinematics and the quasi-static mid-span deflection (:func:`crank_motion`,
-  :func:`rigid_slider_crank`, :func:`quasi_static_midspan`). numpy only, written independently
-  of :mod:`casadi_models.constraints`, so that ``benchmarks.slider_crank`` and
-  ``tests/integration/test_slider_crank.py`` compare the simulation with formulas, not with the
-  code under test (the tests import this module: ``pythonpath`` in pyproject.toml).
-- The default pendulum's converged tip (:func:`pendulum_tip`), stored in
-  ``benchmarks/data/reference_<scene>.npz``, of ``benchmarks.work_precision`` and
-  ``benchmarks.radau_floor``.
-
-This module imports nothing of this repository at import time (the tests may load it by its
-file path)::
-
-    centre o--a--A====== l ======B  slider on the line y = y_centre
+:func:`pendulum_tip` is stored in ``benchmarks/data/reference_<scene>.npz`` and used by
+``benchmarks.work_precision`` and ``benchmarks.radau_floor``. The closed forms the tests share
+(the slider-crank's kinematics, the statics' large-deflection references) live with the tests,
+in ``tests/integration/`` (``slider_crank_references.py``, ``statics_references.py``): the tests
+import nothing of ``benchmarks``, the studies import them as ``tests.integration....`` (they run
+as ``python -m benchmarks.<study>`` from the repository root).
 """
 
 from __future__ import annotations
@@ -23,59 +15,6 @@ from pathlib import Path
 import numpy as np
 
 DATA = Path(__file__).resolve().parent / "data"
-
-
-# ------------------------------------------------------------------------- flexible slider-crank
-def crank_motion(t, speed: float, ramp_time: float, theta0: float = 0.0):
-    """(theta (rad), omega (rad/s), alpha (rad/s^2)) of the (1 - cos) start-up at times t (s)."""
-    t = np.asarray(t, float)
-    T = ramp_time
-    x = np.pi * np.minimum(t, T) / T
-    ramping = t < T
-    theta = np.where(ramping, 0.5 * speed * (t - T / np.pi * np.sin(x)), speed * (t - 0.5 * T))
-    omega = np.where(ramping, 0.5 * speed * (1 - np.cos(x)), speed)
-    alpha = np.where(ramping, 0.5 * speed * np.pi / T * np.sin(x), 0.0)
-    return theta0 + theta, omega, alpha
-
-
-def rigid_slider_crank(t, a: float, l: float, speed: float, ramp_time: float):
-    """Rigid kinematics at times t (s): crank tip A, slider B (m) and their accelerations (m/s^2).
-
-    x_B = a cos(theta) + sqrt(l^2 - a^2 sin^2(theta)) from the centre, along the slider line;
-    the accelerations differentiate it twice through theta(t). Returns a dict of (N, 2) arrays
-    ``A``, ``B``, ``acc_A``, ``acc_B`` relative to the crank centre.
-    """
-    th, w, al = crank_motion(t, speed, ramp_time)
-    s, c = np.sin(th), np.cos(th)
-    D = np.sqrt(l**2 - a**2 * s**2)
-    x = a * c + D
-    x_th = -a * s - a**2 * s * c / D
-    x_thth = -a * c - a**2 * (c**2 - s**2) / D - a**4 * s**2 * c**2 / D**3
-    zero = np.zeros_like(x)
-    return {
-        "A": a * np.column_stack([c, s]),
-        "B": np.column_stack([x, zero]),
-        "acc_A": a * np.column_stack([-al * s - w**2 * c, al * c - w**2 * s]),
-        "acc_B": np.column_stack([x_thth * w**2 + x_th * al, zero]),
-    }
-
-
-def quasi_static_midspan(t, a: float, l: float, speed: float, ramp_time: float,
-                         E: float, I: float, rho_A: float):
-    """Mid-span deflection (m) of a simply supported Euler-Bernoulli rod under its rigid inertia.
-
-    In rigid plane motion the acceleration varies linearly along the rod, so the d'Alembert load
-    across it, f(x) = -rho A a(x) . n, is linear; the antisymmetric part of a linear load bends a
-    simply supported beam antisymmetrically, so only its mean acts at mid-span:
-    w = 5 f_mean l^4 / (384 E I), f_mean = -rho A (a_A + a_B) . n / 2, n the chord's left normal.
-    Left out: the axial force (|N| up to 8 % of the Euler load here), the rod's own vibration
-    (first frequency 8.5 crank speeds: ~1.4 % amplification) and shear (~0.15 %).
-    """
-    k = rigid_slider_crank(t, a, l, speed, ramp_time)
-    u = (k["B"] - k["A"]) / l
-    n = np.column_stack([-u[:, 1], u[:, 0]])
-    f_mean = -rho_A * 0.5 * np.sum((k["acc_A"] + k["acc_B"]) * n, axis=1)
-    return 5 * f_mean * l**4 / (384 * E * I)
 
 
 # ------------------------------------------------------------------------ the pendulum's tip

@@ -24,7 +24,7 @@ About 9 minutes on two shared cores (4 minutes of CPU). It prints Markdown table
 (``docs/verification.md``, "Flexible slider-crank", quotes them) and writes
 ``benchmarks/data/slider_crank_convergence.csv`` and ``benchmarks/data/slider_crank_deflection.csv``
 (``--out DIR``: into DIR). ``--quick``: the meshes of :data:`QUICK_MESHES`; writes only with
-``--out``. The closed forms are :mod:`benchmarks.references`, which the tests share.
+``--out``. The closed forms are the tests' own, ``tests/integration/slider_crank_references.py``.
 """
 
 from __future__ import annotations
@@ -39,7 +39,8 @@ from ancf_core.scene import load_scene
 from ancf_core.simulation import simulate
 
 from benchmarks import provenance
-from benchmarks.references import crank_motion, quasi_static_midspan, rigid_slider_crank
+from tests.integration.slider_crank_references import (crank_motion, quasi_static_midspan,
+                                                       rigid_slider_crank)
 
 SCENE = provenance.ROOT / "examples" / "scenes" / "slider_crank.toml"
 MESHES = {"shear": (2, 4, 8, 16), "cable": (2, 4, 8, 16, 32)}
@@ -161,7 +162,7 @@ def write_csv(rows: list[dict], runs: dict, w_qs: np.ndarray | None, prov: dict,
         prov, float_format=".9g", notes={
             **scene, "w_cable": f"{meshes_of['cable'][-1]} cable elements",
             "w_shear": f"{meshes_of['shear'][-1]} shear elements",
-            "w_quasi_static": "benchmarks.references.quasi_static_midspan"})
+            "w_quasi_static": "tests.integration.slider_crank_references.quasi_static_midspan"})
 
 
 def main(argv=None) -> None:

@@ -7,7 +7,7 @@
 
 Checked: the slider follows the rigid slider-crank kinematics as the rod gets stiff; the rod's
 mid-span deflection follows the quasi-static Euler-Bernoulli estimate of its rigid-body inertia
-(:mod:`benchmarks.references`); the crank's work is the change of T + U; the
+(slider_crank_references.py); the crank's work is the change of T + U; the
 shear element agrees with the cable; the index-1 and the eliminated forms agree, and the
 eliminated form keeps the constraints exactly. Small meshes and short runs keep this file near
 30 s; ``benchmarks/slider_crank.py`` runs the fine meshes (docs/verification.md).
@@ -19,9 +19,7 @@ from scipy.integrate import cumulative_trapezoid
 
 from ancf_core.scene import load_scene
 from ancf_core.simulation import simulate
-from benchmarks.references import (
-    crank_motion, quasi_static_midspan, rigid_slider_crank,
-)
+from .slider_crank_references import crank_motion, quasi_static_midspan, rigid_slider_crank
 
 pytestmark = pytest.mark.integration
 
