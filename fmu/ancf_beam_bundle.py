@@ -6,6 +6,10 @@ other versions are installed or imported by the host; :func:`bundle_in_use` puts
 ``sys.modules`` while a callback runs them, so imports inside their functions get the bundled
 modules too and the host's own ``import ancf_core`` is not disturbed. Also here: the workaround
 for pythonfmu 0.7's crash at exit, and the message for a package the host lacks.
+
+The slave imports this file once per FMU folder, as a module of its own
+(``ancf_beam_fmu.bundle_of``): the state below (:data:`_MODS` and the rest) belongs to one
+extraction of one FMU, so two runs of an FMU, or two FMUs, in one process never share modules.
 """
 
 from __future__ import annotations
@@ -138,8 +142,9 @@ _SCAN = {"size": -1, "host": [], "depth": 0}  # bundle_in_use's view of the host
 
 
 def load(folder: Path) -> dict:
-    """The bundled modules by name (:data:`MODULES` and what they import), imported once per
-    process from ``folder`` (the FMU's ``resources/``, or a source checkout's ``fmu/``).
+    """The bundled modules by name (:data:`MODULES` and what they import), imported once from
+    ``folder`` (the FMU's ``resources/``, or a source checkout's ``fmu/``), the folder of this
+    file: one loader per folder (module docstring).
 
     Raises RuntimeError for a Python older than 3.11 and ModuleNotFoundError naming a missing
     package and the pip command.

@@ -11,13 +11,17 @@ logged and reported as a failed status (docs/fmu.md, "Errors").
 
 pythonfmu 0.7 executes this file's source again for every new instance (to find the slave
 class) in the namespace of the module imported first, and then takes the class from that
-module: the top level must therefore be cheap and idempotent (:func:`ancf_beam_bundle.load`
-imports once per process).
+module: the top level must therefore be cheap and idempotent, and it must not use ``__file__``,
+which stays that of the first FMU loaded in the process (fmpy deletes its folder after the run).
+Each instance therefore loads the bundle of its own ``resources`` (:func:`bundle_of`).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import importlib
+import importlib.util
 import json
 import sys
 from pathlib import Path
@@ -26,16 +30,33 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, 
 from pythonfmu.enums import Fmi2Status
 from pythonfmu.default_experiment import DefaultExperiment
 
-try:  # resources/ (in an FMU) or fmu/ (the builder) is on sys.path while this file is imported
-    import ancf_beam_bundle as bundle
-except ModuleNotFoundError:  # imported as fmu.ancf_beam_fmu from a source checkout
-    from fmu import ancf_beam_bundle as bundle
+LOADER_PREFIX = "ancf_beam_bundle_"
+"""``sys.modules`` name of a folder's bundle loader: this prefix and a digest of the folder."""
 
-_MODS = bundle.load(Path(__file__).resolve().parent)
-_bundle_in_use = bundle.bundle_in_use
-_scene = _MODS["ancf_core.scene"]
-_outputs = _MODS["ancf_core.outputs"]
-_parameters = _MODS["ancf_core.parameters"]
+
+def bundle_of(folder: Path):
+    """The bundle loader shipped in ``folder`` (an FMU's ``resources/``; a source checkout's
+    ``fmu/`` for the builder), imported as a module of its own, its modules loaded from there.
+
+    One per folder and process: two runs of one FMU (fmpy extracts it afresh each time) or two
+    different FMUs each run the code and the compiled libraries of their own extraction. The
+    loaders are kept in ``sys.modules`` (the top level of this file is executed again for each
+    instance, so a cache in its globals would not last); those of deleted folders are dropped
+    there, so a long-lived host does not accumulate them (live instances keep their own).
+    """
+    folder = Path(folder).resolve()
+    name = LOADER_PREFIX + hashlib.sha256(str(folder).encode()).hexdigest()[:16]
+    loader = sys.modules.get(name)
+    if loader is None:
+        for stale in [k for k, m in sys.modules.items() if k.startswith(LOADER_PREFIX)
+                      and not Path(getattr(m, "__file__", "") or "").exists()]:
+            del sys.modules[stale]
+        spec = importlib.util.spec_from_file_location(name, folder / "ancf_beam_bundle.py")
+        loader = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(loader)
+        loader.load(folder)  # raises naming a missing package: the instance is not created
+        sys.modules[name] = loader
+    return loader
 
 # (scene table, key, unit, description) of the physical parameters, settable before initialisation
 PARAMETERS = (
@@ -54,11 +75,17 @@ PARAMETERS = (
 )
 
 
-def load_parameters(scene):
+def load_parameters(scene, parameters=None):
     """The parameter table's entries (:mod:`ancf_core.parameters`) that set the scene's constant
     loads: ``load<k>_fx``, ``load<k>_fy`` (N) for a force, ``load<k>_m`` (N m) for a moment.
-    They are runtime numbers of the compiled code: a new value compiles nothing."""
-    return [p for p in _parameters.parameter_table(scene, ()) if p.load is not None]
+    They are runtime numbers of the compiled code: a new value compiles nothing.
+
+    ``parameters`` is the bundle's ``ancf_core.parameters`` module; None (the builder, the
+    tests) imports the ordinary one.
+    """
+    if parameters is None:
+        parameters = importlib.import_module("ancf_core.parameters")
+    return [p for p in parameters.parameter_table(scene, ()) if p.load is not None]
 
 
 class AncfBeam(Fmi2Slave):
@@ -73,8 +100,10 @@ class AncfBeam(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         folder = Path(self.resources) if self.resources else Path(__file__).resolve().parent
-        with _bundle_in_use():  # the scene's checks import from the bundle, not the host
-            self.scene = _scene.load_scene(folder / "scene.toml")
+        self._bundle = bundle_of(folder)
+        self._mods = self._bundle.load(folder)
+        with self._bundle.bundle_in_use():  # the scene's checks import from the bundle
+            self.scene = self._mods["ancf_core.scene"].load_scene(folder / "scene.toml")
         self.modelName = "ancf_beam"
         solver = self.scene.solver
         self.default_experiment = DefaultExperiment(0.0, solver.t_end, solver.dt_out, solver.rtol)
@@ -89,7 +118,7 @@ class AncfBeam(Fmi2Slave):
         self._initializing = False
         self._register_parameters()
         self._register_inputs()
-        for d in _outputs.output_table(self.scene):
+        for d in self._mods["ancf_core.outputs"].output_table(self.scene):
             if d.name != "time":
                 self._add(Real, d.name, 0.0, d.unit, d.description,
                           Fmi2Causality.output, Fmi2Variability.continuous)
@@ -172,7 +201,7 @@ class AncfBeam(Fmi2Slave):
             start = float(getattr(getattr(self.scene, table), key))
             self._add(Real, key, start, unit, text, Fmi2Causality.parameter,
                       Fmi2Variability.fixed, settable=True)
-        for p in load_parameters(self.scene):
+        for p in self._load_parameters(self.scene):
             self._add(Real, p.name, p.default, p.unit, p.description, Fmi2Causality.parameter,
                       Fmi2Variability.fixed, settable=True)
         b = self.scene.beam
@@ -182,7 +211,7 @@ class AncfBeam(Fmi2Slave):
                   Fmi2Causality.parameter, Fmi2Variability.fixed, settable=True)
 
     def _register_inputs(self) -> None:
-        for d in _outputs.INPUTS:
+        for d in self._mods["ancf_core.outputs"].INPUTS:
             if d.name in self.scene.fmu.inputs:
                 self._add(Real, d.name, 0.0, d.unit, d.description + ", held over a step",
                           Fmi2Causality.input, Fmi2Variability.continuous, settable=True)
@@ -190,16 +219,19 @@ class AncfBeam(Fmi2Slave):
     def configured_scene(self):
         """The bundled scene with the parameter values set by the importer (validated)."""
         # the scene's checks and its solver.accuracy import from the bundle, not the host
-        with _bundle_in_use():
+        with self._bundle.bundle_in_use():
             return self._configured_scene()
+
+    def _load_parameters(self, scene):
+        return load_parameters(scene, self._mods["ancf_core.parameters"])
 
     def _configured_scene(self):
         s = self.scene
         tables = {t: getattr(s, t) for t in ("beam", "material", "gravity", "solver")}
         for table, key, _, _ in PARAMETERS:
             tables[table] = dataclasses.replace(tables[table], **{key: float(self.values[key])})
-        tables["loads"] = _parameters.with_numbers(
-            s, {p.name: self.values[p.name] for p in load_parameters(s)}).loads
+        tables["loads"] = self._mods["ancf_core.parameters"].with_numbers(
+            s, {p.name: self.values[p.name] for p in self._load_parameters(s)}).loads
         tables["beam"] = dataclasses.replace(tables["beam"], elements=int(self.values["elements"]),
                                              element=str(self.values["element"]),
                                              area=None, second_moment=None)
@@ -217,7 +249,7 @@ class AncfBeam(Fmi2Slave):
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         self._release_sys_path()
-        bundle.guard_exit_crash(self.resources, self.modelName)
+        self._bundle.guard_exit_crash(self.resources, self.modelName)
 
     def enter_initialization_mode(self):
         self._release_sys_path()
@@ -250,20 +282,21 @@ class AncfBeam(Fmi2Slave):
         self.stepper = None
         self._built_from = None
         self._failure = None
-        with _bundle_in_use():
+        mods = self._mods
+        with self._bundle.bundle_in_use():
             shipped = Path(self.resources or ".") / "lib"  # compiled at `ancf fmu build`
-            codecache = _MODS["ancf_core.codecache"]
+            codecache = mods["ancf_core.codecache"]
             if shipped.is_dir() and shipped not in codecache.SHIPPED:
                 codecache.SHIPPED.append(shipped)
-            model = _MODS["ancf_core.model"].build_model(scene)
-            registered = [d.name for d in _outputs.output_table(self.scene)]
+            model = mods["ancf_core.model"].build_model(scene)
+            registered = [d.name for d in mods["ancf_core.outputs"].output_table(self.scene)]
             if list(model.output_names) != registered:
                 # e.g. elements changed the node index in the name of a second joint's reactions
                 raise ValueError(f"with elements = {scene.beam.elements} the outputs would be "
                                  f"{list(model.output_names)[1:]}, not the FMU's "
                                  f"{registered[1:]}: build the FMU from a scene with that mesh")
-            options = _MODS["ancf_core.solver_options"].SolverOptions.of(scene.solver)
-            self.stepper = _MODS["ancf_core.stepper"].Stepper(model, options)
+            options = mods["ancf_core.solver_options"].SolverOptions.of(scene.solver)
+            self.stepper = mods["ancf_core.stepper"].Stepper(model, options)
             self._built_from = scene
             self._publish()
 
@@ -276,7 +309,7 @@ class AncfBeam(Fmi2Slave):
             self.log(f"doStep refused: {refusal}", Fmi2Status.error)
             return True
         try:
-            with _bundle_in_use():
+            with self._bundle.bundle_in_use():
                 restarts = self.stepper.restarts
                 self.stepper.step(step_size, self._inputs() if self._inputs_changed else None)
                 self._inputs_changed = False
@@ -308,7 +341,7 @@ class AncfBeam(Fmi2Slave):
 
     def _publish(self) -> None:
         """Outputs at the current state with the inputs set now."""
-        with _bundle_in_use():
+        with self._bundle.bundle_in_use():
             if self._inputs_changed:
                 self.stepper.set_inputs(self._inputs())
             y = self.stepper.outputs()
