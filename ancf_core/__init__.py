@@ -1,5 +1,11 @@
 """The ancf-beam solver core: scenes, model building, the stepping engine (SUNDIALS IDA/CVODE), results, plots, CLI."""
 
+import sys
+
+if sys.version_info < (3, 11):  # pyproject's requires-python, for anyone running from source
+    raise ImportError(f"ancf-beam requires Python >= 3.11, this is "
+                      f"{sys.version_info.major}.{sys.version_info.minor}")
+
 __version__ = "0.1.0"
 
 # Lazy, so that `import ancf_core` (the CLI, the FMU's start-up) does not build CasADi machinery

@@ -7,6 +7,12 @@ scene chooses from are in :mod:`casadi_models.vocabulary`, which imports nothing
 names below are loaded lazily, so that reading the vocabulary does not import casadi.
 """
 
+import sys
+
+if sys.version_info < (3, 11):  # pyproject's requires-python, for anyone running from source
+    raise ImportError(f"ancf-beam requires Python >= 3.11, this is "
+                      f"{sys.version_info.major}.{sys.version_info.minor}")
+
 _PUBLIC = {
     "BeamModel": "casadi_models.beam", "build_beam": "casadi_models.beam",
     "CABLE": "casadi_models.elements", "SHEAR": "casadi_models.elements",

@@ -2,3 +2,9 @@
 
 Imports ancf_core; nothing in the package imports fmu (the ``ancf fmu`` command loads it lazily).
 """
+
+import sys
+
+if sys.version_info < (3, 11):  # pyproject's requires-python, for anyone running from source
+    raise ImportError(f"ancf-beam requires Python >= 3.11, this is "
+                      f"{sys.version_info.major}.{sys.version_info.minor}")
