@@ -308,11 +308,18 @@ def linearization(ocp: OcpModel, x, u=None) -> tuple[np.ndarray, ...]:
     F = ocp.force(*args)
     J = ca.jacobian(F, ocp.x)
     fn = ca.Function("linearization", args, [F, -J[:, :nq], -J[:, nq:], ca.jacobian(F, ocp.u)])
-    values = [x, np.zeros(ocp.u.numel()) if u is None else u]
-    if ocp.parameters:
-        table = {t.key: t.default for t in ocp.model.parameters}
-        values.append([table[k] for k in ocp.parameters])
+    values = [x, np.zeros(ocp.u.numel()) if u is None else u] + _scene_parameters(ocp)
     return tuple(np.array(v) for v in fn(*values))
+
+
+def _scene_parameters(ocp: OcpModel) -> list:
+    """The argument p at the scene's values, as a list of one argument (empty without
+    symbolic parameters): ``fn(x, u, *_scene_parameters(ocp))`` calls the functions of
+    both signatures, (x, u) and (x, u, p)."""
+    if not ocp.parameters:
+        return []
+    table = {t.key: t.default for t in ocp.model.parameters}
+    return [[table[k] for k in ocp.parameters]]
 
 
 def stiffness(ocp: OcpModel, x) -> np.ndarray:
@@ -353,7 +360,9 @@ class PolarCoordinates:
         where = -np.ones(beam.n, int)  # q index of every nodal coordinate, -1 if eliminated
         picked = np.array(ocp.state(np.arange(beam.n, dtype=float), np.zeros(beam.n))).ravel()
         where[picked[:nq].astype(int)] = np.arange(nq)
-        e_fixed, _ = ocp.coordinates(np.zeros(ocp.x.numel()), np.zeros(ocp.u.numel()))
+        # the joints' fixed coordinates, at x = 0 (any parameter values: they depend on none)
+        e_fixed, _ = ocp.coordinates(np.zeros(ocp.x.numel()), np.zeros(ocp.u.numel()),
+                                     *_scene_parameters(ocp))
         e_fixed = np.array(e_fixed).ravel()
         items, previous = [], None
         for node in range(beam.mesh.n_nodes):

@@ -24,7 +24,8 @@ import numpy as np
 import pytest
 
 import ancf_core
-from ancf_core.ocp import elastic_modes, modal_projection, ocp_model, pin_inertia, rigid_rotation
+from ancf_core.ocp import (PolarCoordinates, elastic_modes, modal_projection, ocp_model,
+                           pin_inertia, rigid_rotation)
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -187,6 +188,23 @@ def test_states_as_two_symbols_and_parameters_as_symbols():
     assert not np.allclose(stiffer, np.array(plain.f(x, 1.5)).ravel())
     with pytest.raises(ValueError, match="material.rho"):
         ocp_model(scene, parameters=["material.rho"])
+
+
+@pytest.mark.parametrize("element", ["cable", "shear"])
+def test_polar_coordinates_of_a_parameterised_model_are_those_of_the_plain_one(element):
+    """Symbolic parameters change no coordinate: the polar form of a model with E and g as
+    parameters is the plain model's, and its q(p) gives the same coordinates."""
+    scene = arm.arm_scene(element, 2)
+    plain = PolarCoordinates.of(ocp_model(scene))
+    with_p = PolarCoordinates.of(ocp_model(scene, parameters=["material.E", "gravity.g"]))
+    assert with_p == plain
+    x = rigid_rotation(ocp_model(scene), 0.3) + 1e-3  # turned, then every coordinate moved
+    q = x[: len(x) // 2]
+    polar = plain.of_q(q)
+    p = ca.MX.sym("p", plain.size)
+    back = ca.Function("q", [p], [with_p.q(p)])
+    # of_q then q: hypot, arctan2, cos and sin, a few ulps of the 1 m coordinates
+    np.testing.assert_allclose(np.array(back(polar)).ravel(), q, rtol=0, atol=1e-14)
 
 
 def test_a_rigidly_turning_state_has_the_rigid_velocities(model):
