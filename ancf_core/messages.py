@@ -4,6 +4,7 @@ of its messages (values as TOML, type names, the closest valid spelling)."""
 from __future__ import annotations
 
 import difflib
+import numbers
 from collections.abc import Iterable, Mapping
 from typing import Any
 
@@ -41,7 +42,10 @@ def show_value(value: Any) -> str:
 
 def type_phrase(value: Any) -> str:
     """Name the TOML type of a value with its article (``'a string'``, ``'an integer'``)."""
-    for kind, phrase in ((bool, "a boolean"), (int, "an integer"), (float, "a float"),
+    if type(value).__name__ in ("bool_", "bool"):  # numpy's, not a subclass of bool
+        return "a boolean"
+    for kind, phrase in ((bool, "a boolean"), (numbers.Integral, "an integer"),
+                         (numbers.Real, "a float"),
                          (str, "a string"), (Mapping, "a table"), ((list, tuple), "an array")):
         if isinstance(value, kind):
             return phrase

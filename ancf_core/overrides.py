@@ -13,7 +13,8 @@ import tomllib
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from ancf_core.messages import SceneError, type_phrase
+from ancf_core.messages import SceneError, show_value, type_phrase
+from ancf_core.nesting import too_deep
 
 _SEGMENT = re.compile(r"([A-Za-z_][A-Za-z0-9_-]*)(?:\[(\d+)\])?")
 
@@ -26,18 +27,26 @@ def apply_overrides(scene_mapping: Mapping[str, Any], overrides: Iterable[str]) 
     (integer, float, boolean, array, quoted string); anything that is not valid TOML is taken as
     a string, so ``beam.element=cable`` works without quotes. An index one past the end appends a
     table. Unknown keys are not rejected here: :func:`parse_scene` reports them with a suggestion.
-    Raises :class:`SceneError` listing every malformed setting.
+    ``overrides`` may also be a mapping ``{"beam.elements": 6}`` of keys to Python values, which
+    are taken as they are (a string stays a string). Raises :class:`SceneError` listing every
+    malformed setting; ``TypeError`` when ``overrides`` is neither strings nor a mapping.
     """
+    deep = too_deep(scene_mapping)
+    if deep:  # copying it would recurse once per level
+        raise SceneError([f"'{deep}': nested too deeply to be a scene"])
     result = copy.deepcopy(dict(scene_mapping))
     problems = []
-    for text in [overrides] if isinstance(overrides, str) else overrides:
-        key, sep, raw = text.partition("=")
-        path = _override_path(key.strip())
-        if not sep or path is None:
+    for text, key, value in _settings(overrides):
+        path = _override_path(key)
+        if path is None:
             problems.append(f"--set {text!r}: expected KEY=VALUE, e.g. beam.elements=6 or "
                             "joints[0].at=tip")
             continue
-        wrong = _set_path(result, path, _toml_value(raw.strip()), key.strip())
+        if isinstance(value, _TooDeep) or too_deep(value):
+            problems.append(f"--set {text[:60]!r}: the value of '{key}' is nested too deeply "
+                            "(arrays or tables within each other hundreds of levels down)")
+            continue
+        wrong = _set_path(result, path, value, key)
         if wrong:
             problems.append(f"--set {text!r}: {wrong}")
     if problems:
@@ -45,9 +54,38 @@ def apply_overrides(scene_mapping: Mapping[str, Any], overrides: Iterable[str]) 
     return result
 
 
+class _TooDeep:
+    """The value of a setting whose TOML recursed past Python's limit."""
+
+
+def _settings(overrides: Any) -> list[tuple[str, str, Any]]:
+    """(as shown, key, value) of each setting; TypeError names an item that is not one."""
+    if isinstance(overrides, Mapping):
+        bad = [k for k in overrides if not isinstance(k, str)]
+        if bad:
+            raise TypeError(f"overrides: key {bad[0]!r} is {type_phrase(bad[0])}; the keys are "
+                            "dotted scene keys such as 'beam.elements'")
+        return [(f"{k}={show_value(v)}", k.strip(), v) for k, v in overrides.items()]
+    if isinstance(overrides, str):
+        overrides = [overrides]
+    try:
+        items = list(overrides)
+    except TypeError:
+        raise TypeError(f"overrides = {overrides!r}: expected strings 'KEY=VALUE' (e.g. "
+                        "['beam.elements=6']) or a mapping {'beam.elements': 6}") from None
+    settings = []
+    for i, text in enumerate(items):
+        if not isinstance(text, str):
+            raise TypeError(f"overrides[{i}] = {text!r}: expected a string 'KEY=VALUE' (e.g. "
+                            f"'beam.elements=6'), got {type_phrase(text)}")
+        key, sep, raw = text.partition("=")
+        settings.append((text, key.strip() if sep else "", _toml_value(raw.strip())))
+    return settings
+
+
 def _override_path(key: str) -> list[str | int] | None:
     """``"joints[0].at"`` -> ``["joints", 0, "at"]``; None if the key is malformed."""
-    matches = [_SEGMENT.fullmatch(segment) for segment in key.split(".")]
+    matches = [_SEGMENT.fullmatch(segment) for segment in key.split(".")] if key else [None]
     if not all(matches):
         return None
     return [p if i == 0 else int(p) for m in matches for i, p in enumerate(m.groups())
@@ -59,6 +97,8 @@ def _toml_value(raw: str) -> Any:
         return tomllib.loads(f"v = {raw}")["v"] if "\n" not in raw else raw
     except tomllib.TOMLDecodeError:
         return raw
+    except RecursionError:  # tomllib recurses once per level: 3000 '[' exhaust the stack
+        return _TooDeep()
 
 
 def _set_path(node: Any, path: list[str | int], value: Any, key: str) -> str | None:

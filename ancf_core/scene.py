@@ -27,6 +27,7 @@ from ancf_core.accuracy import DEFAULT_ACCURACY
 from ancf_core.accuracy import fastest_frequency, resolve as resolve_solver
 from ancf_core.overrides import apply_overrides
 from ancf_core.messages import SceneError
+from ancf_core.nesting import too_deep
 from ancf_core.scene_toml import toml_value
 from ancf_core.validation import check_mapping
 
@@ -400,12 +401,18 @@ def load_scene_mapping(path: str | PathLike[str] | None = None) -> dict[str, Any
         raise SceneError(["the file is empty: a scene needs at least [beam] and [material] "
                           "(docs/scenes.md)"], _source(path))
     try:
-        return tomllib.loads(text)
+        mapping = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SceneError([f"not valid TOML: {exc}"], _source(path)) from None
     except RecursionError:
         raise SceneError(["nested too deeply to be a scene (arrays or tables within each other "
                           "hundreds of levels down)"], _source(path)) from None
+    deep = too_deep(mapping)  # a header [a.a.a...] parses flat but nests as deep as it is long
+    if deep:
+        raise SceneError([f"table [{deep}]: nested too deeply to be a scene (a scene has "
+                          "tables of keys, arrays of tables and arrays of numbers)"],
+                         _source(path))
+    return mapping
 
 
 def _source(path: str | PathLike[str] | None) -> str:

@@ -1,5 +1,6 @@
 """Checks across the tables of a scene mapping: nodes that exist and differ, joint keys by kind,
-the crank's start, load values by kind, pivot inputs against the first joint.
+the crank's start, load values by kind, pivot inputs against the first joint, and the numbers
+double precision can compute (:mod:`ancf_core.scene_scales`).
 
 Called by :func:`ancf_core.validation.check_mapping` after every key has been checked on its own;
 like it, each check appends a message naming the key and the value to ``problems``.
@@ -14,6 +15,7 @@ from ancf_core.outputs import ry_norm_name
 from casadi_models.vocabulary import COORDS_PER_NODE, node_index
 from ancf_core.messages import show_value, suggestion
 from ancf_core.schema import CRANK_TOLERANCE, JOINT_KEYS, LOAD_KINDS, NODE_NAMES, SCHEMA
+from ancf_core.scene_scales import check_scales
 
 
 OUTPUT_BYTES_MAX = 4e9
@@ -52,6 +54,7 @@ def cross_checks(clean: dict[str, Any], problems: list[str]) -> None:
         _check_joint_keys(i, joint, beam, problems)
     _check_pivot_joint(clean, problems)
     _check_output_size(clean, problems)
+    check_scales(clean, problems)
     _check_ry_points(clean["outputs"].get("ry_norm_at", ()), beam.get("length"), problems)
     _check_signals(clean, problems)
     for i, load in enumerate(clean["loads"]):

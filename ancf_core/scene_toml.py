@@ -3,6 +3,7 @@ and the values messages show."""
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Mapping
 from typing import Any
 
@@ -17,8 +18,12 @@ def toml_value(value: Any, literal: bool = False) -> str:
     Floats are written with :func:`repr`, which reads back to the same float (and is valid TOML,
     ``inf`` and ``nan`` included). ``literal=True`` (for messages) quotes strings as ``'shear'``.
     """
-    if isinstance(value, bool):
+    if isinstance(value, bool) or type(value).__name__ in ("bool_", "bool"):  # numpy's bool too
         return "true" if value else "false"
+    if isinstance(value, numbers.Integral):  # numpy's scalars as the numbers they are
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        return repr(float(value))
     if isinstance(value, str) and literal:
         return repr(value)
     if isinstance(value, str):

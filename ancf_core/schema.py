@@ -9,6 +9,7 @@ values only, no casadi.
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -33,8 +34,14 @@ class Mismatch(Exception):
     """The value does not have the type the key needs; the argument says what was expected."""
 
 
+def _is_bool(value: Any) -> bool:
+    """True and False, numpy's included: a boolean is never taken for a number."""
+    return isinstance(value, bool) or type(value).__name__ in ("bool_", "bool")
+
+
 def _float(value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    # numbers.Real, not (int, float): numpy's scalars (np.int64, np.float32) are numbers too
+    if _is_bool(value) or not isinstance(value, numbers.Real):
         raise Mismatch(f"expected a number, got {type_phrase(value)}")
     if not math.isfinite(value):
         raise Mismatch("expected a finite number")
@@ -42,11 +49,12 @@ def _float(value: Any) -> float:
 
 
 def _int(value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        hint = f" (write {int(value)}, not {value!r})" if isinstance(value, float) \
-            and value.is_integer() else ""
+    if _is_bool(value) or not isinstance(value, numbers.Integral):
+        hint = f" (write {int(value)}, not {value!r})" if isinstance(value, numbers.Real) \
+            and not _is_bool(value) and math.isfinite(value) and float(value).is_integer() \
+            else ""
         raise Mismatch(f"expected an integer, got {type_phrase(value)}{hint}")
-    return value
+    return int(value)
 
 
 def _str(value: Any) -> str:
@@ -63,16 +71,16 @@ def _vec2(value: Any) -> tuple[float, float]:
 
 
 def _bool(value: Any) -> bool:
-    if not isinstance(value, bool):
+    if not _is_bool(value):
         raise Mismatch(f"expected true or false, got {type_phrase(value)}")
-    return value
+    return bool(value)
 
 
 def _node(value: Any) -> int | str:
-    if isinstance(value, bool) or not isinstance(value, (int, str)):
+    if _is_bool(value) or not isinstance(value, (numbers.Integral, str)):
         raise Mismatch(f"expected a node index (integer) or a node name ('root', 'tip'), "
                         f"got {type_phrase(value)}")
-    return value
+    return value if isinstance(value, str) else int(value)
 
 
 def _nodes(value: Any) -> tuple[int | str, ...]:

@@ -28,8 +28,9 @@ def simulate(scene, options: SolverOptions | None = None, *, progress: bool | No
 
     Parameters
     ----------
-    scene : Scene
-        A validated scene (:func:`ancf_core.scene.load_scene`).
+    scene : Scene, str or os.PathLike
+        A validated scene (:func:`ancf_core.scene.load_scene`), or the path of a scene file,
+        which is loaded (``load_scene(path)``).
     options : SolverOptions, optional
         DAE form, tolerances, order, step limit, compiled or not (default: the scene's
         ``[solver]`` table, ``SolverOptions.of(scene.solver)``; e.g.
@@ -59,8 +60,12 @@ def simulate(scene, options: SolverOptions | None = None, *, progress: bool | No
     IntegrationError
         When the integrator stops early; its ``results`` hold the outputs up to ``t_reached``.
     ValueError
-        When ``model`` was built from a scene that differs from ``scene`` beyond its solver.
+        When ``model`` was built from a scene that differs from ``scene`` beyond its solver, or
+        when the start's accelerations cannot be solved for (the message names the keys).
+    TypeError
+        When ``scene`` is neither a Scene nor a path.
     """
+    scene = as_scene(scene)
     options = options or SolverOptions.of(scene.solver)
     if sensitivities:
         from ancf_core.sensitivities import check_keys
@@ -76,8 +81,14 @@ def simulate(scene, options: SolverOptions | None = None, *, progress: bool | No
     if codecache.use_compiled(options.compiled):  # a first run compiles both side by side
         prepare(engine_request(model, options), outputs_request(model), compiled=options.compiled)
     prepared = time.perf_counter() - wall
-    traj = integrate(model, options, output_times(scene.solver), progress=progress,
-                     on_output=on_output)
+    try:
+        traj = integrate(model, options, output_times(scene.solver), progress=progress,
+                         on_output=on_output)
+    except RuntimeError as err:
+        failure = start_failure(scene, err)
+        if failure is None:
+            raise
+        raise failure from None
     traj.stats["compile_wall_time"] = prepared  # finding (or first compiling) the libraries
     traj.stats["options"] = dataclasses.asdict(options)
     order_chosen = "max_order" in dict(scene.solver.chosen or ())
@@ -102,23 +113,66 @@ def simulate(scene, options: SolverOptions | None = None, *, progress: bool | No
     return results
 
 
-DENSE_COPIES = 4
-"""Dense n x n matrices of doubles the interpreted engine (scikit-sundae's IDA with Python
-callbacks) holds: measured peak memory 0.45, 1.34 and 4.8 GB at 500, 1000 and 2000 elements of
-the pendulum, 4.1 +- 0.3 times 8 n^2 bytes (n = 6 (elements + 1) + 2 unknowns)."""
+def as_scene(scene):
+    """``scene`` itself when it is a Scene, else the scene file at that path (str or PathLike);
+    TypeError for anything else."""
+    from ancf_core.scene import Scene, load_scene
+
+    if isinstance(scene, Scene):
+        return scene
+    if isinstance(scene, (str, os.PathLike)):
+        return load_scene(scene)
+    raise TypeError(f"scene = {scene!r:.80}: expected a Scene (from ancf_core.scene.load_scene) "
+                    f"or the path of a scene file, got a {type(scene).__name__}")
+
+
+def start_failure(scene, err: RuntimeError) -> ValueError | None:
+    """A ValueError naming the beam's keys for CasADi's failure to solve the consistent start
+    (the KKT system [M -C_e'; C_e 0] of the initial accelerations), else None. Its linear solve
+    refuses a matrix whose entries span about 1e15 (measured: a 4-element pendulum with
+    beam.height = 1e-5 m or a 1 mm beam of 0.1 mm section), within what the scene checks pass."""
+    text = str(err)
+    if "Evaluation failed" not in text or "consistent" not in text:
+        return None
+    b, m = scene.beam, scene.material
+    return ValueError(
+        f"beam.length = {b.length!r} ({b.elements} elements), beam.height = {b.height!r}, "
+        f"beam.width = {b.width!r}, material.rho = {m.rho!r}: CasADi could not solve for the "
+        "start's accelerations (its mass matrix, in SI units, spans more decades than the "
+        "solve resolves); use a unit of length near the beam's size, or a thicker section")
+
+
+DENSE_COPIES = 1.05
+"""Dense N x N matrices of doubles the interpreted engine (scikit-sundae's IDA with Python
+callbacks) holds, N its unknowns (:func:`unknowns`): measured peak memory 0.45, 1.34 and 4.8 GB
+at 500, 1000 and 2000 elements of the pendulum (N = 6014, 12014, 24014), 1.56, 1.16 and 1.04
+times 8 N^2 bytes: one Newton matrix, plus the interpreter's 0.1-0.2 GB at the smaller meshes."""
+
+CONSTRAINT_EQUATIONS = {"pin": 2, "clamp": 3, "crank": 2, "slider": 1}
+"""Equations per joint kind (casadi_models/constraints.py: a position; a position and the
+cross-section's orientation; the crank tip's position; the distance from the guide)."""
+
+
+def unknowns(scene, method: str | None = None) -> int:
+    """Unknowns of the integrated DAE: velocities and positions (2 n for n coordinates), then
+    one multiplier per constraint equation (``ggl`` a correction each too); ``eliminate``
+    integrates the velocities and positions of the free coordinates alone (an upper bound)."""
+    method = scene.solver.method if method is None else method
+    n = COORDS_PER_NODE[scene.beam.element] * (scene.beam.elements + 1)
+    m = sum(CONSTRAINT_EQUATIONS[j.kind] for j in scene.joints)
+    return 2 * n + {"index1": m, "ggl": 2 * m}.get(method, 0)
 
 
 def memory_estimate(scene, compiled: bool | str | None = None) -> float:
     """Peak memory (bytes) a run of ``scene`` needs beyond the interpreter, before any model is
-    built: the interpreted engine's dense Newton matrices when it would run (``compiled``, default
+    built: the interpreted engine's dense Newton matrix when it would run (``compiled``, default
     ``solver.compiled``, does not give compiled code), else 0: the compiled engine's band
     storage grows linearly (3 MB at 1000 elements); what grows there is the compile (gcc ran
     over 10 minutes at 1000 elements, 1.2 GB, measured and stopped)."""
     compiled = scene.solver.compiled if compiled is None else compiled
     if codecache.use_compiled(compiled):
         return 0.0
-    per_node = COORDS_PER_NODE[scene.beam.element]
-    n = per_node * (scene.beam.elements + 1) + 2 * len(scene.joints) + 3
+    n = unknowns(scene)
     return DENSE_COPIES * 8.0 * n * n
 
 

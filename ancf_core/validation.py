@@ -14,6 +14,7 @@ from typing import Any
 
 from ancf_core import scene_checks
 from ancf_core.messages import SceneError, closest, show_value, suggestion, type_phrase
+from ancf_core.nesting import too_deep
 from ancf_core.schema import ARRAY_TABLES, RENAMED, SCHEMA, Mismatch
 
 __all__ = ["SceneError", "check_mapping"]
@@ -31,6 +32,10 @@ def check_mapping(mapping: Any, defaults: Mapping[str, Mapping[str, Any]]) -> di
     """
     if not isinstance(mapping, Mapping):
         raise SceneError([f"a scene must be a table of tables, got {type_phrase(mapping)}"])
+    deep = too_deep(mapping)
+    if deep:  # the checks and their messages walk values recursively
+        raise SceneError([f"'{deep}': nested too deeply to be a scene (a scene has tables of "
+                          "keys, arrays of tables and arrays of numbers)"])
     problems: list[str] = []
     _unknown_tables(mapping, problems)
     clean: dict[str, Any] = {}
