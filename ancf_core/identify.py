@@ -14,8 +14,13 @@ above 0 are fitted as their logarithm (E spans decades; a step cannot make it ne
 that starts at 0 (the damping of an undamped scene) is fitted as itself, bounded below by 0.
 
 Standard errors come from the Jacobian and the residual at the optimum, Cov = s^2 (J'J)^-1 with
-s^2 = |r|^2 / (m - k) (m residuals, k parameters); the intervals are the Wald intervals
-estimate +- t_(1 - alpha/2, m - k) se, the linearisation of the model at the optimum.
+s^2 = |r|^2 / (m - k) (m residuals, k parameters), computed from the column-scaled Jacobian
+(:mod:`ancf_core.fit_statistics`: E and a damping time differ by ten decades, J'J in SI units
+is singular to double precision); the intervals are the Wald intervals estimate +-
+t_(1 - alpha/2, m - k) se, the linearisation of the model at the optimum. A converged fit can
+still be implausible (data in millimetres fitted as metres drive E to 0): such a fit, and a
+parameter combination the data do not determine, is a warning on the ``ancf_core`` logger and
+in the result's ``warnings``.
 """
 
 from __future__ import annotations
@@ -23,15 +28,20 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import logging
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ancf_core.fit_statistics import implausibilities, wald_statistics
 from ancf_core.messages import SceneError, suggestion
 from ancf_core.sensitivities import (DAMPING_KEY, SensitivityModel, check_keys, parameter_units,
                                      parameter_values)
 from ancf_core.solver_options import SolverOptions
+
+log = logging.getLogger(__name__)
 
 POSITIVE = ("material.E", DAMPING_KEY)
 """Keys whose values must be > 0 (E) or >= 0 (damping): fitted as logarithms when they start > 0."""
@@ -46,7 +56,8 @@ class Identification:
     keys : tuple of str
         The fitted parameters' scene keys.
     estimates, start, standard_errors : dict of str to float
-        Values at the optimum and at the start, standard errors (SI units of each key).
+        Values at the optimum and at the start, standard errors (SI units of each key); a
+        standard error is ``inf`` when the data do not determine the parameter.
     intervals : dict of str to (float, float)
         Confidence intervals at ``confidence``.
     confidence : float
@@ -65,6 +76,10 @@ class Identification:
         The run at the estimates at the data's times (and t = 0).
     data : numpy.ndarray
         The measurements fitted (structured: ``time`` and the columns).
+    warnings : tuple of str
+        Why the answer may not be trusted although scipy converged: a residual far above a
+        column's sigma, an estimate six decades from its start, a parameter combination the
+        data do not determine (:mod:`ancf_core.fit_statistics`). Empty when none.
     """
 
     keys: tuple[str, ...]
@@ -84,19 +99,28 @@ class Identification:
     message: str
     fitted: object
     data: np.ndarray
+    warnings: tuple[str, ...] = ()
 
     def as_dict(self) -> dict:
-        """Everything but the fitted run, JSON-ready."""
+        """Everything but the fitted run, JSON-ready: a value that is not finite (the
+        standard error of an undetermined parameter) is null, as JSON has no inf or NaN."""
         units = parameter_units(self.fitted.scene)
         return {"parameters": {k: {"estimate": self.estimates[k], "start": self.start[k],
-                                   "standard_error": self.standard_errors[k],
-                                   "interval": list(self.intervals[k]), "unit": units[k]}
+                                   "standard_error": _json(self.standard_errors[k]),
+                                   "interval": [_json(x) for x in self.intervals[k]],
+                                   "unit": units[k]}
                                for k in self.keys},
-                "confidence": self.confidence, "correlation": self.correlation.tolist(),
+                "confidence": self.confidence,
+                "correlation": [[_json(x) for x in row] for row in self.correlation.tolist()],
                 "columns": list(self.columns), "sigma": self.sigma,
                 "residual_norm": self.residual_norm, "rms": self.rms,
                 "iterations": self.iterations, "jacobians": self.jacobians,
-                "converged": self.converged, "message": self.message}
+                "converged": self.converged, "message": self.message,
+                "warnings": list(self.warnings)}
+
+
+def _json(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
 
 
 def read_measurements(path, scene=None) -> np.ndarray:
@@ -273,11 +297,17 @@ def identify(scene, data, fit, *, sigma=None, start=None, options: SolverOptions
     confidence : float
         Level of the intervals, in (0, 1).
     max_runs : int
-        Model runs allowed (each with its sensitivities).
+        Model runs allowed (each with its sensitivities), >= 1.
 
-    Raises SceneError naming every bad key, column or value before any model is built.
+    Raises ValueError naming ``max_runs`` and SceneError naming every bad key, column or value
+    before any model is built. A fit that converged to an implausible answer is logged as a
+    warning and listed in the result's ``warnings``.
     """
     import scipy.optimize
+
+    if isinstance(max_runs, bool) or not isinstance(max_runs, int) or max_runs < 1:
+        raise ValueError(f"max_runs = {max_runs!r}: must be an integer >= 1 (the model runs "
+                         f"the fit may make)")
 
     data = read_measurements(data) if isinstance(data, (str, Path)) else data
     keys = check_keys(scene, fit, "fit")
@@ -304,16 +334,22 @@ def identify(scene, data, fit, *, sigma=None, start=None, options: SolverOptions
         max_nfev=max_runs)
     p = values(sol.x)
     r, fitted = problem.residual(p)
-    se, half, corr = _statistics(r, problem.jacobian(p), confidence)
+    stats = wald_statistics(r, problem.jacobian(p), confidence, keys, p)
+    se, half = stats.standard_errors, stats.half_widths
     rms = {c: float(np.sqrt(np.mean((r.reshape(len(columns), -1)[i] * problem.sigma[i]) ** 2)))
            for i, c in enumerate(columns)}
+    sigmas = {c: float(s) for c, s in zip(columns, problem.sigma)}
+    estimates, starts = dict(zip(keys, map(float, p))), dict(zip(keys, map(float, p_start)))
+    warnings = (*implausibilities(columns, rms, sigmas, keys, starts, estimates),
+                *stats.unidentifiable)
+    for text in warnings:
+        log.warning("identify: %s", text)
     return Identification(
-        keys, dict(zip(keys, map(float, p))), dict(zip(keys, map(float, p_start))),
-        dict(zip(keys, map(float, se))),
+        keys, estimates, starts, dict(zip(keys, map(float, se))),
         {k: (float(p[j] - half[j]), float(p[j] + half[j])) for j, k in enumerate(keys)},
-        confidence, corr, columns, {c: float(s) for c, s in zip(columns, problem.sigma)},
-        float(np.linalg.norm(r)), rms, problem.runs, problem.jacobians, bool(sol.status > 0),
-        str(sol.message), fitted, data)
+        confidence, stats.correlation, columns, sigmas, float(np.linalg.norm(r)), rms,
+        problem.runs, problem.jacobians, bool(sol.status > 0), str(sol.message), fitted, data,
+        warnings)
 
 
 def _start_values(scene, data, keys, columns, sigma, start, confidence) -> np.ndarray:
@@ -338,20 +374,6 @@ def _start_values(scene, data, keys, columns, sigma, start, confidence) -> np.nd
     if problems:
         raise SceneError(problems)
     return p_start
-
-
-def _statistics(r, J, confidence):
-    """(standard errors, interval half-widths, correlation) of the estimates from the residual
-    ``r`` (m,) and its Jacobian ``J`` (m x k) in the parameters at the optimum."""
-    import scipy.stats
-
-    m, k = J.shape
-    dof = m - k
-    cov = float(r @ r) / dof * np.linalg.pinv(J.T @ J)
-    se = np.sqrt(np.diag(cov))
-    half = scipy.stats.t.ppf(0.5 + confidence / 2, dof) * se
-    corr = cov / np.outer(se, se) if np.all(se > 0) else np.full_like(cov, np.nan)
-    return se, half, corr
 
 
 def write_identification(result: Identification, out, data_name: str | None = None) -> Path:

@@ -10,13 +10,16 @@ worker processes, or an existing scheduler) and writes::
 The compiled libraries are built once, before any point runs, for every model structure the
 points need (E, g, the damping's value and the loads' values are runtime parameters: a sweep
 over them needs one library), and shared through the code cache. A failed point is recorded
-with its reason and never stops the sweep; a rerun into the same DIR skips the points already
-done. Dask is the ``sweep`` extra (``pip install "ancf-beam[sweep]"``); nothing else imports it.
+with its reason and never stops the sweep. A rerun into the same DIR reuses a point's earlier
+result only when it was ok and its whole scene (every value, the base scene's and the
+``--set`` ones included, not only the varied keys) is the same: a changed base recomputes the
+points, and failed or invalid points are run again. Dask is the ``sweep`` extra (``pip install "ancf-beam[sweep]"``); nothing else imports it.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import itertools
 import json
 from pathlib import Path
@@ -103,11 +106,36 @@ def point_id(index: int) -> str:
     return f"p{index:04d}"
 
 
+POINT_FILES = ("summary.json", "results.csv", "scene.toml", "run.json")
+"""The files :func:`run_point` writes into a point's folder; an earlier run's are removed first,
+so that a point rerun on another base scene never shows the old results beside its new row."""
+
+
+def scene_digest(scene) -> str:
+    """SHA-256 of the scene's full TOML text (every key, :func:`ancf_core.scene.dump_scene`):
+    what a stored point result is keyed on, so that a change of any value recomputes it."""
+    from ancf_core.scene import dump_scene
+
+    return hashlib.sha256(dump_scene(scene).encode()).hexdigest()
+
+
+def point_digest(scene_path, overrides, values: dict[str, str]) -> str | None:
+    """:func:`scene_digest` of one point's scene, None when that scene is invalid."""
+    from ancf_core.messages import SceneError
+    from ancf_core.scene import load_scene
+
+    try:
+        return scene_digest(load_scene(scene_path, overrides=point_overrides(overrides, values)))
+    except SceneError:
+        return None
+
+
 def run_point(scene_path: str | None, overrides: list[str], values: dict[str, str],
               folder: str) -> dict[str, Any]:
     """Run one point (on a worker): the scene with ``overrides`` and then ``values`` set; write
-    its files into ``folder`` and a ``summary.json``; return the summary row. Never raises for
-    a bad point: an invalid scene or a failed integration is a row with its reason."""
+    its files into ``folder`` and a ``summary.json`` (with the scene's :func:`scene_digest`);
+    return the summary row. Never raises for a bad point: an invalid scene or a failed
+    integration is a row with its reason."""
     from ancf_core.integrate import IntegrationError
     from ancf_core.messages import SceneError
     from ancf_core.scene import load_scene
@@ -115,9 +143,13 @@ def run_point(scene_path: str | None, overrides: list[str], values: dict[str, st
 
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
+    for name in POINT_FILES:
+        (out / name).unlink(missing_ok=True)
     row: dict[str, Any] = {"status": "ok", "reason": ""}
+    digest = None
     try:
         scene = load_scene(scene_path, overrides=point_overrides(overrides, values))
+        digest = scene_digest(scene)
         try:
             results = simulate(scene, progress=False)
         except IntegrationError as err:
@@ -128,7 +160,8 @@ def run_point(scene_path: str | None, overrides: list[str], values: dict[str, st
         row = {"status": "invalid", "reason": str(err).replace("\n", " ")}
     except Exception as err:  # noqa: BLE001 - one bad point must not stop a sweep
         row = {"status": "failed", "reason": f"{type(err).__name__}: {err}"}
-    (out / "summary.json").write_text(json.dumps({**row, "values": values}))
+    (out / "summary.json").write_text(json.dumps({**row, "values": values,
+                                                  "scene_digest": digest}))
     return row
 
 
@@ -178,9 +211,13 @@ def run_sweep(scene_path, points: list[dict[str, str]], out, *, overrides=(), wo
               scheduler: str | None = None, progress: bool | None = None) -> list[dict[str, Any]]:
     """Run ``points`` (:func:`sweep_points`) of the scene file ``scene_path`` (None: the
     embedded pendulum) with ``overrides`` on dask.distributed: a LocalCluster of ``workers``
-    processes, or the scheduler at ``scheduler`` (``tcp://host:port``). Writes
-    ``out/sweep.csv`` and ``out/points/<id>/``; points already done in ``out`` are skipped.
-    Returns the rows of sweep.csv."""
+    processes (>= 1), or the scheduler at ``scheduler`` (``tcp://host:port``). Writes
+    ``out/sweep.csv`` and ``out/points/<id>/``; a point done ok in ``out`` on the same whole
+    scene is reused, every other point (a changed scene, failed, invalid) is run.
+    Returns the rows of sweep.csv. Raises ValueError naming ``workers`` before anything runs."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers = {workers!r}: must be an integer >= 1 (local worker "
+                         f"processes)")
     from dask.distributed import Client, LocalCluster, as_completed
     from tqdm import tqdm
 
@@ -188,7 +225,8 @@ def run_sweep(scene_path, points: list[dict[str, str]], out, *, overrides=(), wo
     (out / "points").mkdir(parents=True, exist_ok=True)
     scene_arg = None if scene_path is None else str(Path(scene_path).resolve())
     overrides = list(overrides)
-    rows = {point_id(i): _done(out / "points" / point_id(i), points[i])
+    rows = {point_id(i): _done(out / "points" / point_id(i), points[i],
+                               point_digest(scene_arg, overrides, points[i]))
             for i in range(len(points))}
     todo = [i for i in range(len(points)) if rows[point_id(i)] is None]
     prepare_libraries(scene_arg, overrides, [points[i] for i in todo])
@@ -212,14 +250,16 @@ def run_sweep(scene_path, points: list[dict[str, str]], out, *, overrides=(), wo
     return _write_table(out, points, rows)
 
 
-def _done(folder: Path, values: dict[str, str]) -> dict[str, Any] | None:
-    """The summary of this point from an earlier run into the folder (its summary.json, with
-    the same values), else None."""
+def _done(folder: Path, values: dict[str, str], digest: str | None) -> dict[str, Any] | None:
+    """The summary of this point from an earlier run into the folder (its summary.json) when
+    that run was ok, of the same values and the same whole scene (``digest``,
+    :func:`scene_digest`; None for an invalid scene, never reused), else None: run it."""
     try:
         row = json.loads((folder / "summary.json").read_text())
     except (OSError, ValueError):
         return None
-    return row if row.get("values") == values else None
+    same = digest is not None and row.get("scene_digest") == digest
+    return row if same and row.get("values") == values and row.get("status") == "ok" else None
 
 
 def _write_table(out: Path, points, rows) -> list[dict[str, Any]]:

@@ -111,3 +111,40 @@ def test_a_measured_file_is_read_with_comments_and_refused_with_its_name(tmp_pat
         read_measurements(bad)
     with pytest.raises(ValueError, match=r"--data .*missing.csv: cannot be read"):
         read_measurements(tmp_path / "missing.csv")
+
+
+def test_max_runs_below_one_is_refused_before_any_model_is_built(monkeypatch):
+    def no_model(*args, **kwargs):
+        raise AssertionError("a model was built")
+
+    monkeypatch.setattr(model_module, "build_model", no_model)
+    scene = load_scene(None, overrides=SMALL)
+    for bad in (0, -3):
+        with pytest.raises(ValueError, match=rf"max_runs = {bad}: must be an integer >= 1"):
+            identify(scene, _measured_stub(), fit=["material.E"], max_runs=bad)
+
+
+@pytest.mark.expected_warning("the implausible-fit warning is what this test checks")
+def test_a_tip_in_millimetres_fitted_as_metres_is_a_warning(tmp_path, caplog):
+    """The data 1000 times the model's tip: whatever E the fit reaches, the residual is far
+    above the 1 m default sigma; the warning is logged and kept in identification.json."""
+    from ancf_core.identify import write_identification
+
+    data = _measured(columns=("tip_y",))
+    data["tip_y"] *= 1000.0  # mm
+    scene = load_scene(None, overrides=SMALL)
+    with caplog.at_level("WARNING", logger="ancf_core"):
+        result = identify(scene, data, fit=["material.E"], max_runs=3)
+    assert any(w.startswith("column tip_y: residual rms") for w in result.warnings)
+    assert any("column tip_y: residual rms" in r.getMessage() for r in caplog.records
+               if r.name.startswith("ancf_core") and r.levelname == "WARNING")
+    write_identification(result, tmp_path)
+    info = json.loads((tmp_path / "identification.json").read_text())
+    assert info["warnings"] == list(result.warnings)
+
+
+def test_a_plausible_fit_has_no_warnings():
+    scene = load_scene(None, overrides=SMALL)
+    result = identify(scene, _measured(columns=("tip_y",), values={"material.E": 0.75e6}),
+                      fit=["material.E"], sigma={"tip_y": 1e-3})
+    assert result.converged and result.warnings == ()

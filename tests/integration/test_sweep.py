@@ -1,5 +1,6 @@
 """Parameter sweeps on dask.distributed: the points, a real scheduler with two worker processes
-over TCP, failed points recorded, a rerun skipping what is done."""
+over TCP, failed points recorded, a rerun skipping what is done on the same whole scene and
+running the rest."""
 
 import csv
 import json
@@ -9,7 +10,7 @@ import time
 
 import pytest
 
-from ancf_core.sweep import run_sweep, split_values, sweep_points
+from ancf_core.sweep import run_point, run_sweep, split_values, sweep_points
 
 SHORT = ["solver.t_end=0.05", "beam.elements=2", "beam.element=cable", "outputs.ry_norm_at=[]"]
 
@@ -88,3 +89,39 @@ def test_a_sweep_runs_the_locking_free_element(tmp_path, cluster):
                      overrides=overrides, scheduler=cluster, progress=False)
     assert [r["status"] for r in rows] == ["ok", "ok"]
     assert float(rows[0]["tip_y"]) != float(rows[1]["tip_y"])  # E changed the motion
+
+
+def test_a_changed_base_scene_recomputes_and_a_failed_point_is_run_again(tmp_path, cluster,
+                                                                        monkeypatch):
+    """A stored point is reused only when it was ok on the same whole scene: another
+    ``solver.t_end`` in the fixed settings (not a varied key) recomputes every point, and a
+    point whose earlier run failed is run again rather than its failure kept."""
+    import ancf_core.simulation
+
+    points = sweep_points({"material.E": ["7e5", "2e6"]})
+    out = tmp_path / "out"
+    rows = run_sweep(None, points, out, overrides=SHORT, scheduler=cluster, progress=False)
+    assert [float(r["t_reached"]) for r in rows] == [0.05, 0.05]
+    shorter = [*SHORT, "solver.t_end=0.04"]
+    rows = run_sweep(None, points, out, overrides=shorter, scheduler=cluster, progress=False)
+    assert [(r["status"], float(r["t_reached"])) for r in rows] == [("ok", 0.04), ("ok", 0.04)]
+    # p0001 failed in an earlier run of the same scene (here: in this process, where the
+    # simulation raises; the workers are other processes and run it normally)
+    def broken(*args, **kwargs):
+        raise RuntimeError("the worker ran out of memory")
+
+    monkeypatch.setattr(ancf_core.simulation, "simulate", broken)
+    failed = run_point(None, shorter, points[1], str(out / "points" / "p0001"))
+    assert failed["status"] == "failed" and "out of memory" in failed["reason"]
+    assert not (out / "points" / "p0001" / "results.csv").exists()  # the old run's is gone
+    kept = (out / "points" / "p0000" / "summary.json").stat().st_mtime_ns
+    rows = run_sweep(None, points, out, overrides=shorter, scheduler=cluster, progress=False)
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    assert (out / "points" / "p0001" / "results.csv").exists()
+    assert (out / "points" / "p0000" / "summary.json").stat().st_mtime_ns == kept  # reused
+
+
+def test_workers_below_one_are_refused_before_anything_runs(tmp_path):
+    with pytest.raises(ValueError, match=r"workers = 0: must be an integer >= 1"):
+        run_sweep(None, sweep_points({"material.E": ["7e5"]}), tmp_path / "out", workers=0)
+    assert not (tmp_path / "out").exists()
