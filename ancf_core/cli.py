@@ -1,11 +1,14 @@
-"""The ``ancf`` command line: run a scene, summarise its model."""
+"""The ``ancf`` command line: run a scene, summarise its model.
+
+A command that ends short says why in one line on stderr, never a traceback: status 2 for bad
+input (scene, options, ``--out``), 1 for a failed run, a missing extra or an unexpected error,
+128 + the signal for SIGINT, SIGHUP or SIGTERM (:mod:`ancf_core.failures`, ``ANCF_DEBUG=1``).
+"""
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import logging
-import signal
 import sys
 from pathlib import Path
 
@@ -38,6 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     root.addHandler(handler)
     level = root.level
     root.setLevel(logging.INFO)
+    from ancf_core import failures
     from ancf_core.outfolder import OutputError
 
     try:
@@ -45,13 +49,16 @@ def main(argv: list[str] | None = None) -> int:
     except SceneError as err:
         print(f"ancf: invalid scene:\n{err}", file=sys.stderr)
         return 2
-    except OutputError as err:
+    except (OutputError, failures.MissingExtra) as err:
         print(f"ancf: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
+        return 2 if isinstance(err, OutputError) else 1
+    except KeyboardInterrupt as err:
         print("ancf: interrupted before the run returned (run.json says what was written)",
               file=sys.stderr)
-        return INTERRUPTED_STATUS
+        return failures.exit_status(failures.signal_of(err))
+    except Exception as err:  # the last resort: one line, the traceback only when asked
+        return failures.last_resort(" ".join(filter(None, (args.command, getattr(
+            args, "fmu_command", None)))), err)
     finally:
         root.removeHandler(handler)
         root.setLevel(level)
@@ -147,41 +154,18 @@ def load(args):
     return load_scene(args.scene, overrides=args.overrides)
 
 
-INTERRUPTED_STATUS = 130  # 128 + SIGINT, as a shell reports a command stopped by Ctrl-C
-
-
 def _run(args) -> int:
-    from ancf_core.integrate import INTERRUPTED, IntegrationError
-    from ancf_core.model import build_model
+    from ancf_core.failures import StopSignals, recorded
     from ancf_core.outfolder import prepare
-    from ancf_core.results import ResultsStream
-    from ancf_core.simulation import check_memory, simulate
+    from ancf_core.simulation import check_memory
 
     scene = load(args)
     if args.sensitivity and not _keys_ok(scene, args.sensitivity, "--sensitivity"):
         return 2
     check_memory(scene)
     out = prepare(args.out, [args.scene] if args.scene else [])
-    model = build_model(scene)
-    print(summary(model))
-    status = 0
-    with _sigterm_as_interrupt(), ResultsStream(out, model, scene.solver.compiled) as stream:
-        try:
-            results = simulate(scene, model=model, on_output=stream,
-                               sensitivities=args.sensitivity)
-        except IntegrationError as err:
-            print(f"ancf: {err}", file=sys.stderr)
-            results = err.results
-            status = INTERRUPTED_STATUS if err.reason == INTERRUPTED else 1
-    if args.check and status == 0:
-        _check(scene, results, model)
-    plots = [] if args.no_plots else ["tip_position.png", "energy.png", "configurations.png"]
-    plots += ["ry_norm.png"] if plots and any(n.startswith("ry_norm_") for n in results.names) else []
-    results.write(out, also=plots)
-    if plots:
-        from ancf_core.plots import plot_all  # matplotlib: 0.6 s to import, after the run
-
-        plot_all(results, model.beam, out)
+    with recorded(out), StopSignals() as signals:  # from here on, run.json tells every end
+        status, results, model = _run_in(args, scene, out, signals)
     s = results.stats
     code = "compiled" if s.get("compiled") else "interpreted"
     if s.get("compile_wall_time", 0) > 0.5:
@@ -194,6 +178,39 @@ def _run(args) -> int:
               f"{len(keys) * (len(model.output_names) - 1)} columns d_<output>__d_<key>")
     print(f"wrote {out}/results.csv, scene.toml, run.json" + ("" if args.no_plots else ", plots"))
     return status
+
+
+def _run_in(args, scene, out, signals):
+    """``ancf run`` into the prepared folder ``out``: (exit status, results, model)."""
+    from dataclasses import replace
+
+    from ancf_core.integrate import INTERRUPTED, IntegrationError
+    from ancf_core.model import build_model
+    from ancf_core.results import ResultsStream
+    from ancf_core.simulation import simulate
+
+    model = build_model(scene)
+    print(summary(model))
+    status = 0
+    with ResultsStream(out, model, scene.solver.compiled) as stream:
+        try:
+            results = simulate(scene, model=model, on_output=stream,
+                               sensitivities=args.sensitivity)
+        except IntegrationError as err:
+            print(f"ancf: {err}", file=sys.stderr)
+            results, status = err.results, 1
+            if err.reason == INTERRUPTED:  # run.json names the signal (SIGHUP, SIGTERM, ...)
+                results, status = replace(results, failure=signals.reason), signals.status
+    if args.check and status == 0:
+        _check(scene, results, model)
+    plots = [] if args.no_plots else ["tip_position.png", "energy.png", "configurations.png"]
+    plots += ["ry_norm.png"] if plots and any(n.startswith("ry_norm_") for n in results.names) else []
+    results.write(out, also=plots)
+    if plots:
+        from ancf_core.plots import plot_all  # matplotlib: 0.6 s to import, after the run
+
+        plot_all(results, model.beam, out)
+    return status, results, model
 
 
 def _keys_ok(scene, keys, option: str) -> bool:
@@ -211,11 +228,12 @@ def _keys_ok(scene, keys, option: str) -> bool:
 
 
 def _identify(args) -> int:
+    from ancf_core.failures import recorded
     from ancf_core.identify import (check_data, identify, parse_sigma, read_measurements,
                                     write_identification)
     from ancf_core.integrate import IntegrationError
-    from ancf_core.messages import SceneError
     from ancf_core.outfolder import prepare
+    from ancf_core.results import record_end
 
     scene = load(args)
     if not _keys_ok(scene, args.fit, "--fit"):
@@ -223,22 +241,20 @@ def _identify(args) -> int:
     try:
         sigma = parse_sigma(args.sigma)
         data = read_measurements(args.data)
-    except ValueError as err:
-        print(f"ancf: {err}", file=sys.stderr)
-        return 2
-    try:
         check_data(scene, data, f"--data {args.data}")  # columns and times, before any model
-    except SceneError as err:
+    except ValueError as err:  # a SceneError too
         print(f"ancf: {err}", file=sys.stderr)
         return 2
     out = prepare(args.out, [args.scene, args.data] if args.scene else [args.data])
-    try:
-        result = identify(scene, data, args.fit, sigma=sigma, confidence=args.confidence,
-                          max_runs=args.max_runs)
-    except IntegrationError as err:
-        print(f"ancf: {err}", file=sys.stderr)
-        return 1
-    write_identification(result, out, str(args.data))
+    with recorded(out):
+        try:
+            result = identify(scene, data, args.fit, sigma=sigma, confidence=args.confidence,
+                              max_runs=args.max_runs)
+        except IntegrationError as err:
+            print(f"ancf: {err}", file=sys.stderr)
+            record_end(out, err)
+            return 1
+        write_identification(result, out, str(args.data))
     for k in result.keys:
         lo, hi = result.intervals[k]
         print(f"{k} = {result.estimates[k]:.6g} +- {result.standard_errors[k]:.3g} "
@@ -251,6 +267,9 @@ def _identify(args) -> int:
 
 
 def _sweep(args) -> int:
+    from ancf_core.failures import require
+
+    require(("dask", "distributed"), "ancf sweep", "sweep")  # before ancf_core.sweep imports it
     from ancf_core.outfolder import prepare_sweep
     from ancf_core.scene import load_scene
     from ancf_core.sweep import point_overrides, run_sweep, split_values, sweep_points
@@ -313,31 +332,9 @@ def _check(scene, results, model) -> None:
           f"{check.error_max:.3g} m{verdict}, {within}")
 
 
-@contextlib.contextmanager
-def _sigterm_as_interrupt():
-    """SIGINT and SIGTERM stop the run at its next output, which writes what it computed (a
-    batch system's kill, not only a terminal's Ctrl-C): the handler asks the integration loop to
-    stop (:func:`ancf_core.integrate.request_stop`) and raises KeyboardInterrupt for whatever
-    else is running (model build, statics)."""
-    from ancf_core.integrate import request_stop
-
-    def interrupt(signum, frame):
-        request_stop()
-        raise KeyboardInterrupt
-
-    try:
-        previous = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
-    except ValueError:  # not the main thread: leave the signals alone
-        yield
-        return
-    try:
-        yield
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-
-
 def _static(args) -> int:
+    from ancf_core.failures import StopSignals, recorded
+    from ancf_core.results import write_run_info
     from ancf_core.statics import StaticError, solve_static
 
     if args.steps is not None and args.steps < 1:
@@ -347,14 +344,16 @@ def _static(args) -> int:
 
     scene = load(args)
     out = prepare(args.out, [args.scene] if args.scene else [])
-    status = 0
-    with _sigterm_as_interrupt():
+    status, failure = 0, None
+    with recorded(out), StopSignals() as signals:
         try:
             result = solve_static(scene, steps=args.steps)
         except StaticError as err:
             print(f"ancf: {err}", file=sys.stderr)
-            result, status = err.result, (INTERRUPTED_STATUS if err.interrupted else 1)
-    result.write(out)
+            result, failure = err.result, (signals.reason if err.interrupted else str(err))
+            status = signals.status if err.interrupted else 1
+        result.write(out)
+        write_run_info(out, ["static.csv", "run.json"], failure)  # a later run may replace them
     if len(result.load_factors):
         print(f"load factor {result.load_factors[-1]:g} in {len(result.load_factors)} steps "
               f"({int(result.iterations.sum())} Newton iterations, {result.cuts} cuts); "
@@ -364,10 +363,12 @@ def _static(args) -> int:
 
 
 def _fmu_build(args) -> int:
+    from ancf_core.failures import require
+    from ancf_core.outfolder import prepare_file
+
+    require(("pythonfmu", "fmpy"), "ancf fmu build", "fmu")
     # fmu sits above ancf_core; the command loads it only when asked (nothing else imports it)
     from fmu.build import build_fmu
-
-    from ancf_core.outfolder import prepare_file
 
     prepare_file(args.out, ".fmu")
     path = build_fmu(args.scene, args.out, overrides=args.overrides)

@@ -3,8 +3,10 @@ place where a file the run did not write gets overwritten.
 
 A run lists what it wrote in ``run.json`` (``written``); a later run into the same folder removes
 exactly those files first, so the folder never mixes two runs' results, and leaves everything
-else alone. A scene file inside the folder, where the run would write its own ``scene.toml``,
-is refused: the user's commented scene is never replaced by the dump.
+else alone. A folder that holds a file of a name a run writes (``results.csv``, ``energy.png``,
+..., :data:`WRITTEN`) that no ``run.json`` there lists is refused, whatever wrote it: the user's
+own results, a plot added after a ``--no-plots`` run, a symbolic link, a folder of that name.
+So is an input (a scene, measured data) that the run would replace, also through a link.
 """
 
 from __future__ import annotations
@@ -17,54 +19,96 @@ WRITTEN = ("results.csv", "scene.toml", "run.json", "static.csv", "tip_position.
            "energy.png", "configurations.png", "ry_norm.png", "identification.json", "fitted.csv")
 """Every file name a command may write into its folder."""
 
+SHOWN = 60
+"""Characters of an ``--out`` value a message shows at most (a 300-character name once filled
+the terminal)."""
+
 
 class OutputError(ValueError):
     """The output folder cannot be used; the message names ``--out`` and the path."""
+
+
+def shown(out) -> str:
+    """``out`` as messages show it: cut to :data:`SHOWN` characters, with its length if cut."""
+    text = str(out)
+    return text if len(text) <= SHOWN else f"{text[:SHOWN - 3]}... ({len(text)} characters)"
 
 
 def prepare(out, inputs=()) -> Path:
     """Check and create the output folder ``out`` for a run that reads ``inputs`` (files).
 
     Raises OutputError when ``out`` is empty, is or lies below a file, cannot be created or
-    written, or would have one of the ``inputs`` overwritten. Removes the files an earlier run
-    listed in its ``run.json`` (and only those). Returns the folder.
+    written (no such user for ``~user``, a name too long, a read-only place), would have one of
+    the ``inputs`` overwritten, or holds a file of a name the run writes that no earlier
+    ``run.json`` lists as written. Then removes the files an earlier run listed in its
+    ``run.json`` (and only those). Returns the folder.
     """
     if out is None or str(out).strip() == "":
         raise OutputError("--out '': give a folder name (the current folder is not used)")
-    path = _usable_folder(Path(out).expanduser(), out)
+    path = _usable_folder(_expanded(out), out)
     for given in inputs:
-        given = Path(given).resolve()
-        if given.parent == path.resolve() and given.name in WRITTEN:
-            raise OutputError(f"--out {out}: the run would overwrite its input {given}; choose "
-                              f"another folder (the run writes {', '.join(WRITTEN[:3])}, ...)")
-    _remove_earlier_run(path)
+        for name in WRITTEN:
+            if _same(path / name, given):
+                raise OutputError(f"--out {shown(out)}: the run would overwrite its input "
+                                  f"{given} (as {name}); choose another folder (the run writes "
+                                  f"{', '.join(WRITTEN[:3])}, ...)")
+    ours = _earlier_run(path)
+    present = [n for n in WRITTEN if os.path.lexists(path / n)]
+    foreign = [n for n in present if n not in ours or (path / n).is_dir() and
+               not (path / n).is_symlink()]
+    if foreign:
+        raise OutputError(f"--out {shown(out)}: holds {', '.join(foreign)}, not written by an "
+                          f"earlier run (no run.json there lists it) and a run would replace "
+                          f"it; move it or choose another folder")
+    for name in present:  # every one listed by the earlier run: a link goes, not its target
+        (path / name).unlink(missing_ok=True)
     return path
+
+
+def _expanded(out) -> Path:
+    try:
+        return Path(out).expanduser()
+    except RuntimeError:  # "~nosuchuser/x": pathlib cannot find that home folder
+        user = str(out).split("/", 1)[0]
+        raise OutputError(f"--out {shown(out)}: no user {user[1:]!r} for {user}; write the "
+                          f"folder out in full") from None
+
+
+def _same(path: Path, given) -> bool:
+    """Whether ``path`` is the file ``given`` (through a link or as a hard link too)."""
+    try:
+        return os.path.exists(path) and os.path.samefile(path, given)
+    except OSError:
+        return False
 
 
 def _usable_folder(path: Path, out) -> Path:
     """``path`` as a folder that exists (created) and is writable; OutputError naming ``out``."""
-    for parent in [path, *path.parents]:
-        if parent.exists() and not parent.is_dir():
-            what = "is a file" if str(parent) == str(out) else f"needs the folder {parent}, a file"
-            raise OutputError(f"--out {out}: {what}; give a folder")
     try:
+        for parent in [path, *path.parents]:
+            if parent.exists() and not parent.is_dir():
+                what = ("is a file" if str(parent) == str(out)
+                        else f"needs the folder {shown(parent)}, a file")
+                raise OutputError(f"--out {shown(out)}: {what}; give a folder")
         path.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise OutputError(f"--out {out}: cannot be created ({err.strerror})") from None
+    except OSError as err:  # ENAMETOOLONG, EACCES, ENOENT below /proc, a read-only file system
+        where = f" in {shown(path.parent)}" if path.parent.is_dir() else ""
+        raise OutputError(f"--out {shown(out)}: cannot be created{where} "
+                          f"({err.strerror or err})") from None
     if not os.access(path, os.W_OK | os.X_OK):
-        raise OutputError(f"--out {out}: not writable")
+        raise OutputError(f"--out {shown(out)}: not writable")
     return path
 
 
-def _remove_earlier_run(path: Path) -> None:
-    info = path / "run.json"
+def _earlier_run(path: Path) -> set[str]:
+    """The file names an earlier run's ``run.json`` in ``path`` lists as written (only names a
+    run writes, never a path of the user's choosing); none when there is no readable one."""
     try:
-        written = json.loads(info.read_text()).get("written", [])
+        written = json.loads((path / "run.json").read_text()).get("written", [])
     except (OSError, ValueError, AttributeError):
-        return  # no earlier run of ours, or not a run.json we can read: touch nothing
-    for name in written:
-        if name in WRITTEN:  # never a path of the user's choosing
-            (path / name).unlink(missing_ok=True)
+        return set()  # no earlier run of ours, or not a run.json we can read
+    return {n for n in written if isinstance(n, str) and n in WRITTEN} if isinstance(
+        written, list) else set()
 
 
 def prepare_file(out, suffix: str) -> Path:
@@ -72,14 +116,18 @@ def prepare_file(out, suffix: str) -> Path:
     empty, not a folder, its folder creatable and writable, the expected ``suffix``."""
     if out is None or str(out).strip() == "":
         raise OutputError("--out '': give a file name")
-    path = Path(out).expanduser()
-    if path.is_dir():
-        raise OutputError(f"--out {out}: is a folder; give a file name ending in {suffix}")
+    path = _expanded(out)
+    try:
+        if path.is_dir():
+            raise OutputError(f"--out {shown(out)}: is a folder; give a file name ending in "
+                              f"{suffix}")
+    except OSError as err:  # a name too long for the file system
+        raise OutputError(f"--out {shown(out)}: cannot be written ({err.strerror or err})") from None
     if path.suffix != suffix:
-        raise OutputError(f"--out {out}: give a file name ending in {suffix}")
+        raise OutputError(f"--out {shown(out)}: give a file name ending in {suffix}")
     _usable_folder(path.parent, out)
     if path.exists() and not os.access(path, os.W_OK):
-        raise OutputError(f"--out {out}: not writable")
+        raise OutputError(f"--out {shown(out)}: not writable")
     return path
 
 
@@ -88,4 +136,4 @@ def prepare_sweep(out) -> Path:
     a folder of an earlier sweep keeps its points, which the sweep reuses."""
     if out is None or str(out).strip() == "":
         raise OutputError("--out '': give a folder name (the current folder is not used)")
-    return _usable_folder(Path(out).expanduser(), out)
+    return _usable_folder(_expanded(out), out)

@@ -62,10 +62,10 @@ class Results:
         write_csv(out / "results.csv", self.data)
         written = ["results.csv"]
         if self.scene is not None:
-            (out / "scene.toml").write_text(dump_scene(self.scene))
+            new_file(out / "scene.toml").write_text(dump_scene(self.scene))
             written.append("scene.toml")
         info = {**self.run_info(), "written": [*written, "run.json", *also]}
-        (out / "run.json").write_text(json.dumps(info, indent=2, default=str))
+        new_file(out / "run.json").write_text(json.dumps(info, indent=2, default=str))
         return out
 
     def run_info(self) -> dict:
@@ -96,11 +96,20 @@ CSV_FORMAT = "%.12g"
 """Every number of results.csv: 12 significant digits, a round trip of the outputs' accuracy."""
 
 
+def new_file(path) -> Path:
+    """``path``, made ready to be written as a new file: a symbolic link there is removed, so
+    that writing never goes through it into the file it points at (the user's)."""
+    path = Path(path)
+    if path.is_symlink():
+        path.unlink()
+    return path
+
+
 def write_csv(path, data: np.ndarray) -> None:
     """Write a structured array as CSV: a header of its field names, 12 significant digits."""
     names = data.dtype.names
     columns = np.column_stack([data[n] for n in names])
-    np.savetxt(path, columns, delimiter=",", header=",".join(names), comments="", fmt=CSV_FORMAT)
+    np.savetxt(new_file(path), columns, delimiter=",", header=",".join(names), comments="", fmt=CSV_FORMAT)
 
 
 FLUSH_INTERVAL = 0.5
@@ -114,7 +123,8 @@ class ResultsStream:
 
     Call it as ``on_output(t, e, v)`` (s, nodal coordinates, velocities): each call evaluates the
     outputs of ``model`` at that state and appends one row. The run's :meth:`Results.write`
-    rewrites the files in full at the end (identical rows, final run.json).
+    rewrites the files in full at the end (identical rows, final run.json). Leaving the ``with``
+    block by any exception records it in run.json (:func:`record_end`).
     """
 
     def __init__(self, out_dir, model, compiled: bool | str = False):
@@ -124,14 +134,14 @@ class ResultsStream:
         self.model, self.compiled = model, compiled
         self._function = None  # fetched at the first row, once the run has prepared it
         self._u = model.default_u()
-        self._file = open(self.out / "results.csv", "w", buffering=1 << 16)
+        self._file = open(new_file(self.out / "results.csv"), "w", buffering=1 << 16)
         self._file.write(",".join(model.output_names) + "\n")
         self.t_last = None  # s, time of the last row written
         self._flushed = time.perf_counter()
-        (self.out / "scene.toml").write_text(dump_scene(model.scene))
+        new_file(self.out / "scene.toml").write_text(dump_scene(model.scene))
         running = {"status": "running", "written": ["results.csv", "scene.toml", "run.json"],
                    "units": {d.name: d.unit for d in model.outputs}}
-        (self.out / "run.json").write_text(json.dumps(running, indent=2))
+        new_file(self.out / "run.json").write_text(json.dumps(running, indent=2))
 
     def __call__(self, t: float, e: np.ndarray, v: np.ndarray) -> None:
         if self._function is None:
@@ -154,13 +164,51 @@ class ResultsStream:
 
     def __exit__(self, kind, value, trace) -> None:
         self.close()
-        if kind is not None and issubclass(kind, KeyboardInterrupt):
-            # stopped before the run could end it (e.g. while the model was still being
-            # prepared): say so instead of leaving "running" behind
-            info = json.loads((self.out / "run.json").read_text())
-            info.update(status="interrupted", t_reached=self.t_last,
-                        failure="interrupted (SIGINT or SIGTERM) before the run returned")
-            (self.out / "run.json").write_text(json.dumps(info, indent=2))
+        if value is not None:
+            # stopped before the run could end it (an interrupt while the model was still being
+            # prepared, a crash): say so instead of leaving "running" behind
+            record_end(self.out, value, t_reached=self.t_last)
+
+
+def write_run_info(out_dir, written, failure: str | None = None) -> Path:
+    """Write a short ``run.json`` into ``out_dir`` for a command whose files are not
+    :class:`Results` (``ancf static``): ``status`` (``"ok"``, or ``"interrupted"``/``"failed"``
+    from ``failure``, the reason) and the file names ``written``, which a later run into the
+    folder may then replace (:mod:`ancf_core.outfolder`)."""
+    status = ("ok" if failure is None else "interrupted" if failure.startswith("interrupted")
+              else "failed")
+    info = {"status": status, "failure": failure, "written": list(written)}
+    path = new_file(Path(out_dir) / "run.json")
+    path.write_text(json.dumps(info, indent=2))
+    return path
+
+
+def record_end(out_dir, err: BaseException, t_reached: float | None = None) -> None:
+    """Record in ``out_dir/run.json`` that the run ended by ``err``: status ``"interrupted"``
+    (a KeyboardInterrupt; ``failure`` names its signal) or ``"failed"`` (``failure`` is
+    ``"<type>: <message>"``). A run.json that already records a failure keeps the first one;
+    ``t_reached`` (s), when given, replaces the recorded time. Never raises: it runs while
+    another error is on its way to the user, who must see that one."""
+    from ancf_core.failures import one_line, signal_of
+
+    path = Path(out_dir) / "run.json"
+    try:
+        info = json.loads(path.read_text()) if path.is_file() else {"written": ["run.json"]}
+        if not isinstance(info, dict) or info.get("status") in ("failed", "interrupted"):
+            return
+        if isinstance(err, KeyboardInterrupt):
+            import signal
+
+            name = signal.Signals(signal_of(err)).name
+            info.update(status="interrupted",
+                        failure=f"interrupted ({name}) before the run returned")
+        else:
+            info.update(status="failed", failure=one_line(err))
+        if t_reached is not None or "t_reached" not in info:
+            info["t_reached"] = t_reached
+        new_file(path).write_text(json.dumps(info, indent=2, default=str))
+    except (OSError, ValueError):
+        pass  # an unreadable or unwritable folder: the error itself is still told on stderr
 
 
 def structured(names, columns) -> np.ndarray:

@@ -5,6 +5,7 @@ neither, and fmpy's validation requires the latter)."""
 from __future__ import annotations
 
 import logging
+import os
 import shutil
 import subprocess
 import tempfile
@@ -41,12 +42,30 @@ def build_fmu(scene_path=None, out="ancf_beam.fmu", overrides=()) -> Path:
     (e.g. ``"fmu.inputs=['root_torque']"``). The scene is validated first; the FMU bundles it as
     ``resources/scene.toml`` together with ``casadi_models`` and ``ancf_core`` as imported here,
     and a ``requirements.txt``.
-    """
-    from pythonfmu import FmuBuilder
 
+    The FMU is built as a hidden file beside ``out`` and moved to ``out`` (:func:`os.replace`)
+    only once complete: a build that fails or is interrupted leaves no file at ``out`` (an
+    earlier FMU there stays as it was) and removes its partial one.
+    """
     scene = load_scene(scene_path, overrides=overrides)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
+    # beside out, so that os.replace is a rename on one file system; ".fmu": pythonfmu takes a
+    # dest of that suffix as the file to write
+    part = out.with_name(f".{out.stem}.{os.getpid()}.part.fmu")
+    try:
+        built = _build(scene, part)
+        os.replace(built, out)
+    except BaseException:
+        part.unlink(missing_ok=True)
+        raise
+    return out
+
+
+def _build(scene, dest: Path) -> Path:
+    """Build the complete FMU of ``scene`` at ``dest``; return the file written."""
+    from pythonfmu import FmuBuilder
+
     with tempfile.TemporaryDirectory(prefix="ancf_fmu_") as tmp:
         tmp = Path(tmp)
         (tmp / "scene.toml").write_text(dump_scene(scene))
@@ -64,7 +83,7 @@ def build_fmu(scene_path=None, out="ancf_beam.fmu", overrides=()) -> Path:
 
             shutil.copy2(path, lib / path.name)
             shutil.copy2(digest_path(path), lib / digest_path(path).name)  # checked at loading
-        built = FmuBuilder.build_FMU(SLAVE, dest=out, project_files=[tmp / "scene.toml",
+        built = FmuBuilder.build_FMU(SLAVE, dest=dest, project_files=[tmp / "scene.toml",
                                      tmp / "requirements.txt", lib, BUNDLE, *packages],
                                      canGetAndSetFMUstate=True, canSerializeFMUstate=True)
     complete_model_description(Path(built), _units(scene), _dependencies(scene))

@@ -186,6 +186,7 @@ def test_a_reused_folder_holds_no_file_of_the_earlier_run(tmp_path, capsys):
 
 
 # --- interrupts: the first SIGINT or SIGTERM stops at the next output and keeps the results
+# (SIGHUP too, and crashes: tests/integration/test_hostile_cli.py)
 INTERRUPT_AFTER = 0.5  # s after the first rows: the 20 s interpreted run is far from done
 
 
@@ -207,7 +208,7 @@ def test_a_signal_stops_the_run_at_an_output_and_keeps_it(tmp_path, signum):
     time.sleep(INTERRUPT_AFTER)
     proc.send_signal(getattr(signal, signum))
     out, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, (out, err)
+    assert proc.returncode == 128 + getattr(signal, signum), (out, err)  # 130, 143: as a shell
     info = json.loads((tmp_path / "run.json").read_text())
     assert info["status"] == "interrupted" and 0 < info["t_reached"] < 20
     _, rows = _csv(tmp_path / "results.csv")
