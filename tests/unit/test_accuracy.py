@@ -183,3 +183,14 @@ def test_default_accuracy_is_documented():
     from pathlib import Path
     text = (Path(__file__).parents[2] / "docs" / "scenes.md").read_text(encoding="utf-8")
     assert f"| `accuracy` | float | m | `{DEFAULT_ACCURACY:.0e}`".replace("e-0", "e-") in text
+
+
+def test_the_rtol_factors_are_documented():
+    """docs/scenes.md's `rtol` row states both factors of RTOL_PER_ACCURACY (it once said 0.003
+    for order 2 while the code used 0.001)."""
+    from pathlib import Path
+    from ancf_core.accuracy import RTOL_PER_ACCURACY
+    text = (Path(__file__).parents[2] / "docs" / "scenes.md").read_text(encoding="utf-8")
+    row = next(line for line in text.splitlines() if line.startswith("| `rtol` |"))
+    assert (f"{RTOL_PER_ACCURACY[5]:g} `accuracy / beam.length` at BDF-5, "
+            f"{RTOL_PER_ACCURACY[2]:g} of it at order 2") in row
