@@ -95,32 +95,63 @@ static fmi2Status settle(Shim *s, fmi2Status status) {
   return status;
 }
 
+/* A fatal message to the master, formatted here (the master's logger may not format). */
+static void fatal(const fmi2CallbackFunctions *to, fmi2String instance, const char *text) {
+  if (to && to->logger) tell(to, instance, fmi2Fatal, "logStatusFatal", text);
+}
+
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String guid,
                               fmi2String resources, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
   Dl_info info;
-  char path[4096];
+  char path[4096], text[6000];
   char *dot;
-  Shim *s = (Shim *)calloc(1, sizeof(Shim));
-  if (!s || !dladdr((void *)fmi2Instantiate, &info)) return NULL;
+  const char *missing = NULL;
+  Shim *s;
+  if (!functions) return NULL; /* FMI 2.0 requires them; nobody to tell */
+  s = (Shim *)calloc(1, sizeof(Shim));
+  if (!s) {
+    fatal(functions, instanceName, "out of memory for the status shim");
+    return NULL;
+  }
+  if (!dladdr((void *)fmi2Instantiate, &info) || !info.dli_fname) {
+    fatal(functions, instanceName, "the status shim cannot find its own file (dladdr)");
+    free(s);
+    return NULL;
+  }
   snprintf(path, sizeof path, "%s", info.dli_fname);
   dot = strrchr(path, '.');
-  if (!dot) return NULL;
+  if (!dot) {
+    snprintf(text, sizeof text, "the status shim's file %s has no extension: cannot name the "
+             "wrapper beside it", path);
+    fatal(functions, instanceName, text);
+    free(s);
+    return NULL;
+  }
   snprintf(dot, sizeof path - (dot - path), "_pythonfmu.so");
   s->master = *functions;
   s->debug = loggingOn;
   s->name = instanceName;
   s->lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
   if (!s->lib) {
-    char text[6000];
     snprintf(text, sizeof text, "cannot load %s: %s", path, dlerror());
-    if (functions->logger) tell(functions, instanceName, fmi2Fatal, "logStatusFatal", text);
+    fatal(functions, instanceName, text);
     free(s);
     return NULL;
   }
-#define F(name) s->name = (name##TYPE *)dlsym(s->lib, #name);
+  /* every function this shim forwards to: a wrapper without one would be called through NULL */
+#define F(name) \
+  if (!(s->name = (name##TYPE *)dlsym(s->lib, #name)) && !missing) missing = #name;
   FUNCTIONS
 #undef F
+  if (missing) {
+    snprintf(text, sizeof text, "%s has no %s: not the pythonfmu wrapper this shim forwards to",
+             path, missing);
+    fatal(functions, instanceName, text);
+    dlclose(s->lib);
+    free(s);
+    return NULL;
+  }
   s->own = *functions;
   s->own.logger = relay;
   s->own.componentEnvironment = s;
@@ -147,6 +178,7 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n,
                                const fmi2String categories[]) {
+  (void)n, (void)categories; /* categories: the relay filters by status, not by category */
   ((Shim *)c)->debug = on; /* the wrapper keeps logging everything to the relay */
   return fmi2OK;
 }
