@@ -51,19 +51,39 @@ matches."""
 
 
 class CompileError(RuntimeError):
-    """The C compiler failed on generated model code."""
+    """Compiled model code is unavailable: the C compiler failed, or a library, the cache folder
+    or the SUNDIALS build cannot be used (with ``solver.compiled = "auto"`` a reason to run
+    interpreted, with True an error)."""
+
+
+class CacheFolderError(CompileError):
+    """The folder ``$ANCF_CACHE_DIR`` names cannot hold libraries (a file, or not creatable): an
+    error even with ``solver.compiled = "auto"``, because the user asked for that folder, and
+    running interpreted instead would hide the mistake behind a run 5-10x slower."""
 
 
 def cache_dir() -> Path:
     """Folder of the cached shared libraries, created private (0700) if needed:
     ``$ANCF_CACHE_DIR`` (made absolute), else ``$XDG_CACHE_HOME/ancf-beam/lib``, else
-    ``~/.cache/ancf-beam/lib``."""
-    root = os.environ.get("ANCF_CACHE_DIR")
+    ``~/.cache/ancf-beam/lib``. Raises :class:`CacheFolderError` when ``$ANCF_CACHE_DIR`` is
+    not usable, :class:`CompileError` when the default folder is not."""
+    named = os.environ.get("ANCF_CACHE_DIR")
+    root = named
     if not root:
         base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
         root = Path(base) / "ancf-beam" / "lib"
     path = Path(root).expanduser().absolute()
-    path.mkdir(mode=0o700, parents=True, exist_ok=True)
+    try:
+        path.mkdir(mode=0o700, parents=True, exist_ok=True)
+    except OSError as err:
+        why = "it is a file, not a folder" if path.exists() and not path.is_dir() else \
+            (err.strerror or str(err))
+        if named:
+            raise CacheFolderError(f"ANCF_CACHE_DIR = {named!r}: {path} cannot hold compiled "
+                                   f"model code: {why}; point it at a folder or unset it") \
+                from None
+        raise CompileError(f"no usable cache folder for compiled model code: {path}: {why}") \
+            from None
     return path
 
 
@@ -86,22 +106,50 @@ def _matches(path: str, mtime_ns: int, size: int, digest_mtime_ns: int) -> bool:
         return False
 
 
-def trusted(library: Path) -> bool:
-    """Whether a library may be loaded: its recorded SHA-256 matches (not truncated, not
-    replaced) and nobody but its owner can write it. A library that is not trusted is never
-    loaded: a cached one is rebuilt, a shipped one passed over."""
+def _owner_problem(what: str, path: Path, st: os.stat_result) -> str | None:
+    """Why ``path`` (stat ``st``) could be replaced by someone other than this user: owned by
+    another user (root aside, who can replace anything anyway), or writable by group or others."""
+    uid = os.getuid() if hasattr(os, "getuid") else None  # no owners to compare off POSIX
+    if uid is not None and st.st_uid not in (uid, 0):
+        return f"{what} {path} is owned by uid {st.st_uid}, not by this user (uid {uid})"
+    if st.st_mode & 0o022:
+        return (f"{what} {path} (mode {st.st_mode & 0o777:04o}) is writable by group or others, "
+                f"who could replace its libraries: chmod go-w {path}")
+    return None
+
+
+def folder_problem(folder: Path) -> str | None:
+    """Why libraries in ``folder`` may not be trusted (:func:`_owner_problem`), or None."""
+    try:
+        return _owner_problem("folder", folder, folder.stat())
+    except OSError as err:
+        return f"folder {folder}: {err.strerror or err}"
+
+
+def distrust(library: Path) -> str | None:
+    """Why ``library`` may not be loaded, or None: it must exist, its recorded SHA-256 match
+    (not truncated, not replaced), and only its owner, this user, can write it or its folder."""
     try:
         st = library.stat()
     except OSError:
-        return False
-    if st.st_mode & 0o022:
-        log.warning("refusing %s: writable by others than its owner", library)
-        return False
+        return f"{library} does not exist"
+    problem = folder_problem(library.parent) or _owner_problem("library", library, st)
+    if problem:
+        return problem
     try:
         recorded = digest_path(library).stat().st_mtime_ns
     except OSError:
-        return False
-    return _matches(str(library), st.st_mtime_ns, st.st_size, recorded)
+        return f"{library} has no recorded SHA-256 ({digest_path(library).name})"
+    if not _matches(str(library), st.st_mtime_ns, st.st_size, recorded):
+        return f"{library} does not match the SHA-256 recorded when it was built (truncated or " \
+               f"replaced)"
+    return None
+
+
+def trusted(library: Path) -> bool:
+    """Whether a library may be loaded (:func:`distrust` has nothing against it). A library
+    that is not trusted is never loaded: a cached one is rebuilt, a shipped one passed over."""
+    return distrust(library) is None
 
 
 def libraries() -> list[Path]:
@@ -207,24 +255,24 @@ class Request:
     names: tuple[str, ...]
     build: Callable[[], list[ca.Function]]
     with_jacobian: tuple[str, ...] = ()
-    extra_source: str = ""
-    """C appended to the generated code (e.g. a driver calling the generated Functions)."""
+    extra_source: Path | None = None
+    """A C file appended to the generated code (e.g. a driver calling the generated Functions),
+    read when the library is compiled: a cached library does not need it."""
     link: tuple[str, ...] = ()
     """Further arguments of the link (shared libraries the extra source calls, rpath)."""
 
 
 def ensure(*requests: Request) -> list[Path]:
-    """The library file of each request, compiling the missing ones concurrently."""
-    try:
-        folder = cache_dir()
-    except OSError as err:  # e.g. a read-only home: a reason to run interpreted, not to fail
-        raise CompileError(f"no usable cache folder for compiled model code: {err}") from None
-    paths = [next((d / f"ancf_{r.key}.so" for d in SHIPPED if trusted(d / f"ancf_{r.key}.so")),
-                  folder / f"ancf_{r.key}.so") for r in requests]
+    """The library file of each request, compiling the missing ones concurrently. Raises
+    :class:`CompileError` (:class:`CacheFolderError` for an unusable ``$ANCF_CACHE_DIR``)."""
+    folder = cache_dir()
+    problem = folder_problem(folder)
+    if problem:  # whoever can write there could swap a library between its check and its load
+        raise CompileError(f"refusing the cache folder of compiled model code: {problem}")
+    paths = [_shipped(f"ancf_{r.key}.so") or folder / f"ancf_{r.key}.so" for r in requests]
     for p in paths:
         if p.parent == folder and p.exists() and not trusted(p):
-            log.warning("rebuilding %s: it does not match the SHA-256 recorded when it was built "
-                        "(truncated or replaced)", p.name)
+            log.warning("rebuilding %s: %s", p.name, distrust(p))
             p.unlink(missing_ok=True)
     missing = [(r, p) for r, p in zip(requests, paths) if not p.exists()]
     if missing:
@@ -236,6 +284,19 @@ def ensure(*requests: Request) -> list[Path]:
             raise CompileError(f"compiled model code could not be written to {folder}: {err}") \
                 from None
     return paths
+
+
+def _shipped(name: str) -> Path | None:
+    """The trusted library ``name`` of the first :data:`SHIPPED` folder holding one, or None; a
+    shipped one that is there but not trusted is passed over with a warning."""
+    for folder in SHIPPED:
+        path = folder / name
+        problem = distrust(path)
+        if problem is None:
+            return path
+        if path.exists():
+            log.warning("passing over the shipped library: %s", problem)
+    return None
 
 
 def lock_path(library: Path) -> Path:
@@ -322,6 +383,13 @@ def _compile_all(jobs: list[tuple[Request, Path]]) -> None:
 
 
 def _generate(request: Request, folder: Path) -> Path:
+    extra = ""
+    if request.extra_source is not None:
+        try:
+            extra = request.extra_source.read_text()
+        except OSError as err:
+            raise CompileError(f"{request.extra_source}, C source of library {request.key}, "
+                               f"cannot be read: {err.strerror or err}") from None
     functions = request.build()
     names = tuple(f.name() for f in functions)
     if not set(request.names) <= set(names):
@@ -333,7 +401,7 @@ def _generate(request: Request, folder: Path) -> Path:
             cg.add(f.jacobian())  # named jac_<name>
     cg.generate(str(folder) + os.sep)
     source = folder / f"ancf_{request.key}.c"
-    if request.extra_source:
+    if extra:
         with source.open("a") as f:
-            f.write("\n" + request.extra_source)
+            f.write("\n" + extra)
     return source

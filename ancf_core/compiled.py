@@ -24,10 +24,14 @@ def outputs_request(model) -> codecache.Request:
 
 def prepare(*requests: codecache.Request, compiled: bool | str = "auto") -> None:
     """Compile the missing libraries of ``requests`` side by side (one compiler per library),
-    so a first run waits for the slowest, not for their sum. Failures are left to the loads."""
+    so a first run waits for the slowest, not for their sum. Failures are left to the loads,
+    but for an unusable ``$ANCF_CACHE_DIR`` (:class:`codecache.CacheFolderError`): an error
+    before anything is built."""
     if codecache.use_compiled(compiled):
         try:
             codecache.ensure(*requests)
+        except codecache.CacheFolderError:
+            raise
         except codecache.CompileError:
             pass  # reported by the load that needs the library, with the fallback policy
 
@@ -41,12 +45,14 @@ def state_outputs(model) -> ca.Function:
 
 
 def outputs_function(model, compiled: bool | str) -> ca.Function:
-    """:func:`state_outputs`, from its compiled library when ``compiled`` asks for it."""
+    """:func:`state_outputs`, from its compiled library when ``compiled`` asks for it (with
+    "auto", interpreted with a warning when the library is unavailable; an unusable
+    ``$ANCF_CACHE_DIR`` is an error either way, :class:`codecache.CacheFolderError`)."""
     if codecache.use_compiled(compiled):
         try:
             return codecache.load(outputs_request(model))[0][OUTPUTS_NAME]
         except codecache.CompileError as err:
-            if compiled is True:
+            if compiled is True or isinstance(err, codecache.CacheFolderError):
                 raise
             log.warning("compiled outputs unavailable, evaluating interpreted: %s", err)
     return state_outputs(model)

@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import ctypes
 from dataclasses import dataclass
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from casadi_models.implicit import CORRECTION, MULTIPLIER, VELOCITY, ImplicitDae
 from ancf_core import codecache
+from ancf_core.sundials import check_abi, load_sundials
 
 # Absolute tolerance of the multipliers lambda (N, N m). scikit-sundae does not expose
 # IDASetSuppressAlg; an absolute tolerance this large gives the multipliers a weight of ~1e-12
@@ -109,7 +109,8 @@ class CompiledIda:
     """IDA in C on the compiled residual (ancf_core/ida_driver.c): no Python inside a step."""
 
     def __init__(self, library: str, settings: Settings, n: int, n_p: int):
-        _load_sundials()
+        load_sundials()
+        check_abi()  # the driver's prototypes hold for this SUNDIALS only
         self._lib = lib = ctypes.CDLL(library)
         if lib.ancf_ida_size() != n:  # a foreign library under this key: never integrate it
             raise codecache.CompileError(f"library {library} does not match the model: "
@@ -117,10 +118,12 @@ class CompiledIda:
         dbl, ptr = ctypes.c_double, ctypes.c_void_p
         lib.ancf_ida_create.restype = ptr
         lib.ancf_ida_create.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int, dbl, ptr, ptr,
-                                        ctypes.c_int, ctypes.c_long, ctypes.c_int, ctypes.c_int]
+                                        ctypes.c_int, ctypes.c_long, ctypes.c_int, ctypes.c_int,
+                                        ctypes.c_char_p, ctypes.c_int]
         lib.ancf_ida_init.argtypes = [ptr, dbl, ptr, ptr]
         lib.ancf_ida_solve.argtypes = [ptr, dbl, ctypes.c_int, ptr, ptr, ptr]
         lib.ancf_ida_set_p.argtypes = [ptr, ptr, ctypes.c_int]
+        lib.ancf_ida_set_p.restype = ctypes.c_int
         lib.ancf_ida_stats.argtypes = [ptr, ptr]
         lib.ancf_ida_free.argtypes = [ptr]
         self._n, self._np = n, n_p
@@ -133,12 +136,16 @@ class CompiledIda:
         ident = np.ones(n)
         ident[settings.algebraic] = 0.0
         atol = np.ascontiguousarray(settings.atol, float)
+        if atol.shape != (n,):
+            raise ValueError(f"settings.atol: {atol.size} tolerances for {n} unknowns")
         lower, upper = settings.band or (-1, -1)
+        why = ctypes.create_string_buffer(512)
         self._h = lib.ancf_ida_create(n, lower, upper, settings.rtol, atol.ctypes.data,
                                       ident.ctypes.data, settings.max_order, settings.max_steps,
-                                      n_p, int(settings.explicit))
+                                      n_p, int(settings.explicit), why, len(why))
         if not self._h:
-            raise RuntimeError("the IDA driver could not be created")
+            raise RuntimeError(f"the IDA driver of {library} could not be created: "
+                               f"{why.value.decode(errors='replace') or 'no reason given'}")
         self._free = lib.ancf_ida_free
 
     def __del__(self):
@@ -147,11 +154,18 @@ class CompiledIda:
             self._h = None
 
     def set_p(self, u: np.ndarray) -> None:
-        u = np.ascontiguousarray(u, float)
+        """The model's parameter vector u (units of ``model.u_names``) from now on."""
+        u = np.ascontiguousarray(u, float).ravel()
+        if u.size != self._np:  # the C side would read or write past the vector
+            raise ValueError(f"parameter vector u: {u.size} values, the compiled model expects "
+                             f"{self._np}")
         self._lib.ancf_ida_set_p(self._h, u.ctypes.data, self._np)
 
     def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:
-        y, yp = np.ascontiguousarray(y, float), np.ascontiguousarray(yp, float)
+        y, yp = np.ascontiguousarray(y, float).ravel(), np.ascontiguousarray(yp, float).ravel()
+        if y.size != self._n or yp.size != self._n:
+            raise ValueError(f"initial state: y has {y.size} and yp {yp.size} values, the "
+                             f"compiled model expects {self._n}")
         return self._lib.ancf_ida_init(self._h, t, y.ctypes.data, yp.ctypes.data)
 
     def solve(self, tout: float, land: bool):
@@ -297,34 +311,6 @@ class _TooMuchWork:
 
 
 STAT_NAMES = ("nsteps", "nfevals", "nlinsetups", "netfails", "nncfails")
-
-
-def sundials_libraries() -> tuple[Path, tuple[str, ...]]:
-    """(folder, file names) of the SUNDIALS libraries scikit-sundae ships that the driver calls,
-    in load order. Found without importing sksundae (which imports SciPy's sparse module, whose
-    teardown crashed a non-Python host's interpreter finalisation in 4 of 5 runs)."""
-    import importlib.util
-
-    spec = importlib.util.find_spec("sksundae")
-    if spec is None or not spec.origin:
-        raise RuntimeError("scikit-sundae is not installed: pip install 'scikit-sundae>=1.2'")
-    folder = Path(spec.origin).resolve().parents[1] / "scikit_sundae.libs"
-    names = []
-    for part in ("core", "nvecserial", "sunmatrixband", "sunmatrixdense", "sunlinsolband",
-                 "sunlinsoldense", "ida", "cvode"):
-        found = sorted(folder.glob(f"libsundials_{part}-*.so*"))
-        if not found:
-            raise RuntimeError(f"scikit-sundae's libsundials_{part} not found in {folder}")
-        names.append(found[0].name)
-    return folder, tuple(names)
-
-
-def _load_sundials() -> None:
-    """Load scikit-sundae's SUNDIALS into the process, so that the driver finds them by soname
-    wherever the library was linked (an FMU's shipped library carries another machine's rpath)."""
-    folder, names = sundials_libraries()
-    for name in names:
-        ctypes.CDLL(str(folder / name), mode=ctypes.RTLD_GLOBAL)
 
 
 def flag_text(flag: int) -> str:

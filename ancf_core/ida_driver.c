@@ -5,10 +5,13 @@
    linked against the SUNDIALS libraries that scikit-sundae ships, so that IDA calls the model's
    residual and Newton matrix without passing through Python: a communication step is one call
    of ancf_ida_solve. The SUNDIALS declarations below are those of its public headers (7.x, double
-   precision, 32-bit indices, no MPI: scikit-sundae's build); scikit-sundae ships no headers.
-   Every function returns a SUNDIALS flag (>= 0 success). */
+   precision, 32-bit indices, no MPI: scikit-sundae's build); scikit-sundae ships no headers, so
+   ancf_core/sundials.py probes the loaded libraries for exactly that (sundials_abi) before
+   anything here is compiled or called. ancf_ida_create returns NULL and says why; the other
+   functions return a SUNDIALS flag (>= 0 success). */
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -93,6 +96,9 @@ int ancf_implicit_newton(const casadi_real **arg, casadi_real **res, casadi_int 
 int ancf_implicit_newton_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw,
                               casadi_int *sz_w);
 const casadi_int *ancf_implicit_newton_sparsity_out(casadi_int i);
+const casadi_int *ancf_implicit_residual_sparsity_in(casadi_int i);
+
+void ancf_ida_free(void *h);
 
 typedef struct {
   SUNContext ctx;
@@ -100,7 +106,7 @@ typedef struct {
   N_Vector y, yp, atol, id;
   SUNMatrix A;
   SUNLinearSolver LS;
-  int n, banded, explicit;
+  int n, np, banded, explicit;
   double t, cj;  /* argument buffers of the generated functions */
   double *p, *J;
   const casadi_real **arg;
@@ -132,6 +138,9 @@ static int rhs(sunrealtype t, N_Vector x, N_Vector xdot, void *data) {
   return ancf_implicit_residual(d->arg, d->res, d->iw, d->w, 0) ? -1 : 0;
 }
 
+/* The compiled Newton matrix into SUNDIALS' matrix. Every entry's row lies in the band (or the
+   matrix): ancf_ida_create refused the driver otherwise (pattern_problem), and the pattern is a
+   constant of the library, so the bounds are checked once there rather than at every call. */
 static void scatter(Driver *d, SUNMatrix A) {
   int j, k;
   for (j = 0; j < d->n; ++j) {
@@ -144,6 +153,7 @@ static void scatter(Driver *d, SUNMatrix A) {
 static int ode_jacobian(sunrealtype t, N_Vector x, N_Vector fx, SUNMatrix A, void *data,
                         N_Vector t1, N_Vector t2, N_Vector t3) {
   Driver *d = (Driver *)data;
+  (void)fx, (void)t1, (void)t2, (void)t3; /* CVODE's work vectors: not needed */
   d->t = t;
   d->arg[0] = &d->t;
   d->arg[1] = N_VGetArrayPointer(x);
@@ -157,6 +167,7 @@ static int ode_jacobian(sunrealtype t, N_Vector x, N_Vector fx, SUNMatrix A, voi
 static int newton(sunrealtype t, sunrealtype cj, N_Vector yy, N_Vector yp, N_Vector rr,
                   SUNMatrix A, void *data, N_Vector t1, N_Vector t2, N_Vector t3) {
   Driver *d = (Driver *)data;
+  (void)rr, (void)t1, (void)t2, (void)t3; /* IDA's work vectors: not needed */
   d->t = t;
   d->cj = cj;
   d->arg[0] = &d->t;
@@ -173,63 +184,154 @@ static int newton(sunrealtype t, sunrealtype cj, N_Vector yy, N_Vector yp, N_Vec
 /* Rows of the compiled Newton matrix: the number of unknowns this library was generated for. */
 int ancf_ida_size(void) { return (int)ancf_implicit_newton_sparsity_out(0)[0]; }
 
+/* Entries of a CasADi sparsity pattern: [nrow, ncol, colind[ncol + 1], row[nnz]], or [nrow,
+   ncol, 1] for a dense one (colind[0] is 0 in the long form, so a 1 there marks the short). */
+static long nnz_of(const casadi_int *sp) {
+  return sp[2] == 1 ? (long)(sp[0] * sp[1]) : (long)sp[2 + sp[1]];
+}
+
+/* Nonzero, with the reason in why, when the Newton matrix's pattern cannot be scattered into an
+   n x n matrix (banded: rows j - uband ... j + lband of column j, what SUNBandMatrix_Column
+   addresses). Checked once here, not in scatter: the pattern is a constant of the code. */
+static int pattern_problem(const casadi_int *sp, int n, int banded, int lband, int uband,
+                           char *why, int len) {
+  const casadi_int *colind = sp + 2, *row = sp + 2 + n + 1;
+  casadi_int j, k;
+  if (sp[0] != n || sp[1] != n) {
+    snprintf(why, (size_t)len, "the library's Newton matrix is %lld x %lld, the driver was asked "
+             "for %d unknowns", (long long)sp[0], (long long)sp[1], n);
+    return 1;
+  }
+  if (sp[2] == 1) {
+    snprintf(why, (size_t)len, "the library's Newton matrix is stored dense, not as the column "
+             "pattern the driver scatters");
+    return 1;
+  }
+  if (banded && (lband >= n || uband < 0 || uband >= n)) {
+    snprintf(why, (size_t)len, "band (%d lower, %d upper): each must lie in 0 ... %d for %d "
+             "unknowns", lband, uband, n - 1, n);
+    return 1;
+  }
+  for (j = 0; j < n; ++j) {
+    if (colind[j + 1] < colind[j]) {
+      snprintf(why, (size_t)len, "the Newton matrix's pattern is corrupt at column %lld",
+               (long long)j);
+      return 1;
+    }
+    for (k = colind[j]; k < colind[j + 1]; ++k)
+      if (row[k] < 0 || row[k] >= n) {
+        snprintf(why, (size_t)len, "Newton matrix entry (%lld, %lld) outside the %d x %d matrix",
+                 (long long)row[k], (long long)j, n, n);
+        return 1;
+      } else if (banded && (row[k] > j + lband || row[k] < j - uband)) {
+        snprintf(why, (size_t)len, "Newton matrix entry (%lld, %lld) outside the band (%d lower, "
+                 "%d upper)", (long long)row[k], (long long)j, lband, uband);
+        return 1;
+      }
+  }
+  return 0;
+}
+
+/* Every failure of ancf_ida_create: what failed into why, everything made so far freed. */
+#define NEED(ok, ...)                                \
+  do {                                               \
+    if (!(ok)) {                                     \
+      snprintf(why, (size_t)len, __VA_ARGS__);       \
+      ancf_ida_free(d);                              \
+      return NULL;                                   \
+    }                                                \
+  } while (0)
+#define MADE(pointer, call) \
+  NEED(((pointer) = (call)) != NULL, "%s gave NULL (out of memory)", #call)
+#define CALL(call)                                                    \
+  do {                                                                \
+    int flag_ = (call);                                               \
+    NEED(flag_ == 0, "%s returned SUNDIALS flag %d", #call, flag_);   \
+  } while (0)
+
 /* A driver for n unknowns; lband < 0: dense Newton matrix; explicit: CVODE on x' = f(x) (id
-   unused). NULL on failure. */
+   unused); np: entries of the parameter vector. NULL on failure, with the failed call or the
+   refused argument in why (len bytes, always terminated). */
 void *ancf_ida_create(int n, int lband, int uband, double rtol, const double *atol,
-                      const double *id, int maxord, long maxsteps, int np, int explicit) {
+                      const double *id, int maxord, long maxsteps, int np, int explicit,
+                      char *why, int len) {
   casadi_int sz[2][4];
-  Driver *d = (Driver *)calloc(1, sizeof(Driver));
   const casadi_int *sp = ancf_implicit_newton_sparsity_out(0);
-  int i, flag = 0;
-  if (!d || SUNContext_Create(0, &d->ctx)) return NULL;
-  SUNContext_ClearErrHandlers(d->ctx); /* failures come back as flags, not as stderr text */
+  long np_model = nnz_of(ancf_implicit_residual_sparsity_in(explicit ? 2 : 3));
+  Driver *d = NULL;
+  int i;
+  if (!why || len < 0) len = 0; /* snprintf writes nothing into a 0-byte buffer */
+  if (len > 0) why[0] = 0;
+  NEED(n > 0 && atol && id, "n = %d unknowns, atol %s, id %s: expected n > 0 and both arrays", n,
+       atol ? "given" : "NULL", id ? "given" : "NULL");
+  NEED(np == np_model, "the library's model has %ld parameters, the driver was given %d",
+       np_model, np);
+  if (pattern_problem(sp, n, lband >= 0, lband, uband, why, len)) return NULL;
+  MADE(d, (Driver *)calloc(1, sizeof(Driver)));
   d->n = n;
+  d->np = np;
   d->banded = lband >= 0;
   d->explicit = explicit;
+  d->colind = sp + 2;
+  d->row = sp + 2 + n + 1;
+  CALL(SUNContext_Create(0, &d->ctx));
+  CALL(SUNContext_ClearErrHandlers(d->ctx)); /* failures come back as flags, not stderr text */
   ancf_implicit_residual_work(&sz[0][0], &sz[0][1], &sz[0][2], &sz[0][3]);
   ancf_implicit_newton_work(&sz[1][0], &sz[1][1], &sz[1][2], &sz[1][3]);
   for (i = 0; i < 4; ++i) sz[0][i] = sz[0][i] > sz[1][i] ? sz[0][i] : sz[1][i];
-  d->arg = (const casadi_real **)calloc(sz[0][0] + 1, sizeof(casadi_real *));
-  d->res = (casadi_real **)calloc(sz[0][1] + 1, sizeof(casadi_real *));
-  d->iw = (casadi_int *)calloc(sz[0][2] + 1, sizeof(casadi_int));
-  d->w = (casadi_real *)calloc(sz[0][3] + 1, sizeof(casadi_real));
-  d->p = (double *)calloc(np + 1, sizeof(double));
-  d->colind = sp + 2;
-  d->row = sp + 2 + n + 1;
-  d->J = (double *)calloc(d->colind[n] + 1, sizeof(double));
-  d->y = N_VNew_Serial(n, d->ctx);
-  d->yp = N_VNew_Serial(n, d->ctx);
-  d->atol = N_VNew_Serial(n, d->ctx);
-  d->id = N_VNew_Serial(n, d->ctx);
+  MADE(d->arg, (const casadi_real **)calloc(sz[0][0] + 1, sizeof(casadi_real *)));
+  MADE(d->res, (casadi_real **)calloc(sz[0][1] + 1, sizeof(casadi_real *)));
+  MADE(d->iw, (casadi_int *)calloc(sz[0][2] + 1, sizeof(casadi_int)));
+  MADE(d->w, (casadi_real *)calloc(sz[0][3] + 1, sizeof(casadi_real)));
+  MADE(d->p, (double *)calloc(np + 1, sizeof(double)));
+  MADE(d->J, (double *)calloc(d->colind[n] + 1, sizeof(double)));
+  MADE(d->y, N_VNew_Serial(n, d->ctx));
+  MADE(d->yp, N_VNew_Serial(n, d->ctx));
+  MADE(d->atol, N_VNew_Serial(n, d->ctx));
+  MADE(d->id, N_VNew_Serial(n, d->ctx));
   memcpy(N_VGetArrayPointer(d->atol), atol, n * sizeof(double));
   memcpy(N_VGetArrayPointer(d->id), id, n * sizeof(double));
-  d->A = d->banded ? SUNBandMatrix(n, uband, lband, d->ctx) : SUNDenseMatrix(n, n, d->ctx);
-  d->LS = d->banded ? SUNLinSol_Band(d->y, d->A, d->ctx) : SUNLinSol_Dense(d->y, d->A, d->ctx);
-  if (explicit) {
-    d->mem = CVodeCreate(CV_BDF, d->ctx);
-    flag |= CVodeInit(d->mem, rhs, 0.0, d->y);
-    flag |= CVodeSVtolerances(d->mem, rtol, d->atol);
-    flag |= CVodeSetLinearSolver(d->mem, d->LS, d->A);
-    flag |= CVodeSetJacFn(d->mem, ode_jacobian);
-    flag |= CVodeSetUserData(d->mem, d);
-    flag |= CVodeSetMaxOrd(d->mem, maxord);
-    flag |= CVodeSetMaxNumSteps(d->mem, maxsteps);
-    return flag ? NULL : d;
+  if (d->banded) {
+    MADE(d->A, SUNBandMatrix(n, uband, lband, d->ctx));
+    MADE(d->LS, SUNLinSol_Band(d->y, d->A, d->ctx));
+  } else {
+    MADE(d->A, SUNDenseMatrix(n, n, d->ctx));
+    MADE(d->LS, SUNLinSol_Dense(d->y, d->A, d->ctx));
   }
-  d->mem = IDACreate(d->ctx);
-  flag |= IDAInit(d->mem, residual, 0.0, d->y, d->yp);
-  flag |= IDASVtolerances(d->mem, rtol, d->atol);
-  flag |= IDASetLinearSolver(d->mem, d->LS, d->A);
-  flag |= IDASetJacFn(d->mem, newton);
-  flag |= IDASetUserData(d->mem, d);
-  flag |= IDASetId(d->mem, d->id);
-  flag |= IDASetMaxOrd(d->mem, maxord);
-  flag |= IDASetMaxNumSteps(d->mem, maxsteps);
-  return flag ? NULL : d;
+  if (explicit) {
+    MADE(d->mem, CVodeCreate(CV_BDF, d->ctx));
+    CALL(CVodeInit(d->mem, rhs, 0.0, d->y));
+    CALL(CVodeSVtolerances(d->mem, rtol, d->atol));
+    CALL(CVodeSetLinearSolver(d->mem, d->LS, d->A));
+    CALL(CVodeSetJacFn(d->mem, ode_jacobian));
+    CALL(CVodeSetUserData(d->mem, d));
+    CALL(CVodeSetMaxOrd(d->mem, maxord));
+    CALL(CVodeSetMaxNumSteps(d->mem, maxsteps));
+    return d;
+  }
+  MADE(d->mem, IDACreate(d->ctx));
+  CALL(IDAInit(d->mem, residual, 0.0, d->y, d->yp));
+  CALL(IDASVtolerances(d->mem, rtol, d->atol));
+  CALL(IDASetLinearSolver(d->mem, d->LS, d->A));
+  CALL(IDASetJacFn(d->mem, newton));
+  CALL(IDASetUserData(d->mem, d));
+  CALL(IDASetId(d->mem, d->id));
+  CALL(IDASetMaxOrd(d->mem, maxord));
+  CALL(IDASetMaxNumSteps(d->mem, maxsteps));
+  return d;
 }
+#undef CALL
+#undef MADE
+#undef NEED
 
-/* The inputs p (all entries of the model's parameter vector) from now on. */
-void ancf_ida_set_p(void *h, const double *p, int np) { memcpy(((Driver *)h)->p, p, np * sizeof(double)); }
+/* The inputs p (all entries of the model's parameter vector) from now on; -1 (nothing copied)
+   when np is not the driver's count. */
+int ancf_ida_set_p(void *h, const double *p, int np) {
+  Driver *d = (Driver *)h;
+  if (np != d->np) return -1;
+  memcpy(d->p, p, np * sizeof(double));
+  return 0;
+}
 
 /* (Re)start at t0 from consistent y0, yp0: order 1, IDA's own first step. */
 int ancf_ida_init(void *h, double t0, const double *y0, const double *yp0) {
@@ -278,17 +380,20 @@ void ancf_ida_stats(void *h, long *out) {
   IDAGetNumNonlinSolvConvFails(d->mem, out + 4);
 }
 
+/* Frees what a driver holds; also a half-made one (members still NULL), and NULL. */
 void ancf_ida_free(void *h) {
   Driver *d = (Driver *)h;
   if (!d) return;
-  if (d->explicit) CVodeFree(&d->mem); else IDAFree(&d->mem);
-  SUNLinSolFree(d->LS);
-  SUNMatDestroy(d->A);
-  N_VDestroy(d->y);
-  N_VDestroy(d->yp);
-  N_VDestroy(d->atol);
-  N_VDestroy(d->id);
-  SUNContext_Free(&d->ctx);
+  if (d->mem) {
+    if (d->explicit) CVodeFree(&d->mem); else IDAFree(&d->mem);
+  }
+  if (d->LS) SUNLinSolFree(d->LS);
+  if (d->A) SUNMatDestroy(d->A);
+  if (d->y) N_VDestroy(d->y);
+  if (d->yp) N_VDestroy(d->yp);
+  if (d->atol) N_VDestroy(d->atol);
+  if (d->id) N_VDestroy(d->id);
+  if (d->ctx) SUNContext_Free(&d->ctx);
   free(d->arg);
   free(d->res);
   free(d->iw);

@@ -37,7 +37,8 @@ import numpy as np
 from casadi_models.implicit import ImplicitDae, implicit_dae
 from ancf_core import codecache
 from ancf_core.ida_backends import (Settings, Call, CompiledIda, PythonCvode, PythonIda,
-                                    flag_text, sundials_libraries)
+                                    flag_text)
+from ancf_core.sundials import check_abi, sundials_libraries
 from ancf_core.compiled import outputs_function
 from ancf_core.model import SceneModel
 from ancf_core.parameters import PIVOT_STATE
@@ -247,16 +248,24 @@ class Stepper:
 def _integrator(model: SceneModel, dae: ImplicitDae, baumgarte: float, settings: Settings,
                 compiled):
     """(IDA backend, whether it runs compiled code) for ``dae``: the C driver on the compiled
-    library when ``compiled`` asks for it and it builds, else scikit-sundae's callbacks."""
+    library when ``compiled`` asks for it and it builds, else scikit-sundae's callbacks.
+
+    With ``compiled = "auto"`` any failure of the compiled path (the SUNDIALS build, the driver's
+    source, the compiler, the library) is a logged warning and an interpreted run; with True it
+    is a :class:`codecache.CompileError`. An unusable ``$ANCF_CACHE_DIR`` is an error either way
+    (:class:`codecache.CacheFolderError`)."""
     if codecache.use_compiled(compiled):
-        request = _library_request(model, dae, baumgarte)
         try:
-            path = codecache.ensure(request)[0]
+            check_abi()  # before compiling: a library for another ABI would be of no use
+            path = codecache.ensure(_library_request(model, dae, baumgarte))[0]
             return CompiledIda(str(path), settings, dae.size, model.system.u.numel()), True
-        except (codecache.CompileError, OSError, RuntimeError) as err:
+        except codecache.CacheFolderError:
+            raise
+        except Exception as err:  # noqa: BLE001 - whatever fails, the interpreted engine runs
             if compiled is True:
-                raise err if isinstance(err, codecache.CompileError) else \
-                    codecache.CompileError(str(err)) from err
+                if isinstance(err, codecache.CompileError):
+                    raise
+                raise codecache.CompileError(f"compiled model code unavailable: {err}") from err
             log.warning("compiled model code unavailable, running interpreted: %s", err)
     backend = PythonCvode if dae.explicit else PythonIda
     return backend(dae.residual, dae.newton_matrix, settings), False
@@ -271,13 +280,14 @@ def engine_request(model: SceneModel, options: SolverOptions) -> codecache.Reque
 
 def _library_request(model: SceneModel, dae: ImplicitDae, baumgarte: float) -> codecache.Request:
     """The library of ``dae``'s residual and Newton matrix with the IDA driver, linked against
-    scikit-sundae's SUNDIALS (whose file names are part of the key)."""
+    scikit-sundae's SUNDIALS (whose file names are part of the key). The driver's source is
+    read only when the library is compiled (:class:`codecache.Request`)."""
     folder, libraries = sundials_libraries()
     return codecache.Request(
         codecache.model_key(model, f"implicit-{dae.form}", float(baumgarte), *libraries),
         (RESIDUAL, NEWTON),
         lambda: [_renamed(dae.residual, RESIDUAL), _renamed(dae.newton_matrix, NEWTON)],
-        extra_source=DRIVER.read_text(),
+        extra_source=DRIVER,
         link=(*[str(folder / name) for name in libraries], f"-Wl,-rpath,{folder}"))
 
 

@@ -228,3 +228,91 @@ def test_a_run_waits_for_a_concurrent_compile_of_its_library_and_does_not_repeat
     run.join(timeout=60)
     assert not run.is_alive() and codecache.trusted(library)
     assert compiled == [0]  # the waiting run found the library built: nothing compiled
+
+
+@pytest.fixture
+def compiling(monkeypatch):
+    """``solver.compiled = "auto"`` compiles (the suite switches it off)."""
+    monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
+
+
+@needs_cc
+@pytest.mark.expected_warning("the fallback to interpreted code under test, and the coarse mesh's "
+                              "locking warning")
+def test_a_cache_folder_writable_by_others_is_refused_and_auto_runs_interpreted(
+        tmp_path, monkeypatch, caplog, compiling):
+    """A 0777 folder holding a library with its matching .sha256: anyone could have put it
+    there (or swap it between the check and the load), so nothing of it is loaded."""
+    from ancf_core.compiled import outputs_request
+
+    folder = tmp_path / "open"
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(folder))
+    scene = load_scene(None, overrides=BASE)
+    request = outputs_request(build_model(scene))
+    library = codecache.ensure(request)[0]
+    assert codecache.trusted(library)  # as built: a private folder
+    folder.chmod(0o777)
+    assert "writable by group or others" in codecache.distrust(library)
+    with pytest.raises(codecache.CompileError, match="refusing the cache folder"):
+        codecache.ensure(request)
+    caplog.set_level(logging.WARNING, logger="ancf_core")
+    run = simulate(scene, SolverOptions.of(scene.solver, compiled="auto"), progress=False)
+    assert run.stats["compiled"] is False
+    assert "running interpreted" in caplog.text and "chmod go-w" in caplog.text
+    folder.chmod(0o700)
+    assert codecache.trusted(library)  # the folder's mode was the only objection
+
+
+def test_a_library_owned_by_another_user_is_refused(tmp_path, monkeypatch):
+    library = tmp_path / "ancf_0123.so"
+    library.write_bytes(b"\x7fELF")
+    library.chmod(0o755)
+    codecache.digest_path(library).write_text(codecache._sha256(library))
+    assert codecache.distrust(library) is None
+    if os.getuid() == 0:  # root may give the file away; root's own files are exempt
+        os.chown(library, 12345, -1)
+    else:  # a user may not: be someone else instead
+        monkeypatch.setattr(os, "getuid", lambda: library.stat().st_uid + 1)
+    problem = codecache.distrust(library)
+    assert problem is not None and "owned by uid" in problem and "not by this user" in problem
+
+
+@needs_cc  # without a compiler "auto" never touches the cache
+@pytest.mark.expected_warning("a coarse shear mesh: the locking warning is right and "
+                              "beside the point")
+def test_ancf_cache_dir_naming_a_file_is_an_error_even_with_auto(tmp_path, monkeypatch,
+                                                                  compiling):
+    file = tmp_path / "not_a_folder"
+    file.write_text("")
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(file))
+    with pytest.raises(codecache.CacheFolderError, match="ANCF_CACHE_DIR .*it is a file"):
+        codecache.cache_dir()
+    scene = load_scene(None, overrides=BASE)
+    with pytest.raises(codecache.CacheFolderError, match="ANCF_CACHE_DIR"):
+        simulate(scene, SolverOptions.of(scene.solver, compiled="auto"), progress=False)
+    model = build_model(scene)
+    with pytest.raises(codecache.CacheFolderError, match="ANCF_CACHE_DIR"):
+        Stepper(model, SolverOptions.of(scene.solver, compiled="auto"))
+
+
+@needs_cc
+@pytest.mark.expected_warning("a coarse shear mesh: the locking warning is right and "
+                              "beside the point")
+def test_ancf_run_with_ancf_cache_dir_naming_a_file_says_so_in_one_line(tmp_path, monkeypatch,
+                                                                         capsys, compiling):
+    import json
+
+    from ancf_core.cli import main
+
+    file = tmp_path / "not_a_folder"
+    file.write_text("")
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(file))
+    out = tmp_path / "out"
+    args = [f"--set={o}" for o in BASE]
+    assert main(["run", "--out", str(out), "--no-plots", *args]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    lines = [ln for ln in err.splitlines() if ln.startswith("ancf: ") and "ANCF_CACHE_DIR" in ln]
+    assert len(lines) == 1 and str(file) in lines[0], err
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "failed" and "ANCF_CACHE_DIR" in info["failure"]
