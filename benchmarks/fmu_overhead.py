@@ -31,6 +31,7 @@ Each CPU time is the least of 5 runs. Prints Markdown tables and writes
     python -m benchmarks.fmu_overhead --quick     # 6 elements, h = 1e-2 s, 1 run each
     python -m benchmarks.fmu_overhead --markdown  # the tables of the stored data, no runs
     python -m benchmarks.fmu_overhead --accuracy 1e-3 --elements 12   # at solver.accuracy
+    python -m benchmarks.fmu_overhead --interpreted --elements 12 --repeats 3   # no compiled code
 
 About 4-5 minutes in full; ``--quick`` writes only with ``--json``.
 """
@@ -40,6 +41,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import subprocess
 import sys
 import tempfile
@@ -135,11 +137,15 @@ print(json.dumps({"cpu": cpu, **{n: out[n].tolist() for n in
 """
 
 
-def run_fmu(path: Path, t_end: float, h: float, repeats: int = REPEATS) -> dict:
+def run_fmu(path: Path, t_end: float, h: float, repeats: int = REPEATS,
+            interpreted: bool = False) -> dict:
     """The FMU in a fresh Python process, as an importer runs it: a process that has not imported
-    this project, so the FMU runs its bundled code (in this process it would run ours)."""
+    this project, so the FMU runs its bundled code (in this process it would run ours).
+    ``interpreted``: the importer has ``ANCF_DISABLE_COMPILE=1``, as a host without a C compiler
+    or without the FMU's builds of the libraries runs it (no shipped library is loaded)."""
+    env = {**os.environ, "ANCF_DISABLE_COMPILE": "1"} if interpreted else None
     done = subprocess.run([sys.executable, "-c", FMU_HOST, str(path), str(t_end), str(h),
-                           str(repeats)], capture_output=True, text=True, check=True)
+                           str(repeats)], capture_output=True, text=True, check=True, env=env)
     r = json.loads(done.stdout.strip().splitlines()[-1])
     return {"cpu": r["cpu"], "t": np.array(r["time"]),
             "tip": np.column_stack([r["tip_x"], r["tip_y"]]),
@@ -152,7 +158,10 @@ solver.accuracy): pinned, so that a rerun measures the same settings."""
 
 
 def overhead(elements: int, steps, tmp: Path, repeats: int = REPEATS,
-             accuracy: float | None = None) -> list[dict]:
+             accuracy: float | None = None, interpreted: bool = False) -> list[dict]:
+    """Rows of the direct run, the stepper and the FMU on ``elements`` elements at each
+    communication step of ``steps`` (s); with ``interpreted`` also the direct run with
+    ``solver.compiled = false`` and the FMU in an importer without compiled code."""
     settings = FORMER_DEFAULTS if accuracy is None else (f"solver.accuracy={accuracy!r}",)
     overrides = [f"beam.elements={elements}", "outputs.ry_norm_at=[]", *settings]
     scene = load_scene(None, overrides=overrides)
@@ -163,9 +172,20 @@ def overhead(elements: int, steps, tmp: Path, repeats: int = REPEATS,
              "ratio": 1.0, "steps": direct["steps"],
              **dict(zip(("tip_error", "pin_error"),
                         errors(direct["t"], direct["tip"], direct["pin"], reference, scene)))}]
+    if interpreted:
+        slow = load_scene(None, overrides=[*overrides, "solver.compiled=false"])
+        r = least(lambda: run_direct(slow), repeats)
+        rows.append({"elements": elements, "mode": "direct interpreted", "h": None,
+                     "cpu": r["cpu"], "ratio": r["cpu"] / direct["cpu"], "steps": r["steps"],
+                     **dict(zip(("tip_error", "pin_error"),
+                                errors(r["t"], r["tip"], r["pin"], reference, scene)))})
     for h in steps:
-        for mode, run in (("stepper", lambda: least(lambda: run_stepper(scene, h), repeats)),
-                          ("fmu", lambda: run_fmu(path, scene.solver.t_end, h, repeats))):
+        modes = [("stepper", lambda: least(lambda: run_stepper(scene, h), repeats)),
+                 ("fmu", lambda: run_fmu(path, scene.solver.t_end, h, repeats))]
+        if interpreted:
+            modes.append(("fmu interpreted",
+                          lambda: run_fmu(path, scene.solver.t_end, h, repeats, True)))
+        for mode, run in modes:
             r = run()
             tip_error, pin_error = errors(r["t"], r["tip"], r["pin"], reference, scene)
             rows.append({"elements": elements, "mode": mode, "h": h, "cpu": r["cpu"],
@@ -238,25 +258,35 @@ def main(argv=None) -> dict:
     parser.add_argument("--accuracy", type=float, default=None,
                         help="solver.accuracy (m) instead of the pinned former defaults; "
                              "no input-jump table; default file fmu_overhead_accuracy_<m>.json")
+    parser.add_argument("--repeats", type=int, default=REPEATS,
+                        help=f"timed runs per figure, the least kept (default {REPEATS})")
+    parser.add_argument("--interpreted", action="store_true",
+                        help="also the direct run and the FMU without compiled code; no "
+                             "input-jump table; default file fmu_overhead_interpreted.json")
     parser.add_argument("--json", default=None, help=f"default {DATA.relative_to(provenance.ROOT)}")
     args = parser.parse_args(argv)
     if args.accuracy is not None and not args.accuracy > 0.0:
         parser.error(f"--accuracy {args.accuracy!r}: a length in m above 0")
+    if args.repeats < 1:
+        parser.error(f"--repeats {args.repeats}: at least 1")
     if args.markdown:
         result = json.loads(Path(args.json or DATA).read_text())
         print(markdown(result))
         return result
     prov = provenance.envelope(provenance.command("benchmarks.fmu_overhead", argv),
                                extra=("pythonfmu", "fmpy"))
-    elements, steps, repeats = ([6], [1e-2], 1) if args.quick else (args.elements, args.steps, REPEATS)
+    elements, steps, repeats = (([6], [1e-2], 1) if args.quick
+                                else (args.elements, args.steps, args.repeats))
     with tempfile.TemporaryDirectory(prefix="fmu_overhead_") as tmp:
         rows = [row for n in elements
-                for row in overhead(n, steps, Path(tmp), repeats, args.accuracy)]
-    jumps = input_jumps(repeats=repeats) if args.accuracy is None else []
+                for row in overhead(n, steps, Path(tmp), repeats, args.accuracy, args.interpreted)]
+    plain = args.accuracy is None and not args.interpreted
+    jumps = input_jumps(repeats=repeats) if plain else []
     result = provenance.stamped({"overhead": rows, "input_jumps": jumps,
                                  "accuracy": args.accuracy}, prov)
-    default = DATA if args.accuracy is None else DATA.with_name(
-        f"fmu_overhead_accuracy_{args.accuracy:g}.json")
+    default = DATA if plain else DATA.with_name(
+        f"fmu_overhead_accuracy_{args.accuracy:g}.json" if args.accuracy is not None
+        else "fmu_overhead_interpreted.json")
     path = provenance.output(args.json, default, args.quick)
     if path:
         provenance.write_json(path, result, prov)
