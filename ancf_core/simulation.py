@@ -79,7 +79,13 @@ def simulate(scene, options: SolverOptions | None = None, *, progress: bool | No
         require_same_model(model, scene)
     wall = time.perf_counter()
     if codecache.use_compiled(options.compiled):  # a first run compiles both side by side
-        prepare(engine_request(model, options), outputs_request(model), compiled=options.compiled)
+        try:
+            requests = [engine_request(model, options), outputs_request(model)]
+        except codecache.CacheFolderError:
+            raise
+        except codecache.CompileError:  # e.g. no usable SUNDIALS: the stepper's load reports it
+            requests = [outputs_request(model)]  # with the fallback policy of options.compiled
+        prepare(*requests, compiled=options.compiled)
     prepared = time.perf_counter() - wall
     try:
         traj = integrate(model, options, output_times(scene.solver), progress=progress,

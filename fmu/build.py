@@ -107,6 +107,8 @@ def _compiled_libraries(scene) -> list[Path]:
     try:
         return codecache.ensure(engine_request(model, SolverOptions.of(scene.solver)),
                                 outputs_request(model))
+    except codecache.CacheFolderError:
+        raise  # the user named that folder: building on without it would hide the mistake
     except codecache.CompileError as err:
         log.warning("the FMU ships no compiled model code (it compiles on first use): %s", err)
         return []

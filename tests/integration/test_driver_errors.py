@@ -109,3 +109,39 @@ def test_a_missing_driver_source_with_compiled_true_is_a_compile_error(missing_d
     with pytest.raises(codecache.CompileError, match="cannot be read") as err:
         Stepper(model, SolverOptions.of(model.scene.solver, compiled=True))
     assert str(missing) in str(err.value)
+
+
+@pytest.mark.expected_warning("the fallback to interpreted code under test")
+def test_no_usable_sundials_turns_simulate_with_auto_into_an_interpreted_run(tmp_path,
+                                                                            monkeypatch, caplog):
+    """simulate asks for the engine's library (which links SUNDIALS) before it integrates: a
+    SUNDIALS it cannot use is a warning and an interpreted run there too, not an exception."""
+    from ancf_core import simulation
+    from ancf_core.sundials import SundialsError
+
+    def unusable():
+        raise SundialsError("scikit-sundae's libsundials_ida not found (test)")
+
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
+    monkeypatch.setattr(stepper_module, "sundials_libraries", unusable)
+    monkeypatch.setattr(stepper_module, "check_abi", unusable)
+    caplog.set_level(logging.WARNING, logger="ancf_core")
+    scene = load_scene(None, overrides=[*OVERRIDES, "solver.t_end=0.01", "solver.compiled='auto'"])
+    result = simulation.simulate(scene, progress=False)
+    assert not result.stats["compiled"] and "libsundials_ida not found" in caplog.text
+
+
+def test_fmu_build_with_a_cache_dir_that_is_a_file_is_an_error(tmp_path, monkeypatch):
+    """The user named the folder: the FMU is not built without its libraries behind their back."""
+    pytest.importorskip("pythonfmu")
+    from fmu.build import build_fmu
+
+    not_a_folder = tmp_path / "cache"
+    not_a_folder.write_text("a file")
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(not_a_folder))
+    monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
+    out = tmp_path / "beam.fmu"
+    with pytest.raises(codecache.CacheFolderError, match="ANCF_CACHE_DIR"):
+        build_fmu(None, out, overrides=OVERRIDES)
+    assert not out.exists()
