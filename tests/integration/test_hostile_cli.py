@@ -128,7 +128,7 @@ INTERRUPT_AFTER = 0.5  # s after the first rows: the 20 s interpreted run is far
 def test_a_signal_ends_with_its_status_and_is_recorded(tmp_path, name):
     import time
 
-    from tests.integration.test_cli import _wait_until_stepping
+    from .test_cli import _wait_until_stepping
 
     cmd = [sys.executable, "-c", "import sys; from ancf_core.cli import main; sys.exit(main())",
            "run", "--out", str(tmp_path), "--no-plots", "--set", "beam.elements=4",

@@ -42,15 +42,16 @@ def test_a_model_of_another_beam_is_refused(base):
 
 
 def test_a_run_that_would_exhaust_memory_is_refused_before_the_build(monkeypatch):
-    """10000 interpreted elements: dense Newton matrices of about 115 GB (4 x 8 n^2 bytes,
-    n = 60008); refused on a 24 GB machine with the estimate and the key to change. 12 elements
-    (7e5 bytes) pass."""
+    """2000 interpreted elements (the most a scene may have): dense Newton matrices of about
+    4.84 GB (1.05 copies of 8 n^2 bytes, n = 24014 unknowns); refused on an 8 GB machine with the estimate
+    and the key to change. 12 elements (7e5 bytes) pass. More than 2000 elements are refused
+    when the scene is loaded (tests/unit/test_hostile_scenes.py)."""
     from ancf_core import simulation as simulate_module
     from ancf_core.messages import SceneError
 
-    monkeypatch.setattr(simulate_module, "physical_memory", lambda: 24e9)
-    huge = load_scene(None, overrides=["beam.elements=10000", "solver.compiled=false"])
-    with pytest.raises(SceneError, match=r"beam.elements = 10000.*about 115 GB"):
+    monkeypatch.setattr(simulate_module, "physical_memory", lambda: 8e9)
+    huge = load_scene(None, overrides=["beam.elements=2000", "solver.compiled=false"])
+    with pytest.raises(SceneError, match=r"beam.elements = 2000.*about 4.84 GB"):
         simulate_module.check_memory(huge)
     simulate_module.check_memory(load_scene(None, overrides=["solver.compiled=false"]))
 
