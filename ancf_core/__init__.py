@@ -10,8 +10,9 @@ __version__ = "0.1.0"
 
 # Lazy, so that `import ancf_core` (the CLI, the FMU's start-up) does not build CasADi machinery
 # it may not need.
-_PUBLIC = {"ocp_model": "ancf_core.ocp", "simulate": "ancf_core.simulation",
-           "load_scene": "ancf_core.scene", "solve_static": "ancf_core.statics"}
+_PUBLIC = {"ocp_model": "ancf_core.control.ocp", "simulate": "ancf_core.run.simulation",
+           "load_scene": "ancf_core.scene", "solve_static": "ancf_core.run.statics",
+           "rest_to_rest": "ancf_core.control.rest_to_rest"}
 
 
 def __getattr__(name):

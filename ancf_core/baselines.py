@@ -4,8 +4,8 @@ The reference for the method-agreement tests (rockit's habit: one problem, sever
 must agree). The joint constraints are eliminated (:func:`casadi_models.dae.eliminated`), which
 leaves an ODE x' = f(t, x) in the independent coordinates and velocities, x = [q; w]; scipy's
 ``solve_ivp`` integrates it with the CasADi right-hand side and its exact, sparse CasADi Jacobian.
-The outputs are evaluated by :func:`ancf_core.simulation.evaluate_outputs`, so they carry the same
-names, units and reactions as :func:`ancf_core.simulation.simulate`.
+The outputs are evaluated by :func:`ancf_core.run.simulation.evaluate_outputs`, so they carry the same
+names, units and reactions as :func:`ancf_core.run.simulation.simulate`.
 
 Expect it to be much slower than IDAS (every right-hand side is a Python call into CasADi's
 virtual machine); it is a check, not a production path.
@@ -20,10 +20,10 @@ import numpy as np
 import scipy.integrate
 
 from casadi_models.dae import eliminated
-from ancf_core.integrate import IntegrationError
-from ancf_core.model import SceneModel, build_model
-from ancf_core.results import Results
-from ancf_core.simulation import evaluate_outputs
+from ancf_core.engine.integrate import IntegrationError
+from ancf_core.model.build import SceneModel, build_model
+from ancf_core.run.results import Results
+from ancf_core.run.simulation import evaluate_outputs
 
 METHODS = ("Radau", "BDF")
 """The ``solve_ivp`` methods offered: both implicit and able to use the Jacobian."""
@@ -31,8 +31,8 @@ METHODS = ("Radau", "BDF")
 
 def output_times(solver) -> np.ndarray:
     """Output times (s) of a scene's ``[solver]`` table, those of
-    :func:`ancf_core.integrate.integrate` (:func:`ancf_core.integrate.output_times`)."""
-    from ancf_core.integrate import output_times as times
+    :func:`ancf_core.engine.integrate.integrate` (:func:`ancf_core.engine.integrate.output_times`)."""
+    from ancf_core.engine.integrate import output_times as times
 
     return times(solver)
 
@@ -65,7 +65,7 @@ def rest_state(dae, model: SceneModel) -> np.ndarray:
 
 def compiled_ode_functions(model: SceneModel):
     """:func:`ode_functions` with rhs and Jacobian from the code cache (compiled C)."""
-    from ancf_core import codecache
+    from ancf_core.engine import codecache
 
     dae, rhs, jac = ode_functions(model)
     request = codecache.Request(codecache.model_key(model, "scipy-eliminated"),
@@ -84,7 +84,7 @@ def simulate_scipy(scene, method: str = "Radau", rtol: float | None = None,
     scene : Scene
         A validated scene; its joints must be linear and time-independent (pins, clamps), as for
         ``solver.method = "eliminate"``. Its loads are applied; inputs take their defaults
-        (:meth:`ancf_core.model.SceneModel.default_u`: zero forces, a pivot at rest).
+        (:meth:`ancf_core.model.build.SceneModel.default_u`: zero forces, a pivot at rest).
     method : {"Radau", "BDF"}
         The ``solve_ivp`` method.
     rtol : float, optional
@@ -95,14 +95,14 @@ def simulate_scipy(scene, method: str = "Radau", rtol: float | None = None,
         A model already built from ``scene``.
     compiled : bool
         Evaluate the right-hand side and the Jacobian as compiled C from the code cache
-        (:mod:`ancf_core.codecache`), as the compiled IDAS paths do: scipy's own work is then
+        (:mod:`ancf_core.engine.codecache`), as the compiled IDAS paths do: scipy's own work is then
         what separates it from IDAS.
 
     Returns
     -------
     Results
         Outputs on the scene's output grid (``dt_out`` apart, s), with the same names as
-        :func:`ancf_core.simulation.simulate`. ``stats`` holds ``nfev``, ``njev``, ``nlu``,
+        :func:`ancf_core.run.simulation.simulate`. ``stats`` holds ``nfev``, ``njev``, ``nlu``,
         ``cpu_time`` and ``wall_time`` (s, the integration only), ``build_cpu_time`` (s, building
         the Functions), ``method``, ``form`` (``"eliminate"``) and ``solver`` (``"scipy"``).
 

@@ -2,7 +2,7 @@
 
 A command that ends short says why in one line on stderr, never a traceback: status 2 for bad
 input (scene, options, ``--out``), 1 for a failed run, a missing extra or an unexpected error,
-128 + the signal for SIGINT, SIGHUP or SIGTERM (:mod:`ancf_core.failures`, ``ANCF_DEBUG=1``).
+128 + the signal for SIGINT, SIGHUP or SIGTERM (:mod:`ancf_core.run.failures`, ``ANCF_DEBUG=1``).
 """
 
 from __future__ import annotations
@@ -41,8 +41,8 @@ def main(argv: list[str] | None = None) -> int:
     root.addHandler(handler)
     level = root.level
     root.setLevel(logging.INFO)
-    from ancf_core import failures
-    from ancf_core.outfolder import OutputError
+    from ancf_core.run import failures
+    from ancf_core.run.outfolder import OutputError
 
     try:
         return args.func(args)
@@ -155,9 +155,9 @@ def load(args):
 
 
 def _run(args) -> int:
-    from ancf_core.failures import StopSignals, recorded
-    from ancf_core.outfolder import prepare
-    from ancf_core.simulation import check_memory
+    from ancf_core.run.failures import StopSignals, recorded
+    from ancf_core.run.outfolder import prepare
+    from ancf_core.run.simulation import check_memory
 
     scene = load(args)
     if args.sensitivity and not _keys_ok(scene, args.sensitivity, "--sensitivity"):
@@ -184,10 +184,10 @@ def _run_in(args, scene, out, signals):
     """``ancf run`` into the prepared folder ``out``: (exit status, results, model)."""
     from dataclasses import replace
 
-    from ancf_core.integrate import INTERRUPTED, IntegrationError
-    from ancf_core.model import build_model
-    from ancf_core.results import ResultsStream
-    from ancf_core.simulation import simulate
+    from ancf_core.engine.integrate import INTERRUPTED, IntegrationError
+    from ancf_core.model.build import build_model
+    from ancf_core.run.results import ResultsStream
+    from ancf_core.run.simulation import simulate
 
     model = build_model(scene)
     print(summary(model))
@@ -207,7 +207,7 @@ def _run_in(args, scene, out, signals):
     plots += ["ry_norm.png"] if plots and any(n.startswith("ry_norm_") for n in results.names) else []
     results.write(out, also=plots)
     if plots:
-        from ancf_core.plots import plot_all  # matplotlib: 0.6 s to import, after the run
+        from ancf_core.run.plots import plot_all  # matplotlib: 0.6 s to import, after the run
 
         plot_all(results, model.beam, out)
     return status, results, model
@@ -216,8 +216,8 @@ def _run_in(args, scene, out, signals):
 def _keys_ok(scene, keys, option: str) -> bool:
     """Whether ``keys`` are runtime parameters of ``scene``; else say which are not (and the
     valid ones) on stderr: told before anything is built or written."""
-    from ancf_core.messages import SceneError
-    from ancf_core.sensitivities import check_keys
+    from ancf_core.scene.messages import SceneError
+    from ancf_core.studies.sensitivities import check_keys
 
     try:
         check_keys(scene, keys, option)
@@ -228,12 +228,12 @@ def _keys_ok(scene, keys, option: str) -> bool:
 
 
 def _identify(args) -> int:
-    from ancf_core.failures import recorded
-    from ancf_core.identify import (check_data, identify, parse_sigma, read_measurements,
+    from ancf_core.run.failures import recorded
+    from ancf_core.studies.identify import (check_data, identify, parse_sigma, read_measurements,
                                     write_identification)
-    from ancf_core.integrate import IntegrationError
-    from ancf_core.outfolder import prepare
-    from ancf_core.results import record_end
+    from ancf_core.engine.integrate import IntegrationError
+    from ancf_core.run.outfolder import prepare
+    from ancf_core.run.results import record_end
 
     scene = load(args)
     if not _keys_ok(scene, args.fit, "--fit"):
@@ -267,12 +267,12 @@ def _identify(args) -> int:
 
 
 def _sweep(args) -> int:
-    from ancf_core.failures import require
+    from ancf_core.run.failures import require
 
-    require(("dask", "distributed"), "ancf sweep", "sweep")  # before ancf_core.sweep imports it
-    from ancf_core.outfolder import prepare_sweep
+    require(("dask", "distributed"), "ancf sweep", "sweep")  # before ancf_core.studies.sweep imports it
+    from ancf_core.run.outfolder import prepare_sweep
     from ancf_core.scene import load_scene
-    from ancf_core.sweep import point_overrides, run_sweep, split_values, sweep_points
+    from ancf_core.studies.sweep import point_overrides, run_sweep, split_values, sweep_points
 
     load(args)  # the base scene is valid: bad input is reported before any worker starts
     vary = {}
@@ -308,7 +308,7 @@ def _settings_line(solver) -> str:
 
 def _fastest_line(scene) -> str:
     """The fastest mode the BDF order is chosen on (``solver.accuracy``, docs/scenes.md)."""
-    from ancf_core.accuracy import fastest_frequency
+    from ancf_core.engine.accuracy import fastest_frequency
 
     damped = " (capped by material.damping)" if scene.material.damping > 0 else ""
     omega = fastest_frequency(scene.beam, scene.material)
@@ -317,7 +317,7 @@ def _fastest_line(scene) -> str:
 
 def _check(scene, results, model) -> None:
     """``--check``: the a-posteriori estimate into run.json (``solver.check``), told on stdout."""
-    from ancf_core.accuracy_check import check_accuracy
+    from ancf_core.run.check import check_accuracy
 
     check = check_accuracy(scene, results, model=model)
     results.stats["check"] = check.as_dict()
@@ -333,14 +333,14 @@ def _check(scene, results, model) -> None:
 
 
 def _static(args) -> int:
-    from ancf_core.failures import StopSignals, recorded
-    from ancf_core.results import write_run_info
-    from ancf_core.statics import StaticError, solve_static
+    from ancf_core.run.failures import StopSignals, recorded
+    from ancf_core.run.results import write_run_info
+    from ancf_core.run.statics import StaticError, solve_static
 
     if args.steps is not None and args.steps < 1:
         print(f"ancf: --steps {args.steps}: must be >= 1", file=sys.stderr)
         return 2
-    from ancf_core.outfolder import prepare
+    from ancf_core.run.outfolder import prepare
 
     scene = load(args)
     out = prepare(args.out, [args.scene] if args.scene else [])
@@ -363,8 +363,8 @@ def _static(args) -> int:
 
 
 def _fmu_build(args) -> int:
-    from ancf_core.failures import require
-    from ancf_core.outfolder import prepare_file
+    from ancf_core.run.failures import require
+    from ancf_core.run.outfolder import prepare_file
 
     require(("pythonfmu", "fmpy"), "ancf fmu build", "fmu")
     # fmu sits above ancf_core; the command loads it only when asked (nothing else imports it)
@@ -377,7 +377,7 @@ def _fmu_build(args) -> int:
 
 
 def _cache(args) -> int:
-    from ancf_core import codecache
+    from ancf_core.engine import codecache
 
     folder, libraries = codecache.cache_dir(), codecache.libraries()
     size = sum(p.stat().st_size for p in libraries) / 1e6
@@ -393,8 +393,8 @@ def _cache(args) -> int:
 
 
 def _info(args) -> int:
-    from ancf_core.model import build_model
-    from ancf_core.outputs import markdown_table, output_table
+    from ancf_core.model.build import build_model
+    from ancf_core.model.outputs import markdown_table, output_table
 
     scene = load(args)
     print(markdown_table(output_table(scene)) if args.outputs else summary(build_model(scene)))

@@ -18,7 +18,7 @@ cheapest; the scan's own timings are the least of two runs, as here).
 ``--fit`` searches the family the mapping belongs to (order switch, rtol per accuracy and order,
 atol and atol_v ratios) on the stored scans alone and prints the members that reach every
 accuracy on every scan, most cases within 1.5x of the cheapest first, and the shipped member:
-the evidence for the constants of ``ancf_core/accuracy.py``.
+the evidence for the constants of ``ancf_core/engine/accuracy.py``.
 ``--scaling``: CPU per simulated second of the pendulum at the default accuracy, 6 to 96 elements.
 Writes ``benchmarks/data/accuracy_calibration.json`` (``accuracy_scaling.json``).
 """
@@ -31,7 +31,7 @@ import json
 import math
 from pathlib import Path
 
-from ancf_core.accuracy import CHOSEN_KEYS, DEFAULT_ACCURACY, fastest_frequency
+from ancf_core.engine.accuracy import CHOSEN_KEYS, DEFAULT_ACCURACY, fastest_frequency
 from ancf_core.scene import load_scene, load_scene_mapping, parse_scene
 
 from benchmarks import accuracy_scan, provenance
@@ -163,7 +163,7 @@ def family(threshold, per_accuracy_2, per_accuracy_5, atol_ratio, velocity_2, ve
 
 
 SHIPPED = (5.0, 0.001, 0.03, 1.0, 10.0, 10.0)
-"""The member of :func:`family` that ``ancf_core/accuracy.py`` implements (for beams >= 1 m)."""
+"""The member of :func:`family` that ``ancf_core/engine/accuracy.py`` implements (for beams >= 1 m)."""
 
 
 def fit(scans: dict, meshes: dict, accuracies=tuple(sorted({*ACCURACIES, DEFAULT_ACCURACY}))

@@ -24,12 +24,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf_core.accuracy_check import node_positions
-from ancf_core.integrate import IntegrationError
-from ancf_core.model import build_model
+from ancf_core.run.check import node_positions
+from ancf_core.engine.integrate import IntegrationError
+from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
-from ancf_core.solver_options import SolverOptions
+from ancf_core.run.simulation import simulate
+from ancf_core.engine.options import SolverOptions
 
 from benchmarks import provenance
 

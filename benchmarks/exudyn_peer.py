@@ -42,10 +42,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf_core.solver_options import SolverOptions
-from ancf_core.model import build_model
+from ancf_core.engine.options import SolverOptions
+from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 
 from benchmarks import provenance
 from benchmarks.exudyn_model import OUT_TIMES, SPECTRAL_RADIUS, exudyn_strain_measures, run_exudyn
@@ -74,7 +74,7 @@ BDF2_RTOLS = (3e-3, 1e-3, 5e-4, 3e-4, 1e-4, 3e-5, 1e-5)
 BDF2_EQUAL_RTOLS = (1e-3, 7e-4, 5e-4, 3e-4, 2e-4)
 # (rtol, atol) of our references: rtol 1e-11 stops in IDACalcIC (IDA_LINESEARCH_FAIL or
 # IDA_CONV_FAIL) for the cable with atol 1e-13 and 1e-12; since IDACalcIC's trial step is 1 ms
-# (ancf_core/integrate.py) atol 1e-12 fails at t = 0 too (IDA_CONV_FAIL), so atol = rtol / 10.
+# (ancf_core/engine/integrate.py) atol 1e-12 fails at t = 0 too (IDA_CONV_FAIL), so atol = rtol / 10.
 REF_TOL, CHECK_TOL = (1e-10, 1e-11), (1e-9, 1e-10)
 TARGETS = (1e-3, 1e-4)  # m, error levels for "equal accuracy" (shear against cable)
 LEVELS = (1e-3, 1e-4, 1e-5, 1e-6)  # m, error levels of the peer comparison

@@ -8,8 +8,8 @@ process: 1 s of the default pendulum (and its 6- and 24-element meshes).
 
 Modes, each timed in process CPU (``time.process_time``) around the time stepping only:
 
-1. ``direct``: :func:`ancf_core.simulation.simulate` (outputs every dt_out = 0.01 s);
-2. ``stepper``: :class:`ancf_core.stepper.Stepper` in this process, a step and the outputs per
+1. ``direct``: :func:`ancf_core.run.simulation.simulate` (outputs every dt_out = 0.01 s);
+2. ``stepper``: :class:`ancf_core.engine.stepper.Stepper` in this process, a step and the outputs per
    communication step: the FMU's engine without FMI;
 3. ``fmu``: the FMU built from the scene, driven by :mod:`fmu.master` (doStep and a getReal of
    every output per step) in a fresh Python process that has not imported this project, as an
@@ -50,11 +50,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf_core.solver_options import SolverOptions
-from ancf_core.model import build_model
+from ancf_core.engine.options import SolverOptions
+from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
-from ancf_core.stepper import Stepper
+from ancf_core.run.simulation import simulate
+from ancf_core.engine.stepper import Stepper
 from fmu.build import build_fmu
 
 from benchmarks import provenance

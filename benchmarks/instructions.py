@@ -43,9 +43,9 @@ PARTS = (  # (part, pattern of the symbol or library), first match wins
 def child(args) -> None:
     """The process valgrind runs: build, warm up, then the counted runs (collection is on only
     inside IDASolve)."""
-    from ancf_core.model import build_model
+    from ancf_core.model.build import build_model
     from ancf_core.scene import load_scene
-    from ancf_core.simulation import simulate
+    from ancf_core.run.simulation import simulate
 
     scene = load_scene(args.scene)
     solver = {"rtol": args.rtol, "atol": args.rtol * 1e-2, "compiled": True}

@@ -4,7 +4,7 @@
     (0, 0)     steel, L = 1 m, h x h, nu = 0 |
                                          v P: elastica, P L^2/(E I) = 1, 3, 10
 
-Tables (docs/verification.md, "The locking-free element"), from ``ancf_core.statics`` with the
+Tables (docs/verification.md, "The locking-free element"), from ``ancf_core.run.statics`` with the
 references of ``tests/integration/statics_references.py``:
 
 - ``circle``: |tip| / L and the tip rotation error (rad) of the full circle, 16 elements, for
@@ -28,7 +28,7 @@ import logging
 
 import numpy as np
 
-from ancf_core.statics import solve_static
+from ancf_core.run.statics import solve_static
 
 from benchmarks import provenance
 from tests.integration.statics_references import (E_STEEL, cantilever, circle_tip, elastica,

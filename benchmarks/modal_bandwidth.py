@@ -6,7 +6,7 @@ beam, 2 |phi' Q_g| / omega^2 times the mode's largest node amplitude (phi mass-n
 linear step response). Per mesh and accuracy: the fastest mode whose release response exceeds the
 accuracy (what an integrator must follow to reach it), against the mesh's fastest mode and the
 element bound (casadi_models/spectrum.py), and BDF-5's unstable band 0.71 < h omega < 9.4
-(ancf_core.accuracy.bdf_growth). With the step counts of
+(ancf_core.engine.accuracy.bdf_growth). With the step counts of
 ``benchmarks/data/accuracy_scaling.json`` it gives the mean h omega_max of the default-accuracy
 runs: BDF-5's step sits at its stability edge, not where the accuracy would put it.
 
@@ -26,8 +26,8 @@ import json
 
 import numpy as np
 
-from ancf_core.accuracy import bdf_growth, fastest_frequency
-from ancf_core.model import build_model
+from ancf_core.engine.accuracy import bdf_growth, fastest_frequency
+from ancf_core.model.build import build_model
 from casadi_models.spectrum import rest_modes
 
 from benchmarks import provenance
@@ -69,7 +69,7 @@ def motion_lines(elements: int, accuracies=ACCURACIES, dt: float = 2e-4) -> dict
     chord, Blackman-windowed, the largest line amplitude over the nodes. What the swing excites,
     unlike :func:`release_modes`' linear response; the window's leakage stays below 1e-7 m here
     (the lines end well below the Nyquist frequency)."""
-    from ancf_core.accuracy_check import node_positions
+    from ancf_core.run.check import node_positions
 
     from benchmarks import accuracy_scan
 

@@ -14,7 +14,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from ancf_core.model import build_beam_of
+from ancf_core.model.build import build_beam_of
 from ancf_core.scene import load_scene
 
 

@@ -4,7 +4,7 @@ The rigid-optimal torque tau(t) = I theta_f 6 / T^2 (1 - 2 t / T) drives the arm
 ``examples/scenes/flexible_arm_cable.toml`` (2 elements) for T = 0.22 s. The state at T is
 computed two ways: by the collocation equations an OCP transcription imposes (Radau IIA of
 degree d on M equal intervals, solved interval by interval with Newton) and by the project's own
-integrator (CVODES through :class:`ancf_core.stepper.Stepper`, rtol 1e-8, 100 steps per 5.5 ms).
+integrator (CVODES through :class:`ancf_core.engine.stepper.Stepper`, rtol 1e-8, 100 steps per 5.5 ms).
 The error is the largest difference of the modal coordinates (positions, and rates / omega) of
 the first two elastic modes, which are what the OCP must bring to rest; it is printed for several
 Kelvin-Voigt damping coefficients beta and written to ``benchmarks/data/ocp_collocation.csv``.
@@ -22,12 +22,12 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ancf_core.collocation import radau_matrix
-from ancf_core.rest_to_rest import rigid_optimum
-from ancf_core.solver_options import SolverOptions
-from ancf_core.ocp import elastic_modes, ocp_model, pin_inertia, rigid_rotation
+from ancf_core.control.collocation import radau_matrix
+from ancf_core.control.rest_to_rest import rigid_optimum
+from ancf_core.engine.options import SolverOptions
+from ancf_core.control.ocp import elastic_modes, ocp_model, pin_inertia, rigid_rotation
 from ancf_core.scene import load_scene
-from ancf_core.stepper import Stepper
+from ancf_core.engine.stepper import Stepper
 
 from benchmarks import provenance
 

@@ -6,7 +6,7 @@ on 2, 4, 8 and 16 elements, implicit form (and the explicit form where it is aff
      tau  o===========o  2 ... 16 cable elements, 40 intervals of Radau IIA(5)
     pin
 
-Each row is :func:`ancf_core.rest_to_rest.rest_to_rest` on ``examples/scenes/flexible_arm_cable.toml``
+Each row is :func:`ancf_core.control.rest_to_rest.rest_to_rest` on ``examples/scenes/flexible_arm_cable.toml``
 with ``beam.elements`` set: IPOPT's status and iterations, wall and CPU time of the whole call
 (model, transcription, guess, IPOPT, both re-simulations), the NLP's size and the residual
 vibration of the optimal and of the rigid-optimal torque re-simulated by the project's integrator.
@@ -27,7 +27,7 @@ import argparse
 
 import numpy as np
 
-from ancf_core.rest_to_rest import rest_to_rest
+from ancf_core.control.rest_to_rest import rest_to_rest
 from ancf_core.scene import load_scene
 
 from benchmarks import provenance

@@ -6,7 +6,7 @@ arm, and one task again with E x (1 + 1e-12).
      tau  o===========o  turned by 15 to 180 degrees in 2 to 8 first-mode periods,
     pin                  |tau| free or <= 0.8 of the rigid optimum's peak, 2 to 8 elements
 
-Each task is :func:`ancf_core.rest_to_rest.rest_to_rest` on ``examples/scenes/flexible_arm_cable.toml``
+Each task is :func:`ancf_core.control.rest_to_rest.rest_to_rest` on ``examples/scenes/flexible_arm_cable.toml``
 with the call's defaults (40 intervals of Radau IIA(5)): converged or not, IPOPT iterations, wall
 time, int tau^2 over the rigid optimum, and the residual vibration of the optimal and of the
 rigid-optimal torque re-simulated by the project's integrator (their ratio is the issue's
@@ -29,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf_core.ocp import elastic_modes, ocp_model, pin_inertia
-from ancf_core.rest_to_rest import rest_to_rest
+from ancf_core.control.ocp import elastic_modes, ocp_model, pin_inertia
+from ancf_core.control.rest_to_rest import rest_to_rest
 from ancf_core.scene import load_scene
 
 from benchmarks import provenance

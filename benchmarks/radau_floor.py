@@ -36,10 +36,10 @@ import scipy.integrate
 import scipy.sparse as sp
 
 from ancf_core.baselines import compiled_ode_functions, output_times, rest_state
-from ancf_core import codecache
-from ancf_core.model import build_model
+from ancf_core.engine import codecache
+from ancf_core.model.build import build_model
 from ancf_core.scene import default_scene
-from ancf_core.simulation import evaluate_outputs
+from ancf_core.run.simulation import evaluate_outputs
 from casadi_models.dae import build_dae
 
 from benchmarks import provenance, references
@@ -177,7 +177,7 @@ def ours_at_1e4(model, repeats: int = 5) -> dict:
     in the same run as the unit costs (the host's speed drifts; docs/performance.md)."""
     from dataclasses import replace
 
-    from ancf_core.simulation import simulate
+    from ancf_core.run.simulation import simulate
 
     scene = model.scene
     scene = replace(scene, solver=replace(scene.solver, rtol=1e-4, atol=1e-6, atol_v=1e-2,

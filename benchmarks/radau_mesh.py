@@ -33,8 +33,8 @@ import time
 import numpy as np
 
 from ancf_core.baselines import compiled_ode_functions, output_times, rest_state
-from ancf_core.model import build_model
-from ancf_core.simulation import evaluate_outputs
+from ancf_core.model.build import build_model
+from ancf_core.run.simulation import evaluate_outputs
 
 from benchmarks import accuracy_scan, provenance
 from benchmarks.accuracy_calibration import DATA, pendulum_mesh

@@ -31,7 +31,7 @@ def pendulum_tip(scene=None, path: str | Path | None = None) -> np.ndarray:
     from dataclasses import replace
 
     from ancf_core.scene import load_scene
-    from ancf_core.simulation import simulate
+    from ancf_core.run.simulation import simulate
 
     from benchmarks import provenance
 

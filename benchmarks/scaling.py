@@ -25,10 +25,10 @@ import time
 
 import numpy as np
 
-from ancf_core.solver_options import SolverOptions
-from ancf_core.model import build_model
+from ancf_core.engine.options import SolverOptions
+from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 
 from benchmarks import provenance
 

@@ -22,7 +22,7 @@ Euler-Bernoulli (cable) model. This script measures, side by side, with the ship
 4. ``mesh``: the discretisation error of both elements (6 to 48 elements against 48), and the
    shear element with nu = 0 (no Poisson locking) against the cable.
 
-CPU times are ``stats["cpu_time"] - stats["build_cpu_time"]`` of :func:`ancf_core.simulation.simulate`
+CPU times are ``stats["cpu_time"] - stats["build_cpu_time"]`` of :func:`ancf_core.run.simulation.simulate`
 (IDAS only; the integrator's construction and, when compiled, finding or first compiling the
 model's libraries are left out), the minimum over ``--repeats`` runs. Shear and cable runs alternate, so that
 both see the same machine load.
@@ -43,11 +43,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf_core.solver_options import SolverOptions
-from ancf_core.integrate import IntegrationError
-from ancf_core.model import build_model
+from ancf_core.engine.options import SolverOptions
+from ancf_core.engine.integrate import IntegrationError
+from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 from casadi_models.spectrum import rest_modes
 
 from benchmarks import provenance

@@ -36,7 +36,7 @@ import numpy as np
 from scipy.integrate import cumulative_trapezoid
 
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 
 from benchmarks import provenance
 from tests.integration.slider_crank_references import (crank_motion, quasi_static_midspan,

@@ -33,10 +33,10 @@ from pathlib import Path
 import numpy as np
 import scipy.integrate
 
-from ancf_core.solver_options import SolverOptions
-from ancf_core.integrate import IntegrationError
+from ancf_core.engine.options import SolverOptions
+from ancf_core.engine.integrate import IntegrationError
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 
 from benchmarks import provenance
 

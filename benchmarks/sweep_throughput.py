@@ -1,7 +1,7 @@
 """How fast does a sweep run on Dask, and what does a point cost beyond a plain simulate()?
 
 100 points of the default pendulum (1 s each, E varied over 100 values: one compiled library)
-through :func:`ancf_core.sweep.run_sweep` on a LocalCluster of 1 and of 2 worker processes,
+through :func:`ancf_core.studies.sweep.run_sweep` on a LocalCluster of 1 and of 2 worker processes,
 into fresh folders; and the same 100 scenes by plain ``simulate()`` in one process, for the
 overhead per point (loading the scene, building the model, writing the point's files, Dask).
 
@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
-from ancf_core.sweep import prepare_libraries, run_sweep
+from ancf_core.run.simulation import simulate
+from ancf_core.studies.sweep import prepare_libraries, run_sweep
 
 from benchmarks import provenance
 

@@ -31,8 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
-from ancf_core.solver_options import SolverOptions
+from ancf_core.run.simulation import simulate
+from ancf_core.engine.options import SolverOptions
 
 from benchmarks import provenance
 from benchmarks.work_precision import run, tip, with_tolerance

@@ -39,13 +39,13 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 
-_BACKEND = matplotlib.get_backend()  # the interactive one, before ancf_core.plots selects Agg
+_BACKEND = matplotlib.get_backend()  # the interactive one, before ancf_core.run.plots selects Agg
 
-from ancf_core.model import build_model  # noqa: E402
-from ancf_core.outputs import ry_norm_name  # noqa: E402
-from ancf_core.plots import centreline  # noqa: E402
+from ancf_core.model.build import build_model  # noqa: E402
+from ancf_core.model.outputs import ry_norm_name  # noqa: E402
+from ancf_core.run.plots import centreline  # noqa: E402
 from ancf_core.scene import load_scene  # noqa: E402
-from ancf_core.simulation import simulate  # noqa: E402
+from ancf_core.run.simulation import simulate  # noqa: E402
 
 import matplotlib.pyplot as plt  # noqa: E402
 

@@ -10,7 +10,7 @@
 
 The "measurement" is the project's own run of the default pendulum (12 shear elements, 1 s) at
 a known E = 0.77 MPa and Kelvin-Voigt damping 0.02 s (the scene has E = 0.7 MPa and no
-damping), its tip position with 1 mm of seeded Gaussian noise added. :func:`ancf_core.identify.
+damping), its tip position with 1 mm of seeded Gaussian noise added. :func:`ancf_core.studies.identify.
 identify` fits E and the damping from the scene's values (E = 0.7 MPa, damping 0) by least
 squares on the exact (IDAS forward) sensitivities and reports 95 % confidence intervals.
 
@@ -31,10 +31,10 @@ import time
 
 import numpy as np
 
-from ancf_core.identify import identify, write_identification
-from ancf_core.results import structured
+from ancf_core.studies.identify import identify, write_identification
+from ancf_core.run.results import structured
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 
 TRUE = {"material.E": 0.77e6, "material.damping": 0.02}  # Pa, s
 NOISE = 1e-3  # m, standard deviation of the measured tip coordinates
@@ -120,7 +120,7 @@ if __name__ == "__main__":
         write_measurement(args.measurement, args.overrides)
     else:
         if args.out:
-            from ancf_core.outfolder import prepare
+            from ancf_core.run.outfolder import prepare
 
             prepare(args.out)
         start = time.perf_counter()

@@ -8,14 +8,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf_core.rest_to_rest import rest_to_rest
+from ancf_core.control.rest_to_rest import rest_to_rest
 from ancf_core.scene import load_scene
 
 SCENE = Path(__file__).resolve().parent / "scenes" / "flexible_arm_cable.toml"
 
 
 def main(intervals: int = 40, degree: int | None = None):
-    """Solve the bounded slew; returns the :class:`ancf_core.rest_to_rest.RestToRest`."""
+    """Solve the bounded slew; returns the :class:`ancf_core.control.rest_to_rest.RestToRest`."""
     r = rest_to_rest(load_scene(SCENE), np.radians(60.0), 0.15, torque_bound=20.9,
                      intervals=intervals, degree=degree)
     print(f"{r.status} after {r.iterations} iterations ({r.wall_time:.0f} s); peak torque "

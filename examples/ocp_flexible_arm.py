@@ -1,5 +1,5 @@
 """Rest-to-rest slewing of a flexible arm by optimal control: a thin script on
-:func:`ancf_core.rest_to_rest.rest_to_rest`.
+:func:`ancf_core.control.rest_to_rest.rest_to_rest`.
 
 ::
 
@@ -30,10 +30,10 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 
-_BACKEND = matplotlib.get_backend()  # the interactive one, before ancf_core.plots selects Agg
+_BACKEND = matplotlib.get_backend()  # the interactive one, before ancf_core.run.plots selects Agg
 
-from ancf_core.ocp import elastic_modes, ocp_model, pin_inertia  # noqa: E402
-from ancf_core.rest_to_rest import rest_to_rest, tip_deviation  # noqa: E402
+from ancf_core.control.ocp import elastic_modes, ocp_model, pin_inertia  # noqa: E402
+from ancf_core.control.rest_to_rest import rest_to_rest, tip_deviation  # noqa: E402
 from ancf_core.scene import load_scene  # noqa: E402
 
 import matplotlib.pyplot as plt  # noqa: E402
@@ -87,7 +87,7 @@ def main(show_plot: bool = False, out_dir=None, elements: int = 2, element: str 
     Returns
     -------
     dict
-        ``result`` (:class:`ancf_core.rest_to_rest.RestToRest`), ``omega_1`` (rad/s: ``analytic``
+        ``result`` (:class:`ancf_core.control.rest_to_rest.RestToRest`), ``omega_1`` (rad/s: ``analytic``
         beam theory, ``model`` the linearised model), ``period_1`` (s), ``T`` (s), ``N``,
         ``I_pin`` (kg m^2), ``residual_ratio`` (rigid / optimal residual vibration),
         ``angle_error`` (rad: the tip's polar angle at T minus 90 degrees, optimal torque) and

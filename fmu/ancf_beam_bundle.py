@@ -21,9 +21,9 @@ import sys
 from pathlib import Path
 
 PACKAGES = ("casadi_models", "ancf_core")
-MODULES = ("ancf_core.scene", "ancf_core.outputs", "ancf_core.model", "ancf_core.stepper",
-           "ancf_core.compiled", "ancf_core.codecache", "ancf_core.solver_options",
-           "ancf_core.parameters", "casadi_models.spectrum")
+MODULES = ("ancf_core.scene", "ancf_core.model.outputs", "ancf_core.model.build", "ancf_core.engine.stepper",
+           "ancf_core.engine.compiled", "ancf_core.engine.codecache", "ancf_core.engine.options",
+           "ancf_core.model.parameters", "casadi_models.spectrum")
 """What the slave runs; their imports come along (casadi, numpy, scipy, tqdm; no matplotlib)."""
 
 

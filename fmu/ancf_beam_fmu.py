@@ -76,15 +76,15 @@ PARAMETERS = (
 
 
 def load_parameters(scene, parameters=None):
-    """The parameter table's entries (:mod:`ancf_core.parameters`) that set the scene's constant
+    """The parameter table's entries (:mod:`ancf_core.model.parameters`) that set the scene's constant
     loads: ``load<k>_fx``, ``load<k>_fy`` (N) for a force, ``load<k>_m`` (N m) for a moment.
     They are runtime numbers of the compiled code: a new value compiles nothing.
 
-    ``parameters`` is the bundle's ``ancf_core.parameters`` module; None (the builder, the
+    ``parameters`` is the bundle's ``ancf_core.model.parameters`` module; None (the builder, the
     tests) imports the ordinary one.
     """
     if parameters is None:
-        parameters = importlib.import_module("ancf_core.parameters")
+        parameters = importlib.import_module("ancf_core.model.parameters")
     return [p for p in parameters.parameter_table(scene, ()) if p.load is not None]
 
 
@@ -118,7 +118,7 @@ class AncfBeam(Fmi2Slave):
         self._initializing = False
         self._register_parameters()
         self._register_inputs()
-        for d in self._mods["ancf_core.outputs"].output_table(self.scene):
+        for d in self._mods["ancf_core.model.outputs"].output_table(self.scene):
             if d.name != "time":
                 self._add(Real, d.name, 0.0, d.unit, d.description,
                           Fmi2Causality.output, Fmi2Variability.continuous)
@@ -211,7 +211,7 @@ class AncfBeam(Fmi2Slave):
                   Fmi2Causality.parameter, Fmi2Variability.fixed, settable=True)
 
     def _register_inputs(self) -> None:
-        for d in self._mods["ancf_core.outputs"].INPUTS:
+        for d in self._mods["ancf_core.model.outputs"].INPUTS:
             if d.name in self.scene.fmu.inputs:
                 self._add(Real, d.name, 0.0, d.unit, d.description + ", held over a step",
                           Fmi2Causality.input, Fmi2Variability.continuous, settable=True)
@@ -223,14 +223,14 @@ class AncfBeam(Fmi2Slave):
             return self._configured_scene()
 
     def _load_parameters(self, scene):
-        return load_parameters(scene, self._mods["ancf_core.parameters"])
+        return load_parameters(scene, self._mods["ancf_core.model.parameters"])
 
     def _configured_scene(self):
         s = self.scene
         tables = {t: getattr(s, t) for t in ("beam", "material", "gravity", "solver")}
         for table, key, _, _ in PARAMETERS:
             tables[table] = dataclasses.replace(tables[table], **{key: float(self.values[key])})
-        tables["loads"] = self._mods["ancf_core.parameters"].with_numbers(
+        tables["loads"] = self._mods["ancf_core.model.parameters"].with_numbers(
             s, {p.name: self.values[p.name] for p in self._load_parameters(s)}).loads
         tables["beam"] = dataclasses.replace(tables["beam"], elements=int(self.values["elements"]),
                                              element=str(self.values["element"]),
@@ -285,18 +285,18 @@ class AncfBeam(Fmi2Slave):
         mods = self._mods
         with self._bundle.bundle_in_use():
             shipped = Path(self.resources or ".") / "lib"  # compiled at `ancf fmu build`
-            codecache = mods["ancf_core.codecache"]
+            codecache = mods["ancf_core.engine.codecache"]
             if shipped.is_dir() and shipped not in codecache.SHIPPED:
                 codecache.SHIPPED.append(shipped)
-            model = mods["ancf_core.model"].build_model(scene)
-            registered = [d.name for d in mods["ancf_core.outputs"].output_table(self.scene)]
+            model = mods["ancf_core.model.build"].build_model(scene)
+            registered = [d.name for d in mods["ancf_core.model.outputs"].output_table(self.scene)]
             if list(model.output_names) != registered:
                 # e.g. elements changed the node index in the name of a second joint's reactions
                 raise ValueError(f"with elements = {scene.beam.elements} the outputs would be "
                                  f"{list(model.output_names)[1:]}, not the FMU's "
                                  f"{registered[1:]}: build the FMU from a scene with that mesh")
-            options = mods["ancf_core.solver_options"].SolverOptions.of(scene.solver)
-            self.stepper = mods["ancf_core.stepper"].Stepper(model, options)
+            options = mods["ancf_core.engine.options"].SolverOptions.of(scene.solver)
+            self.stepper = mods["ancf_core.engine.stepper"].Stepper(model, options)
             self._built_from = scene
             self._publish()
 

@@ -79,7 +79,7 @@ def _build(scene, dest: Path) -> Path:
         lib = tmp / "lib"
         lib.mkdir()
         for path in _compiled_libraries(scene):
-            from ancf_core.codecache import digest_path
+            from ancf_core.engine.codecache import digest_path
 
             shutil.copy2(path, lib / path.name)
             shutil.copy2(digest_path(path), lib / digest_path(path).name)  # checked at loading
@@ -95,11 +95,11 @@ def _compiled_libraries(scene) -> list[Path]:
     """The engine's and the outputs' libraries of ``scene`` for this platform (compiled now if
     missing), shipped in ``resources/lib`` so that a first instantiation need not compile;
     none when the scene runs interpreted or there is no compiler."""
-    from ancf_core import codecache
-    from ancf_core.compiled import outputs_request
-    from ancf_core.model import build_model
-    from ancf_core.solver_options import SolverOptions
-    from ancf_core.stepper import engine_request
+    from ancf_core.engine import codecache
+    from ancf_core.engine.compiled import outputs_request
+    from ancf_core.model.build import build_model
+    from ancf_core.engine.options import SolverOptions
+    from ancf_core.engine.stepper import engine_request
 
     if not codecache.use_compiled(scene.solver.compiled):
         return []
@@ -118,7 +118,7 @@ def _install_status_shim(fmu_path: Path) -> None:
     """Put fmu/status_shim.c, compiled, in front of pythonfmu's Linux binary (renamed
     <model>_pythonfmu.so): the FMI statuses of docs/fmu.md, "Errors"."""
     import fmpy
-    from ancf_core import codecache
+    from ancf_core.engine import codecache
 
     cc = codecache.compiler()
     name = f"binaries/linux64/{MODEL_IDENTIFIER}.so"
@@ -141,8 +141,8 @@ def _dependencies(scene) -> dict[str, list[str]]:
     """The inputs each output depends on directly (feedthrough), from the outputs' symbolic
     Jacobian: the reactions are algebraic in the loads; positions and energies are not."""
     import casadi as ca
-    from ancf_core.compiled import state_outputs
-    from ancf_core.model import build_model
+    from ancf_core.engine.compiled import state_outputs
+    from ancf_core.model.build import build_model
 
     model = build_model(scene)
     if not model.inputs:
@@ -155,7 +155,7 @@ def _dependencies(scene) -> dict[str, list[str]]:
 
 
 def _units(scene) -> dict[str, str]:
-    from ancf_core.outputs import INPUTS, output_table
+    from ancf_core.model.outputs import INPUTS, output_table
     from fmu.ancf_beam_fmu import PARAMETERS, load_parameters
 
     units = {d.name: d.unit for d in (*output_table(scene), *INPUTS)}

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ancf_core import codecache
+from ancf_core.engine import codecache
 
 REPO = Path(__file__).resolve().parents[1]
 ANCF = Path(sys.executable).parent / "ancf"  # the installed console script of this interpreter
@@ -91,7 +91,7 @@ def test_the_wheel_carries_every_tracked_file_of_the_packages(clone, tmp_path):
     inside = set(zipfile.ZipFile(wheel).namelist())
     tracked = run(["git", "ls-files", *PACKAGES], clone).stdout.split()
     runtime = [f for f in tracked if not f.endswith(".py")]
-    assert "ancf_core/ida_driver.c" in runtime and "fmu/status_shim.c" in runtime  # the listing
+    assert "ancf_core/engine/ida_driver.c" in runtime and "fmu/status_shim.c" in runtime  # the listing
     missing = [f for f in tracked if f not in inside]
     assert not missing, f"{wheel.name} lacks {missing}: add them to [tool.setuptools.package-data]"
 

@@ -8,7 +8,7 @@
      tau  |    |        rest-to-rest 90 degree turn of a pinned aluminium arm, min int tau^2
       ->  o===========o  tip at rest along +x at t = 0          L = 1 m, g = 0, 2 cable elements
 
-The helpers of :mod:`ancf_core.ocp` are checked against their definitions; a small version of
+The helpers of :mod:`ancf_core.control.ocp` are checked against their definitions; a small version of
 ``examples/ocp_flexible_arm.py`` (2 elements, 20 torque intervals of Radau IIA degree 3) is solved
 and its torque re-simulated with the project's own integrator.
 """
@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 import ancf_core
-from ancf_core.ocp import (PolarCoordinates, elastic_modes, modal_projection, ocp_model,
+from ancf_core.control.ocp import (PolarCoordinates, elastic_modes, modal_projection, ocp_model,
                            pin_inertia, rigid_rotation)
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -143,7 +143,7 @@ def test_a_torque_bound_is_held_and_the_rigid_comparison_obeys_it():
     """|tau| <= 0.8 of the unbounded rigid optimum's peak: the optimal torque touches the bound
     (measured 1 + 1e-9: IPOPT's bound tolerance) and still leaves >= 10x less vibration than the
     rigid arm's bounded optimum (measured 1.7e-3 against 6.0e-2 m)."""
-    from ancf_core.rest_to_rest import rest_to_rest, rigid_optimum
+    from ancf_core.control.rest_to_rest import rest_to_rest, rigid_optimum
 
     scene = arm.arm_scene("cable", 2)
     I_pin = pin_inertia(ocp_model(scene, controls=["root_torque"]))
@@ -159,7 +159,7 @@ def test_a_torque_bound_is_held_and_the_rigid_comparison_obeys_it():
 def test_the_rigid_optimum_turns_by_the_angle_and_bounds_are_checked():
     """theta(T) = int_0^T (T - t) tau / I dt = angle for the unbounded and bounded optimum; a
     bound below the bang-bang limit 4 I angle / T^2 is refused."""
-    from ancf_core.rest_to_rest import rigid_optimum
+    from ancf_core.control.rest_to_rest import rigid_optimum
 
     I, a, T = 0.09, np.pi / 2, 0.22
     t = np.linspace(0.0, T, 200001)
@@ -270,7 +270,7 @@ def test_the_shear_element_converges_with_quasi_static_sections(element):
     (docs/optimal_control.md). A ratio of 3 and a prediction error of 5e-3 m leave room for
     platform differences and catch a wrong reduced model (the full model's prediction error
     would then be of the vibration's size, 1e-2 m)."""
-    from ancf_core.rest_to_rest import rest_to_rest
+    from ancf_core.control.rest_to_rest import rest_to_rest
 
     r = rest_to_rest(arm.arm_scene(element, 2), np.pi / 2, 0.22, intervals=20, degree=3)
     assert r.converged
@@ -287,7 +287,7 @@ def test_the_linear_optimum_brings_the_modal_model_to_rest_at_the_target():
     1e-7 for the 410 rad/s mode), the integration runs at rtol 1e-10."""
     from scipy.integrate import solve_ivp
 
-    from ancf_core.rest_to_rest import linear_optimum
+    from ancf_core.control.rest_to_rest import linear_optimum
 
     ocp = ocp_model(arm.arm_scene("cable", 2), controls=["root_torque"])
     T, N, angle = 0.22, 20, np.pi / 2
@@ -345,7 +345,7 @@ def test_a_failed_start_is_restarted_from_the_linear_optimum_and_reported():
     """With 3 IPOPT iterations allowed neither start can converge: the call says so, reports
     both starts in order, counts the iterations of both, and still returns a re-simulated
     result."""
-    from ancf_core.rest_to_rest import rest_to_rest
+    from ancf_core.control.rest_to_rest import rest_to_rest
 
     r = rest_to_rest(arm.arm_scene("cable", 2), np.pi / 2, 0.22, intervals=10, degree=3,
                      ipopt={"ipopt.max_iter": 3})

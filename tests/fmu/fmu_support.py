@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 from fmu.build import build_fmu
 from fmu.master import Instance, Unpacked  # noqa: F401 - the tests' master
 

@@ -6,7 +6,7 @@ import pytest
 from fmpy import simulate_fmu
 
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 from fmu.build import build_fmu
 from fmu_support import PENDULUM_6EL
 

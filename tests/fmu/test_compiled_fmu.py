@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from ancf_core import codecache
+from ancf_core.engine import codecache
 from fmu_support import PENDULUM_6EL, build
 
 pytestmark = [pytest.mark.fmu,

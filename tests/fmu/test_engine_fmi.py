@@ -14,10 +14,10 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Error
 
-from ancf_core.solver_options import SolverOptions
-from ancf_core.model import build_model
-from ancf_core.simulation import simulate
-from ancf_core.stepper import Stepper
+from ancf_core.engine.options import SolverOptions
+from ancf_core.model.build import build_model
+from ancf_core.run.simulation import simulate
+from ancf_core.engine.stepper import Stepper
 from fmu_support import PENDULUM_6EL, Unpacked, build, scene_of
 
 pytestmark = pytest.mark.fmu
@@ -257,7 +257,7 @@ beam = fmu.instance("b", logging=False)
 beam.initialize()
 out = beam.run(0.005, 0.001)
 same = sys.modules["ancf_core.scene"] is host_scene
-bundled = [k for k in sys.modules if k.startswith("ancf_core.stepper")]
+bundled = [k for k in sys.modules if k.startswith("ancf_core.engine.stepper")]
 beam.free()
 fmu.close()
 print(json.dumps({"tip_y": float(out["tip_y"][-1]), "host_kept": same, "stepper_leaked": bundled}))

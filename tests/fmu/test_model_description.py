@@ -11,7 +11,7 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 from ancf_core.cli import main as ancf_main
-from ancf_core.outputs import INPUTS, output_table
+from ancf_core.model.outputs import INPUTS, output_table
 from fmu.ancf_beam_fmu import PARAMETERS, load_parameters
 from fmu_support import CANTILEVER, PENDULUM_6EL, build, scene_of
 

@@ -21,7 +21,7 @@ import sys
 import numpy as np
 import pytest
 
-from ancf_core import codecache
+from ancf_core.engine import codecache
 from fmu_support import CANTILEVER, PENDULUM_6EL, build
 
 pytestmark = [pytest.mark.fmu,

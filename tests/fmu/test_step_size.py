@@ -16,10 +16,10 @@ torque. Each FMU run must be as close to the reference as that, up to :data:`RES
 import numpy as np
 import pytest
 
-from ancf_core.integrate import integrate, output_times
-from ancf_core.solver_options import SolverOptions
-from ancf_core.model import build_model
-from ancf_core.simulation import evaluate_outputs
+from ancf_core.engine.integrate import integrate, output_times
+from ancf_core.engine.options import SolverOptions
+from ancf_core.model.build import build_model
+from ancf_core.run.simulation import evaluate_outputs
 from fmu_support import PENDULUM_6EL, Unpacked, build, scene_of, unit_scales
 
 pytestmark = pytest.mark.fmu

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from ancf_core.statics import StaticError, solve_static
+from ancf_core.run.statics import StaticError, solve_static
 from casadi_models import lame_parameters
 
 from .statics_references import (E_STEEL, LENGTH, cantilever, circle_tip, elastica,

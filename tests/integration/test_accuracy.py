@@ -7,12 +7,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ancf_core.accuracy import fastest_frequency
-from ancf_core.accuracy_check import check_accuracy, node_positions
-from ancf_core.model import build_model
+from ancf_core.engine.accuracy import fastest_frequency
+from ancf_core.run.check import check_accuracy, node_positions
+from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
-from ancf_core.solver_options import SolverOptions
+from ancf_core.run.simulation import simulate
+from ancf_core.engine.options import SolverOptions
 
 BASE = ["beam.elements=6", "solver.t_end=0.3", "outputs.ry_norm_at=[]", "solver.compiled=false"]
 

@@ -9,13 +9,13 @@ import json
 import numpy as np
 import pytest
 
-from ancf_core.accuracy import fastest_frequency, settings_for
+from ancf_core.engine.accuracy import fastest_frequency, settings_for
 
-from ancf_core.solver_options import SolverOptions
+from ancf_core.engine.options import SolverOptions
 from ancf_core.cli import main
-from ancf_core.model import build_model
+from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 
 pytestmark = pytest.mark.integration
 
@@ -252,7 +252,7 @@ def test_a_killed_run_keeps_the_rows_it_computed(tmp_path):
 
 
 def test_the_streamed_rows_are_the_rows_of_the_finished_file(tmp_path):
-    from ancf_core.results import ResultsStream, write_csv
+    from ancf_core.run.results import ResultsStream, write_csv
 
     scene = load_scene(None, overrides=["solver.t_end=0.05", "solver.compiled=false"])
     model = build_model(scene)
@@ -265,7 +265,7 @@ def test_the_streamed_rows_are_the_rows_of_the_finished_file(tmp_path):
 def test_an_interrupt_before_the_run_returns_leaves_an_interrupted_run_json(tmp_path):
     """A Ctrl-C that lands while the run is still being prepared (before its first output) does
     not leave run.json saying "running"."""
-    from ancf_core.results import ResultsStream
+    from ancf_core.run.results import ResultsStream
 
     model = build_model(load_scene(None, overrides=["solver.compiled=false"]))
     with pytest.raises(KeyboardInterrupt):

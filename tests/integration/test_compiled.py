@@ -11,12 +11,12 @@ elements), so the models are small.
 import numpy as np
 import pytest
 
-from ancf_core.solver_options import SolverOptions
-from ancf_core import codecache
-from ancf_core.model import build_model
+from ancf_core.engine.options import SolverOptions
+from ancf_core.engine import codecache
+from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
-from ancf_core.stepper import Stepper
+from ancf_core.run.simulation import simulate
+from ancf_core.engine.stepper import Stepper
 
 pytestmark = [
     pytest.mark.integration,

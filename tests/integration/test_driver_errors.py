@@ -1,4 +1,4 @@
-"""The C IDA driver's error paths (ancf_core/ida_driver.c): a driver that cannot be made says
+"""The C IDA driver's error paths (ancf_core/engine/ida_driver.c): a driver that cannot be made says
 which call or argument failed, wrong-sized vectors are refused before they reach C, and a driver
 source that is missing turns ``solver.compiled = "auto"`` into an interpreted run, not a crash.
 
@@ -14,13 +14,13 @@ import logging
 import numpy as np
 import pytest
 
-from ancf_core import codecache
-from ancf_core import stepper as stepper_module
-from ancf_core.ida_backends import CompiledIda, Settings
-from ancf_core.model import build_model
+from ancf_core.engine import codecache
+from ancf_core.engine import stepper as stepper_module
+from ancf_core.engine.backends import CompiledIda, Settings
+from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
-from ancf_core.solver_options import SolverOptions
-from ancf_core.stepper import Stepper, engine_request
+from ancf_core.engine.options import SolverOptions
+from ancf_core.engine.stepper import Stepper, engine_request
 from casadi_models.implicit import implicit_dae
 
 pytestmark = [
@@ -116,8 +116,8 @@ def test_no_usable_sundials_turns_simulate_with_auto_into_an_interpreted_run(tmp
                                                                             monkeypatch, caplog):
     """simulate asks for the engine's library (which links SUNDIALS) before it integrates: a
     SUNDIALS it cannot use is a warning and an interpreted run there too, not an exception."""
-    from ancf_core import simulation
-    from ancf_core.sundials import SundialsError
+    from ancf_core.run import simulation
+    from ancf_core.engine.sundials import SundialsError
 
     def unusable():
         raise SundialsError("scikit-sundae's libsundials_ida not found (test)")

@@ -14,10 +14,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from ancf_core.solver_options import SolverOptions
-from ancf_core.integrate import IntegrationError
+from ancf_core.engine.options import SolverOptions
+from ancf_core.engine.integrate import IntegrationError
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 
 pytestmark = pytest.mark.integration
 

@@ -43,7 +43,7 @@ def _info(out):
 
 def _crash_after_rows(monkeypatch, rows: int):
     """Make the run's output callback raise after ``rows`` rows: a crash inside the run."""
-    import ancf_core.simulation as simulation
+    import ancf_core.run.simulation as simulation
 
     real = simulation.simulate
 
@@ -80,7 +80,7 @@ def test_debug_shows_the_traceback(tmp_path, capsys, monkeypatch):
 
 
 def test_a_crash_before_the_first_output_is_recorded(tmp_path, capsys, monkeypatch):
-    import ancf_core.model as model
+    import ancf_core.model.build as model
 
     def broken(scene):
         raise MemoryError("no room for the Jacobian")
@@ -94,7 +94,7 @@ def test_a_crash_before_the_first_output_is_recorded(tmp_path, capsys, monkeypat
 
 def test_a_crash_after_the_run_turns_ok_into_failed(tmp_path, capsys, monkeypatch):
     """The plots come after run.json says "ok": a crash there must not leave "ok"."""
-    import ancf_core.plots as plots
+    import ancf_core.run.plots as plots
 
     def broken(*args):
         raise OSError(28, "No space left on device")
@@ -107,7 +107,7 @@ def test_a_crash_after_the_run_turns_ok_into_failed(tmp_path, capsys, monkeypatc
 
 def test_an_interrupt_while_the_model_is_built_exits_with_the_signal(tmp_path, capsys,
                                                                      monkeypatch):
-    import ancf_core.model as model
+    import ancf_core.model.build as model
 
     def killed(scene):
         os.kill(os.getpid(), signal.SIGTERM)  # the handler raises at the next bytecode

@@ -1,4 +1,4 @@
-"""Identification (``ancf_core.identify``, ``ancf identify``) on a small, fast case: the
+"""Identification (``ancf_core.studies.identify``, ``ancf identify``) on a small, fast case: the
 paper's pendulum, 4 shear elements, 0.3 s, its tip measured every 10 ms::
 
     pin  o=====================================o  tip (x, y) measured
@@ -13,13 +13,13 @@ import json
 import numpy as np
 import pytest
 
-from ancf_core import model as model_module
+from ancf_core.model import build as model_module
 from ancf_core.cli import main
-from ancf_core.identify import identify, read_measurements
-from ancf_core.messages import SceneError
-from ancf_core.results import structured, write_csv
+from ancf_core.studies.identify import identify, read_measurements
+from ancf_core.scene.messages import SceneError
+from ancf_core.run.results import structured, write_csv
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 
 SMALL = ["beam.elements=4", "solver.t_end=0.3", "solver.compiled=false",
          # damped: the cross-section modes are stiff, their velocities held to 100 atol
@@ -128,7 +128,7 @@ def test_max_runs_below_one_is_refused_before_any_model_is_built(monkeypatch):
 def test_a_tip_in_millimetres_fitted_as_metres_is_a_warning(tmp_path, caplog):
     """The data 1000 times the model's tip: whatever E the fit reaches, the residual is far
     above the 1 m default sigma; the warning is logged and kept in identification.json."""
-    from ancf_core.identify import write_identification
+    from ancf_core.studies.identify import write_identification
 
     data = _measured(columns=("tip_y",))
     data["tip_y"] *= 1000.0  # mm

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from ancf_core.cli import main as cli_main
-from ancf_core.statics import solve_static
+from ancf_core.run.statics import solve_static
 
 from .statics_references import (E_STEEL, LENGTH, cantilever, circle_tip, elastica,
                                  node_positions, section_rotations, timoshenko_tip)

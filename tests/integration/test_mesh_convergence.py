@@ -10,9 +10,9 @@ If the tip error of an n-element mesh is C h^p (h = L/n), then
 import numpy as np
 import pytest
 
-from ancf_core.solver_options import SolverOptions
+from ancf_core.engine.options import SolverOptions
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 
 pytestmark = pytest.mark.integration
 

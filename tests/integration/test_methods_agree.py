@@ -13,10 +13,10 @@ times the scale of the quantity (length L for positions, the largest |value| for
 import numpy as np
 import pytest
 
-from ancf_core.solver_options import SolverOptions
+from ancf_core.engine.options import SolverOptions
 from ancf_core.baselines import simulate_scipy
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 
 pytestmark = pytest.mark.integration
 
@@ -134,7 +134,7 @@ def test_index1_starts_the_shipped_cantilever():
 # GGL failed at t = 0 on these two until its Newton matrix was factorised by LU (CSparse)
 # instead of CasADi's default QR, which declares R singular below an absolute 1e-12 (min |R_ii|
 # 3.6e-13 at IDACalcIC's first trial step on the 8-element slider-crank), and z got an absolute
-# tolerance of its own in the Newton test (ancf_core/integrate.py, Z_ATOL).
+# tolerance of its own in the Newton test (ancf_core/engine/integrate.py, Z_ATOL).
 @pytest.mark.expected_warning("the shipped cantilevers' shear elements are slender: the locking warning is right")
 @pytest.mark.parametrize("element", ["shear", "cable"])
 def test_cantilever_ggl_agrees_with_eliminated(element):

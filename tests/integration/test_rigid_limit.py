@@ -23,9 +23,9 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from ancf_core.solver_options import SolverOptions
+from ancf_core.engine.options import SolverOptions
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 
 pytestmark = pytest.mark.integration
 

@@ -12,16 +12,16 @@ import json
 import numpy as np
 import pytest
 
-from ancf_core import model as model_module
+from ancf_core.model import build as model_module
 from ancf_core.cli import main
-from ancf_core.integrate import IntegrationError
-from ancf_core.messages import SceneError
-from ancf_core.parameters import parameter_table
+from ancf_core.engine.integrate import IntegrationError
+from ancf_core.scene.messages import SceneError
+from ancf_core.model.parameters import parameter_table
 from ancf_core.scene import load_scene
-from ancf_core.sensitivities import (SensitivityError, SensitivityModel, column_name,
+from ancf_core.studies.sensitivities import (SensitivityError, SensitivityModel, column_name,
                                      parameter_values, sensitivity_keys)
-from ancf_core.simulation import simulate
-from ancf_core.solver_options import SolverOptions
+from ancf_core.run.simulation import simulate
+from ancf_core.engine.options import SolverOptions
 
 BASE = ["beam.elements=4", "solver.t_end=0.3", "solver.compiled=false",
         "loads=[{kind='force', at='tip', value=[0.0, -2.0]}]"]

@@ -9,9 +9,9 @@ import dataclasses
 
 import pytest
 
-from ancf_core.model import build_model
+from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 
 SHORT = ["solver.t_end=0.05", "beam.element=cable", "beam.elements=6", "outputs.ry_norm_at=[]"]
 
@@ -46,8 +46,8 @@ def test_a_run_that_would_exhaust_memory_is_refused_before_the_build(monkeypatch
     4.84 GB (1.05 copies of 8 n^2 bytes, n = 24014 unknowns); refused on an 8 GB machine with the estimate
     and the key to change. 12 elements (7e5 bytes) pass. More than 2000 elements are refused
     when the scene is loaded (tests/unit/test_hostile_scenes.py)."""
-    from ancf_core import simulation as simulate_module
-    from ancf_core.messages import SceneError
+    from ancf_core.run import simulation as simulate_module
+    from ancf_core.scene.messages import SceneError
 
     monkeypatch.setattr(simulate_module, "physical_memory", lambda: 8e9)
     huge = load_scene(None, overrides=["beam.elements=2000", "solver.compiled=false"])
@@ -61,7 +61,7 @@ def test_the_check_estimates_the_error_and_finds_where_the_runs_part(caplog):
     """The cable pendulum (6 elements): at the defaults (rtol 1e-5, 0.5 s) the check run at 1e-7
     stays within 1e-5 m (measured 7e-7 m); at rtol = atol = 1e-2 over 1 s (measured: 1.7 mm, past
     1 mm from 0.73 s) the runs part before the end, which is told."""
-    from ancf_core.accuracy_check import HORIZON_DISTANCE, check_accuracy
+    from ancf_core.run.check import HORIZON_DISTANCE, check_accuracy
 
     base = ["beam.element=cable", "beam.elements=6", "outputs.ry_norm_at=[]"]
     scene = load_scene(None, overrides=[*base, "solver.t_end=0.5"])
@@ -85,9 +85,9 @@ def test_a_constant_signal_is_the_constant_input():
     the bound 1e-6 m admits another step sequence, a missing torque is 0.42 m off)."""
     import numpy as np
 
-    from ancf_core.integrate import integrate, output_times
-    from ancf_core.simulation import evaluate_outputs
-    from ancf_core.solver_options import SolverOptions
+    from ancf_core.engine.integrate import integrate, output_times
+    from ancf_core.run.simulation import evaluate_outputs
+    from ancf_core.engine.options import SolverOptions
 
     signal = load_scene(None, overrides=[*SIGNAL_BASE,
                                          "inputs=[{name='root_torque', t=[0.0], value=[2.0]}]"])
@@ -110,8 +110,8 @@ def test_a_ramp_signal_matches_fine_steps_of_held_values():
     bound 1e-6 m)."""
     import numpy as np
 
-    from ancf_core.solver_options import SolverOptions
-    from ancf_core.stepper import Stepper
+    from ancf_core.engine.options import SolverOptions
+    from ancf_core.engine.stepper import Stepper
 
     ramp = "inputs=[{name='root_torque', t=[0.0, 0.1, 0.2], value=[0.0, 3.0, 0.0]}]"
     a = simulate(load_scene(None, overrides=[*SIGNAL_BASE, ramp, "solver.t_end=0.2"]),
@@ -128,7 +128,7 @@ def test_a_ramp_signal_matches_fine_steps_of_held_values():
 
 
 def test_signal_mistakes_are_scene_errors():
-    from ancf_core.messages import SceneError
+    from ancf_core.scene.messages import SceneError
 
     cases = {
         "inputs=[{name='root_torque', t=[0.0, 0.1], value=[1.0]}]": "1 values for 2 times",
@@ -145,10 +145,10 @@ def test_signal_mistakes_are_scene_errors():
 
 
 def test_a_stop_requested_during_a_run_ends_it_at_the_next_output_as_interrupted():
-    """What a signal handler asks for (ancf_core.integrate.request_stop), without the
+    """What a signal handler asks for (ancf_core.engine.integrate.request_stop), without the
     KeyboardInterrupt it also raises: the run ends after the output at which the stop came and
     keeps every output before it."""
-    from ancf_core.integrate import INTERRUPTED, IntegrationError, request_stop
+    from ancf_core.engine.integrate import INTERRUPTED, IntegrationError, request_stop
 
     scene = load_scene(None, overrides=["beam.elements=4", "solver.t_end=0.1",
                                         "outputs.ry_norm_at=[]", "solver.compiled=false"])

@@ -18,7 +18,7 @@ import pytest
 from scipy.integrate import cumulative_trapezoid
 
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 from .slider_crank_references import crank_motion, quasi_static_midspan, rigid_slider_crank
 
 pytestmark = pytest.mark.integration

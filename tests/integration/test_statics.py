@@ -1,4 +1,4 @@
-"""Large-deflection statics (ancf_core.statics) against beam theory: circles, elastica, Timoshenko.
+"""Large-deflection statics (ancf_core.run.statics) against beam theory: circles, elastica, Timoshenko.
 
     clamp |==============================o tip   <- M: rolls up into an arc of angle M L/(E I)
     (0, 0)     steel, L = 1 m, h x h     |
@@ -17,7 +17,7 @@ import pytest
 
 from ancf_core.cli import main as cli_main
 from ancf_core.scene import dump_scene, load_scene
-from ancf_core.statics import StaticError, solve_static
+from ancf_core.run.statics import StaticError, solve_static
 from casadi_models import lame_parameters
 
 from .statics_references import (E_STEEL, LENGTH, MATTIASSON_1981, cantilever, circle_tip,

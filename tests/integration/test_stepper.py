@@ -1,4 +1,4 @@
-"""The FMU's step engine (:class:`ancf_core.stepper.Stepper`) at tight tolerances: it restarts
+"""The FMU's step engine (:class:`ancf_core.engine.stepper.Stepper`) at tight tolerances: it restarts
 IDAS at every communication step, so IDACalcIC runs hundreds of times.
 
     pin  o=====================================o  tip     6 cable elements, released from rest
@@ -7,11 +7,11 @@ IDAS at every communication step, so IDACalcIC runs hundreds of times.
 import numpy as np
 import pytest
 
-from ancf_core.solver_options import SolverOptions
-from ancf_core.model import build_model
+from ancf_core.engine.options import SolverOptions
+from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
-from ancf_core.stepper import Stepper
+from ancf_core.run.simulation import simulate
+from ancf_core.engine.stepper import Stepper
 
 pytestmark = pytest.mark.integration
 

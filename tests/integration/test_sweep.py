@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from ancf_core.sweep import run_point, run_sweep, split_values, sweep_points
+from ancf_core.studies.sweep import run_point, run_sweep, split_values, sweep_points
 
 SHORT = ["solver.t_end=0.05", "beam.elements=2", "beam.element=cable", "outputs.ry_norm_at=[]"]
 
@@ -96,7 +96,7 @@ def test_a_changed_base_scene_recomputes_and_a_failed_point_is_run_again(tmp_pat
     """A stored point is reused only when it was ok on the same whole scene: another
     ``solver.t_end`` in the fixed settings (not a varied key) recomputes every point, and a
     point whose earlier run failed is run again rather than its failure kept."""
-    import ancf_core.simulation
+    import ancf_core.run.simulation
 
     points = sweep_points({"material.E": ["7e5", "2e6"]})
     out = tmp_path / "out"
@@ -110,7 +110,7 @@ def test_a_changed_base_scene_recomputes_and_a_failed_point_is_run_again(tmp_pat
     def broken(*args, **kwargs):
         raise RuntimeError("the worker ran out of memory")
 
-    monkeypatch.setattr(ancf_core.simulation, "simulate", broken)
+    monkeypatch.setattr(ancf_core.run.simulation, "simulate", broken)
     failed = run_point(None, shorter, points[1], str(out / "points" / "p0001"))
     assert failed["status"] == "failed" and "out of memory" in failed["reason"]
     assert not (out / "points" / "p0001" / "results.csv").exists()  # the old run's is gone

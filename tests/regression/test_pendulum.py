@@ -5,7 +5,7 @@
     pin  o=====================================o  tip     released from rest, horizontal,
        root (0, 0)          L = 1.2 m                     g = 9.81 m/s^2 (Omar & Shabana 2001)
 
-The default scene (embedded ``ancf_core/scenes/pendulum.toml``, 12 shear elements) and its
+The default scene (embedded ``ancf_core/scene/scenes/pendulum.toml``, 12 shear elements) and its
 6-element variant (``examples/scenes/pendulum_6el.toml``) are run with their own solver options
 (rtol 1e-6, atol 1e-8) and compared at t = 0, 0.1, ..., 1 s with CSV files in ``data/`` that were
 computed with tighter tolerances (``REFERENCE_OVERRIDES``). The files carry their provenance in
@@ -16,7 +16,7 @@ computed with tighter tolerances (``REFERENCE_OVERRIDES``). The files carry thei
 Measured difference between the default and the reference tolerances at the stored times
 (rtol 1e-6 / atol 1e-8 vs rtol 1e-9 / atol 1e-11; 2026-12-14), and the reference's own change when
 tightened further to rtol 1e-10 / atol 1e-12. The same to two digits whether IDAS starts with
-IDACalcIC or from a consistent x' (both versions of ancf_core/integrate.py were measured):
+IDACalcIC or from a consistent x' (both versions of ancf_core/engine/integrate.py were measured):
 
 =============  ===============  ===============  ==================
 column         12 elements      6 elements       reference vs tighter
@@ -42,7 +42,7 @@ import numpy as np
 import pytest
 
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 
 pytestmark = pytest.mark.regression
 
@@ -119,7 +119,7 @@ def write_reference(file: str) -> Path:
                             text=True).stdout.strip() or "unknown"
     s = scene.solver
     header = [
-        f"# scene: {CASES[file] or 'embedded default ancf_core/scenes/pendulum.toml'} "
+        f"# scene: {CASES[file] or 'embedded default ancf_core/scene/scenes/pendulum.toml'} "
         f"({scene.beam.elements} {scene.beam.element} elements, g = {scene.gravity.g} m/s^2)",
         f"# solver: method {s.method}, rtol {s.rtol:g}, atol {s.atol:g}, max_order {s.max_order}, "
         f"dt_out {s.dt_out:g} s, compiled {results.stats.get('compiled')} (scene tolerances "

@@ -1,5 +1,5 @@
 """solver.accuracy: the mapping from a position error (m) to BDF order and tolerances, and how a
-scene's own solver keys override it (ancf_core/accuracy.py, docs/scenes.md)."""
+scene's own solver keys override it (ancf_core/engine/accuracy.py, docs/scenes.md)."""
 
 from __future__ import annotations
 
@@ -11,11 +11,11 @@ import pytest
 
 import math
 
-from ancf_core.accuracy import (CHOSEN_KEYS, DEFAULT_ACCURACY, DAMPED_SECTOR, LOW_ORDER_ABOVE,
+from ancf_core.engine.accuracy import (CHOSEN_KEYS, DEFAULT_ACCURACY, DAMPED_SECTOR, LOW_ORDER_ABOVE,
                                 bdf_growth, check_settings, fastest_frequency,
                                 settings_for)
 from ancf_core.scene import SceneError, default_scene, dump_scene, load_scene, parse_scene
-from ancf_core.solver_options import SolverOptions
+from ancf_core.engine.options import SolverOptions
 
 ACCURACIES = [10.0 ** -k for k in range(1, 10)]
 PENDULUM_FASTEST = 1705.0  # rad/s: the bound of the default pendulum's 12 elements
@@ -189,7 +189,7 @@ def test_the_rtol_factors_are_documented():
     """docs/scenes.md's `rtol` row states both factors of RTOL_PER_ACCURACY (it once said 0.003
     for order 2 while the code used 0.001)."""
     from pathlib import Path
-    from ancf_core.accuracy import RTOL_PER_ACCURACY
+    from ancf_core.engine.accuracy import RTOL_PER_ACCURACY
     text = (Path(__file__).parents[2] / "docs" / "scenes.md").read_text(encoding="utf-8")
     row = next(line for line in text.splitlines() if line.startswith("| `rtol` |"))
     assert (f"{RTOL_PER_ACCURACY[5]:g} `accuracy / beam.length` at BDF-5, "

@@ -1,4 +1,4 @@
-"""The run-start advice on the shear element's locking (ancf_core/advice.py) fires where
+"""The run-start advice on the shear element's locking (ancf_core/run/advice.py) fires where
 docs/verification.md measures locking, and only there.
 
     pin o=====o=====o tip     the default pendulum (h/L = 1/15) and its slender variant (1/500)
@@ -6,7 +6,7 @@ docs/verification.md measures locking, and only there.
 
 import pytest
 
-from ancf_core.advice import SLENDER_ELEMENT, locking_advice
+from ancf_core.run.advice import SLENDER_ELEMENT, locking_advice
 from ancf_core.scene import load_scene
 
 pytestmark = pytest.mark.unit

@@ -8,13 +8,13 @@ import stat
 import numpy as np
 import pytest
 
-from ancf_core.solver_options import SolverOptions
-from ancf_core import codecache
-from ancf_core.stepper import Stepper, engine_request
+from ancf_core.engine.options import SolverOptions
+from ancf_core.engine import codecache
+from ancf_core.engine.stepper import Stepper, engine_request
 from casadi_models.implicit import implicit_dae
-from ancf_core.model import build_model
+from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
-from ancf_core.simulation import simulate
+from ancf_core.run.simulation import simulate
 
 BASE = ["beam.elements=2", "solver.t_end=0.02", "outputs.ry_norm_at=[]"]
 needs_cc = pytest.mark.skipif(codecache.compiler() is None, reason="no C compiler")
@@ -209,7 +209,7 @@ def test_a_run_waits_for_a_concurrent_compile_of_its_library_and_does_not_repeat
     import fcntl
     import threading
 
-    from ancf_core.compiled import outputs_request
+    from ancf_core.engine.compiled import outputs_request
 
     monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
     request = outputs_request(build_model(load_scene(None, overrides=BASE)))
@@ -243,7 +243,7 @@ def test_a_cache_folder_writable_by_others_is_refused_and_auto_runs_interpreted(
         tmp_path, monkeypatch, caplog, compiling):
     """A 0777 folder holding a library with its matching .sha256: anyone could have put it
     there (or swap it between the check and the load), so nothing of it is loaded."""
-    from ancf_core.compiled import outputs_request
+    from ancf_core.engine.compiled import outputs_request
 
     folder = tmp_path / "open"
     monkeypatch.setenv("ANCF_CACHE_DIR", str(folder))

@@ -1,10 +1,10 @@
 """The interval-assembled derivatives of a collocation NLP against CasADi's own AD of the whole
-NLP (ancf_core.collocation)."""
+NLP (ancf_core.control.collocation)."""
 
 import casadi as ca
 import numpy as np
 
-from ancf_core.collocation import interval_derivatives, radau_matrix
+from ancf_core.control.collocation import interval_derivatives, radau_matrix
 
 
 def test_assembled_jacobian_and_hessian_are_casadis_own():

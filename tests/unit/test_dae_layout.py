@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from ancf_core.model import build_model
+from ancf_core.model.build import build_model
 from ancf_core.scene import default_scene
 from casadi_models.dae import FORMS, build_dae
 

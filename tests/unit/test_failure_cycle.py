@@ -2,7 +2,7 @@
 
 from types import SimpleNamespace
 
-from ancf_core.integrate import FAILURE_CYCLE_SHARE, failure_cycle_advice
+from ancf_core.engine.integrate import FAILURE_CYCLE_SHARE, failure_cycle_advice
 
 SOLVER = SimpleNamespace(atol=1e-7, atol_v=0.0)
 
@@ -31,7 +31,7 @@ def test_every_solver_failure_names_a_scene_key_to_change():
     output time behind the integrator) is a bug of ours, not the scene's."""
     import re
 
-    from ancf_core.ida_backends import IDA_FLAGS, flag_text
+    from ancf_core.engine.backends import IDA_FLAGS, flag_text
 
     keys = re.compile(r"\b(solver|beam|material|gravity|loads|joints)\b")
     for flag in IDA_FLAGS:

@@ -1,4 +1,4 @@
-"""Wald statistics of least-squares fits (``ancf_core.fit_statistics``) on linear problems whose
+"""Wald statistics of least-squares fits (``ancf_core.studies.fit_statistics``) on linear problems whose
 exact answer is known, with columns that differ by eight decades in scale: E (Pa) next to a
 damping time (s) in an identification gives Jacobian columns about that far apart."""
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import scipy.stats
 
-from ancf_core.fit_statistics import (MOVE_FACTOR, RMS_FACTOR, implausibilities,
+from ancf_core.studies.fit_statistics import (MOVE_FACTOR, RMS_FACTOR, implausibilities,
                                       wald_statistics)
 
 SCALES = np.array([1e-4, 1e4])  # the columns' scales: eight decades apart

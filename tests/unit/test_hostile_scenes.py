@@ -9,10 +9,10 @@ import logging
 import numpy as np
 import pytest
 
-from ancf_core import simulation
-from ancf_core.messages import SceneError
+from ancf_core.run import simulation
+from ancf_core.scene.messages import SceneError
 from ancf_core.scene import load_scene, parse_scene, load_scene_mapping
-from ancf_core.scene_scales import ELEMENTS_MAX
+from ancf_core.scene.scales import ELEMENTS_MAX
 
 SMALL = ["beam.elements=4", "solver.t_end=0.05"]  # the new user's 4-element pendulum
 
@@ -79,8 +79,8 @@ def test_a_deep_set_value_names_the_key():
 
 def test_a_deep_table_header_names_the_file(tmp_path):
     path = tmp_path / "deep.toml"
-    text = (load_scene_mapping.__globals__["resources"].files("ancf_core") / "scenes"
-            / "pendulum.toml").read_text()
+    from importlib import resources
+    text = (resources.files("ancf_core.scene") / "scenes" / "pendulum.toml").read_text()
     path.write_text(text + "\n[" + ".".join(["a"] * 3000) + "]\n")
     with pytest.raises(SceneError) as err:
         load_scene(path)

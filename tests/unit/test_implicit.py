@@ -8,7 +8,7 @@ solve the residual, the Newton matrix is the residual's derivative, the band hol
 import numpy as np
 import pytest
 
-from ancf_core.model import build_model
+from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
 from casadi_models.implicit import MULTIPLIER, implicit_dae
 

@@ -10,8 +10,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ancf_core.model import build_model
-from ancf_core.outputs import markdown_table, output_table, ry_norm_name
+from ancf_core.model.build import build_model
+from ancf_core.model.outputs import markdown_table, output_table, ry_norm_name
 from ancf_core.scene import load_scene
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"

@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from ancf_core.model import build_model
-from ancf_core.parameters import INPUT, NUMBER, PIVOT_STATE, parameter_table, with_numbers
+from ancf_core.model.build import build_model
+from ancf_core.model.parameters import INPUT, NUMBER, PIVOT_STATE, parameter_table, with_numbers
 from ancf_core.scene import load_scene
 
 LOADS = "loads=[{kind='force', at='tip', value=[1.0, -2.0]}, {kind='moment', at=3, value=0.5}]"

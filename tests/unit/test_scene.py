@@ -18,8 +18,8 @@ from ancf_core.scene import (
     default_scene, dump_scene, equivalent_rectangle, load_scene, load_scene_mapping, node_index,
     parse_scene, scene_to_mapping,
 )
-from ancf_core.accuracy import DEFAULT_ACCURACY, fastest_frequency, settings_for
-from ancf_core.schema import SCHEMA
+from ancf_core.engine.accuracy import DEFAULT_ACCURACY, fastest_frequency, settings_for
+from ancf_core.scene.schema import SCHEMA
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = sorted((ROOT / "examples" / "scenes").glob("*.toml"))
@@ -45,7 +45,7 @@ def test_default_scene_is_the_papers_pendulum():
     assert s.loads == ()
     assert (s.solver.t_end, s.solver.dt_out) == (1.0, 0.01)
     assert s.outputs.ry_norm_at == (0.4, 0.8)
-    assert s == load_scene(None) == load_scene(ROOT / "ancf_core" / "scenes" / "pendulum.toml")
+    assert s == load_scene(None) == load_scene(ROOT / "ancf_core" / "scene" / "scenes" / "pendulum.toml")
 
 
 def test_default_section_is_the_rectangle_of_the_errata():
@@ -241,10 +241,10 @@ def test_docs_describe_every_key_and_every_shipped_scene():
 
 
 def test_ancf_core_simulate_is_the_function_whatever_was_imported_before():
-    """The function lives in ancf_core.simulation: ``ancf_core.simulate`` cannot turn into a
+    """The function lives in ancf_core.run.simulation: ``ancf_core.simulate`` cannot turn into a
     module once a submodule of that name has been imported."""
     import ancf_core
-    import ancf_core.simulation  # noqa: F401
+    import ancf_core.run.simulation  # noqa: F401
 
     assert callable(ancf_core.simulate) and ancf_core.simulate.__name__ == "simulate"
 
@@ -254,7 +254,7 @@ def test_every_name_of_the_vocabulary_has_its_implementation():
     from casadi_models import vocabulary
     from casadi_models.constraints import JOINTS
     from casadi_models.elements import ELEMENTS
-    from ancf_core.model import SPECIAL_JOINTS
+    from ancf_core.model.build import SPECIAL_JOINTS
 
     assert tuple(ELEMENTS) == vocabulary.ELEMENT_NAMES
     assert {name: el.coords_per_node for name, el in ELEMENTS.items()} == vocabulary.COORDS_PER_NODE

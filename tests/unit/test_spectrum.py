@@ -3,8 +3,8 @@ the generalised eigenvalues of the assembled, pinned mesh (K = -dQ/de at rest, M
 
 import pytest
 
-from ancf_core.accuracy import fastest_frequency
-from ancf_core.model import build_model
+from ancf_core.engine.accuracy import fastest_frequency
+from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
 from casadi_models import CABLE, SHEAR, Material, Section
 from casadi_models.spectrum import element_frequency_bound, rest_modes

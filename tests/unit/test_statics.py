@@ -69,7 +69,7 @@ def test_shear_tip_deflection_converges_without_slenderness_locking(law, k):
 def test_an_interrupt_keeps_the_converged_load_steps(monkeypatch):
     """Ctrl-C (or SIGTERM in the CLI) during the third increment: the two converged load steps
     come back in the StaticError, marked interrupted."""
-    from ancf_core import statics
+    from ancf_core.run import statics
     from ancf_core.scene import load_scene
 
     calls, newton = [0], statics._newton
@@ -93,7 +93,7 @@ def test_largest_strain_of_a_uniform_stretch_and_of_a_bent_arc():
     """A straight beam stretched by 5 %: 0.05 everywhere (r = 1.05 X, r_x = 1.05 e_x). A cable
     bent into an arc of curvature 1 / R with its exact nodal gradients: the outer fibre's
     kappa h / 2 (up to the cubic interpolation of the arc, 1e-4 relative at 16 elements)."""
-    from ancf_core.model import build_beam_of
+    from ancf_core.model.build import build_beam_of
     from ancf_core.scene import load_scene
 
     beam = build_beam_of(load_scene(None, overrides=["beam.elements=4"]))
@@ -115,7 +115,7 @@ def test_a_static_result_beyond_the_laws_strain_range_says_so(caplog):
     tip 4.6 m below a 1 m beam: a warning, in the log and on the result. Its own 175 N give
     none (largest strain 0.44 %)."""
     from ancf_core.scene import load_scene
-    from ancf_core.statics import solve_static
+    from ancf_core.run.statics import solve_static
 
     scene = Path(__file__).resolve().parents[2] / "examples" / "scenes" / "cantilever_tip_force.toml"
     assert solve_static(load_scene(scene)).warnings == ()

@@ -6,12 +6,13 @@ import logging
 
 import pytest
 
-from ancf_core import codecache, sundials
-from ancf_core.model import build_model
+from ancf_core.engine import codecache
+from ancf_core.engine import sundials
+from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
-from ancf_core.solver_options import SolverOptions
-from ancf_core.stepper import Stepper
-from ancf_core.sundials import SundialsAbi
+from ancf_core.engine.options import SolverOptions
+from ancf_core.engine.stepper import Stepper
+from ancf_core.engine.sundials import SundialsAbi
 
 BASE = ["beam.elements=2", "solver.t_end=0.02", "outputs.ry_norm_at=[]"]
 

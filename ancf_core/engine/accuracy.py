@@ -1,0 +1,183 @@
+"""``solver.accuracy``: from the position error a user accepts (m) to the integrator's settings.
+
+The mapping (:func:`settings_for`) is the member of a family of mappings, scored on the scans of
+the shipped scenes (``benchmarks/accuracy_calibration.py --fit``; docs/performance.md,
+"Accuracy"), that kept every scene within its accuracy with the most cases within 1.5x of the
+cheapest scanned setting. What it encodes:
+
+- Loose accuracies go to BDF order 2: it is L-stable, so it steps over the beam's fast axial and
+  shear vibrations and damps them, where BDF-5 must resolve them (it is unstable on an undamped
+  mode for 0.71 < h omega < 9.4). Where loose ends depends on the fastest mode BDF-5 would have to
+  resolve (:func:`fastest_frequency`): the finer the mesh or the stiffer the material, the sooner.
+- Tight accuracies go to BDF-5 (its error falls as h^5; at order 2 1e-7 m takes 10-40x the
+  steps). The velocities are held 10x looser than the positions.
+- The tolerances are relative to the beam's length ``L``: coordinates are of order L (positions)
+  and 1 (slopes), so a relative tolerance ``rtol`` moves a node by about ``rtol L``; the global
+  error is a multiple of that which depends on the motion, hence the safety factors of
+  :data:`RTOL_PER_ACCURACY`.
+
+Explicit ``rtol``, ``atol``, ``atol_v`` or ``max_order`` in ``[solver]`` override the mapping key
+by key (:func:`resolve`), except that a scene which sets ``atol`` and not ``atol_v`` holds the
+velocities to its ``atol`` (``atol_v = 0``, as before the mapping existed). The scene's
+``method`` (the DAE form) is never changed: the index-1 form is the cheapest where it applies
+(docs/performance.md, "Work-precision on the default pendulum").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+DEFAULT_ACCURACY = 1e-5
+"""Default ``solver.accuracy`` (m). On the default pendulum it gives 3.2e-8 m: better than the
+1.3e-7 m of the earlier fixed defaults (rtol 1e-5, atol 1e-7), at about their cost; the margin
+is what the stiff steel cantilever needs at the same request."""
+
+CHOSEN_KEYS = ("max_order", "rtol", "atol", "atol_v")
+"""The ``[solver]`` keys :func:`settings_for` chooses when the scene does not set them."""
+
+LOW_ORDER_ABOVE = 5.0
+"""BDF order 2 when accuracy / L times :func:`fastest_frequency` (rad/s) is at least this (rad/s).
+The crossover moves with the fastest mode: order 2 was the cheaper at 1e-2 m on 6 and 12 shear
+elements of the soft pendulum (fastest 860 and 1700 rad/s), down to 1e-3 m on 96 (13600 rad/s);
+on the steel pendulum (784000 rad/s) and the slider-crank (2.6e6 rad/s) down to 1e-5 m and
+beyond. The fit ranks 1.7 and 5 equal in cases within the goals; 5 has the lower mean cost (the
+cable pendulum at 1e-3 m stays at BDF-5)."""
+
+DAMPED_SECTOR = math.radians(51.84)
+"""BDF-5 is stable on every eigenvalue h lambda within this angle of the negative real axis
+(A(alpha)-stability; tests/unit/test_accuracy.py). A mode of damping ratio zeta has its
+eigenvalue at arccos(zeta) from that axis: BDF-5 steps over it whatever h once zeta >= cos(alpha),
+0.618."""
+
+RTOL_PER_ACCURACY = {2: 0.001, 5: 0.03}
+"""rtol / (accuracy / L) per BDF order, rounded down to the scan's half decades: the largest
+factors of the fit that kept every scanned scene within its accuracy. The global error per unit
+of rtol L differs 1000x between scenes: 0.1-0.3 on the default pendulum, 2-6 at g = 50 m/s^2,
+30-60 on the damped steel cantilever under a tip moment, which sets BDF-5's factor (0.69 of
+1e-4 m and of 1e-5 m); at order 2 the undamped slender pendulum sets it (at 0.003 it missed
+1e-4 m by 1.38x: 1.4e-4 m at rtol 1e-7, 8.6e-7 m at 3.2e-8)."""
+
+VELOCITY_RATIO = {2: 10.0, 5: 10.0}
+"""atol_v / atol per BDF order: the velocities held looser than the positions, so that the fast
+modes do not set the step. 10, not the 100 that is cheaper on the soft pendulums (3x fewer steps
+on 96 elements at 1e-3 m): at order 2 with 100 the undamped steel pendulum missed 1e-2 to 1e-4 m
+by 2.3-15x, with 10 it reaches 0.30-0.53 of them
+(``benchmarks/accuracy_calibration.py --fit`` on the scans with the steel pendulum's)."""
+
+
+def _half_decade_below(x: float) -> float:
+    """The largest 10^(k/2) (k integer) not above ``x``: the scan's grid of tolerances."""
+    return 10.0 ** (math.floor(2.0 * math.log10(x) + 1e-9) / 2.0)
+
+
+def bdf_growth(order: int, z: complex) -> float:
+    """Largest root modulus (-) of fixed-step BDF of ``order`` (1..6) on y' = lambda y with
+    h lambda = ``z``: above 1 the step amplifies that mode. The root condition behind
+    :data:`DAMPED_SECTOR` and the unstable band 0.71 < h omega < 9.4 of BDF-5 on an undamped
+    mode (tests/unit/test_accuracy.py)."""
+    import numpy as np
+
+    if not 1 <= int(order) <= 6:
+        raise ValueError(f"order={order!r} must be 1..6")
+    coefficients = np.zeros(order + 1, dtype=complex)  # of y_{n+1}, y_n, ..., y_{n+1-order}
+    for j in range(1, order + 1):  # sum_j nabla^j / j
+        for i in range(j + 1):
+            coefficients[i] += (-1) ** i * math.comb(j, i) / j
+    coefficients[0] -= z
+    return float(np.abs(np.roots(coefficients)).max())
+
+
+def fastest_frequency(beam, material) -> float:
+    """The fastest natural frequency (rad/s) BDF-5 would have to resolve on a beam (a
+    :class:`ancf_core.scene.BeamSpec`) of ``material`` (a :class:`ancf_core.scene.MaterialSpec`):
+    the element bound of :func:`casadi_models.spectrum.element_frequency_bound`, or, with
+    Kelvin-Voigt damping ``beta`` (s; modal damping ratio beta omega / 2), the frequency above
+    which the modes are damped into BDF-5's stable sector, 2 cos(alpha) / beta, if lower."""
+    # imported here: loading and checking a scene does not load casadi (tests/unit/test_scene.py)
+    from casadi_models.elements import element_type
+    from casadi_models.material import Material
+    from casadi_models.section import Section
+    from casadi_models.spectrum import element_frequency_bound
+
+    bound = element_frequency_bound(
+        element_type(beam.element), beam.length / beam.elements, Section(beam.width, beam.height),
+        Material(material.E, material.nu, material.rho, material.law))
+    if material.damping > 0:
+        bound = min(bound, 2.0 * math.cos(DAMPED_SECTOR) / material.damping)
+    return bound
+
+
+def settings_for(accuracy: float, length: float, fastest: float, order: int | None = None) -> dict:
+    """BDF order and tolerances for a largest node-position error of ``accuracy`` (m) on a beam
+    of length ``length`` (m) whose fastest mode to resolve is ``fastest`` (rad/s,
+    :func:`fastest_frequency`): ``{"max_order", "rtol" (-), "atol" (m, -), "atol_v" (m/s)}``.
+    ``order``: a BDF order the scene fixed; the tolerances are then those of that order (up to 2:
+    order 2's)."""
+    if not accuracy > 0 or not math.isfinite(accuracy):
+        raise ValueError(f"accuracy={accuracy!r} must be a positive number of metres")
+    if not length > 0:
+        raise ValueError(f"length={length!r} must be > 0")
+    if not fastest > 0 or not math.isfinite(fastest):
+        raise ValueError(f"fastest={fastest!r} must be a positive frequency in rad/s")
+    relative = accuracy / length
+    chosen = 2 if relative * fastest >= LOW_ORDER_ABOVE else 5
+    order = chosen if order is None else int(order)
+    rtol = _half_decade_below(RTOL_PER_ACCURACY[2 if order <= 2 else 5] * relative)
+    # positions are held to rtol L in absolute terms too, slopes (of order 1) to rtol; a beam
+    # shorter than 1 m takes the positions' (smaller) value for both
+    atol = rtol if length >= 1.0 else _half_decade_below(rtol * length)
+    return {"max_order": order, "rtol": rtol, "atol": atol,
+            "atol_v": VELOCITY_RATIO[2 if order <= 2 else 5] * atol}
+
+
+def resolve(spec, length: float, fastest):
+    """``spec`` (a :class:`ancf_core.scene.SolverSpec`) with every key of :data:`CHOSEN_KEYS` it
+    leaves unset (None) taken from :func:`settings_for` at its ``accuracy``, on a beam ``length``
+    m long whose fastest mode is ``fastest()`` rad/s (a callable: asked only when needed). The
+    keys taken are recorded in ``spec.chosen`` with their values: one still at its recorded
+    value is chosen again when the accuracy changes, one given a new value is the user's."""
+    earlier = dict(spec.chosen or ())
+    unset = [k for k in CHOSEN_KEYS
+             if getattr(spec, k) is None or (k in earlier and getattr(spec, k) == earlier[k])]
+    if not unset:
+        return replace(spec, chosen=None) if spec.chosen else spec
+    fixed_order = None if "max_order" in unset else spec.max_order
+    settings = settings_for(spec.accuracy, length, fastest(), fixed_order)
+    if "atol_v" in unset and "atol" not in unset:
+        settings["atol_v"] = 0.0  # the velocities at the user's atol
+    chosen = {k: settings[k] for k in unset}
+    return replace(spec, **chosen, chosen=tuple(chosen.items()))
+
+
+def report(spec, options, fastest: float | None = None) -> dict:
+    """For run.json (``solver.accuracy``): the accuracy asked for (m), the keys chosen from it and
+    the ones the scene set, whether the run used the chosen values (``options``, the
+    :class:`ancf_core.engine.options.SolverOptions` that ran) and, when given, the fastest mode
+    (rad/s, :func:`fastest_frequency`) the order was chosen on."""
+    chosen = dict(spec.chosen or ())
+    out = {"requested_m": spec.accuracy,
+           "chosen": chosen,
+           "set_by_scene": [k for k in CHOSEN_KEYS if k not in chosen],
+           "run_as_chosen": all(getattr(options, k) == v for k, v in chosen.items())}
+    if fastest is not None:
+        out["fastest_mode_rad_s"] = fastest
+    return out
+
+
+def check_settings(spec, options, length: float, fastest: float, factor: float):
+    """The options of an a-posteriori check run ``factor`` times more accurate than ``options``
+    (of a scene whose ``[solver]`` is ``spec``, on a beam ``length`` m long whose fastest mode is
+    ``fastest`` rad/s):
+    the mapping at ``accuracy / factor`` for keys chosen from the accuracy (so the order can
+    rise with it), the run's tolerances divided by ``factor`` for the keys the scene set."""
+    chosen = dict(spec.chosen or ())
+    fixed_order = None if "max_order" in chosen else options.max_order
+    tighter = settings_for(spec.accuracy / factor, length, fastest, fixed_order) if chosen \
+        else {}
+    changes = {}
+    for k in ("rtol", "atol", "atol_v"):
+        changes[k] = tighter[k] if k in chosen and k in tighter else getattr(options, k) / factor
+    if "max_order" in chosen:
+        changes["max_order"] = tighter["max_order"]
+    return options.but(**changes)

@@ -1,0 +1,163 @@
+"""A run: a scene's motion at its output times, on the one stepping engine.
+
+:class:`ancf_core.engine.stepper.Stepper` advances from output time to output time without restarting
+(IDA steps past an output time and interpolates there, as with any output grid), so a run and
+an FMU's communication steps share one integrator and one set of options. Each output is one
+progress tick; a failure keeps every output computed before it.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from tqdm import tqdm
+
+from ancf_core.model.build import SceneModel
+from ancf_core.engine.options import SolverOptions
+from ancf_core.engine.stepper import IntegrationError, Stepper
+
+__all__ = ["INTERRUPTED", "IntegrationError", "Trajectory", "integrate", "request_stop",
+           "failure_cycle_advice"]
+
+log = logging.getLogger(__name__)
+
+INTERRUPTED = "interrupted (SIGINT or SIGTERM)"
+"""The failure of a run stopped by the user: it ends at the last output before the signal."""
+
+_STOP = {"requested": False}
+
+
+def request_stop() -> None:
+    """Ask the running :func:`integrate` to stop at its next output time, as interrupted. For a
+    signal handler: the KeyboardInterrupt it also raises can be lost when it lands inside an
+    integrator callback called from C (a landing check saw the SIGINT test's 20 s run go on to
+    its end)."""
+    _STOP["requested"] = True
+
+# Share of IDA steps that fail its error test above which a run is in a failure cycle: the
+# damped steel cantilevers at atol_v = atol failed 50-92 % of their steps (12x the cost of the
+# scenes' atol_v = 100 atol, up to 4e-6 m off at rtol 1e-8; docs/performance.md, "Velocity
+# tolerance on damped steel"), healthy runs measured 0-5 % (the default pendulum 0-2 %).
+FAILURE_CYCLE_SHARE = 0.25
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """States at the output times of one run.
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Output times (s), starting at 0.
+    e, v : numpy.ndarray
+        (n_times, n) nodal coordinates and velocities.
+    stats : dict
+        Integrator statistics, CPU and wall times (s).
+    failure : str or None
+        The solver's reason when it stopped early.
+    """
+
+    t: np.ndarray
+    e: np.ndarray
+    v: np.ndarray
+    stats: dict = field(default_factory=dict)
+    failure: str | None = None
+
+
+def failure_cycle_advice(stats: dict, solver) -> str | None:
+    """A warning when IDA failed its error test on more than FAILURE_CYCLE_SHARE of its steps
+    (at least 100 steps), else None: the run was far dearer, and often less accurate, than its
+    tolerances promise."""
+    steps, fails = int(stats.get("nsteps", 0)), int(stats.get("netfails", 0))
+    if steps < 100 or fails <= FAILURE_CYCLE_SHARE * steps:
+        return None
+    hint = ("set solver.atol_v (m/s) to about 100 atol for a stiff, damped scene"
+            if getattr(solver, "atol_v", 0.0) <= 0 else "tighten rtol or loosen solver.atol_v")
+    return (f"the integrator failed its error test on {fails} of {steps} steps "
+            f"({100 * fails / steps:.0f} %): a failure cycle, usually fast damped modes whose "
+            f"velocities are held to atol = {solver.atol:g}; {hint} (docs/performance.md, "
+            f"\"Velocity tolerance on damped steel\")")
+
+
+# Relative slack in t_end / dt_out: 1.0 / 0.01 is 99.99999999999999 in binary, and an output
+# grid that ends one step short of t_end because of it would be wrong
+GRID_SLACK = 1e-9
+
+
+def output_times(solver) -> np.ndarray:
+    """Output times (s) of a ``[solver]`` table: 0, dt_out, 2 dt_out, ... and t_end itself, last,
+    when dt_out does not divide it (dt_out = 0.3, t_end = 1: 0, 0.3, 0.6, 0.9, 1.0)."""
+    n_out = int(np.floor(solver.t_end / solver.dt_out * (1 + GRID_SLACK)))
+    times = np.linspace(0.0, n_out * solver.dt_out, n_out + 1)
+    if solver.t_end - times[-1] > GRID_SLACK * solver.t_end:
+        times = np.append(times, solver.t_end)
+    else:
+        times[-1] = solver.t_end
+    return times
+
+
+def integrate(model: SceneModel, options: SolverOptions, times, u=None,
+              progress: bool | None = None, on_output=None) -> Trajectory:
+    """Integrate the model's motion from its reference configuration at rest.
+
+    Parameters
+    ----------
+    model : SceneModel
+        The built model.
+    options : SolverOptions
+        DAE form, tolerances, order, step limit, compiled or not.
+    times : array_like
+        Output times (s), increasing from 0 (:func:`output_times` of a ``[solver]`` table).
+    u : array_like, optional
+        Constant inputs: the values of ``model.inputs`` (N, N m, m/s^2), or a whole parameter
+        vector (``model.u_names``) whose first entries are those; zeros by default.
+    progress : bool, optional
+        Show a tqdm bar; default: only on a terminal.
+    on_output : callable, optional
+        ``on_output(t, e, v)`` at every output time (s) as it is reached, t = 0 first, e.g. a
+        :class:`ancf_core.run.results.ResultsStream`.
+    """
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    stepper = Stepper(model, options)
+    if u is not None and len(model.inputs):
+        stepper.set_inputs(np.asarray(u, float).ravel()[: len(model.inputs)])
+    build_cpu = time.process_time() - cpu0
+    started_at = time.time()  # Unix time (s) at which stepping starts: for start-up studies
+    times = np.asarray(times, float)
+    E, V = [stepper.coordinates()[0].copy()], [stepper.coordinates()[1].copy()]
+    if on_output is not None:
+        on_output(0.0, E[0], V[0])
+    failure = None
+    _STOP["requested"] = False
+    bar = tqdm(total=len(times) - 1, unit="out", disable=None if progress is None else not progress)
+    for t_out in times[1:]:
+        try:
+            stepper.advance(float(t_out))
+        except IntegrationError as err:
+            failure = err.reason
+            break
+        except KeyboardInterrupt:  # Ctrl-C (or SIGTERM in the CLI): keep what was computed
+            failure = INTERRUPTED
+            break
+        e, v = stepper.coordinates()
+        E.append(e.copy())
+        V.append(v.copy())
+        if on_output is not None:
+            on_output(float(t_out), E[-1], V[-1])
+        bar.update(1)
+        if _STOP["requested"]:  # a signal whose KeyboardInterrupt did not reach this loop
+            failure = INTERRUPTED
+            break
+    bar.close()
+    stats = stepper.stats()
+    stats.update(cpu_time=time.process_time() - cpu0, wall_time=time.perf_counter() - wall0,
+                 build_cpu_time=build_cpu, started_at=started_at, form=stepper.form,
+                 compiled=stepper.compiled)
+    advice = failure_cycle_advice(stats, options)
+    if advice:
+        log.warning(advice)
+    N = len(E)
+    return Trajectory(times[:N], np.array(E), np.array(V), stats, failure)

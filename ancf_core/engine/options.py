@@ -1,0 +1,72 @@
+"""How the engine integrates, apart from the scene: the options a :class:`Stepper` and a run take.
+
+The scene's ``[solver]`` table fills them (:meth:`SolverOptions.of`); the engine never reads the
+scene. The output grid (``t_end``, ``dt_out``) is the run's, not the integrator's, and stays in
+the scene (:func:`ancf_core.engine.integrate.output_times`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from casadi_models.vocabulary import FORMS
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Integrator options (docs/scenes.md, ``[solver]``).
+
+    Attributes
+    ----------
+    method : str
+        DAE form, one of :data:`FORMS`.
+    rtol, atol : float
+        Relative (-) and absolute (units of the states) tolerances.
+    atol_v : float
+        Absolute tolerance of the velocities (m/s); 0 uses ``atol``.
+    max_order : int
+        Largest BDF order, 1..5.
+    max_steps : int
+        Integrator steps allowed between two output times.
+    baumgarte : float
+        Baumgarte rate (1/s) of the index-1 form; 0 switches it off.
+    compiled : bool or str
+        Run the compiled model (True), interpreted (False), or compiled when a C compiler is
+        found ("auto").
+    """
+
+    method: str
+    rtol: float
+    atol: float
+    atol_v: float
+    max_order: int
+    max_steps: int
+    baumgarte: float
+    compiled: bool | str
+
+    def __post_init__(self) -> None:
+        if self.method not in FORMS:
+            raise ValueError(f"method={self.method!r}: expected one of {FORMS}")
+        for name in ("rtol", "atol"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name}={getattr(self, name)!r} must be > 0")
+        if not 1 <= self.max_order <= 5:
+            raise ValueError(f"max_order={self.max_order!r} must be in 1..5")
+
+    @classmethod
+    def of(cls, spec, **changes) -> "SolverOptions":
+        """From a scene's ``[solver]`` table (:class:`ancf_core.scene.SolverSpec`), with
+        ``changes`` (e.g. ``compiled=False``) applied; None values change nothing."""
+        values = {f.name: getattr(spec, f.name) for f in dataclasses.fields(cls)}
+        values.update({k: v for k, v in changes.items() if v is not None})
+        return cls(**values)
+
+    def but(self, **changes) -> "SolverOptions":
+        """These options with ``changes``; None values change nothing."""
+        return dataclasses.replace(self, **{k: v for k, v in changes.items() if v is not None})
+
+    @property
+    def index1_baumgarte(self) -> float:
+        """The Baumgarte rate (1/s) the DAE form uses: only the index-1 form has one."""
+        return self.baumgarte if self.method == "index1" else 0.0

@@ -1,0 +1,491 @@
+"""Scenes: what to simulate (beam, material, gravity, joints, loads, solver options, outputs),
+as frozen dataclasses read from and written to TOML. The pipeline's first stage::
+
+    mapping = load_scene_mapping(path)                  # raw TOML; None = embedded pendulum
+    mapping = apply_overrides(mapping, ["beam.elements=6"])
+    scene = parse_scene(mapping, name="pendulum")       # every problem -> one SceneError
+
+or ``load_scene(path, overrides=[...])`` for all three. Keys, types and units are those of
+:data:`ancf_core.scene.schema.SCHEMA` (documented in ``docs/scenes.md``); defaults are the dataclass
+defaults below. A :class:`Scene` validates itself on construction, however it is built, so no
+model is built from a broken scene. This module does not import casadi.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import MISSING, asdict, dataclass, field, fields, is_dataclass
+from importlib import resources
+from os import PathLike
+from pathlib import Path
+from typing import Any
+
+from casadi_models import vocabulary
+from ancf_core.engine.accuracy import DEFAULT_ACCURACY
+from ancf_core.engine.accuracy import fastest_frequency, resolve as resolve_solver
+from ancf_core.scene.overrides import apply_overrides
+from ancf_core.scene.messages import SceneError
+from ancf_core.scene.nesting import too_deep
+from ancf_core.scene.toml import toml_value
+from ancf_core.scene.validation import check_mapping
+
+__all__ = [
+    "SceneError", "BeamSpec", "MaterialSpec", "GravitySpec", "JointSpec", "LoadSpec", "InputSignal", "SolverSpec",
+    "OutputSpec", "FmuSpec", "Scene", "equivalent_rectangle", "node_index", "load_scene", "load_scene_mapping",
+    "parse_scene", "default_scene", "apply_overrides", "scene_to_mapping", "dump_scene",
+    "DEFAULT_SCENE"]
+
+DEFAULT_SCENE = "pendulum"
+"""Stem of the embedded scene file ``ancf_core/scene/scenes/pendulum.toml`` used when no path is given."""
+
+Node = int | str
+"""A node: its index 0..elements, or the name ``"root"`` (node 0) or ``"tip"`` (last node)."""
+
+
+def _as_tuple(obj: Any, name: str) -> None:
+    """Store a list given for a sequence field as a tuple, so frozen specs compare and hash."""
+    if isinstance(getattr(obj, name), list):
+        object.__setattr__(obj, name, tuple(getattr(obj, name)))
+
+
+@dataclass(frozen=True)
+class BeamSpec:
+    """Geometry and mesh of a straight, prismatic beam with a rectangular cross-section.
+
+    Attributes
+    ----------
+    length : float
+        Undeformed length L (m).
+    width, height : float
+        Cross-section b (out of plane) and h (in plane, across the beam) (m).
+    elements : int
+        Number of elements; the nodes are 0 (``"root"``) .. elements (``"tip"``).
+    element : str
+        ``"shear"`` (Omar & Shabana 2001, 6 coordinates per node), ``"cable"`` (4 per node) or
+        ``"shear_locking_free"`` (the shear element's 6 coordinates with a structural energy free
+        of locking; docs/theory.md section 16).
+    angle : float
+        Counter-clockwise angle of the undeformed beam from the +x axis (rad).
+    origin : tuple of float
+        Position of the root node (m).
+    area, second_moment : float or None
+        A (m^2) and I (m^4) when the scene gave them instead of b and h (kept as provenance; b and
+        h are then their equivalent rectangle, see :func:`equivalent_rectangle`).
+    """
+
+    length: float
+    width: float
+    height: float
+    elements: int
+    element: str = "shear"
+    angle: float = 0.0
+    origin: tuple[float, float] = field(default_factory=lambda: (0.0, 0.0))
+    area: float | None = None
+    second_moment: float | None = None
+
+    def __post_init__(self) -> None:
+        _as_tuple(self, "origin")
+        given = (self.area, self.second_moment)
+        if all(isinstance(v, float) and v > 0 for v in given) and \
+                (self.width, self.height) != equivalent_rectangle(*given):
+            raise SceneError([f"beam.width = {self.width!r}, beam.height = {self.height!r}: not "
+                              f"the equivalent rectangle of beam.area = {self.area!r}, "
+                              f"beam.second_moment = {self.second_moment!r} (which are written)"])
+
+
+def equivalent_rectangle(area: float, second_moment: float) -> tuple[float, float]:
+    """Width and height (m) of the rectangle with area ``area`` (m^2) and ``second_moment`` (m^4).
+
+    From A = b h and I = b h^3 / 12: h = sqrt(12 I / A), b = A / h.
+    """
+    height = math.sqrt(12.0 * second_moment / area)
+    return area / height, height
+
+
+@dataclass(frozen=True)
+class MaterialSpec:
+    """Isotropic elastic material.
+
+    Attributes
+    ----------
+    E : float
+        Young's modulus (Pa), > 0.
+    nu : float
+        Poisson's ratio (-), in (-1, 0.5).
+    rho : float
+        Mass density (kg/m^3), > 0.
+    law : str
+        Strain energy: ``"svk"`` (St. Venant-Kirchhoff) or ``"paper"`` (eq. 13 as printed,
+        half the svk shear energy; see ``docs/theory.md``).
+    damping : float
+        Stiffness-proportional Rayleigh coefficient beta (s), >= 0; 0 is undamped.
+    """
+
+    E: float
+    nu: float
+    rho: float
+    law: str = "svk"
+    damping: float = 0.0
+
+
+@dataclass(frozen=True)
+class GravitySpec:
+    """Uniform gravity ``g`` (m/s^2) acting along -y (a negative value pulls along +y)."""
+
+    g: float = 9.81
+
+
+@dataclass(frozen=True)
+class JointSpec:
+    """A joint at one node.
+
+    Attributes
+    ----------
+    kind : str
+        ``"pin"`` (position fixed), ``"clamp"`` (position and cross-section orientation fixed),
+        ``"crank"`` (node pinned to the tip of a rigid crank turning at a prescribed speed) or
+        ``"slider"`` (node moves on a fixed line through its reference position).
+    at : Node
+        The node.
+    center : tuple of float or None
+        Crank: its centre of rotation (m).
+    length : float or None
+        Crank: its length (m), the distance of the node's reference position from ``center``.
+    speed : float or None
+        Crank: final angular speed (rad/s, counter-clockwise positive).
+    ramp_time : float or None
+        Crank: duration (s) of the (1 - cos) start-up from rest to ``speed``
+        (:func:`casadi_models.constraints.crank_angle`).
+    direction : tuple of float or None
+        Slider: direction of its line (-, any length but zero).
+    """
+
+    kind: str
+    at: Node
+    center: tuple[float, float] | None = None
+    length: float | None = None
+    speed: float | None = None
+    ramp_time: float | None = None
+    direction: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        _as_tuple(self, "center")
+        _as_tuple(self, "direction")
+
+
+@dataclass(frozen=True)
+class LoadSpec:
+    """A constant nodal load.
+
+    Attributes
+    ----------
+    kind : str
+        ``"force"`` or ``"moment"``.
+    at : Node
+        The node it acts on.
+    value : tuple of float or float
+        ``(Fx, Fy)`` (N) for a force, ``M`` (N m, counter-clockwise positive) for a moment.
+    """
+
+    kind: str
+    at: Node
+    value: tuple[float, float] | float
+
+    def __post_init__(self) -> None:
+        _as_tuple(self, "value")
+
+
+@dataclass(frozen=True)
+class InputSignal:
+    """An input driven by a signal in a direct run: piecewise linear through (t, value), held
+    at its first value before ``t[0]`` and at its last after ``t[-1]``.
+
+    Attributes
+    ----------
+    name : str
+        The input (``tip_force_x``, ``tip_force_y`` (N), ``root_torque`` (N m)).
+    t : tuple of float
+        Times (s), increasing from >= 0.
+    value : tuple of float
+        Values at those times (units of the input).
+    """
+
+    name: str
+    t: tuple[float, ...]
+    value: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        _as_tuple(self, "t")
+        _as_tuple(self, "value")
+
+
+@dataclass(frozen=True)
+class SolverSpec:
+    """Time integration options (the engine's IDA, or CVODE for ``eliminate``).
+
+    Attributes
+    ----------
+    t_end : float
+        End time (s), > 0; the run starts at 0.
+    dt_out : float
+        Output interval (s), in (0, t_end].
+    accuracy : float
+        The largest node-position error (m) accepted over the run, > 0: it chooses ``max_order``,
+        ``rtol``, ``atol`` and ``atol_v`` where they are None (:mod:`ancf_core.engine.accuracy`).
+    rtol, atol : float or None
+        Relative (-) and absolute (units of the states) tolerances, > 0.
+    atol_v : float or None
+        Absolute tolerance of the velocities (m/s), >= 0; 0 uses ``atol`` for them too. A looser
+        value lets the integrator step over the stiff axial and cross-section vibrations.
+    method : str
+        Constraint treatment: ``"index1"`` (acceleration level), ``"ggl"`` (stabilised index 2)
+        or ``"eliminate"`` (joint coordinates removed).
+    baumgarte : float
+        Baumgarte stabilisation rate (1/s), >= 0; 0 switches it off.
+    max_order : int or None
+        Maximum BDF order, 1..5.
+    compiled : bool or str
+        Compile the model with a C compiler: ``True``, ``False`` or ``"auto"`` (if one is found).
+    max_steps : int
+        Maximum number of integrator steps between two output times, >= 1.
+    chosen : tuple of (str, value) or None
+        The keys a :class:`Scene` took from ``accuracy``, with their values (set by the scene,
+        :func:`ancf_core.engine.accuracy.resolve`); a scene's ``solver`` always has all keys set.
+    """
+
+    t_end: float = 1.0
+    dt_out: float = 0.01
+    accuracy: float = DEFAULT_ACCURACY
+    rtol: float | None = None
+    atol: float | None = None
+    atol_v: float | None = None
+    method: str = "index1"
+    baumgarte: float = 0.0
+    max_order: int | None = None
+    compiled: bool | str = "auto"
+    max_steps: int = 100000
+    chosen: tuple[tuple[str, Any], ...] | None = None
+
+    def __post_init__(self) -> None:
+        if self.chosen is not None:
+            _as_tuple(self, "chosen")
+            object.__setattr__(self, "chosen", tuple(tuple(kv) for kv in self.chosen))
+
+
+@dataclass(frozen=True)
+class OutputSpec:
+    """Extra outputs: ``ry_norm_at`` lists arc lengths (m) from the root of centreline points
+    whose |r_y| (-), the stretch of the cross-section, is reported as ``ry_norm_<x>mm`` (x in mm; shear
+    element only; any point of any mesh, interpolated between nodes);
+    ``midspan_deflection`` adds the deflection (m) of the beam's mid-point from its root-tip
+    chord (:meth:`casadi_models.beam.BeamModel.midspan_deflection`)."""
+
+    ry_norm_at: tuple[float, ...] = field(default_factory=tuple)
+    midspan_deflection: bool = False
+
+    def __post_init__(self) -> None:
+        _as_tuple(self, "ry_norm_at")
+
+
+@dataclass(frozen=True)
+class FmuSpec:
+    """What the FMU exposes: ``inputs`` names the FMU inputs the model gets (a subset of
+    ``tip_force_x``, ``tip_force_y`` (N), ``root_torque`` (N m), ``pivot_ax``, ``pivot_ay``
+    (m/s^2)); the model carries no term for an input that is not listed."""
+
+    inputs: tuple[str, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        _as_tuple(self, "inputs")
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Everything one simulation needs; validated on construction (raises :class:`SceneError`).
+
+    Attributes
+    ----------
+    name : str
+        Short name (results and plots are labelled with it).
+    beam, material, gravity, joints, loads, solver, outputs
+        See :class:`BeamSpec`, :class:`MaterialSpec`, :class:`GravitySpec`, :class:`JointSpec`,
+        :class:`LoadSpec`, :class:`SolverSpec`, :class:`OutputSpec`. No joints is a free beam.
+    description : str
+        One line on what the scene is for.
+    fmu : FmuSpec
+        The FMU's inputs.
+    inputs : tuple of InputSignal
+        Inputs driven by a signal in a direct run (``[[inputs]]``).
+    """
+
+    name: str
+    beam: BeamSpec
+    material: MaterialSpec
+    gravity: GravitySpec = field(default_factory=GravitySpec)
+    joints: tuple[JointSpec, ...] = field(default_factory=tuple)
+    loads: tuple[LoadSpec, ...] = field(default_factory=tuple)
+    solver: SolverSpec = field(default_factory=SolverSpec)
+    outputs: OutputSpec = field(default_factory=OutputSpec)
+    description: str = ""
+    fmu: FmuSpec = field(default_factory=FmuSpec)
+    inputs: tuple[InputSignal, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        _as_tuple(self, "joints")
+        _as_tuple(self, "loads")
+        _as_tuple(self, "inputs")
+        check_mapping(scene_to_mapping(self), _defaults(self.name))
+        object.__setattr__(self, "solver", resolve_solver(
+            self.solver, self.beam.length, lambda: fastest_frequency(self.beam, self.material)))
+
+    def node_index(self, at: Node) -> int:
+        """Index 0..elements of a node given by index or name (``"root"``, ``"tip"``)."""
+        return node_index(at, self.beam.elements)
+
+
+def node_index(at: Node, elements: int) -> int:
+    """Index of a node given by index or name: ``"root"`` is node 0, ``"tip"`` node ``elements``
+    (:func:`casadi_models.vocabulary.node_index`, which raises ValueError for a missing node)."""
+    return vocabulary.node_index(at, elements)
+
+
+_TABLE_SPECS = {"beam": BeamSpec, "material": MaterialSpec, "gravity": GravitySpec,
+                "solver": SolverSpec, "outputs": OutputSpec, "fmu": FmuSpec}
+
+
+def _defaults(name: str) -> dict[str, dict[str, Any]]:
+    """Default of every optional key per table, taken from the dataclass fields."""
+    def default(f: Any) -> Any:  # None for required fields and for the provenance fields
+        if f.default is MISSING:
+            return None if f.default_factory is MISSING else f.default_factory()
+        return f.default
+    optional = {table: {f.name: default(f) for f in fields(spec) if default(f) is not None}
+                for table, spec in _TABLE_SPECS.items()}
+    return {"scene": {"name": name, "description": ""}, **optional}
+
+
+# --- reading ------------------------------------------------------------------------------------
+
+def parse_scene(mapping: Mapping[str, Any], name: str = "scene") -> Scene:
+    """Validate a scene mapping (as :mod:`tomllib` returns it) and build the :class:`Scene`.
+
+    ``name`` is used when the mapping has no ``scene.name``. Raises :class:`SceneError` listing
+    every problem. The tables and keys are in ``docs/scenes.md``.
+    """
+    clean = check_mapping(mapping, _defaults(name))
+    beam = dict(clean["beam"])
+    if "area" in beam:
+        beam["width"], beam["height"] = equivalent_rectangle(beam["area"], beam["second_moment"])
+    specs = {table: spec(**clean[table]) for table, spec in _TABLE_SPECS.items()
+             if spec is not BeamSpec}
+    return Scene(**clean["scene"], beam=BeamSpec(**beam), **specs,
+                 joints=tuple(JointSpec(**joint) for joint in clean["joints"]),
+                 loads=tuple(LoadSpec(**load) for load in clean["loads"]),
+                 inputs=tuple(InputSignal(**signal) for signal in clean["inputs"]))
+
+
+def load_scene_mapping(path: str | PathLike[str] | None = None) -> dict[str, Any]:
+    """Read a scene file as a raw mapping (not validated); ``None`` reads the embedded pendulum.
+
+    Raises :class:`SceneError` if the file cannot be read or is not valid TOML.
+    """
+    file = resources.files("ancf_core.scene") / "scenes" / f"{DEFAULT_SCENE}.toml" if path is None \
+        else Path(path)
+    try:
+        text = file.read_text(encoding="utf-8-sig")  # a byte-order mark is accepted
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError([f"cannot read the scene file: {exc}"], _source(path)) from None
+    if not text.strip():
+        raise SceneError(["the file is empty: a scene needs at least [beam] and [material] "
+                          "(docs/scenes.md)"], _source(path))
+    try:
+        mapping = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError([f"not valid TOML: {exc}"], _source(path)) from None
+    except RecursionError:
+        raise SceneError(["nested too deeply to be a scene (arrays or tables within each other "
+                          "hundreds of levels down)"], _source(path)) from None
+    deep = too_deep(mapping)  # a header [a.a.a...] parses flat but nests as deep as it is long
+    if deep:
+        raise SceneError([f"table [{deep}]: nested too deeply to be a scene (a scene has "
+                          "tables of keys, arrays of tables and arrays of numbers)"],
+                         _source(path))
+    return mapping
+
+
+def _source(path: str | PathLike[str] | None) -> str:
+    return f"embedded scene '{DEFAULT_SCENE}'" if path is None else str(path)
+
+
+def load_scene(path: str | PathLike[str] | None = None, *,
+               overrides: Iterable[str] = ()) -> Scene:
+    """Read, override and validate a scene file; ``None`` is the embedded pendulum.
+
+    Parameters
+    ----------
+    path : path-like or None
+        A TOML scene file. Its stem names the scene unless ``scene.name`` is set.
+    overrides : iterable of str
+        ``"table.key=value"`` settings applied before validation (see :func:`apply_overrides`).
+
+    Raises
+    ------
+    SceneError
+        Listing every problem, with the file name in its first line.
+    """
+    mapping = load_scene_mapping(path)
+    name = DEFAULT_SCENE if path is None else Path(path).stem
+    try:
+        return parse_scene(apply_overrides(mapping, overrides), name=name)
+    except SceneError as exc:
+        raise SceneError(exc.problems, _source(path)) from None
+
+
+def default_scene() -> Scene:
+    """The embedded default scene: the paper's free-falling flexible pendulum (section 6)."""
+    return load_scene(None)
+
+
+# --- writing ------------------------------------------------------------------------------------
+
+def scene_to_mapping(scene: Scene) -> dict[str, Any]:
+    """The scene as a plain TOML-shaped mapping (lists, not tuples); inverse of
+    :func:`parse_scene`. A beam given by area and second moment is written that way."""
+    tables = {name: _plain(getattr(scene, name)) for name in
+              ("beam", "material", "gravity", "joints", "loads", "inputs", "solver", "outputs",
+               "fmu")}
+    by_inertia = scene.beam.area is not None or scene.beam.second_moment is not None
+    drop = ("width", "height") if by_inertia else ("area", "second_moment")
+    tables["beam"] = {k: v for k, v in tables["beam"].items() if k not in drop and v is not None}
+    # a joint carries only the keys of its kind; the others are None and TOML has no null
+    tables["joints"] = [{k: v for k, v in j.items() if v is not None} for j in tables["joints"]]
+    # keys chosen from solver.accuracy are not the user's: left out, they are chosen again
+    chosen = dict(scene.solver.chosen or ())
+    tables["solver"] = {k: v for k, v in tables["solver"].items()
+                        if v is not None and k != "chosen" and k not in chosen}
+    return {"scene": {"name": scene.name, "description": scene.description}, **tables}
+
+
+def _plain(value: Any) -> Any:
+    """Dataclasses as dicts and tuples as lists: the shape :mod:`tomllib` returns."""
+    if is_dataclass(value):
+        value = asdict(value)
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
+
+
+def dump_scene(scene: Scene) -> str:
+    """The scene as TOML text, every key written out; ``parse_scene(tomllib.loads(text))``
+    gives back an equal scene (floats are written with :func:`repr`, which round-trips)."""
+    lines = ["# Scene written by ancf_core.scene.dump_scene; the keys are in docs/scenes.md."]
+    for table, content in scene_to_mapping(scene).items():
+        for item in content if isinstance(content, list) else [content]:
+            header = f"[[{table}]]" if isinstance(content, list) else f"[{table}]"
+            lines += ["", header, *(f"{k} = {toml_value(v)}" for k, v in item.items())]
+    return "\n".join(lines) + "\n"
+
