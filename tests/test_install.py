@@ -164,3 +164,51 @@ def test_installed_ancf_builds_an_fmu_that_fmpy_runs_twice(tmp_path):
     assert first.dtype == again.dtype
     for name in first.dtype.names:
         assert np.array_equal(first[name], again[name]), name
+
+
+# --- an older Python is told which Python it needs ------------------------------------------------
+
+def _backend():
+    """build_backend/ancf_build_backend.py, loaded from the checkout by path (pip loads it the
+    same way, through pyproject's ``backend-path``)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "ancf_build_backend_under_test", REPO / "build_backend" / "ancf_build_backend.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.parametrize("hook", [
+    "get_requires_for_build_wheel", "prepare_metadata_for_build_wheel", "build_wheel",
+    "get_requires_for_build_editable", "prepare_metadata_for_build_editable", "build_editable"])
+def test_every_build_hook_tells_python_3_10_what_it_needs(hook, monkeypatch):
+    import inspect
+    from collections import namedtuple
+
+    backend = _backend()
+    version = namedtuple("version_info", "major minor micro releaselevel serial")
+    monkeypatch.setattr(backend.sys, "version_info", version(3, 10, 13, "final", 0))
+    required = [p for p in inspect.signature(getattr(backend, hook)).parameters.values()
+                if p.default is inspect.Parameter.empty]
+    with pytest.raises(SystemExit, match=r"ancf-beam requires Python >= 3\.11, this is 3\.10"):
+        getattr(backend, hook)(*["unused"] * len(required))
+
+
+def _python_3_10() -> str | None:
+    """A working ``python3.10`` on PATH (a pyenv shim without that version does not count)."""
+    found = shutil.which("python3.10")
+    if found and subprocess.run([found, "-c", "pass"], capture_output=True).returncode == 0:
+        return found
+    return None
+
+
+@pytest.mark.skipif(_python_3_10() is None, reason="no working python3.10 on PATH")
+def test_pip_on_python_3_10_says_it_needs_3_11(tmp_path):
+    """End to end, as a user on 3.10 meets it: the venv's own pip, the checkout as the source."""
+    subprocess.run([_python_3_10(), "-m", "venv", str(tmp_path / "v")], check=True)
+    done = subprocess.run([str(tmp_path / "v" / "bin" / "pip"), "install", str(REPO)],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=TIMEOUT)
+    assert done.returncode != 0
+    assert "ancf-beam requires Python >= 3.11, this is 3.10" in done.stdout + done.stderr
