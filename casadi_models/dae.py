@@ -17,13 +17,13 @@ with constant M (eq. 25 with the joints' reactions). Three forms are offered to 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
 from casadi_models.linear_maps import constant_times
-
+from casadi_models.memo import Memo
 from casadi_models.vocabulary import FORMS
 
 
@@ -45,6 +45,9 @@ class MechanicalSystem:
         Generalised forces (elastic, gravity, loads, damping), expression of e, v, t, u.
     C : casadi.MX
         Constraint residuals (m x 1, possibly 0 x 1), expression of e, t (and u).
+    memo : Memo
+        What is built once per system (DAE forms, KKT Functions, partition): every run of a
+        model asks for them, and building costs milliseconds to seconds.
     """
 
     e: ca.MX
@@ -54,6 +57,7 @@ class MechanicalSystem:
     M: ca.DM
     Q: ca.MX
     C: ca.MX
+    memo: Memo = field(default_factory=Memo, repr=False, compare=False)
 
     @property
     def n(self) -> int:
@@ -79,7 +83,7 @@ class MechanicalSystem:
         and for the reactions of every form (lambda in N for pins). Built once per system: every
         integrator restart and every output evaluation asks for it (1.5 ms to build, 12 elements).
         """
-        return self._cached("_accelerations", self._build_accelerations_function)
+        return self.memo.get("accelerations", self._build_accelerations_function)
 
     def multipliers_function(self) -> ca.Function:
         """Function (e, v, t, u) -> lambda: the KKT system's multipliers alone (N for pins).
@@ -90,7 +94,7 @@ class MechanicalSystem:
         factorisation per call (the outputs ask at every output time); otherwise it is the
         KKT solve of :meth:`accelerations_function`.
         """
-        return self._cached("_multipliers", self._build_multipliers_function)
+        return self.memo.get("multipliers", self._build_multipliers_function)
 
     def _build_multipliers_function(self) -> ca.Function:
         args = [self.e, self.v, self.t, self.u]
@@ -116,16 +120,7 @@ class MechanicalSystem:
         constraints only at acceleration level, so its positions drift (1.6e-8 m in 0.2 s on the
         accelerating pivot, measured); a stepper projects at every communication point.
         """
-        return self._cached("_projection", self._build_projection_function)
-
-    def _cached(self, key: str, build) -> ca.Function:
-        """The Function ``build()`` made once per system and kept under ``key`` (a cache of the
-        frozen dataclass, not a field)."""
-        value = self.__dict__.get(key)
-        if value is None:
-            value = build()
-            object.__setattr__(self, key, value)
-        return value
+        return self.memo.get("projection", self._build_projection_function)
 
     def _build_projection_function(self) -> ca.Function:
         Ce, Cd, _ = self.constraint_derivatives()
@@ -280,11 +275,7 @@ def partition(system: MechanicalSystem) -> Partition:
 
     Raises ValueError when the constraints are not linear in e with a constant Jacobian.
     """
-    cached = system.__dict__.get("_partition")  # a cache, not a field of the frozen system
-    if cached is None:
-        cached = _build_partition(system)
-        object.__setattr__(system, "_partition", cached)
-    return cached
+    return system.memo.get("partition", lambda: _build_partition(system))
 
 
 def _build_partition(s: MechanicalSystem) -> Partition:
@@ -383,12 +374,6 @@ def build_dae(system: MechanicalSystem, form: str, baumgarte: float = 0.0) -> Da
     if form not in FORMS:
         raise ValueError(f"form={form!r} is not one of {FORMS}")
     key = (form, float(baumgarte) if form == "index1" else 0.0)
-    cache = system.__dict__.setdefault("_daes", {})  # a cache, not a field of the frozen system
-    if key not in cache:
-        if form == "index1":
-            cache[key] = index1(system, baumgarte)
-        elif form == "ggl":
-            cache[key] = ggl(system)
-        else:
-            cache[key] = eliminated(system)
-    return cache[key]
+    build = {"index1": lambda: index1(system, baumgarte), "ggl": lambda: ggl(system),
+             "eliminate": lambda: eliminated(system)}[form]
+    return system.memo.get(("dae", *key), build)

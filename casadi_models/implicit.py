@@ -92,10 +92,7 @@ def implicit_dae(system: MechanicalSystem, form: str, baumgarte: float = 0.0) ->
     if form not in FORMS:
         raise ValueError(f"form={form!r} is not one of {FORMS}")
     key = (form, float(baumgarte) if form == "index1" else 0.0)
-    cache = system.__dict__.setdefault("_implicit", {})  # a cache, not a field of the frozen system
-    if key not in cache:
-        cache[key] = _build(system, form, key[1])
-    return cache[key]
+    return system.memo.get(("implicit", *key), lambda: _build(system, form, key[1]))
 
 
 def _build(s: MechanicalSystem, form: str, baumgarte: float) -> ImplicitDae:

@@ -9,8 +9,6 @@ import numpy as np
 from casadi_models.vocabulary import node_index
 from casadi_models.elements import ElementType
 
-NODE_SETS = ("root", "tip")
-
 
 @dataclass(frozen=True)
 class Mesh:

@@ -28,7 +28,3 @@ def gauss_legendre(n: int, a: float, b: float) -> tuple[np.ndarray, np.ndarray]:
     half = 0.5 * (b - a)
     return a + half * (xi + 1.0), half * w
 
-
-def points_for_degree(degree: int) -> int:
-    """Smallest number of Gauss points that integrates a polynomial of ``degree`` exactly."""
-    return max(1, (degree + 2) // 2)

@@ -6,9 +6,14 @@ import numbers
 
 ELEMENT_NAMES = ("shear", "cable", "shear_locking_free")
 """Element types (:mod:`casadi_models.elements`)."""
-COORDS_PER_NODE = {"shear": 6, "cable": 4, "shear_locking_free": 6}
-"""Nodal coordinates per node of each element type, for the size checks made before any model
-is built (``ElementType.coords_per_node`` is the same number; tests/unit/test_scene.py)."""
+_SHEAR_COORDS = ("r1", "r2", "r1_x", "r2_x", "r1_y", "r2_y")
+COORD_NAMES = {"shear": _SHEAR_COORDS, "cable": _SHEAR_COORDS[:4],
+               "shear_locking_free": _SHEAR_COORDS}
+"""Names of one node's coordinates per element type (position r, its slopes r_x and, for the
+shear-deformable elements, r_y): declared here, read by the elements, so that the size checks
+made before any model is built need no casadi."""
+COORDS_PER_NODE = {name: len(names) for name, names in COORD_NAMES.items()}
+"""Nodal coordinates per node of each element type (``ElementType.coords_per_node``)."""
 LAWS = ("svk", "paper", "svk_split")
 """Material laws (:mod:`casadi_models.material`)."""
 FORMS = ("index1", "ggl", "eliminate")

@@ -72,10 +72,9 @@ class ElementType:
     ----------
     name : str
         Registry name (``"shear"``, ``"cable"``).
-    coords_per_node : int
-        Nodal coordinates per node.
     coord_names : tuple of str
-        Names of one node's coordinates, in order.
+        Names of one node's coordinates, in order
+        (:data:`casadi_models.vocabulary.COORD_NAMES`).
     shape : callable
         ``shape(x, y, l) -> 2 x n`` casadi expression of the shape matrix S (eq. 5).
     volume_rule : callable
@@ -113,7 +112,6 @@ class ElementType:
     """
 
     name: str
-    coords_per_node: int
     coord_names: tuple[str, ...]
     shape: Callable
     volume_rule: Callable
@@ -127,6 +125,11 @@ class ElementType:
     centreline_measures: Callable | None = None
     centreline_density: Callable | None = None
     deformable_section: bool = False
+
+    @property
+    def coords_per_node(self) -> int:
+        """Nodal coordinates per node."""
+        return len(self.coord_names)
 
     @property
     def n_coords(self) -> int:

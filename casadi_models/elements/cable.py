@@ -22,6 +22,7 @@ import numpy as np
 
 from casadi_models.elements.base import STRAIGHT_TOL, ElementType, RefLayout, snap
 from casadi_models.quadrature import gauss_legendre
+from casadi_models.vocabulary import COORD_NAMES
 
 N_X = 5  # Gauss points along the axis (see module docstring)
 
@@ -119,8 +120,7 @@ def clamp_moment(e_node, lam):
 
 CABLE = ElementType(
     name="cable",
-    coords_per_node=4,
-    coord_names=("r1", "r2", "r1_x", "r2_x"),
+    coord_names=COORD_NAMES["cable"],
     shape=shape,
     volume_rule=volume_rule,
     strain_reference=strain_reference,

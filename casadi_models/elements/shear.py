@@ -25,6 +25,7 @@ from casadi_models.elements.base import ElementType, RefLayout, snap
 from casadi_models.material import (energy_density, has_centreline_part, poisson_density,
                                     poisson_free_density)
 from casadi_models.quadrature import gauss_legendre
+from casadi_models.vocabulary import COORD_NAMES
 
 N_X = 5  # Gauss points along the axis: exact for degree 8 (see module docstring)
 N_Y = 3  # Gauss points across the height: exact for degree 4
@@ -172,8 +173,7 @@ def clamp_moment(e_node, lam):
 
 SHEAR = ElementType(
     name="shear",
-    coords_per_node=6,
-    coord_names=("r1", "r2", "r1_x", "r2_x", "r1_y", "r2_y"),
+    coord_names=COORD_NAMES["shear"],
     shape=shape,
     volume_rule=volume_rule,
     strain_reference=strain_reference,

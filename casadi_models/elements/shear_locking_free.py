@@ -45,6 +45,7 @@ import numpy as np
 from casadi_models.elements import shear
 from casadi_models.elements.base import STRAIGHT_TOL, ElementType, RefLayout, snap
 from casadi_models.quadrature import gauss_legendre
+from casadi_models.vocabulary import COORD_NAMES
 
 N_X = 5  # Gauss points along the axis for G1 and K (rational in x; the cable's rule)
 SHEAR_POINTS = 2  # Gauss points for G2^2: exact for the square of a linear interpolant
@@ -153,8 +154,7 @@ def density(measures, section, material):
 
 SHEAR_LOCKING_FREE = ElementType(
     name="shear_locking_free",
-    coords_per_node=6,
-    coord_names=shear.SHEAR.coord_names,
+    coord_names=COORD_NAMES["shear_locking_free"],
     shape=shear.shape,
     volume_rule=shear.volume_rule,
     strain_reference=strain_reference,

@@ -76,3 +76,16 @@ def test_only_the_multipliers_are_algebraic(model):
     dae = implicit_dae(model.system, "index1")
     assert set(dae.algebraic) == set(np.flatnonzero(dae.kinds == MULTIPLIER))
     assert len(dae.algebraic) == model.system.m
+
+
+def test_each_form_is_built_once_per_system_and_kept_by_the_system():
+    """The forms are cached in the system's own memo (not in a frozen dataclass's __dict__, not
+    in the process): asked twice, one object; a second system of the same scene builds its own."""
+    scene = load_scene(None, overrides=["beam.elements=1", "outputs.ry_norm_at=[]"])
+    first, second = build_model(scene).system, build_model(scene).system
+    dae = implicit_dae(first, "index1", 5.0)
+    assert implicit_dae(first, "index1", 5.0) is dae
+    assert implicit_dae(first, "index1", 0.0) is not dae  # the rate is part of the code
+    assert implicit_dae(second, "index1", 5.0) is not dae
+    fields = {"e", "v", "t", "u", "M", "Q", "C", "memo"}
+    assert set(vars(first)) == fields, "a cache written beside the fields"
