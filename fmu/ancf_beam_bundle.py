@@ -10,6 +10,8 @@ for pythonfmu 0.7's crash at exit, and the message for a package the host lacks.
 The slave imports this file once per FMU folder, as a module of its own
 (``ancf_beam_fmu.bundle_of``): the state below (:data:`_MODS` and the rest) belongs to one
 extraction of one FMU, so two runs of an FMU, or two FMUs, in one process never share modules.
+The slave's instances :func:`attach` to it and :func:`release` it in ``fmi2Terminate``; the last
+one out empties the bundled modules' caches (:func:`release`).
 """
 
 from __future__ import annotations
@@ -18,12 +20,13 @@ import atexit
 import contextlib
 import importlib
 import sys
+import weakref
 from pathlib import Path
 
 PACKAGES = ("casadi_models", "ancf_core")
-MODULES = ("ancf_core.scene", "ancf_core.model.outputs", "ancf_core.model.build", "ancf_core.engine.stepper",
-           "ancf_core.engine.compiled", "ancf_core.engine.codecache", "ancf_core.engine.options",
-           "ancf_core.model.parameters", "casadi_models.spectrum")
+MODULES = ("ancf_core.scene", "ancf_core.model.outputs", "ancf_core.model.build",
+           "ancf_core.engine.stepper", "ancf_core.engine.compiled", "ancf_core.engine.codecache",
+           "ancf_core.engine.options", "ancf_core.model.parameters", "casadi_models.spectrum")
 """What the slave runs; their imports come along (casadi, numpy, scipy, tqdm; no matplotlib)."""
 
 
@@ -137,6 +140,7 @@ def _requirements_error(err: ModuleNotFoundError) -> ModuleNotFoundError:
 
 _MODS: dict = {}
 _ISOLATED = False
+_USERS: weakref.WeakSet = weakref.WeakSet()  # this folder's slave instances not yet terminated
 _EXIT_GUARDS: set[str] = set()
 _SCAN = {"size": -1, "host": [], "depth": 0}  # bundle_in_use's view of the host's modules
 
@@ -161,3 +165,33 @@ def load(folder: Path) -> dict:
         raise _requirements_error(err) from None
     _MODS.update(mods)
     return _MODS
+
+
+def attach(user, folder: Path) -> dict:
+    """The bundled modules (:func:`load` from ``folder``) for ``user``, a slave instance,
+    counted as one of their users until it calls :func:`release`."""
+    mods = load(folder)
+    _USERS.add(user)
+    return mods
+
+
+def release(user) -> None:
+    """``user`` is done (``fmi2Terminate``); when it was the last, empty every ``functools``
+    cache at the top level of the bundled modules.
+
+    Those caches hold CasADi objects (``casadi_models.elements.base._shape_functions``' SX
+    Functions, ``codecache._external``'s loaded libraries). Kept, they would be destroyed when
+    the interpreter is finalised, and in a non-Python host the FMU's wrapper does that after the
+    host's ``main`` returned, when CasADi's static objects are gone already: a segmentation
+    fault at exit (tests/fmu/test_c_host.py). Emptied here, they go while CasADi is whole; a
+    later instance fills them again. Not done for the host's own modules (not a bundle): those
+    caches are the host's.
+    """
+    _USERS.discard(user)
+    if _USERS or not _ISOLATED:
+        return
+    for module in list(_MODS.values()):
+        for value in list(vars(module).values()):
+            if getattr(value, "__module__", None) == module.__name__ \
+                    and callable(getattr(value, "cache_clear", None)):
+                value.cache_clear()

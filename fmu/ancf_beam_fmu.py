@@ -24,6 +24,7 @@ import importlib
 import importlib.util
 import json
 import sys
+import weakref
 from pathlib import Path
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
@@ -31,32 +32,36 @@ from pythonfmu.enums import Fmi2Status
 from pythonfmu.default_experiment import DefaultExperiment
 
 LOADER_PREFIX = "ancf_beam_bundle_"
-"""``sys.modules`` name of a folder's bundle loader: this prefix and a digest of the folder."""
+"""Module name of a folder's bundle loader: this prefix and a digest of the folder."""
+
+# the live loaders by folder; setdefault: this top level is executed again for every instance
+# (module docstring), and a new dict would forget them. Weak: a loader lives as long as an
+# instance uses it, so a long-lived host does not keep those of freed instances.
+_LOADERS = globals().setdefault("_LOADERS", weakref.WeakValueDictionary())
 
 
 def bundle_of(folder: Path):
     """The bundle loader shipped in ``folder`` (an FMU's ``resources/``; a source checkout's
     ``fmu/`` for the builder), imported as a module of its own, its modules loaded from there.
 
-    One per folder and process: two runs of one FMU (fmpy extracts it afresh each time) or two
-    different FMUs each run the code and the compiled libraries of their own extraction. The
-    loaders are kept in ``sys.modules`` (the top level of this file is executed again for each
-    instance, so a cache in its globals would not last); those of deleted folders are dropped
-    there, so a long-lived host does not accumulate them (live instances keep their own).
+    One per folder while an instance uses it: two runs of one FMU (fmpy extracts it afresh each
+    time) or two different FMUs each run the code and the compiled libraries of their own
+    extraction. Not in ``sys.modules``: the instances hold their loader, nothing else does.
+    The key has the folder's inode too: a new extraction at a deleted one's path is another FMU.
     """
     folder = Path(folder).resolve()
-    name = LOADER_PREFIX + hashlib.sha256(str(folder).encode()).hexdigest()[:16]
-    loader = sys.modules.get(name)
+    st = folder.stat()
+    key = (str(folder), st.st_dev, st.st_ino)
+    loader = _LOADERS.get(key)
     if loader is None:
-        for stale in [k for k, m in sys.modules.items() if k.startswith(LOADER_PREFIX)
-                      and not Path(getattr(m, "__file__", "") or "").exists()]:
-            del sys.modules[stale]
+        name = LOADER_PREFIX + hashlib.sha256(repr(key).encode()).hexdigest()[:16]
         spec = importlib.util.spec_from_file_location(name, folder / "ancf_beam_bundle.py")
         loader = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(loader)
         loader.load(folder)  # raises naming a missing package: the instance is not created
-        sys.modules[name] = loader
+        _LOADERS[key] = loader
     return loader
+
 
 # (scene table, key, unit, description) of the physical parameters, settable before initialisation
 PARAMETERS = (
@@ -101,7 +106,7 @@ class AncfBeam(Fmi2Slave):
         super().__init__(**kwargs)
         folder = Path(self.resources) if self.resources else Path(__file__).resolve().parent
         self._bundle = bundle_of(folder)
-        self._mods = self._bundle.load(folder)
+        self._mods = self._bundle.attach(self, folder)
         with self._bundle.bundle_in_use():  # the scene's checks import from the bundle
             self.scene = self._mods["ancf_core.scene"].load_scene(folder / "scene.toml")
         self.modelName = "ancf_beam"
@@ -357,6 +362,7 @@ class AncfBeam(Fmi2Slave):
         self.stepper = None
         self._built_from = None
         self._stage = "terminated"
+        self._bundle.release(self)  # the last instance of the folder empties its caches
         gc.collect()  # the engine's CasADi buffers in cycles go now, not at finalisation
 
     def _get_fmu_state(self):

@@ -7,7 +7,8 @@ their models: every run here must equal, bit for bit, the same FMU's run in anot
 
 Run with compilation on and an empty code cache, so that each run has to find its model's
 libraries in its own ``resources/lib`` (a run that looked in a deleted extraction would
-compile, read the deleted ``ida_driver.c`` and fail; that was the bug)::
+compile, read the deleted ``ida_driver.c`` and fail; that was the bug), and no bundle outlives
+the instances that used it::
 
     pin o=====o=====o tip      the 6-element pendulum scene with 2 elements, 0.1 s
     clamp |=====o=====o tip    the cantilever with a tip force, 2 elements, 0.1 s
@@ -29,15 +30,18 @@ pytestmark = [pytest.mark.fmu,
 
 OVERRIDES = ["beam.elements=2", "solver.t_end=0.1"]
 RUNS = """
-import json, sys
+import gc, json, sys
 import numpy as np
 from fmpy import simulate_fmu
 
 fmus, out = json.loads(sys.argv[1]), sys.argv[2]
 runs = [simulate_fmu(path, output_interval=0.01) for path in fmus]
-np.savez(out, **{f"run{k}": run for k, run in enumerate(runs)})
+gc.collect()  # the freed instances are in cycles (their variables' getters hold them)
+loaders = len(sys.modules["ancf_beam_fmu"]._LOADERS)
+np.savez(out, loaders=loaders, **{f"run{k}": run for k, run in enumerate(runs)})
 """
-"""An importer process: runs the FMUs given, in that order, and saves every result."""
+"""An importer process: runs the FMUs given, in that order, and saves every result and how
+many bundle loaders (``ancf_beam_fmu.bundle_of``) are still alive after the runs."""
 
 
 def run_in_fresh_process(fmus, out, env) -> list[np.ndarray]:
@@ -45,6 +49,8 @@ def run_in_fresh_process(fmus, out, env) -> list[np.ndarray]:
                            str(out)], env=env, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
     with np.load(out) as saved:
+        # fmpy freed every instance: no loader, hence no bundle of a deleted extraction, stays
+        assert int(saved["loaders"]) == 0
         return [saved[f"run{k}"] for k in range(len(fmus))]
 
 
