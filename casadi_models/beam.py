@@ -58,7 +58,8 @@ class BeamModel:
 
     def element_coordinates(self, e):
         """(n_el_coords, n_elements) matrix of the element coordinate vectors."""
-        return ca.reshape(e[self._gather.ravel().tolist()], self.mesh.element.n_coords, self.mesh.n_elements)
+        return ca.reshape(e[self._gather.ravel().tolist()], self.mesh.element.n_coords,
+                          self.mesh.n_elements)
 
     def strain_energy(self, e):
         """Total strain energy U(e) (J), eq. 14 summed over the elements."""
@@ -119,7 +120,8 @@ class BeamModel:
         return self.mesh.element.section_angle(self.node_coordinates(e, node))
 
     def node_moment(self, e, node, moment):
-        """Generalised force of a moment (N m, counter-clockwise positive) on a node's cross-section.
+        """Generalised force of a moment (N m, counter-clockwise positive) on a node's
+        cross-section.
 
         Q_M = M d gamma / d e (eqs. 20-24, ERRATA 10-11), by exact differentiation of gamma(e).
         """
@@ -180,8 +182,10 @@ class BeamModel:
             "U": ca.Function("U", [e], [self.strain_energy(e)], ["e"], ["U"]),
             "Q_elastic": ca.Function("Q_elastic", [e], [self.elastic_force(e)], ["e"], ["Q"]),
             "T": ca.Function("T", [v], [self.kinetic_energy(v)], ["e_dot"], ["T"]),
-            "tip_position": ca.Function("tip_position", [e], [self.node_position(e, "tip")], ["e"], ["r"]),
-            "tip_velocity": ca.Function("tip_velocity", [v], [self.node_position(v, "tip")], ["e_dot"], ["v"]),
+            "tip_position": ca.Function("tip_position", [e], [self.node_position(e, "tip")],
+                                        ["e"], ["r"]),
+            "tip_velocity": ca.Function("tip_velocity", [v], [self.node_position(v, "tip")],
+                                        ["e_dot"], ["v"]),
         }
 
 
@@ -266,7 +270,8 @@ def _elastic_force_function(mesh: Mesh, grad_el: ca.Function, ref: ca.DM,
     n_el, p = dofs.shape
     e_el, r = ca.SX.sym("e", p), ca.SX.sym("ref", ref.size1())
     H_el = ca.Function("H_el", [e_el, r], [ca.jacobian(grad_el(e_el, r), e_el)])
-    rows = np.repeat(dofs, p, axis=1).ravel()  # element k, entry (i, j): global (dofs[k,i], dofs[k,j])
+    # element k, entry (i, j): global (dofs[k,i], dofs[k,j])
+    rows = np.repeat(dofs, p, axis=1).ravel()
     cols = np.tile(dofs, (1, p)).ravel()
     # vec(H_all) is column-major over the p x (p n_el) block row: entry (i, k p + j)
     k, i, j = np.meshgrid(np.arange(n_el), np.arange(p), np.arange(p), indexing="ij")

@@ -139,7 +139,8 @@ class MechanicalSystem:
         sol = ca.solve(K, ca.vertcat(self.Q, -Cdd_rest))
         args = [self.e, self.v, self.t, self.u]
         return ca.Function(
-            "accelerations", args, [sol[: self.n], sol[self.n :]], ["e", "v", "t", "u"], ["a", "lam"]
+            "accelerations", args, [sol[: self.n], sol[self.n :]], ["e", "v", "t", "u"],
+            ["a", "lam"]
         )
 
 

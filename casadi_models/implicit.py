@@ -131,7 +131,8 @@ def _build(s: MechanicalSystem, form: str, baumgarte: float) -> ImplicitDae:
     cj = ca.MX.sym("cj")
     J = ca.jacobian(Fb, yb) + cj * ca.jacobian(Fb, ypb)
     rows, cols = J.sparsity().get_triplet()
-    band = (max(0, int(np.max(np.subtract(rows, cols)))), max(0, int(np.max(np.subtract(cols, rows)))))
+    band = (max(0, int(np.max(np.subtract(rows, cols)))),
+            max(0, int(np.max(np.subtract(cols, rows)))))
     p = s.u
     return ImplicitDae(
         form=form,

@@ -20,20 +20,24 @@ makes ``solver.compiled = "auto"`` mean interpreted (the test suite sets it).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import hashlib
 import logging
 import os
 import shutil
-import contextlib
 import subprocess
 import tempfile
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Iterable
 
 import casadi as ca
 import numpy as np
+
+from ancf_core.engine.trust import digest_path, distrust, folder_problem, sha256, trusted
+from ancf_core.model.parameters import structure  # noqa: F401 - studies/sweep.py, until it
+# asks ancf_core.engine.stepper.engine_key
 
 log = logging.getLogger(__name__)
 
@@ -45,9 +49,9 @@ PACKAGES = ("casadi_models", "ancf_core")
 
 
 SHIPPED: list[Path] = []
-"""Read-only folders searched before the cache, e.g. an FMU's resources/lib: libraries compiled
-when the FMU was built, used when their key (model, sources, CasADi, NumPy, SUNDIALS build)
-matches."""
+"""Superseded by the ``shipped`` argument of :func:`ensure` and :func:`load` (and of
+:class:`ancf_core.engine.stepper.Stepper`): searched after those folders while fmu/ still
+appends its resources/lib here; to go once it passes them instead."""
 
 
 class CompileError(RuntimeError):
@@ -85,71 +89,6 @@ def cache_dir() -> Path:
         raise CompileError(f"no usable cache folder for compiled model code: {path}: {why}") \
             from None
     return path
-
-
-def digest_path(library: Path) -> Path:
-    """The file holding a library's SHA-256, written when it was built."""
-    return library.with_suffix(".sha256")
-
-
-def _sha256(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
-
-
-@functools.lru_cache(maxsize=256)
-def _matches(path: str, mtime_ns: int, size: int, digest_mtime_ns: int) -> bool:
-    # once per version of the file and of its digest, per process: hashing costs ~0.5 ms
-    p = Path(path)
-    try:
-        return digest_path(p).read_text().strip() == _sha256(p)
-    except OSError:
-        return False
-
-
-def _owner_problem(what: str, path: Path, st: os.stat_result) -> str | None:
-    """Why ``path`` (stat ``st``) could be replaced by someone other than this user: owned by
-    another user (root aside, who can replace anything anyway), or writable by group or others."""
-    uid = os.getuid() if hasattr(os, "getuid") else None  # no owners to compare off POSIX
-    if uid is not None and st.st_uid not in (uid, 0):
-        return f"{what} {path} is owned by uid {st.st_uid}, not by this user (uid {uid})"
-    if st.st_mode & 0o022:
-        return (f"{what} {path} (mode {st.st_mode & 0o777:04o}) is writable by group or others, "
-                f"who could replace its libraries: chmod go-w {path}")
-    return None
-
-
-def folder_problem(folder: Path) -> str | None:
-    """Why libraries in ``folder`` may not be trusted (:func:`_owner_problem`), or None."""
-    try:
-        return _owner_problem("folder", folder, folder.stat())
-    except OSError as err:
-        return f"folder {folder}: {err.strerror or err}"
-
-
-def distrust(library: Path) -> str | None:
-    """Why ``library`` may not be loaded, or None: it must exist, its recorded SHA-256 match
-    (not truncated, not replaced), and only its owner, this user, can write it or its folder."""
-    try:
-        st = library.stat()
-    except OSError:
-        return f"{library} does not exist"
-    problem = folder_problem(library.parent) or _owner_problem("library", library, st)
-    if problem:
-        return problem
-    try:
-        recorded = digest_path(library).stat().st_mtime_ns
-    except OSError:
-        return f"{library} has no recorded SHA-256 ({digest_path(library).name})"
-    if not _matches(str(library), st.st_mtime_ns, st.st_size, recorded):
-        return f"{library} does not match the SHA-256 recorded when it was built (truncated or " \
-               f"replaced)"
-    return None
-
-
-def trusted(library: Path) -> bool:
-    """Whether a library may be loaded (:func:`distrust` has nothing against it). A library
-    that is not trusted is never loaded: a cached one is rebuilt, a shipped one passed over."""
-    return distrust(library) is None
 
 
 def libraries() -> list[Path]:
@@ -206,40 +145,27 @@ def sources_digest() -> str:
 
 
 def model_key(model, role: str, *extra) -> str:
-    """Cache key (hex) of ``model`` for one use ``role`` (e.g. "implicit-index1", "outputs").
+    """Cache key (hex) of ``model`` (a built model: its ``key``,
+    :attr:`ancf_core.model.build.SceneModel.key`) for one use ``role`` (e.g.
+    "implicit-index1", "outputs"); ``extra``: anything else the generated code depends on."""
+    return library_key(model.key, role, *extra)
 
-    ``extra``: anything else the generated code depends on (form, Baumgarte rate, ...).
+
+def library_key(structure_key: str, role: str, *extra) -> str:
+    """Cache key (hex) of the library of a model whose structure key is ``structure_key``
+    (:func:`ancf_core.model.parameters.structure_key`) for one use ``role``.
+
+    ``extra``: anything else the generated code depends on (Baumgarte rate, SUNDIALS files).
     """
-    # every table of the scene but its name, description and solver: the solver's tolerances and
-    # output grid do not enter the code; what of it does (the form, the Baumgarte rate) comes in
-    # through role and extra
+    # the solver's tolerances and output grid do not enter the code (nor the model's key); what
+    # of it does (the form, the Baumgarte rate) comes in through role and extra
     h = hashlib.sha256()
     # NumPy's version too: constants such as the reduced mass matrix's inverse are computed with it
     for part in (FORMAT, ca.__version__, np.__version__, " ".join(FLAGS), sources_digest(), role,
-                 structure(model.scene), repr(model.u_names), *map(repr, extra)):
+                 structure_key, *map(repr, extra)):
         h.update(part.encode())
         h.update(b"\0")
     return h.hexdigest()[:32]
-
-
-def structure(scene) -> str:
-    """What of ``scene`` the generated code depends on: the repr of every table but its name,
-    description and solver, without the parameter table's numbers (part of every cache key;
-    two scenes with the same structure share their libraries)."""
-    try:
-        return _structure_of(scene)
-    except TypeError:  # a scene with an unhashable field (a list passed in by hand)
-        return _structure_of.__wrapped__(scene)
-
-
-@functools.lru_cache(maxsize=64)
-def _structure_of(scene) -> str:
-    # once per scene: the repr of a whole scene costs 0.1-0.3 ms, and every run asks four times
-    from ancf_core.model.parameters import without_numbers
-
-    code = without_numbers(scene)  # the parameter table's numbers are not in the code
-    return repr({name: table for name, table in code.items()
-                 if name not in ("name", "description", "solver")})
 
 
 @dataclasses.dataclass(frozen=True)
@@ -262,14 +188,20 @@ class Request:
     """Further arguments of the link (shared libraries the extra source calls, rpath)."""
 
 
-def ensure(*requests: Request) -> list[Path]:
-    """The library file of each request, compiling the missing ones concurrently. Raises
-    :class:`CompileError` (:class:`CacheFolderError` for an unusable ``$ANCF_CACHE_DIR``)."""
+def ensure(*requests: Request, shipped: Iterable[Path] = ()) -> list[Path]:
+    """The library file of each request, compiling the missing ones concurrently.
+
+    ``shipped``: read-only folders searched first, in order, e.g. an FMU's resources/lib
+    (libraries compiled when the FMU was built, used when their key matches: model, sources,
+    CasADi, NumPy, SUNDIALS build); the cache holds the others. Raises :class:`CompileError`
+    (:class:`CacheFolderError` for an unusable ``$ANCF_CACHE_DIR``)."""
     folder = cache_dir()
     problem = folder_problem(folder)
     if problem:  # whoever can write there could swap a library between its check and its load
         raise CompileError(f"refusing the cache folder of compiled model code: {problem}")
-    paths = [_shipped(f"ancf_{r.key}.so") or folder / f"ancf_{r.key}.so" for r in requests]
+    shipped = (*map(Path, shipped), *SHIPPED)
+    paths = [_shipped(shipped, f"ancf_{r.key}.so") or folder / f"ancf_{r.key}.so"
+             for r in requests]
     for p in paths:
         if p.parent == folder and p.exists() and not trusted(p):
             log.warning("rebuilding %s: %s", p.name, distrust(p))
@@ -286,10 +218,10 @@ def ensure(*requests: Request) -> list[Path]:
     return paths
 
 
-def _shipped(name: str) -> Path | None:
-    """The trusted library ``name`` of the first :data:`SHIPPED` folder holding one, or None; a
-    shipped one that is there but not trusted is passed over with a warning."""
-    for folder in SHIPPED:
+def _shipped(folders: tuple[Path, ...], name: str) -> Path | None:
+    """The trusted library ``name`` of the first of ``folders`` holding one, or None; a shipped
+    one that is there but not trusted is passed over with a warning."""
+    for folder in folders:
         path = folder / name
         problem = distrust(path)
         if problem is None:
@@ -325,14 +257,15 @@ def _locked(libraries: list[Path]):
         yield
 
 
-def load(*requests: Request) -> list[dict[str, ca.Function]]:
-    """The Functions of each request, by name (:func:`ensure`, then ``casadi.external``).
+def load(*requests: Request, shipped: Iterable[Path] = ()) -> list[dict[str, ca.Function]]:
+    """The Functions of each request, by name (:func:`ensure` with the ``shipped`` folders, then
+    ``casadi.external``).
 
     A library is loaded once per process and file: a cached file is never rewritten in place
     (a missing one is compiled to a new file and renamed), so what was loaded stays valid.
     """
     return [{name: _external(name, str(p)) for name in r.names}
-            for r, p in zip(requests, ensure(*requests))]
+            for r, p in zip(requests, ensure(*requests, shipped=shipped))]
 
 
 @functools.lru_cache(maxsize=256)
@@ -363,11 +296,12 @@ def _compile_all(jobs: list[tuple[Request, Path]]) -> None:
         for proc, tmp, path in running:
             out, _ = proc.communicate()
             if proc.returncode:
-                errors.append(f"{cc} exited with {proc.returncode} on {path.stem}.c:\n{out[-2000:]}")
+                errors.append(f"{cc} exited with {proc.returncode} on {path.stem}.c:\n"
+                              f"{out[-2000:]}")
                 tmp.unlink(missing_ok=True)
             else:
                 digest = digest_path(path).with_suffix(f".{os.getpid()}.sha")
-                digest.write_text(_sha256(tmp))
+                digest.write_text(sha256(tmp))
                 os.chmod(tmp, 0o755)
                 os.replace(digest, digest_path(path))
                 os.replace(tmp, path)  # atomic: a concurrent run never loads half a library

@@ -1,13 +1,17 @@
 """The outputs of a model as compiled C, and compiling libraries side by side. (The engine's
 library, the implicit DAE with the IDA driver, is requested by :mod:`ancf_core.engine.stepper`.)
 
-Each is one library of :mod:`ancf_core.engine.codecache`, keyed by the model's structure and its use,
-generated and compiled on the first run of that structure and loaded on every later one.
+Each is one library of :mod:`ancf_core.engine.codecache`, keyed by the model's structure and
+its use, generated and compiled on the first run of that structure and loaded on every later
+one.
 """
 
 from __future__ import annotations
 
 import logging
+from pathlib import Path
+from typing import Iterable
+
 import casadi as ca
 
 from ancf_core.engine import codecache
@@ -44,13 +48,15 @@ def state_outputs(model) -> ca.Function:
     return ca.Function(OUTPUTS_NAME, [s.e, s.v, s.t, s.u], [y], ["e", "v", "t", "u"], ["y"])
 
 
-def outputs_function(model, compiled: bool | str) -> ca.Function:
-    """:func:`state_outputs`, from its compiled library when ``compiled`` asks for it (with
-    "auto", interpreted with a warning when the library is unavailable; an unusable
-    ``$ANCF_CACHE_DIR`` is an error either way, :class:`codecache.CacheFolderError`)."""
+def outputs_function(model, compiled: bool | str,
+                     shipped: Iterable[Path] = ()) -> ca.Function:
+    """:func:`state_outputs`, from its compiled library (in the ``shipped`` folders or the
+    cache, :func:`codecache.load`) when ``compiled`` asks for it (with "auto", interpreted with
+    a warning when the library is unavailable; an unusable ``$ANCF_CACHE_DIR`` is an error
+    either way, :class:`codecache.CacheFolderError`)."""
     if codecache.use_compiled(compiled):
         try:
-            return codecache.load(outputs_request(model))[0][OUTPUTS_NAME]
+            return codecache.load(outputs_request(model), shipped=shipped)[0][OUTPUTS_NAME]
         except codecache.CompileError as err:
             if compiled is True or isinstance(err, codecache.CacheFolderError):
                 raise

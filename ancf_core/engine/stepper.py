@@ -5,8 +5,8 @@ its memory, order, step size and Newton matrix from one communication step to th
 only time advances, nothing is re-initialised. It integrates the implicit DAE of
 :mod:`casadi_models.implicit`, compiled to C (:mod:`ancf_core.engine.codecache`), in C through
 ``ida_driver.c``, or through scikit-sundae's Python callbacks when nothing is compiled
-(:mod:`ancf_core.engine.backends`); its Newton matrix is banded. Runs (:mod:`ancf_core.engine.integrate`)
-and the FMU step the same engine.
+(:mod:`ancf_core.engine.backends`); its Newton matrix is banded. Runs
+(:mod:`ancf_core.engine.integrate`) and the FMU step the same engine.
 
 What the engine does between two steps:
 
@@ -30,6 +30,7 @@ from __future__ import annotations
 import copy
 import logging
 from pathlib import Path
+from typing import Callable, Iterable
 
 import casadi as ca
 import numpy as np
@@ -37,12 +38,11 @@ import numpy as np
 from casadi_models.implicit import ImplicitDae, implicit_dae
 from ancf_core.engine import codecache
 from ancf_core.engine.backends import (Settings, Call, CompiledIda, PythonCvode, PythonIda,
-                                    flag_text)
-from ancf_core.engine.sundials import check_abi, sundials_libraries
+                                       flag_text)
 from ancf_core.engine.compiled import outputs_function
-from ancf_core.model.build import SceneModel
-from ancf_core.model.parameters import PIVOT_STATE
 from ancf_core.engine.options import SolverOptions
+from ancf_core.engine.sundials import check_abi, sundials_libraries
+from ancf_core.model.build import SceneModel
 
 log = logging.getLogger(__name__)
 
@@ -71,7 +71,7 @@ class Stepper:
     options : SolverOptions
         DAE form, tolerances, order, step limit and whether IDA runs in C on the compiled model
         from the code cache (else through scikit-sundae with Python callbacks); a scene's
-        ``[solver]`` table gives them: ``SolverOptions.of(scene.solver)``.
+        ``[solver]`` table gives them: ``SolverOptions.of(scene)``.
     restart_on_input_change : bool
         Re-initialise the integrator when an input changes (default), or integrate through the
         jump from its memory (False): measured on the flexible arm with a torque changing at
@@ -79,6 +79,9 @@ class Stepper:
         retried from a restart) and, where it passed, left the tip 6.6e-7 m off against 1.3e-9
         m restarted (rtol 1e-8; ``python -m benchmarks.fmu_overhead``): a BDF error estimate
         assumes a smooth solution, and a jump in the forces breaks that.
+    shipped : iterable of Path
+        Read-only folders of libraries compiled ahead (an FMU's resources/lib), searched before
+        the code cache (:func:`ancf_core.engine.codecache.ensure`).
 
     Attributes
     ----------
@@ -91,15 +94,18 @@ class Stepper:
     """
 
     def __init__(self, model: SceneModel, options: SolverOptions,
-                 restart_on_input_change: bool = True):
+                 restart_on_input_change: bool = True, shipped: Iterable[Path] = ()):
         self.model, self.options = model, options
         self.form = options.method
         baumgarte = options.index1_baumgarte
         self.dae = implicit_dae(model.system, self.form, baumgarte)
         compiled = options.compiled
         settings = Settings.of(options, self.dae)
-        self._ida, self.compiled = _integrator(model, self.dae, baumgarte, settings, compiled)
-        self._outputs = Call(outputs_function(model, compiled if self.compiled else False))
+        shipped = tuple(shipped)
+        self._ida, self.compiled = _integrator(model, self.dae, baumgarte, settings, compiled,
+                                               shipped)
+        self._outputs = Call(outputs_function(model, compiled if self.compiled else False,
+                                              shipped=shipped))
         self.restart_on_input_change = restart_on_input_change
         self._n_in = len(model.inputs)
         self._land = self._n_in > 0
@@ -137,7 +143,8 @@ class Stepper:
         return np.array(e).ravel(), np.array(v).ravel()
 
     def set_inputs(self, inputs) -> None:
-        """Set the inputs (units of ``model.inputs``) held from ``t`` on; outputs see them at once."""
+        """Set the inputs (units of ``model.inputs``) held from ``t`` on; outputs see them at
+        once."""
         if not self._n_in:
             return
         inputs = np.asarray(inputs, float).ravel()
@@ -213,13 +220,13 @@ class Stepper:
 
         With the acceleration input unchanged this is the same motion p(t) written from the
         new point, so IDA integrates through it as through any step."""
-        u, names = self._u, self.model.u_names
-        i = names.index(PIVOT_STATE[0])
-        a = np.array([u[names.index(n)] if n in names else 0.0 for n in ("pivot_ax", "pivot_ay")])
-        p0, w0 = u[i : i + 2].copy(), u[i + 2 : i + 4].copy()
-        u[i : i + 2] = p0 + w0 * h + 0.5 * a * h**2
-        u[i + 2 : i + 4] = w0 + a * h
-        u[i + 4] = self.t + h
+        u, slots = self._u, self.model.pivot
+        at, speed = list(slots.position), list(slots.velocity)
+        a = np.array([0.0 if i is None else u[i] for i in slots.acceleration])
+        p0, w0 = u[at], u[speed]  # copies (fancy indexing)
+        u[at] = p0 + w0 * h + 0.5 * a * h**2
+        u[speed] = w0 + a * h
+        u[slots.start] = self.t + h
         self._u_dirty = True
 
     def outputs(self) -> np.ndarray:
@@ -246,9 +253,10 @@ class Stepper:
 
 
 def _integrator(model: SceneModel, dae: ImplicitDae, baumgarte: float, settings: Settings,
-                compiled):
+                compiled, shipped: tuple[Path, ...]):
     """(IDA backend, whether it runs compiled code) for ``dae``: the C driver on the compiled
-    library when ``compiled`` asks for it and it builds, else scikit-sundae's callbacks.
+    library (from the ``shipped`` folders or the cache) when ``compiled`` asks for it and it
+    builds, else scikit-sundae's callbacks.
 
     With ``compiled = "auto"`` any failure of the compiled path (the SUNDIALS build, the driver's
     source, the compiler, the library) is a logged warning and an interpreted run; with True it
@@ -257,7 +265,8 @@ def _integrator(model: SceneModel, dae: ImplicitDae, baumgarte: float, settings:
     if codecache.use_compiled(compiled):
         try:
             check_abi()  # before compiling: a library for another ABI would be of no use
-            path = codecache.ensure(_library_request(model, dae, baumgarte))[0]
+            request = _library_request(model, dae.form, baumgarte, lambda: dae)
+            path = codecache.ensure(request, shipped=shipped)[0]
             return CompiledIda(str(path), settings, dae.size, model.system.u.numel()), True
         except codecache.CacheFolderError:
             raise
@@ -272,21 +281,34 @@ def _integrator(model: SceneModel, dae: ImplicitDae, baumgarte: float, settings:
 
 
 def engine_request(model: SceneModel, options: SolverOptions) -> codecache.Request:
-    """The library a :class:`Stepper` of ``model`` with ``options`` loads (to compile it ahead)."""
+    """The library a :class:`Stepper` of ``model`` with ``options`` loads (to compile it ahead);
+    its DAE is built only if the library is compiled."""
     baumgarte = options.index1_baumgarte
-    return _library_request(model, implicit_dae(model.system, options.method, baumgarte),
-                            baumgarte)
+    return _library_request(model, options.method, baumgarte,
+                            lambda: implicit_dae(model.system, options.method, baumgarte))
 
 
-def _library_request(model: SceneModel, dae: ImplicitDae, baumgarte: float) -> codecache.Request:
-    """The library of ``dae``'s residual and Newton matrix with the IDA driver, linked against
-    scikit-sundae's SUNDIALS (whose file names are part of the key). The driver's source is
-    read only when the library is compiled (:class:`codecache.Request`)."""
+def engine_key(structure_key: str, options: SolverOptions) -> str:
+    """The key of the library a :class:`Stepper` with ``options`` loads for a model whose
+    structure key is ``structure_key`` (:func:`ancf_core.model.parameters.structure_key`, the
+    model's ``key``), without building the model: what a sweep compares to compile each
+    library once. ``engine_request(model, options).key == engine_key(model.key, options)``."""
+    _, libraries = sundials_libraries()
+    return codecache.library_key(structure_key, f"implicit-{options.method}",
+                                 float(options.index1_baumgarte), *libraries)
+
+
+def _library_request(model: SceneModel, form: str, baumgarte: float,
+                     dae: Callable[[], ImplicitDae]) -> codecache.Request:
+    """The library of the ``form`` DAE's (``dae()``) residual and Newton matrix with the IDA
+    driver, linked against scikit-sundae's SUNDIALS (whose file names are part of the key).
+    The DAE and the driver's source are needed only when the library is compiled
+    (:class:`codecache.Request`)."""
     folder, libraries = sundials_libraries()
     return codecache.Request(
-        codecache.model_key(model, f"implicit-{dae.form}", float(baumgarte), *libraries),
+        codecache.library_key(model.key, f"implicit-{form}", float(baumgarte), *libraries),
         (RESIDUAL, NEWTON),
-        lambda: [_renamed(dae.residual, RESIDUAL), _renamed(dae.newton_matrix, NEWTON)],
+        lambda: [_renamed(dae().residual, RESIDUAL), _renamed(dae().newton_matrix, NEWTON)],
         extra_source=DRIVER,
         link=(*[str(folder / name) for name in libraries], f"-Wl,-rpath,{folder}"))
 

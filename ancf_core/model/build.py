@@ -8,6 +8,7 @@ ask for, no damping term when the damping is zero, no output the scene does not 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import casadi as ca
@@ -16,8 +17,11 @@ import numpy as np
 from casadi_models import BeamModel, Material, Mesh, Section, build_beam, element_type
 from casadi_models.constraints import JOINTS, Constraint, crank, slider
 from casadi_models.dae import MechanicalSystem
-from ancf_core.model.outputs import INPUTS, OutputDef, OutputSymbols, output_expressions, output_table
-from ancf_core.model.parameters import PIVOT_STATE, Parameter, parameter_table
+from ancf_core.model.outputs import (INPUTS, OutputDef, OutputSymbols, output_expressions,
+                                     output_table)
+from ancf_core.model.parameters import (FORCE, INPUT, INPUT_ACTIONS, MOMENT, NUMBER,
+                                        PIVOT_ACCELERATION, Parameter, PivotSlots,
+                                        parameter_table, pivot_slots, structure_key)
 
 INPUT_NAMES = tuple(d.name for d in INPUTS)
 
@@ -40,12 +44,14 @@ class SceneModel:
     inputs : tuple of OutputDef
         The user inputs, first entries of u, in order.
     parameters : tuple of Parameter
-        The parameter table (:mod:`ancf_core.model.parameters`): the inputs, then the scene's numbers
-        that enter the equations linearly, so that the generated code depends on the model's
-        structure only. They are the first entries of u.
-    pivot_state : tuple of str
-        Names of the entries of u after the table that a moving pivot's stepper sets
-        (:data:`ancf_core.model.parameters.PIVOT_STATE`), or ().
+        The parameter table (:mod:`ancf_core.model.parameters`), one entry per entry of u: the
+        inputs, the scene's numbers that enter the equations linearly (so that the generated
+        code depends on the model's structure only), then a moving pivot's start.
+    pivot : PivotSlots or None
+        Where a moving pivot's motion is in u (the stepper advances it), or None.
+    key : str
+        The model's structure key (:func:`ancf_core.model.parameters.structure_key`), computed
+        once at build: the code cache's libraries of this model are keyed on it.
     elastic_force : casadi.MX
         Q_elastic (N, N m) as an expression of e and u (Young's modulus is an entry of u).
     outputs : tuple of OutputDef
@@ -60,7 +66,8 @@ class SceneModel:
     joints: tuple[Constraint, ...]
     inputs: tuple[OutputDef, ...]
     parameters: tuple[Parameter, ...]
-    pivot_state: tuple[str, ...]
+    pivot: PivotSlots | None
+    key: str
     outputs: tuple[OutputDef, ...]
     output_function: ca.Function
     elastic_force: ca.MX
@@ -72,26 +79,18 @@ class SceneModel:
 
     @property
     def u_names(self) -> tuple[str, ...]:
-        """Names of the entries of u: the parameter table's, then the pivot's state."""
-        return tuple(p.name for p in self.parameters) + self.pivot_state
+        """Names of the entries of u: the parameter table's."""
+        return tuple(p.name for p in self.parameters)
 
-    def default_u(self):
-        """u with the table's defaults (zero inputs, the scene's numbers) and, for a moving
-        pivot, its ground point at rest at t = 0."""
-        import numpy as np
-
-        u = np.zeros(len(self.u_names))
-        u[: len(self.parameters)] = [p.default for p in self.parameters]
-        if self.has_pivot:
-            node = self.joints[0].node
-            i = len(self.parameters)
-            u[i : i + 2] = self.beam.e0[self.beam.mesh.node_dofs(node)[:2]]
-        return u
+    def default_u(self) -> np.ndarray:
+        """u with the table's defaults: zero inputs, the scene's numbers and, for a moving
+        pivot, its ground point at rest at its node at t = 0 (units of the table)."""
+        return np.array([p.default for p in self.parameters], float)
 
     @property
     def has_pivot(self) -> bool:
         """Whether the first joint's ground point moves (pivot acceleration inputs)."""
-        return bool(self.pivot_state)
+        return self.pivot is not None
 
 
 def build_beam_of(scene, E: float | None = None) -> BeamModel:
@@ -114,23 +113,23 @@ def build_model(scene, inputs: tuple[str, ...] | None = None) -> SceneModel:
     unknown = [name for name in inputs if name not in INPUT_NAMES]
     if unknown:
         raise ValueError(f"inputs {unknown!r} are not among {INPUT_NAMES}")
-    pivot = any(name.startswith("pivot_") for name in inputs)
+    pivot = any(INPUT_ACTIONS[name].kind == PIVOT_ACCELERATION for name in inputs)
     if pivot and not scene.joints:
         raise ValueError(f"inputs {inputs!r}: a moving pivot needs a joint")
     if pivot and scene.joints[0].kind not in JOINTS:
         raise ValueError(f"inputs {inputs!r}: a moving pivot needs joints[0] to be a pin or a "
                          f"clamp, not a {scene.joints[0].kind!r}")
-    table = parameter_table(scene, inputs)
-    pivot_state = PIVOT_STATE if pivot else ()
-    names = tuple(p.name for p in table) + pivot_state
     beam = build_beam_of(scene, E=1.0)  # forces and energies per unit E: E is an entry of u
+    table = _pivot_at_rest(parameter_table(scene, inputs), scene, beam)
     e, v, t = ca.MX.sym("e", beam.n), ca.MX.sym("v", beam.n), ca.MX.sym("t")
-    u = ca.MX.sym("u", len(names))
-    given = dict(zip(names, ca.vertsplit(u)))
-    given.update({s.name: signal(t, s.t, s.value) for s in scene.inputs})
+    u = ca.MX.sym("u", len(table))
+    given = dict(zip((p.name for p in table), ca.vertsplit(u)))
     Q_elastic = given["E"] * beam.elastic_force(e)
-    Q, V_loads = _forces(scene, beam, e, v, given, Q_elastic)
-    joints = _joints(scene, beam, e, t, given)
+    Q, V_loads = _forces(scene, beam, e, v, given, Q_elastic, _acting(scene, table, given, t))
+    slots = pivot_slots(table)
+    joints = _joints(scene, beam, e, t, None if slots is None else [u[i] for i in (
+        *slots.position, *slots.velocity, slots.start)] + [
+        0 if i is None else u[i] for i in slots.acceleration])
     C = ca.vertcat(*[j.C for j in joints]) if joints else ca.MX(0, 1)
     system = MechanicalSystem(e=e, v=v, t=t, u=u, M=beam.M, Q=Q, C=C)
     lam = ca.MX.sym("lam", system.m)
@@ -139,8 +138,20 @@ def build_model(scene, inputs: tuple[str, ...] | None = None) -> SceneModel:
     f = ca.Function("outputs", [e, v, t, u, lam], [ca.vertcat(*exprs)],
                     ["e", "v", "t", "u", "lam"], ["y"])
     input_defs = tuple(d for d in INPUTS if d.name in inputs)
-    return SceneModel(scene, beam, system, joints, input_defs, table, pivot_state, defs, f,
-                      Q_elastic)
+    return SceneModel(scene, beam, system, joints, input_defs, table, slots,
+                      structure_key(scene, inputs), defs, f, Q_elastic)
+
+
+def _pivot_at_rest(table: tuple[Parameter, ...], scene, beam: BeamModel):
+    """``table`` with a moving pivot's start at rest at its joint's node at t = 0."""
+    slots = pivot_slots(table)
+    if slots is None:
+        return table
+    at = beam.e0[beam.mesh.node_dofs(scene.node_index(scene.joints[0].at))[:2]]
+    table = list(table)
+    for i, x in zip(slots.position, at):
+        table[i] = dataclasses.replace(table[i], default=float(x))
+    return tuple(table)
 
 
 SPECIAL_JOINTS = {
@@ -167,47 +178,75 @@ def signal(t, times, values):
     return out
 
 
-def _joints(scene, beam: BeamModel, e, t, given) -> tuple[Constraint, ...]:
+def _joints(scene, beam: BeamModel, e, t, pivot) -> tuple[Constraint, ...]:
+    """The scene's joints; ``pivot``: None, or the moving ground point's start position (x, y,
+    m), velocity (x, y, m/s), start time (s) and acceleration (x, y, m/s2) as expressions."""
     joints = []
     for k, j in enumerate(scene.joints):
         if j.kind in SPECIAL_JOINTS:
             joints.append(SPECIAL_JOINTS[j.kind](beam, e, t, j))
             continue
         ground = None
-        if k == 0 and "pivot_x0" in given:
-            tau = t - given["pivot_t0"]
-            a = ca.vertcat(given.get("pivot_ax", 0), given.get("pivot_ay", 0))
-            ground = (ca.vertcat(given["pivot_x0"], given["pivot_y0"])
-                      + ca.vertcat(given["pivot_vx0"], given["pivot_vy0"]) * tau + 0.5 * a * tau**2)
+        if k == 0 and pivot is not None:
+            x0, y0, vx0, vy0, t0, ax, ay = pivot
+            tau = t - t0
+            ground = (ca.vertcat(x0, y0) + ca.vertcat(vx0, vy0) * tau
+                      + 0.5 * ca.vertcat(ax, ay) * tau**2)
         joints.append(JOINTS[j.kind](beam, e, j.at, ground))
     return tuple(joints)
 
 
-def _forces(scene, beam: BeamModel, e, v, given, Q_elastic):
+def _acting(scene, table: tuple[Parameter, ...], given, t) -> list[tuple]:
+    """What acts on the beam besides its weight, found by what each parameter acts as: (Action,
+    value, load index or None) for the scene's loads (in scene order), then the inputs, from u
+    or from the scene's signals (in :data:`INPUT_ACTIONS` order)."""
+    loads = [(p.acts, given[p.name], p.load[0]) for p in table
+             if p.kind == NUMBER and p.acts is not None]
+    inputs = {p.name: given[p.name] for p in table if p.kind == INPUT}
+    inputs.update({s.name: signal(t, s.t, s.value) for s in scene.inputs})
+    return loads + [(INPUT_ACTIONS[name], inputs[name], None)
+                    for name in INPUT_ACTIONS if name in inputs]
+
+
+def _forces(scene, beam: BeamModel, e, v, given, Q_elastic, acting):
     """Generalised forces Q and the potential of the constant loads (J); the beam is per unit E
-    and the scene's numbers are the entries ``given`` of u (:mod:`ancf_core.model.parameters`)."""
+    and the scene's numbers are the entries ``given`` of u (:mod:`ancf_core.model.parameters`).
+    ``acting``: :func:`_acting`; the scene's loads (a load index) have a potential."""
     Q = Q_elastic + given["g"] * ca.DM(beam.gravity_force(1.0))
     if scene.material.damping > 0:
         # the dissipation is that of the strain rate, per unit E and per unit time constant
         Q += given["damping"] * given["E"] * beam.damping_force(e, v, 1.0)
     V_loads = 0
-    for k, load in enumerate(scene.loads):
-        if load.kind == "force":
-            F = ca.vertcat(given[f"load{k}_fx"], given[f"load{k}_fy"])
-            r = beam.node_position(e, load.at)
-            Q += ca.mtimes(ca.jacobian(r, e).T, F)
-            V_loads -= ca.dot(F, r)
+    for kind, at, value, load in _terms(acting):
+        if kind == FORCE:
+            r = beam.node_position(e, at)
+            Q += ca.mtimes(ca.jacobian(r, e).T, value)
+            if load is not None:
+                V_loads -= ca.dot(value, r)
         else:
-            moment = given[f"load{k}_m"]
-            Q += beam.node_moment(e, load.at, moment)
-            # -M gamma with gamma from atan2: continuous while |gamma| < pi
-            V_loads -= moment * beam.section_angle(e, load.at)
-    if "tip_force_x" in given or "tip_force_y" in given:
-        F = ca.vertcat(given.get("tip_force_x", 0), given.get("tip_force_y", 0))
-        Q += ca.mtimes(ca.jacobian(beam.node_position(e, "tip"), e).T, F)
-    if "root_torque" in given:
-        Q += beam.node_moment(e, "root", given["root_torque"])
+            Q += beam.node_moment(e, at, value)
+            if load is not None:
+                # -M gamma with gamma from atan2: continuous while |gamma| < pi
+                V_loads -= value * beam.section_angle(e, at)
     return Q, V_loads
+
+
+def _terms(acting) -> list[tuple]:
+    """(kind, node, value, load index or None) per force vector (N) and moment (N m) of
+    ``acting``, in order of first appearance: a load's two components are one force, and so
+    are the x and y inputs on one node."""
+    terms, forces = [], {}
+    for action, value, load in acting:
+        if action.kind == MOMENT:
+            terms.append((MOMENT, action.at, value, load))
+        elif action.kind == FORCE:
+            key = (action.at, load)
+            if key not in forces:
+                forces[key] = [0, 0]
+                terms.append((FORCE, action.at, forces[key], load))
+            forces[key][action.axis] = value
+    return [(kind, at, ca.vertcat(*value) if kind == FORCE else value, load)
+            for kind, at, value, load in terms]
 
 
 def _output_symbols(beam: BeamModel, joints, system: MechanicalSystem, V_loads, lam,

@@ -13,7 +13,8 @@ ELEMENTS = {element.name: element for element in (SHEAR, CABLE, SHEAR_LOCKING_FR
 
 
 def element_type(name: str) -> ElementType:
-    """The element type registered under ``name`` (:data:`casadi_models.vocabulary.ELEMENT_NAMES`)."""
+    """The element type registered under ``name``
+    (:data:`casadi_models.vocabulary.ELEMENT_NAMES`)."""
     try:
         return ELEMENTS[name]
     except KeyError:

@@ -55,7 +55,8 @@ class RefLayout:
         return out
 
     def read(self, ref, q: int, name: str):
-        """Field ``name`` of point ``q`` in ``ref`` (an entry, or a slice for a field of several)."""
+        """Field ``name`` of point ``q`` in ``ref`` (an entry, or a slice for a field of
+        several)."""
         offset = q * self.size
         for field_name, n in self.fields:
             if field_name == name:
@@ -147,7 +148,8 @@ class ElementType:
         return _shape_values(self, float(l), float(x), float(y))
 
     def reference_nodal(self, position, angle: float) -> np.ndarray:
-        """Nodal coordinates of a node of a straight beam at ``position`` (m), axis ``angle`` (rad)."""
+        """Nodal coordinates of a node of a straight beam at ``position`` (m), axis ``angle``
+        (rad)."""
         c, s = np.cos(angle), np.sin(angle)
         values = [position[0], position[1], c, s, -s, c]
         return np.asarray(values[: self.coords_per_node], dtype=float)

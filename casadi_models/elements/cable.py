@@ -45,7 +45,8 @@ def volume_rule(e0, l, section):
     """Gauss points along the centreline (y = 0) and volume weights A |X_x| dx (m^3)."""
     xs, wx = gauss_legendre(N_X, 0.0, l)
     S_fun = CABLE.shape_functions(l)
-    dV = [w * section.area * np.linalg.norm(np.array(S_fun(x, 0.0)[1]) @ e0) for x, w in zip(xs, wx)]
+    dV = [w * section.area * np.linalg.norm(np.array(S_fun(x, 0.0)[1]) @ e0)
+          for x, w in zip(xs, wx)]
     return xs, np.zeros_like(xs), np.array(dV)
 
 

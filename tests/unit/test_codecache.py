@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from ancf_core.engine.options import SolverOptions
-from ancf_core.engine import codecache
-from ancf_core.engine.stepper import Stepper, engine_request
+from ancf_core.engine import codecache, trust
+from ancf_core.engine.stepper import Stepper, engine_key, engine_request
 from casadi_models.implicit import implicit_dae
 from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
@@ -62,13 +62,13 @@ def test_a_sweep_over_parameters_compiles_once_and_uses_their_values(tmp_path, m
     monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
     loads = "loads=[{kind='force', at='tip', value=[0.0, -%g]}]"
     first = load_scene(None, overrides=[*BASE, loads % 1.0])
-    simulate(first, SolverOptions.of(first.solver, compiled=True),
+    simulate(first, SolverOptions.of(first, compiled=True),
              progress=False)
     libraries = codecache.libraries()
     other = load_scene(None, overrides=[*BASE, loads % 3.0, "material.E=2.1e6", "gravity.g=50"])
-    a = simulate(other, SolverOptions.of(other.solver, compiled=True), progress=False)
+    a = simulate(other, SolverOptions.of(other, compiled=True), progress=False)
     assert codecache.libraries() == libraries  # nothing compiled
-    b = simulate(other, SolverOptions.of(other.solver, compiled=False), progress=False)
+    b = simulate(other, SolverOptions.of(other, compiled=False), progress=False)
     assert a.stats["nfevals"] == b.stats["nfevals"]  # the same step sequence
     for name in ("tip_x", "tip_y", "pin_fy", "energy_strain", "energy_potential"):
         np.testing.assert_allclose(a[name], b[name], rtol=1e-9, atol=1e-12, err_msg=name)
@@ -105,11 +105,11 @@ def test_compiler_failure_falls_back_with_auto_and_raises_with_true(tmp_path, mo
     monkeypatch.setenv("CC", failing_compiler(tmp_path))
     scene = load_scene(None, overrides=BASE)
     with caplog.at_level(logging.WARNING):
-        r = simulate(scene, SolverOptions.of(scene.solver, compiled="auto"), progress=False)
+        r = simulate(scene, SolverOptions.of(scene, compiled="auto"), progress=False)
     assert r.stats["compiled"] is False and r["time"][-1] == pytest.approx(0.02)
     assert "always fails" in caplog.text
     with pytest.raises(codecache.CompileError, match="exited with 3"):
-        simulate(scene, SolverOptions.of(scene.solver, compiled=True), progress=False)
+        simulate(scene, SolverOptions.of(scene, compiled=True), progress=False)
     assert not list((tmp_path / "cache").glob("*.so"))  # no half library left behind
 
 
@@ -119,16 +119,16 @@ def test_a_foreign_library_under_the_key_is_refused(tmp_path, monkeypatch):
     monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
     small = build_model(load_scene(None, overrides=BASE))
     large = build_model(load_scene(None, overrides=[*BASE, "beam.elements=3"]))
-    Stepper(small, SolverOptions.of(small.scene.solver, compiled=True))
+    Stepper(small, SolverOptions.of(small.scene, compiled=True))
     (lib,) = [p for p in tmp_path.glob("*.so")
-              if p.name == f"ancf_{engine_request(small, SolverOptions.of(small.scene.solver)).key}.so"]
-    key_l = engine_request(large, SolverOptions.of(large.scene.solver)).key
+              if p.name == f"ancf_{engine_request(small, SolverOptions.of(small.scene)).key}.so"]
+    key_l = engine_request(large, SolverOptions.of(large.scene)).key
     os.replace(lib, tmp_path / f"ancf_{key_l}.so")  # as if the key had collided,
     os.replace(codecache.digest_path(lib), codecache.digest_path(tmp_path / f"ancf_{key_l}.so"))
     with pytest.raises(codecache.CompileError, match="does not match the model"):
-        Stepper(large, SolverOptions.of(large.scene.solver, compiled=True))
+        Stepper(large, SolverOptions.of(large.scene, compiled=True))
     monkeypatch.setenv("ANCF_DISABLE_COMPILE", "0")
-    auto = SolverOptions.of(large.scene.solver, compiled="auto")
+    auto = SolverOptions.of(large.scene, compiled="auto")
     assert Stepper(large, auto).compiled is False  # falls back
 
 
@@ -138,7 +138,7 @@ def test_library_functions_match_the_symbolic_ones(tmp_path, monkeypatch):
     random state."""
     monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
     model = build_model(load_scene(None, overrides=BASE))
-    request = engine_request(model, SolverOptions.of(model.scene.solver))
+    request = engine_request(model, SolverOptions.of(model.scene))
     f, J = (codecache.load(request)[0][name] for name in request.names)
     dae = implicit_dae(model.system, "index1")
     rng = np.random.default_rng(1)
@@ -158,8 +158,8 @@ def test_a_damaged_cached_library_is_rebuilt_not_loaded(tmp_path, monkeypatch, c
     its owner can write it; otherwise it is rebuilt (a truncated one crashed the process)."""
     monkeypatch.setenv("ANCF_CACHE_DIR", str(tmp_path))
     scene = load_scene(None, overrides=BASE)
-    first = simulate(scene, SolverOptions.of(scene.solver, compiled=True), progress=False)
-    engine = engine_request(build_model(scene), SolverOptions.of(scene.solver))
+    first = simulate(scene, SolverOptions.of(scene, compiled=True), progress=False)
+    engine = engine_request(build_model(scene), SolverOptions.of(scene))
     lib = tmp_path / f"ancf_{engine.key}.so"
     if damage == "truncated":  # a new file over it: this process has the old one mapped, and
         # writing a mapped library in place is a bus error in the process that loaded it
@@ -171,7 +171,7 @@ def test_a_damaged_cached_library_is_rebuilt_not_loaded(tmp_path, monkeypatch, c
     else:
         lib.chmod(0o777)
     caplog.set_level(logging.WARNING, logger="ancf_core")
-    again = simulate(scene, SolverOptions.of(scene.solver, compiled=True), progress=False)
+    again = simulate(scene, SolverOptions.of(scene, compiled=True), progress=False)
     assert "rebuilding" in caplog.text or "refusing" in caplog.text
     assert codecache.trusted(lib)
     np.testing.assert_array_equal(again["tip_y"], first["tip_y"])
@@ -256,7 +256,7 @@ def test_a_cache_folder_writable_by_others_is_refused_and_auto_runs_interpreted(
     with pytest.raises(codecache.CompileError, match="refusing the cache folder"):
         codecache.ensure(request)
     caplog.set_level(logging.WARNING, logger="ancf_core")
-    run = simulate(scene, SolverOptions.of(scene.solver, compiled="auto"), progress=False)
+    run = simulate(scene, SolverOptions.of(scene, compiled="auto"), progress=False)
     assert run.stats["compiled"] is False
     assert "running interpreted" in caplog.text and "chmod go-w" in caplog.text
     folder.chmod(0o700)
@@ -267,7 +267,7 @@ def test_a_library_owned_by_another_user_is_refused(tmp_path, monkeypatch):
     library = tmp_path / "ancf_0123.so"
     library.write_bytes(b"\x7fELF")
     library.chmod(0o755)
-    codecache.digest_path(library).write_text(codecache._sha256(library))
+    codecache.digest_path(library).write_text(trust.sha256(library))
     assert codecache.distrust(library) is None
     if os.getuid() == 0:  # root may give the file away; root's own files are exempt
         os.chown(library, 12345, -1)
@@ -289,10 +289,10 @@ def test_ancf_cache_dir_naming_a_file_is_an_error_even_with_auto(tmp_path, monke
         codecache.cache_dir()
     scene = load_scene(None, overrides=BASE)
     with pytest.raises(codecache.CacheFolderError, match="ANCF_CACHE_DIR"):
-        simulate(scene, SolverOptions.of(scene.solver, compiled="auto"), progress=False)
+        simulate(scene, SolverOptions.of(scene, compiled="auto"), progress=False)
     model = build_model(scene)
     with pytest.raises(codecache.CacheFolderError, match="ANCF_CACHE_DIR"):
-        Stepper(model, SolverOptions.of(scene.solver, compiled="auto"))
+        Stepper(model, SolverOptions.of(scene, compiled="auto"))
 
 
 @needs_cc
@@ -316,3 +316,34 @@ def test_ancf_run_with_ancf_cache_dir_naming_a_file_says_so_in_one_line(tmp_path
     assert len(lines) == 1 and str(file) in lines[0], err
     info = json.loads((out / "run.json").read_text())
     assert info["status"] == "failed" and "ANCF_CACHE_DIR" in info["failure"]
+
+
+def test_the_engine_key_is_the_requests_without_building_the_model():
+    """A sweep compares engine_key(structure_key(scene, inputs), options) to compile once per
+    library; it must be the key of the library the stepper then loads."""
+    from ancf_core.model.parameters import structure_key
+
+    for overrides in ([], ["solver.method='ggl'"], ["solver.baumgarte=20"],
+                      ["fmu.inputs=['pivot_ax']"]):
+        scene = load_scene(None, overrides=[*BASE, *overrides])
+        options = SolverOptions.of(scene)
+        model = build_model(scene)
+        assert model.key == structure_key(scene, scene.fmu.inputs)
+        assert engine_request(model, options).key == engine_key(model.key, options), overrides
+
+
+@needs_cc
+def test_shipped_folders_are_an_argument_searched_first_and_not_remembered(tmp_path, monkeypatch):
+    """A library in a folder passed as ``shipped`` is loaded from there; the next call without
+    it does not see that folder (no process-wide list): it finds or builds its own in the cache."""
+    from ancf_core.engine.compiled import outputs_request
+
+    ship, cache = tmp_path / "resources" / "lib", tmp_path / "cache"
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(ship))
+    request = outputs_request(build_model(load_scene(None, overrides=BASE)))
+    built = codecache.ensure(request)[0]  # "the FMU's build": compiled into its resources
+    monkeypatch.setenv("ANCF_CACHE_DIR", str(cache))
+    assert codecache.ensure(request, shipped=(ship,)) == [built]
+    assert not list(cache.glob("ancf_*.so"))
+    assert codecache.ensure(request) == [cache / built.name]
+    assert codecache.load(request, shipped=[ship])[0].keys() == set(request.names)

@@ -15,7 +15,8 @@ from casadi_models.implicit import MULTIPLIER, implicit_dae
 pytestmark = pytest.mark.unit
 
 SCENES = [(None, ["beam.elements=2", "outputs.ry_norm_at=[]"]),
-          ("examples/scenes/slider_crank.toml", ["beam.elements=2", "outputs.midspan_deflection=false"])]
+          ("examples/scenes/slider_crank.toml",
+           ["beam.elements=2", "outputs.midspan_deflection=false"])]
 FORMS = ["index1", "ggl", "eliminate"]
 # Exact consistency leaves round-off only: ~1e-14 relative to the forces the residual balances
 # (up to 1e7 N in the slider-crank's stiff rows; measured 2.5e-7 N absolute there)

@@ -3,7 +3,10 @@
 import numpy as np
 
 from ancf_core.model.build import build_model
-from ancf_core.model.parameters import INPUT, NUMBER, PIVOT_STATE, parameter_table, with_numbers
+from ancf_core.model.outputs import INPUTS
+from ancf_core.model.parameters import (FORCE, INPUT, INPUT_ACTIONS, MOMENT, NUMBER, PIVOT,
+                                        PIVOT_STATE, Action, PivotSlots, parameter_table,
+                                        structure_key, with_numbers)
 from ancf_core.scene import load_scene
 
 LOADS = "loads=[{kind='force', at='tip', value=[1.0, -2.0]}, {kind='moment', at=3, value=0.5}]"
@@ -29,13 +32,45 @@ def test_with_numbers_is_the_scene_whose_table_has_those_values():
         "material.E=2e6", "gravity.g=50"])
 
 
-def test_the_pivot_state_is_the_steppers_after_the_table():
-    scene = load_scene(None, overrides=["fmu.inputs=['pivot_ax']"])
+def test_the_pivot_start_is_declared_after_the_numbers_at_rest_at_its_node():
+    scene = load_scene(None, overrides=["fmu.inputs=['pivot_ax']", "beam.origin=[0.25, -0.5]"])
     model = build_model(scene)
-    assert [p.name for p in model.parameters] == ["pivot_ax", "E", "g"]
+    assert [(p.name, p.kind) for p in model.parameters] == [
+        ("pivot_ax", INPUT), ("E", NUMBER), ("g", NUMBER), *[(n, PIVOT) for n in PIVOT_STATE]]
     assert model.u_names == ("pivot_ax", "E", "g", *PIVOT_STATE)
-    u = model.default_u()
-    np.testing.assert_array_equal(u, [0.0, 7e5, 9.81, 0.0, 0.0, 0.0, 0.0, 0.0])
+    # the pin at the root: its ground point starts at the beam's origin, at rest at t = 0
+    np.testing.assert_array_equal(model.default_u(), [0.0, 7e5, 9.81, 0.25, -0.5, 0.0, 0.0, 0.0])
+    assert model.pivot == PivotSlots(position=(3, 4), velocity=(5, 6), start=7,
+                                     acceleration=(0, None))
+
+
+def test_without_pivot_inputs_there_is_no_pivot_start():
+    model = build_model(load_scene(None, overrides=["fmu.inputs=['tip_force_y']"]))
+    assert model.pivot is None and not model.has_pivot
+    assert PIVOT not in {p.kind for p in model.parameters}
+
+
+def test_every_input_and_load_declares_what_it_acts_as():
+    """The model applies inputs and loads by their declared action, never by their names."""
+    assert set(INPUT_ACTIONS) == {d.name for d in INPUTS}
+    scene = load_scene(None, overrides=[LOADS])
+    table = parameter_table(scene, tuple(INPUT_ACTIONS))
+    assert all(p.acts == INPUT_ACTIONS[p.name] for p in table if p.kind == INPUT)
+    assert [p.acts for p in table if p.load] == [
+        Action(FORCE, "tip", 0), Action(FORCE, "tip", 1), Action(MOMENT, 3)]
+    assert [p.acts for p in table if p.kind == NUMBER and p.load is None] == [None, None]
+
+
+def test_the_structure_key_leaves_out_the_numbers_not_the_inputs():
+    """The key stored on a model is what its compiled code depends on: the scene without its
+    parameter table's numbers and solver, and the inputs' names."""
+    scene = load_scene(None, overrides=[LOADS])
+    model = build_model(scene)
+    assert model.key == structure_key(scene, ())
+    assert model.key == structure_key(with_numbers(scene, {"E": 2e6, "load0_fx": -4.0}), ())
+    assert model.key != structure_key(scene, ("root_torque",))
+    assert model.key != structure_key(load_scene(None, overrides=[LOADS, "material.rho=2000"]),
+                                      ())
 
 
 def test_inputs_listed_in_any_order_act_on_their_own_terms():
