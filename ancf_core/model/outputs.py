@@ -3,8 +3,10 @@
 One table drives ``results.csv``, the compiled outputs' function, the FMU's output variables and
 the docs' output table (:func:`markdown_table`). Only the outputs a scene can produce are built:
 reactions exist per joint, the constraint residual with joints only, stretch outputs for the
-material points the scene requests (``ry_norm_<x>mm``), ``midspan_deflection`` only when asked for. Names depend on
-the scene only, never on a built model, so the table is read before any model exists.
+material points the scene requests (``ry_norm_<x>mm``), ``midspan_deflection`` only when asked
+for. Names depend on the scene only, never on a built model, so the table is read before any
+model exists. The inputs' names and the stretch columns' names are the scene's
+(:mod:`ancf_core.scene.names`): the scene's checks read them without this module.
 """
 
 from __future__ import annotations
@@ -12,8 +14,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-# casadi and the constraints are imported inside the expressions: the scene checks read the
-# names of this table, and loading a scene must not import casadi (a second of start-up).
+# INPUTS and ry_norm_name are the scene's names, re-exported with the expressions built on them
+from ancf_core.scene.names import INPUTS, Quantity, ry_norm_name  # noqa: F401
+
+# casadi and the constraints are imported inside the expressions: the table of a scene is read
+# (its names, units) without importing casadi.
 
 
 @dataclass(frozen=True)
@@ -51,25 +56,17 @@ Value = Callable[[OutputSymbols], Any]
 
 
 @dataclass(frozen=True)
-class OutputDef:
-    """One output column (or model input).
+class OutputDef(Quantity):
+    """One output column: a :class:`ancf_core.scene.names.Quantity` (name, unit, description)
+    with its expression.
 
     Attributes
     ----------
-    name : str
-        Column / FMU variable name.
-    unit : str
-        SI unit ("1" for dimensionless).
-    description : str
-        What the number is.
     value : callable or None
         ``value(symbols) -> MX``: the output's expression in :class:`OutputSymbols`; None for
-        ``time`` and for inputs.
+        ``time``.
     """
 
-    name: str
-    unit: str
-    description: str
     value: Value | None = field(default=None, compare=False, repr=False)
 
 
@@ -92,6 +89,8 @@ ENERGY_OUTPUTS = (
     OutputDef("energy_total", "J", "T + U + V (constant for a conservative scene)",
               lambda s: s.T + s.U + s.V),
 )
+
+
 def _largest_residual(s: OutputSymbols):
     import casadi as ca
     return ca.mmax(ca.fabs(s.C))
@@ -107,15 +106,6 @@ MIDSPAN_OUTPUT = OutputDef(
     lambda s: s.beam.midspan_deflection(s.e),
 )
 
-
-INPUTS = (
-    OutputDef("tip_force_x", "N", "x force on the tip node"),
-    OutputDef("tip_force_y", "N", "y force on the tip node"),
-    OutputDef("root_torque", "N.m", "counter-clockwise moment on the root cross-section"),
-    OutputDef("pivot_ax", "m/s2", "x acceleration of the first joint's ground point"),
-    OutputDef("pivot_ay", "m/s2", "y acceleration of the first joint's ground point"),
-)
-"""Inputs a model can be built with; each is held constant over an integrator call."""
 
 
 def output_table(scene) -> tuple[OutputDef, ...]:
@@ -169,7 +159,8 @@ def reaction_outputs(index: int, joint, node: int, suffix: str) -> tuple[OutputD
             lambda s: _clamp_moment(s, index, node)))
     if kind == "crank":
         defs.append(OutputDef(
-            f"crank{suffix}_m", "N.m", f"counter-clockwise torque driving the massless crank, {where}",
+            f"crank{suffix}_m", "N.m",
+            f"counter-clockwise torque driving the massless crank, {where}",
             lambda s: _crank_torque(s, index)))
     return tuple(defs)
 
@@ -187,14 +178,6 @@ def _clamp_moment(s: OutputSymbols, index: int, node: int):
 def _crank_torque(s: OutputSymbols, index: int):
     from casadi_models.constraints import crank_torque
     return crank_torque(s.joints[index].arm, s.lam[index][0:2])
-
-
-def ry_norm_name(x: float) -> str:
-    """Column name of the cross-section stretch at arc length ``x`` (m) from the root, in
-    millimetres: ``ry_norm_400mm`` at 0.4 m, ``ry_norm_412p5mm`` at 0.4125 m. No dot: FMI's
-    structured naming reads one as a hierarchy."""
-    mm = f"{round(x * 1e3, 6):.10g}".replace(".", "p")
-    return f"ry_norm_{mm}mm"
 
 
 def ry_norm_output(x: float) -> OutputDef:

@@ -2,8 +2,8 @@
 the crank's start, load values by kind, pivot inputs against the first joint, and the numbers
 double precision can compute (:mod:`ancf_core.scene.scales`).
 
-Called by :func:`ancf_core.scene.validation.check_mapping` after every key has been checked on its own;
-like it, each check appends a message naming the key and the value to ``problems``.
+Called by :func:`ancf_core.scene.validation.check_mapping` after every key has been checked on
+its own; like it, each check appends a message naming the key and the value to ``problems``.
 """
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ancf_core.model.outputs import ry_norm_name
 from casadi_models.vocabulary import COORDS_PER_NODE, node_index
 from ancf_core.scene.messages import show_value, suggestion
+from ancf_core.scene.names import ry_norm_name
 from ancf_core.scene.schema import CRANK_TOLERANCE, JOINT_KEYS, LOAD_KINDS, NODE_NAMES, SCHEMA
 from ancf_core.scene.scales import check_scales
 

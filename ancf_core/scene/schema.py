@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ancf_core.scene.messages import suggestion, type_phrase
-from ancf_core.model.outputs import INPUTS
+from ancf_core.scene.names import INPUT_NAMES
 from casadi_models.vocabulary import ELEMENT_NAMES as ELEMENTS
 from casadi_models.vocabulary import FORMS as METHODS
 from casadi_models.vocabulary import JOINT_KINDS, LAWS, LOAD_KINDS, NODE_NAMES
@@ -25,7 +25,7 @@ JOINT_KEYS = {"pin": (), "clamp": (), "crank": ("center", "length", "speed", "ra
 """The keys each joint kind needs besides ``kind`` and ``at`` (and no other kind may have)."""
 CRANK_TOLERANCE = 1e-9  # relative: the crank tip must be the node's reference position
 ARRAY_TABLES = ("joints", "loads", "inputs")
-FMU_INPUTS = tuple(d.name for d in INPUTS)
+FMU_INPUTS = INPUT_NAMES
 
 
 # --- converters: return the normalised value or raise Mismatch with the expected type ----------
@@ -81,12 +81,6 @@ def _node(value: Any) -> int | str:
         raise Mismatch(f"expected a node index (integer) or a node name ('root', 'tip'), "
                         f"got {type_phrase(value)}")
     return value if isinstance(value, str) else int(value)
-
-
-def _nodes(value: Any) -> tuple[int | str, ...]:
-    if not isinstance(value, (list, tuple)):
-        raise Mismatch(f"expected an array of nodes, got {type_phrase(value)}")
-    return tuple(_node(v) for v in value)
 
 
 def _floats(value: Any) -> tuple[float, ...]:

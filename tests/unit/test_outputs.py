@@ -64,3 +64,18 @@ def test_the_docs_output_table_is_the_generated_one():
     """docs/fmu.md shows the default scene's table as `ancf info --outputs` prints it."""
     table = markdown_table(output_table(load_scene(None))[1:])
     assert table in (DOCS / "fmu.md").read_text()
+
+
+def test_the_table_builds_on_the_scenes_names():
+    """Names, units and descriptions the scene validates are declared once
+    (ancf_core.scene.names): the output table's inputs and stretch columns are those, and every
+    output column is such a quantity with an expression (``time`` has none)."""
+    from ancf_core.model import outputs
+    from ancf_core.scene import names
+
+    assert outputs.INPUTS is names.INPUTS and outputs.ry_norm_name is names.ry_norm_name
+    defs = output_table(load_scene(None))
+    assert all(isinstance(d, names.Quantity) for d in defs)
+    assert [d.name for d in defs if d.value is None] == ["time"]
+    assert [d.name for d in defs if d.name.startswith("ry_norm_")] == \
+        [names.ry_norm_name(x) for x in load_scene(None).outputs.ry_norm_at]
