@@ -17,21 +17,20 @@ cheapest scanned setting. What it encodes:
   :data:`RTOL_PER_ACCURACY`.
 
 Explicit ``rtol``, ``atol``, ``atol_v`` or ``max_order`` in ``[solver]`` override the mapping key
-by key (:func:`resolve`), except that a scene which sets ``atol`` and not ``atol_v`` holds the
-velocities to its ``atol`` (``atol_v = 0``, as before the mapping existed). The scene's
+by key (:func:`chosen_settings`), except that a scene which sets ``atol`` and not ``atol_v``
+holds the velocities to its ``atol`` (``atol_v = 0``, as before the mapping existed). The scene's
 ``method`` (the DAE form) is never changed: the index-1 form is the cheapest where it applies
 (docs/performance.md, "Work-precision on the default pendulum").
+
+The scene keeps what its file says (None for a key left to the accuracy); the values are chosen
+where the engine's options are made, :meth:`ancf_core.engine.options.SolverOptions.of`.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
-DEFAULT_ACCURACY = 1e-5
-"""Default ``solver.accuracy`` (m). On the default pendulum it gives 3.2e-8 m: better than the
-1.3e-7 m of the earlier fixed defaults (rtol 1e-5, atol 1e-7), at about their cost; the margin
-is what the stiff steel cantilever needs at the same request."""
+from ancf_core.scene.spec import DEFAULT_ACCURACY  # noqa: F401 - the scene's default, here too
 
 CHOSEN_KEYS = ("max_order", "rtol", "atol", "atol_v")
 """The ``[solver]`` keys :func:`settings_for` chooses when the scene does not set them."""
@@ -131,50 +130,50 @@ def settings_for(accuracy: float, length: float, fastest: float, order: int | No
             "atol_v": VELOCITY_RATIO[2 if order <= 2 else 5] * atol}
 
 
-def resolve(spec, length: float, fastest):
-    """``spec`` (a :class:`ancf_core.scene.SolverSpec`) with every key of :data:`CHOSEN_KEYS` it
-    leaves unset (None) taken from :func:`settings_for` at its ``accuracy``, on a beam ``length``
-    m long whose fastest mode is ``fastest()`` rad/s (a callable: asked only when needed). The
-    keys taken are recorded in ``spec.chosen`` with their values: one still at its recorded
-    value is chosen again when the accuracy changes, one given a new value is the user's."""
-    earlier = dict(spec.chosen or ())
-    unset = [k for k in CHOSEN_KEYS
-             if getattr(spec, k) is None or (k in earlier and getattr(spec, k) == earlier[k])]
+def chosen_settings(scene) -> dict:
+    """The keys of :data:`CHOSEN_KEYS` that ``scene``'s ``[solver]`` leaves unset (None), with
+    the values :func:`settings_for` chooses for them at its ``accuracy`` (m) on its beam; ``{}``
+    when the scene sets them all (the fastest mode is then not computed). A BDF order the scene
+    sets is kept and the tolerances are that order's; a scene that sets ``atol`` and not
+    ``atol_v`` gets ``atol_v = 0`` (the velocities at its atol)."""
+    solver = scene.solver
+    unset = [k for k in CHOSEN_KEYS if getattr(solver, k) is None]
     if not unset:
-        return replace(spec, chosen=None) if spec.chosen else spec
-    fixed_order = None if "max_order" in unset else spec.max_order
-    settings = settings_for(spec.accuracy, length, fastest(), fixed_order)
+        return {}
+    fixed_order = None if "max_order" in unset else solver.max_order
+    settings = settings_for(solver.accuracy, scene.beam.length,
+                            fastest_frequency(scene.beam, scene.material), fixed_order)
     if "atol_v" in unset and "atol" not in unset:
         settings["atol_v"] = 0.0  # the velocities at the user's atol
-    chosen = {k: settings[k] for k in unset}
-    return replace(spec, **chosen, chosen=tuple(chosen.items()))
+    return {k: settings[k] for k in unset}
 
 
-def report(spec, options, fastest: float | None = None) -> dict:
-    """For run.json (``solver.accuracy``): the accuracy asked for (m), the keys chosen from it and
-    the ones the scene set, whether the run used the chosen values (``options``, the
-    :class:`ancf_core.engine.options.SolverOptions` that ran) and, when given, the fastest mode
-    (rad/s, :func:`fastest_frequency`) the order was chosen on."""
-    chosen = dict(spec.chosen or ())
-    out = {"requested_m": spec.accuracy,
+def report(scene, options) -> dict:
+    """For run.json (``solver.accuracy``): the accuracy ``scene`` asks for (m), the keys chosen
+    from it (:func:`chosen_settings`) and the ones the scene set, whether the run used the
+    chosen values (``options``, the :class:`ancf_core.engine.options.SolverOptions` that ran)
+    and, when the BDF order was chosen, the fastest mode (rad/s, :func:`fastest_frequency`) it
+    was chosen on."""
+    chosen = chosen_settings(scene)
+    out = {"requested_m": scene.solver.accuracy,
            "chosen": chosen,
            "set_by_scene": [k for k in CHOSEN_KEYS if k not in chosen],
            "run_as_chosen": all(getattr(options, k) == v for k, v in chosen.items())}
-    if fastest is not None:
-        out["fastest_mode_rad_s"] = fastest
+    if "max_order" in chosen:
+        out["fastest_mode_rad_s"] = fastest_frequency(scene.beam, scene.material)
     return out
 
 
-def check_settings(spec, options, length: float, fastest: float, factor: float):
+def check_settings(scene, options, factor: float):
     """The options of an a-posteriori check run ``factor`` times more accurate than ``options``
-    (of a scene whose ``[solver]`` is ``spec``, on a beam ``length`` m long whose fastest mode is
-    ``fastest`` rad/s):
-    the mapping at ``accuracy / factor`` for keys chosen from the accuracy (so the order can
-    rise with it), the run's tolerances divided by ``factor`` for the keys the scene set."""
-    chosen = dict(spec.chosen or ())
+    (a run of ``scene``): the mapping at ``solver.accuracy / factor`` for the keys chosen from
+    the accuracy (so the order can rise with it), the run's tolerances divided by ``factor``
+    for the keys the scene set."""
+    chosen = chosen_settings(scene)
     fixed_order = None if "max_order" in chosen else options.max_order
-    tighter = settings_for(spec.accuracy / factor, length, fastest, fixed_order) if chosen \
-        else {}
+    tighter = settings_for(scene.solver.accuracy / factor, scene.beam.length,
+                           fastest_frequency(scene.beam, scene.material), fixed_order) \
+        if chosen else {}
     changes = {}
     for k in ("rtol", "atol", "atol_v"):
         changes[k] = tighter[k] if k in chosen and k in tighter else getattr(options, k) / factor

@@ -1,8 +1,10 @@
 """How the engine integrates, apart from the scene: the options a :class:`Stepper` and a run take.
 
-The scene's ``[solver]`` table fills them (:meth:`SolverOptions.of`); the engine never reads the
-scene. The output grid (``t_end``, ``dt_out``) is the run's, not the integrator's, and stays in
-the scene (:func:`ancf_core.engine.integrate.output_times`).
+The boundary between scene and engine is :meth:`SolverOptions.of`: it reads the scene's
+``[solver]`` table and chooses what the table leaves to ``solver.accuracy``
+(:func:`ancf_core.engine.accuracy.chosen_settings`); past it the engine sees options only, never
+the scene. The output grid (``t_end``, ``dt_out``) is the run's, not the integrator's, and stays
+in the scene (:func:`ancf_core.engine.integrate.output_times`).
 """
 
 from __future__ import annotations
@@ -10,7 +12,11 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
+from ancf_core.engine.accuracy import chosen_settings
 from casadi_models.vocabulary import FORMS
+
+__all__ = ["SolverOptions", "chosen_settings"]
+# chosen_settings is here too: the FMU reaches the accuracy's choice through its bundled options
 
 
 @dataclass(frozen=True)
@@ -55,10 +61,13 @@ class SolverOptions:
             raise ValueError(f"max_order={self.max_order!r} must be in 1..5")
 
     @classmethod
-    def of(cls, spec, **changes) -> "SolverOptions":
-        """From a scene's ``[solver]`` table (:class:`ancf_core.scene.SolverSpec`), with
-        ``changes`` (e.g. ``compiled=False``) applied; None values change nothing."""
-        values = {f.name: getattr(spec, f.name) for f in dataclasses.fields(cls)}
+    def of(cls, scene, **changes) -> "SolverOptions":
+        """From a scene's ``[solver]`` table (:class:`ancf_core.scene.Scene`), the keys it leaves
+        unset chosen from its ``solver.accuracy`` (m) on its beam
+        (:func:`ancf_core.engine.accuracy.chosen_settings`), then ``changes`` (e.g.
+        ``compiled=False``) applied; None values change nothing."""
+        values = {f.name: getattr(scene.solver, f.name) for f in dataclasses.fields(cls)}
+        values.update(chosen_settings(scene))
         values.update({k: v for k, v in changes.items() if v is not None})
         return cls(**values)
 

@@ -29,7 +29,8 @@ class SceneError(ValueError):
 
     def __str__(self) -> str:
         head = [f"{self.source}:"] if self.source else []
-        lines = [f"  - {p if len(p) <= 300 else p[:300] + ' ...'}" for p in self.problems[:self.SHOWN]]
+        lines = [f"  - {p if len(p) <= 300 else p[:300] + ' ...'}"
+                 for p in self.problems[:self.SHOWN]]
         if len(self.problems) > self.SHOWN:
             lines.append(f"  ... and {len(self.problems) - self.SHOWN} more problems")
         return "\n".join(head + lines)

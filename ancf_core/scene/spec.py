@@ -1,44 +1,36 @@
 """Scenes: what to simulate (beam, material, gravity, joints, loads, solver options, outputs),
-as frozen dataclasses read from and written to TOML. The pipeline's first stage::
+as frozen dataclasses; read from TOML by :mod:`ancf_core.scene.load`, written by
+:mod:`ancf_core.scene.dump`.
 
-    mapping = load_scene_mapping(path)                  # raw TOML; None = embedded pendulum
-    mapping = apply_overrides(mapping, ["beam.elements=6"])
-    scene = parse_scene(mapping, name="pendulum")       # every problem -> one SceneError
-
-or ``load_scene(path, overrides=[...])`` for all three. Keys, types and units are those of
-:data:`ancf_core.scene.schema.SCHEMA` (documented in ``docs/scenes.md``); defaults are the dataclass
-defaults below. A :class:`Scene` validates itself on construction, however it is built, so no
-model is built from a broken scene. This module does not import casadi.
+Keys, types and units are those of :data:`ancf_core.scene.schema.SCHEMA` (documented in
+``docs/scenes.md``); defaults are the dataclass defaults below. A :class:`Scene` is validated
+once on construction, however it is built (:func:`ancf_core.scene.parse_scene` checks the
+mapping it builds from), so no model is built from a broken scene. A scene holds what its file
+says: a ``[solver]`` key left to ``solver.accuracy`` stays None here and is chosen where the
+engine's options are made (:meth:`ancf_core.engine.options.SolverOptions.of`). This module does
+not import casadi.
 """
 
 from __future__ import annotations
 
 import math
-import tomllib
-from collections.abc import Iterable, Mapping
-from dataclasses import MISSING, asdict, dataclass, field, fields, is_dataclass
-from importlib import resources
-from os import PathLike
-from pathlib import Path
+from dataclasses import MISSING, InitVar, dataclass, field, fields
 from typing import Any
 
 from casadi_models import vocabulary
-from ancf_core.engine.accuracy import DEFAULT_ACCURACY
-from ancf_core.engine.accuracy import fastest_frequency, resolve as resolve_solver
-from ancf_core.scene.overrides import apply_overrides
+from ancf_core.scene.dump import scene_to_mapping
 from ancf_core.scene.messages import SceneError
-from ancf_core.scene.nesting import too_deep
-from ancf_core.scene.toml import toml_value
 from ancf_core.scene.validation import check_mapping
 
 __all__ = [
-    "SceneError", "BeamSpec", "MaterialSpec", "GravitySpec", "JointSpec", "LoadSpec", "InputSignal", "SolverSpec",
-    "OutputSpec", "FmuSpec", "Scene", "equivalent_rectangle", "node_index", "load_scene", "load_scene_mapping",
-    "parse_scene", "default_scene", "apply_overrides", "scene_to_mapping", "dump_scene",
-    "DEFAULT_SCENE"]
+    "SceneError", "BeamSpec", "MaterialSpec", "GravitySpec", "JointSpec", "LoadSpec",
+    "InputSignal", "SolverSpec", "OutputSpec", "FmuSpec", "Scene", "equivalent_rectangle",
+    "node_index", "DEFAULT_ACCURACY"]
 
-DEFAULT_SCENE = "pendulum"
-"""Stem of the embedded scene file ``ancf_core/scene/scenes/pendulum.toml`` used when no path is given."""
+DEFAULT_ACCURACY = 1e-5
+"""Default ``solver.accuracy`` (m). On the default pendulum it gives 3.2e-8 m: better than the
+1.3e-7 m of the earlier fixed defaults (rtol 1e-5, atol 1e-7), at about their cost; the margin
+is what the stiff steel cantilever needs at the same request."""
 
 Node = int | str
 """A node: its index 0..elements, or the name ``"root"`` (node 0) or ``"tip"`` (last node)."""
@@ -233,26 +225,26 @@ class SolverSpec:
         Output interval (s), in (0, t_end].
     accuracy : float
         The largest node-position error (m) accepted over the run, > 0: it chooses ``max_order``,
-        ``rtol``, ``atol`` and ``atol_v`` where they are None (:mod:`ancf_core.engine.accuracy`).
+        ``rtol``, ``atol`` and ``atol_v`` where they are None, when the engine's options are made
+        (:meth:`ancf_core.engine.options.SolverOptions.of`, :mod:`ancf_core.engine.accuracy`).
     rtol, atol : float or None
-        Relative (-) and absolute (units of the states) tolerances, > 0.
+        Relative (-) and absolute (units of the states) tolerances, > 0; None: chosen from
+        ``accuracy``.
     atol_v : float or None
-        Absolute tolerance of the velocities (m/s), >= 0; 0 uses ``atol`` for them too. A looser
-        value lets the integrator step over the stiff axial and cross-section vibrations.
+        Absolute tolerance of the velocities (m/s), >= 0; 0 uses ``atol`` for them too; None:
+        chosen from ``accuracy``. A looser value lets the integrator step over the stiff axial
+        and cross-section vibrations.
     method : str
         Constraint treatment: ``"index1"`` (acceleration level), ``"ggl"`` (stabilised index 2)
         or ``"eliminate"`` (joint coordinates removed).
     baumgarte : float
         Baumgarte stabilisation rate (1/s), >= 0; 0 switches it off.
     max_order : int or None
-        Maximum BDF order, 1..5.
+        Maximum BDF order, 1..5; None: chosen from ``accuracy``.
     compiled : bool or str
         Compile the model with a C compiler: ``True``, ``False`` or ``"auto"`` (if one is found).
     max_steps : int
         Maximum number of integrator steps between two output times, >= 1.
-    chosen : tuple of (str, value) or None
-        The keys a :class:`Scene` took from ``accuracy``, with their values (set by the scene,
-        :func:`ancf_core.engine.accuracy.resolve`); a scene's ``solver`` always has all keys set.
     """
 
     t_end: float = 1.0
@@ -266,19 +258,13 @@ class SolverSpec:
     max_order: int | None = None
     compiled: bool | str = "auto"
     max_steps: int = 100000
-    chosen: tuple[tuple[str, Any], ...] | None = None
-
-    def __post_init__(self) -> None:
-        if self.chosen is not None:
-            _as_tuple(self, "chosen")
-            object.__setattr__(self, "chosen", tuple(tuple(kv) for kv in self.chosen))
 
 
 @dataclass(frozen=True)
 class OutputSpec:
     """Extra outputs: ``ry_norm_at`` lists arc lengths (m) from the root of centreline points
-    whose |r_y| (-), the stretch of the cross-section, is reported as ``ry_norm_<x>mm`` (x in mm; shear
-    element only; any point of any mesh, interpolated between nodes);
+    whose |r_y| (-), the stretch of the cross-section, is reported as ``ry_norm_<x>mm`` (x in
+    mm; shear element only; any point of any mesh, interpolated between nodes);
     ``midspan_deflection`` adds the deflection (m) of the beam's mid-point from its root-tip
     chord (:meth:`casadi_models.beam.BeamModel.midspan_deflection`)."""
 
@@ -303,7 +289,8 @@ class FmuSpec:
 
 @dataclass(frozen=True)
 class Scene:
-    """Everything one simulation needs; validated on construction (raises :class:`SceneError`).
+    """Everything one simulation needs; validated once on construction (raises
+    :class:`SceneError`).
 
     Attributes
     ----------
@@ -318,6 +305,9 @@ class Scene:
         The FMU's inputs.
     inputs : tuple of InputSignal
         Inputs driven by a signal in a direct run (``[[inputs]]``).
+    _checked : bool
+        Init-only, for :func:`ancf_core.scene.parse_scene`: the mapping the scene is built from
+        was checked, the scene is not checked again. Any other construction leaves it False.
     """
 
     name: str
@@ -331,14 +321,14 @@ class Scene:
     description: str = ""
     fmu: FmuSpec = field(default_factory=FmuSpec)
     inputs: tuple[InputSignal, ...] = field(default_factory=tuple)
+    _checked: InitVar[bool] = False
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, _checked: bool) -> None:
         _as_tuple(self, "joints")
         _as_tuple(self, "loads")
         _as_tuple(self, "inputs")
-        check_mapping(scene_to_mapping(self), _defaults(self.name))
-        object.__setattr__(self, "solver", resolve_solver(
-            self.solver, self.beam.length, lambda: fastest_frequency(self.beam, self.material)))
+        if not _checked:
+            check_mapping(scene_to_mapping(self), scene_defaults(self.name))
 
     def node_index(self, at: Node) -> int:
         """Index 0..elements of a node given by index or name (``"root"``, ``"tip"``)."""
@@ -351,141 +341,19 @@ def node_index(at: Node, elements: int) -> int:
     return vocabulary.node_index(at, elements)
 
 
-_TABLE_SPECS = {"beam": BeamSpec, "material": MaterialSpec, "gravity": GravitySpec,
-                "solver": SolverSpec, "outputs": OutputSpec, "fmu": FmuSpec}
+TABLE_SPECS = {"beam": BeamSpec, "material": MaterialSpec, "gravity": GravitySpec,
+               "solver": SolverSpec, "outputs": OutputSpec, "fmu": FmuSpec}
+"""The dataclass of each table of a scene that is one table (not an array of tables)."""
 
 
-def _defaults(name: str) -> dict[str, dict[str, Any]]:
-    """Default of every optional key per table, taken from the dataclass fields."""
+def scene_defaults(name: str) -> dict[str, dict[str, Any]]:
+    """Default of every optional key per table, taken from the dataclass fields (the
+    ``defaults`` of :func:`ancf_core.scene.validation.check_mapping`); ``name`` is the scene's
+    name when it gives none."""
     def default(f: Any) -> Any:  # None for required fields and for the provenance fields
         if f.default is MISSING:
             return None if f.default_factory is MISSING else f.default_factory()
         return f.default
     optional = {table: {f.name: default(f) for f in fields(spec) if default(f) is not None}
-                for table, spec in _TABLE_SPECS.items()}
+                for table, spec in TABLE_SPECS.items()}
     return {"scene": {"name": name, "description": ""}, **optional}
-
-
-# --- reading ------------------------------------------------------------------------------------
-
-def parse_scene(mapping: Mapping[str, Any], name: str = "scene") -> Scene:
-    """Validate a scene mapping (as :mod:`tomllib` returns it) and build the :class:`Scene`.
-
-    ``name`` is used when the mapping has no ``scene.name``. Raises :class:`SceneError` listing
-    every problem. The tables and keys are in ``docs/scenes.md``.
-    """
-    clean = check_mapping(mapping, _defaults(name))
-    beam = dict(clean["beam"])
-    if "area" in beam:
-        beam["width"], beam["height"] = equivalent_rectangle(beam["area"], beam["second_moment"])
-    specs = {table: spec(**clean[table]) for table, spec in _TABLE_SPECS.items()
-             if spec is not BeamSpec}
-    return Scene(**clean["scene"], beam=BeamSpec(**beam), **specs,
-                 joints=tuple(JointSpec(**joint) for joint in clean["joints"]),
-                 loads=tuple(LoadSpec(**load) for load in clean["loads"]),
-                 inputs=tuple(InputSignal(**signal) for signal in clean["inputs"]))
-
-
-def load_scene_mapping(path: str | PathLike[str] | None = None) -> dict[str, Any]:
-    """Read a scene file as a raw mapping (not validated); ``None`` reads the embedded pendulum.
-
-    Raises :class:`SceneError` if the file cannot be read or is not valid TOML.
-    """
-    file = resources.files("ancf_core.scene") / "scenes" / f"{DEFAULT_SCENE}.toml" if path is None \
-        else Path(path)
-    try:
-        text = file.read_text(encoding="utf-8-sig")  # a byte-order mark is accepted
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError([f"cannot read the scene file: {exc}"], _source(path)) from None
-    if not text.strip():
-        raise SceneError(["the file is empty: a scene needs at least [beam] and [material] "
-                          "(docs/scenes.md)"], _source(path))
-    try:
-        mapping = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError([f"not valid TOML: {exc}"], _source(path)) from None
-    except RecursionError:
-        raise SceneError(["nested too deeply to be a scene (arrays or tables within each other "
-                          "hundreds of levels down)"], _source(path)) from None
-    deep = too_deep(mapping)  # a header [a.a.a...] parses flat but nests as deep as it is long
-    if deep:
-        raise SceneError([f"table [{deep}]: nested too deeply to be a scene (a scene has "
-                          "tables of keys, arrays of tables and arrays of numbers)"],
-                         _source(path))
-    return mapping
-
-
-def _source(path: str | PathLike[str] | None) -> str:
-    return f"embedded scene '{DEFAULT_SCENE}'" if path is None else str(path)
-
-
-def load_scene(path: str | PathLike[str] | None = None, *,
-               overrides: Iterable[str] = ()) -> Scene:
-    """Read, override and validate a scene file; ``None`` is the embedded pendulum.
-
-    Parameters
-    ----------
-    path : path-like or None
-        A TOML scene file. Its stem names the scene unless ``scene.name`` is set.
-    overrides : iterable of str
-        ``"table.key=value"`` settings applied before validation (see :func:`apply_overrides`).
-
-    Raises
-    ------
-    SceneError
-        Listing every problem, with the file name in its first line.
-    """
-    mapping = load_scene_mapping(path)
-    name = DEFAULT_SCENE if path is None else Path(path).stem
-    try:
-        return parse_scene(apply_overrides(mapping, overrides), name=name)
-    except SceneError as exc:
-        raise SceneError(exc.problems, _source(path)) from None
-
-
-def default_scene() -> Scene:
-    """The embedded default scene: the paper's free-falling flexible pendulum (section 6)."""
-    return load_scene(None)
-
-
-# --- writing ------------------------------------------------------------------------------------
-
-def scene_to_mapping(scene: Scene) -> dict[str, Any]:
-    """The scene as a plain TOML-shaped mapping (lists, not tuples); inverse of
-    :func:`parse_scene`. A beam given by area and second moment is written that way."""
-    tables = {name: _plain(getattr(scene, name)) for name in
-              ("beam", "material", "gravity", "joints", "loads", "inputs", "solver", "outputs",
-               "fmu")}
-    by_inertia = scene.beam.area is not None or scene.beam.second_moment is not None
-    drop = ("width", "height") if by_inertia else ("area", "second_moment")
-    tables["beam"] = {k: v for k, v in tables["beam"].items() if k not in drop and v is not None}
-    # a joint carries only the keys of its kind; the others are None and TOML has no null
-    tables["joints"] = [{k: v for k, v in j.items() if v is not None} for j in tables["joints"]]
-    # keys chosen from solver.accuracy are not the user's: left out, they are chosen again
-    chosen = dict(scene.solver.chosen or ())
-    tables["solver"] = {k: v for k, v in tables["solver"].items()
-                        if v is not None and k != "chosen" and k not in chosen}
-    return {"scene": {"name": scene.name, "description": scene.description}, **tables}
-
-
-def _plain(value: Any) -> Any:
-    """Dataclasses as dicts and tuples as lists: the shape :mod:`tomllib` returns."""
-    if is_dataclass(value):
-        value = asdict(value)
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    return value
-
-
-def dump_scene(scene: Scene) -> str:
-    """The scene as TOML text, every key written out; ``parse_scene(tomllib.loads(text))``
-    gives back an equal scene (floats are written with :func:`repr`, which round-trips)."""
-    lines = ["# Scene written by ancf_core.scene.dump_scene; the keys are in docs/scenes.md."]
-    for table, content in scene_to_mapping(scene).items():
-        for item in content if isinstance(content, list) else [content]:
-            header = f"[[{table}]]" if isinstance(content, list) else f"[{table}]"
-            lines += ["", header, *(f"{k} = {toml_value(v)}" for k, v in item.items())]
-    return "\n".join(lines) + "\n"
-

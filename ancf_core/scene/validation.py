@@ -2,9 +2,10 @@
 
 As in FMPy's ``validation.py``, each check appends a message naming the key and the value (and the
 closest valid spelling, :func:`difflib.get_close_matches`) to one list, reported by one exception.
-The keys, types, units and ranges are :data:`ancf_core.scene.schema.SCHEMA`; the checks across tables
-are :mod:`ancf_core.scene.checks`; defaults live on the dataclasses of :mod:`ancf_core.scene` and
-are passed in. Plain mappings only, no casadi: a scene is checked before any model is built.
+The keys, types, units and ranges are :data:`ancf_core.scene.schema.SCHEMA`; the checks across
+tables are :mod:`ancf_core.scene.checks`; defaults live on the dataclasses of
+:mod:`ancf_core.scene.spec` and are passed in. Plain mappings only, no casadi: a scene is checked
+before any model is built.
 """
 
 from __future__ import annotations

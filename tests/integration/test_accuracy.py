@@ -28,7 +28,7 @@ def converged():
 def test_the_error_reached_is_within_the_accuracy(converged, accuracy):
     model, reference = converged
     scene = load_scene(None, overrides=[*BASE, f"solver.accuracy={accuracy}"])
-    r = simulate(scene, SolverOptions.of(scene.solver), progress=False, model=model)
+    r = simulate(scene, SolverOptions.of(scene), progress=False, model=model)
     error = np.linalg.norm(node_positions(r, scene) - reference, axis=2).max()
     # the mapping's safety factors kept every scanned scene below its accuracy; they are set by
     # the hardest scenes (the damped steel cantilever, the steel pendulum's velocities), so this
@@ -53,7 +53,8 @@ def test_the_check_warns_when_explicit_tolerances_miss_the_accuracy():
     assert "sets rtol, atol" in check.advice()  # the explicit keys are named
 
 
-@pytest.mark.expected_warning("the slider-crank's rod is at l/h = 4.7: the locking warning is right")
+@pytest.mark.expected_warning("the slider-crank's rod is at l/h = 4.7: the locking warning is "
+                              "right")
 def test_a_stiff_undamped_scene_gets_order_two_and_reaches_its_accuracy():
     """The slider-crank (steel, fastest mode 2.6e6 rad/s) with its own tolerances removed: the
     accuracy chooses order 2 on the fastest mode, steps over it and reaches 1 mm against a run
@@ -66,10 +67,10 @@ def test_a_stiff_undamped_scene_gets_order_two_and_reaches_its_accuracy():
               if k not in ("max_order", "rtol", "atol", "atol_v")}
     mapping["solver"] = {**solver, "accuracy": 1e-3, "t_end": 0.05, "compiled": False}
     scene = parse_scene(mapping, "slider_crank")
-    assert scene.solver.max_order == 2
+    assert SolverOptions.of(scene).max_order == 2
     model = build_model(scene)
     r = simulate(scene, progress=False, model=model)
-    tight = simulate(scene, SolverOptions.of(scene.solver).but(rtol=3e-8, atol=3e-9, atol_v=3e-8),
+    tight = simulate(scene, SolverOptions.of(scene).but(rtol=3e-8, atol=3e-9, atol_v=3e-8),
                      progress=False, model=model)
     error = np.linalg.norm(node_positions(r, scene) - node_positions(tight, scene), axis=2).max()
     assert error <= 1e-3

@@ -3,17 +3,16 @@ scene's own solver keys override it (ancf_core/engine/accuracy.py, docs/scenes.m
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
-import math
-
-from ancf_core.engine.accuracy import (CHOSEN_KEYS, DEFAULT_ACCURACY, DAMPED_SECTOR, LOW_ORDER_ABOVE,
-                                bdf_growth, check_settings, fastest_frequency,
-                                settings_for)
+from ancf_core.engine.accuracy import (CHOSEN_KEYS, DEFAULT_ACCURACY, DAMPED_SECTOR,
+                                       LOW_ORDER_ABOVE, bdf_growth, check_settings,
+                                       chosen_settings, fastest_frequency, report, settings_for)
 from ancf_core.scene import SceneError, default_scene, dump_scene, load_scene, parse_scene
 from ancf_core.engine.options import SolverOptions
 
@@ -50,7 +49,7 @@ def test_a_finer_mesh_switches_to_order_two_at_tighter_accuracies():
     """BDF-5's step is held by the fast modes of a fine mesh: order 2 takes over earlier."""
     coarse = load_scene(None, overrides=["solver.accuracy=1e-3"])
     fine = load_scene(None, overrides=["solver.accuracy=1e-3", "beam.elements=96"])
-    assert coarse.solver.max_order == 5 and fine.solver.max_order == 2
+    assert SolverOptions.of(coarse).max_order == 5 and SolverOptions.of(fine).max_order == 2
 
 
 def test_a_stiffer_material_switches_to_order_two_at_tighter_accuracies():
@@ -61,7 +60,7 @@ def test_a_stiffer_material_switches_to_order_two_at_tighter_accuracies():
                                         "material.rho=7850"])
     wave_speeds = math.sqrt(2.1e11 / 7850 / (0.7e6 / 5540))
     assert fastest(steel) / fastest(soft) == pytest.approx(wave_speeds, rel=1e-6)
-    assert soft.solver.max_order == 5 and steel.solver.max_order == 2
+    assert SolverOptions.of(soft).max_order == 5 and SolverOptions.of(steel).max_order == 2
 
 
 def test_damping_caps_the_frequency_bdf5_must_resolve():
@@ -115,33 +114,71 @@ def test_scene_refuses_a_bad_accuracy_naming_the_key():
 def test_keys_the_scene_leaves_out_come_from_the_accuracy():
     scene = load_scene(None, overrides=["solver.accuracy=1e-3"])
     expected = settings_for(1e-3, scene.beam.length, fastest(scene))
-    assert {k: getattr(scene.solver, k) for k in CHOSEN_KEYS} == expected
-    assert dict(scene.solver.chosen) == expected
+    assert {k: getattr(SolverOptions.of(scene), k) for k in CHOSEN_KEYS} == expected
+    assert chosen_settings(scene) == expected
+
+
+def test_the_scene_keeps_what_its_file_says():
+    """The accuracy is resolved where the engine's options are made, not in the scene: a key
+    the scene leaves out stays None there."""
+    scene = load_scene(None, overrides=["solver.accuracy=1e-3", "solver.rtol=1e-9"])
+    assert scene.solver.rtol == 1e-9
+    assert all(getattr(scene.solver, k) is None for k in CHOSEN_KEYS if k != "rtol")
 
 
 def test_an_explicit_key_overrides_the_accuracy_and_the_others_are_still_chosen():
     scene = load_scene(None, overrides=["solver.accuracy=1e-3", "solver.rtol=1e-9"])
     expected = settings_for(1e-3, scene.beam.length, fastest(scene))
-    assert scene.solver.rtol == 1e-9
-    assert scene.solver.max_order == expected["max_order"] and scene.solver.atol == expected["atol"]
-    assert "rtol" not in dict(scene.solver.chosen)
+    options = SolverOptions.of(scene)
+    assert options.rtol == 1e-9
+    assert options.max_order == expected["max_order"] and options.atol == expected["atol"]
+    assert "rtol" not in chosen_settings(scene)
+
+
+def test_a_scene_that_sets_every_key_chooses_nothing():
+    scene = load_scene(None, overrides=["solver.max_order=3", "solver.rtol=1e-6",
+                                        "solver.atol=1e-8", "solver.atol_v=1e-7"])
+    assert chosen_settings(scene) == {}
+    options = SolverOptions.of(scene)
+    assert (options.max_order, options.rtol, options.atol, options.atol_v) == (3, 1e-6, 1e-8,
+                                                                               1e-7)
 
 
 def test_a_scene_that_sets_atol_holds_the_velocities_to_it():
     """atol_v = 0 (velocities at atol) when the scene sets atol but not atol_v, as before the
     accuracy existed: a looser velocity tolerance than the one asked for would surprise."""
-    scene = load_scene(None, overrides=["solver.atol=1e-9"])
-    assert scene.solver.atol == 1e-9 and scene.solver.atol_v == 0.0
+    options = SolverOptions.of(load_scene(None, overrides=["solver.atol=1e-9"]))
+    assert options.atol == 1e-9 and options.atol_v == 0.0
 
 
-def test_changing_the_accuracy_of_a_scene_chooses_again_only_what_was_chosen():
+def test_changes_to_the_options_apply_after_the_choice():
+    scene = load_scene(None, overrides=["solver.accuracy=1e-3"])
+    options = SolverOptions.of(scene, rtol=1e-9, compiled=False)
+    assert options.rtol == 1e-9 and options.compiled is False
+    assert options.atol == chosen_settings(scene)["atol"]
+
+
+def test_changing_the_accuracy_of_a_scene_chooses_again_only_what_it_leaves_out():
     scene = default_scene()
     loose = replace(scene, solver=replace(scene.solver, accuracy=1e-2))
-    assert loose.solver.rtol == settings_for(1e-2, scene.beam.length, fastest(scene))["rtol"]
+    assert SolverOptions.of(loose).rtol == \
+        settings_for(1e-2, scene.beam.length, fastest(scene))["rtol"]
     mine = replace(loose, solver=replace(loose.solver, rtol=1e-9))
-    again = replace(mine, solver=replace(mine.solver, accuracy=1e-6))
-    assert again.solver.rtol == 1e-9  # the user's, kept
-    assert again.solver.atol == settings_for(1e-6, scene.beam.length, fastest(scene))["atol"]
+    again = SolverOptions.of(replace(mine, solver=replace(mine.solver, accuracy=1e-6)))
+    assert again.rtol == 1e-9  # the user's, kept
+    assert again.atol == settings_for(1e-6, scene.beam.length, fastest(scene))["atol"]
+
+
+def test_the_report_tells_what_was_chosen_and_whether_the_run_used_it():
+    scene = load_scene(None, overrides=["solver.accuracy=1e-3", "solver.rtol=1e-9"])
+    options = SolverOptions.of(scene)
+    out = report(scene, options)
+    assert out["requested_m"] == 1e-3 and out["chosen"] == chosen_settings(scene)
+    assert out["set_by_scene"] == ["rtol"] and out["run_as_chosen"] is True
+    assert out["fastest_mode_rad_s"] == fastest(scene)  # the order was chosen on it
+    assert report(scene, options.but(atol=1.0))["run_as_chosen"] is False
+    fixed = load_scene(None, overrides=["solver.max_order=2"])
+    assert "fastest_mode_rad_s" not in report(fixed, SolverOptions.of(fixed))
 
 
 def test_the_written_scene_keeps_the_chosen_keys_chosen():
@@ -156,26 +193,23 @@ def test_the_written_scene_keeps_the_chosen_keys_chosen():
 
 def test_the_check_run_is_the_mapping_at_a_hundredth_of_the_accuracy():
     scene = load_scene(None, overrides=["solver.accuracy=1e-3"])
-    options = SolverOptions.of(scene.solver)
-    tight = check_settings(scene.solver, options, scene.beam.length, fastest(scene),
-                           100.0)
+    options = SolverOptions.of(scene)
+    tight = check_settings(scene, options, 100.0)
     expected = settings_for(1e-5, scene.beam.length, fastest(scene))
     assert {k: getattr(tight, k) for k in CHOSEN_KEYS} == expected
 
 
 def test_the_check_keeps_an_order_the_scene_fixed():
     scene = load_scene(None, overrides=["solver.accuracy=1e-3", "solver.max_order=2"])
-    tight = check_settings(scene.solver, SolverOptions.of(scene.solver), scene.beam.length,
-                           fastest(scene), 100.0)
+    tight = check_settings(scene, SolverOptions.of(scene), 100.0)
     expected = settings_for(1e-5, scene.beam.length, fastest(scene), order=2)
     assert tight.max_order == 2 and tight.rtol == expected["rtol"]
 
 
 def test_the_check_divides_the_tolerances_the_scene_set():
     scene = load_scene(None, overrides=["solver.rtol=1e-4", "solver.atol=1e-6"])
-    options = SolverOptions.of(scene.solver)
-    tight = check_settings(scene.solver, options, scene.beam.length, fastest(scene),
-                           100.0)
+    options = SolverOptions.of(scene)
+    tight = check_settings(scene, options, 100.0)
     assert tight.rtol == pytest.approx(1e-6) and tight.atol == pytest.approx(1e-8)
 
 

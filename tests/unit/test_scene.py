@@ -18,7 +18,8 @@ from ancf_core.scene import (
     default_scene, dump_scene, equivalent_rectangle, load_scene, load_scene_mapping, node_index,
     parse_scene, scene_to_mapping,
 )
-from ancf_core.engine.accuracy import DEFAULT_ACCURACY, fastest_frequency, settings_for
+from ancf_core.engine.accuracy import (DEFAULT_ACCURACY, chosen_settings, fastest_frequency,
+                                       settings_for)
 from ancf_core.scene.schema import SCHEMA
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -45,7 +46,8 @@ def test_default_scene_is_the_papers_pendulum():
     assert s.loads == ()
     assert (s.solver.t_end, s.solver.dt_out) == (1.0, 0.01)
     assert s.outputs.ry_norm_at == (0.4, 0.8)
-    assert s == load_scene(None) == load_scene(ROOT / "ancf_core" / "scene" / "scenes" / "pendulum.toml")
+    embedded = ROOT / "ancf_core" / "scene" / "scenes" / "pendulum.toml"
+    assert s == load_scene(None) == load_scene(embedded)
 
 
 def test_default_section_is_the_rectangle_of_the_errata():
@@ -59,13 +61,42 @@ def test_solver_defaults():
     assert (s.accuracy, s.method, s.baumgarte) == (DEFAULT_ACCURACY, "index1", 0.0)
     assert (s.compiled, s.max_steps) == ("auto", 100000)
     # every tolerance of the default scene comes from the accuracy
-    assert dict(s.chosen) == settings_for(DEFAULT_ACCURACY, default_scene().beam.length,
-                                          fastest_frequency(default_scene().beam, default_scene().material))
+    scene = default_scene()
+    assert chosen_settings(scene) == settings_for(DEFAULT_ACCURACY, scene.beam.length,
+                                                  fastest_frequency(scene.beam, scene.material))
 
 
 def test_scene_modules_do_not_import_casadi():
     code = "import sys, ancf_core.scene; assert 'casadi' not in sys.modules, 'casadi imported'"
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+def test_loading_a_scene_imports_no_room_above_the_scene():
+    """The scene is data: reading and checking one needs neither the model nor the engine
+    (the accuracy is resolved by the engine's options, the names are the scene's own)."""
+    code = ("import sys, ancf_core.scene; ancf_core.scene.default_scene(); "
+            "above = sorted(m for m in sys.modules if m.startswith('ancf_core.') and "
+            "not m.startswith('ancf_core.scene')); assert not above, above")
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+def test_a_parsed_scene_is_checked_once(monkeypatch):
+    """parse_scene checks the mapping and builds the scene from it without checking again; a
+    scene built any other way is checked on construction (test_scene_errors.py)."""
+    from ancf_core.scene import load, spec, validation
+
+    calls = []
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return validation.check_mapping(*args, **kwargs)
+
+    monkeypatch.setattr(load, "check_mapping", counted)
+    monkeypatch.setattr(spec, "check_mapping", counted)
+    parse_scene(load_scene_mapping(None), "pendulum")
+    assert len(calls) == 1
+    dataclasses.replace(default_scene(), description="again")
+    assert len(calls) == 3  # default_scene parses once, replace checks the new scene once
 
 
 def test_node_names():
