@@ -101,8 +101,8 @@ def _parser() -> argparse.ArgumentParser:
     _scene_args(build)
     build.add_argument("--out", default="ancf_beam.fmu", help="FMU file to write")
     build.set_defaults(func=_fmu_build)
-    sweep = sub.add_parser("sweep", help="run a scene at many parameter values on dask.distributed; "
-                                         "writes sweep.csv and points/<id>/")
+    sweep = sub.add_parser("sweep", help="run a scene at many parameter values on "
+                                         "dask.distributed; writes sweep.csv and points/<id>/")
     _scene_args(sweep)
     sweep.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2,...",
                        help="values of a scene key (repeatable; the points are their cross "
@@ -141,7 +141,8 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _scene_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scene", nargs="?", default=None, help="scene TOML file (default: embedded pendulum)")
+    p.add_argument("scene", nargs="?", default=None,
+                   help="scene TOML file (default: embedded pendulum)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a dotted scene key, e.g. beam.elements=6 (repeatable)")
 
@@ -170,8 +171,9 @@ def _run(args) -> int:
     code = "compiled" if s.get("compiled") else "interpreted"
     if s.get("compile_wall_time", 0) > 0.5:
         code += f", {s['compile_wall_time']:.1f} s to compile it first"
-    print(f"t = {results['time'][-1]:g} s, {s.get('nsteps', 0)} steps, CPU {s.get('cpu_time', 0):.2f} s "
-          f"({s.get('form')}, {code}); tip at ({results['tip_x'][-1]:.6f}, {results['tip_y'][-1]:.6f}) m")
+    print(f"t = {results['time'][-1]:g} s, {s.get('nsteps', 0)} steps, "
+          f"CPU {s.get('cpu_time', 0):.2f} s ({s.get('form')}, {code}); "
+          f"tip at ({results['tip_x'][-1]:.6f}, {results['tip_y'][-1]:.6f}) m")
     if "sensitivities" in s:
         keys = s["sensitivities"]["keys"]
         print(f"sensitivities to {', '.join(keys)}: CPU {s['sensitivities']['cpu_time']:.2f} s, "
@@ -188,14 +190,17 @@ def _run_in(args, scene, out, signals):
     from ancf_core.model.build import build_model
     from ancf_core.run.results import ResultsStream
     from ancf_core.run.simulation import simulate
+    from ancf_core.run.summary import model_summary
+    from ancf_core.studies.sensitivities import simulate_with_sensitivities
 
     model = build_model(scene)
-    print(summary(model))
+    print(model_summary(model))
     status = 0
     with ResultsStream(out, model, scene.solver.compiled) as stream:
+        run = dict(model=model, on_output=stream, stop=signals.stop)
         try:
-            results = simulate(scene, model=model, on_output=stream,
-                               sensitivities=args.sensitivity)
+            results = (simulate_with_sensitivities(scene, args.sensitivity, **run)
+                       if args.sensitivity else simulate(scene, **run))
         except IntegrationError as err:
             print(f"ancf: {err}", file=sys.stderr)
             results, status = err.results, 1
@@ -204,7 +209,8 @@ def _run_in(args, scene, out, signals):
     if args.check and status == 0:
         _check(scene, results, model)
     plots = [] if args.no_plots else ["tip_position.png", "energy.png", "configurations.png"]
-    plots += ["ry_norm.png"] if plots and any(n.startswith("ry_norm_") for n in results.names) else []
+    if plots and any(n.startswith("ry_norm_") for n in results.names):
+        plots.append("ry_norm.png")
     results.write(out, also=plots)
     if plots:
         from ancf_core.run.plots import plot_all  # matplotlib: 0.6 s to import, after the run
@@ -217,7 +223,7 @@ def _keys_ok(scene, keys, option: str) -> bool:
     """Whether ``keys`` are runtime parameters of ``scene``; else say which are not (and the
     valid ones) on stderr: told before anything is built or written."""
     from ancf_core.scene.messages import SceneError
-    from ancf_core.studies.sensitivities import check_keys
+    from ancf_core.studies.parameter_keys import check_keys
 
     try:
         check_keys(scene, keys, option)
@@ -269,7 +275,8 @@ def _identify(args) -> int:
 def _sweep(args) -> int:
     from ancf_core.run.failures import require
 
-    require(("dask", "distributed"), "ancf sweep", "sweep")  # before ancf_core.studies.sweep imports it
+    # before ancf_core.studies.sweep imports it
+    require(("dask", "distributed"), "ancf sweep", "sweep")
     from ancf_core.run.outfolder import prepare_sweep
     from ancf_core.scene import load_scene
     from ancf_core.studies.sweep import point_overrides, run_sweep, split_values, sweep_points
@@ -295,24 +302,6 @@ def _sweep(args) -> int:
     done = sum(r["status"] == "ok" for r in rows)
     print(f"{done} of {len(rows)} points ok; wrote {out}/sweep.csv and {out}/points/")
     return 0 if done == len(rows) else 1
-
-
-def _settings_line(solver) -> str:
-    """What the run integrated with, and which of it ``solver.accuracy`` chose."""
-    chosen = dict(solver.chosen or ())
-    keys = ", ".join(f"{k} {getattr(solver, k):g}" for k in ("max_order", "rtol", "atol", "atol_v"))
-    own = [k for k in ("max_order", "rtol", "atol", "atol_v") if k not in chosen]
-    return (f"solver.accuracy {solver.accuracy:g} m: {keys}"
-            + (f" ({', '.join(own)} set by the scene)" if own else ""))
-
-
-def _fastest_line(scene) -> str:
-    """The fastest mode the BDF order is chosen on (``solver.accuracy``, docs/scenes.md)."""
-    from ancf_core.engine.accuracy import fastest_frequency
-
-    damped = " (capped by material.damping)" if scene.material.damping > 0 else ""
-    omega = fastest_frequency(scene.beam, scene.material)
-    return f"  fastest mode BDF-5 would resolve: {omega:.4g} rad/s{damped}"
 
 
 def _check(scene, results, model) -> None:
@@ -395,34 +384,12 @@ def _cache(args) -> int:
 def _info(args) -> int:
     from ancf_core.model.build import build_model
     from ancf_core.model.outputs import markdown_table, output_table
+    from ancf_core.run.summary import model_summary
 
     scene = load(args)
-    print(markdown_table(output_table(scene)) if args.outputs else summary(build_model(scene)))
+    print(markdown_table(output_table(scene)) if args.outputs
+          else model_summary(build_model(scene)))
     return 0
-
-
-def summary(model) -> str:
-    """A few lines describing the model of a scene: elements, coordinates, mass, joints, outputs."""
-    import numpy as np
-
-    b, m = model.beam, model.scene.material  # the beam is per unit E: E is a parameter
-    mesh = b.mesh
-    p = mesh.element.coords_per_node
-    # the x-x block of M sums to the mass; summed over its sparse entries (a dense M is
-    # 288 MB at 1000 elements)
-    rows, cols = (np.array(i) for i in b.M.sparsity().get_triplet())
-    mass = np.array(b.M.nonzeros())[(rows % p == 0) & (cols % p == 0)].sum()
-    joints = ", ".join(f"{j.kind}@{j.node}" for j in model.joints) or "none"
-    return "\n".join([
-        f"scene {model.scene.name}: {mesh.n_elements} {mesh.element.name} elements, "
-        f"{mesh.n_nodes} nodes, {b.n} coordinates, {model.system.m} constraint equations",
-        f"  L = {mesh.length:g} m, b x h = {b.section.b:g} x {b.section.h:g} m, mass {mass:.6g} kg, "
-        f"E = {m.E:g} Pa, nu = {m.nu:g}, law {m.law}",
-        f"  joints: {joints}; g = {model.scene.gravity.g:g} m/s^2",
-        f"  {model.scene.solver.method}, {_settings_line(model.scene.solver)}",
-        _fastest_line(model.scene),
-        f"  outputs: {', '.join(model.output_names)}",
-    ])
 
 
 if __name__ == "__main__":

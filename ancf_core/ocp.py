@@ -4,7 +4,6 @@ stays for users' scripts."""
 
 from ancf_core.control.ocp import (  # noqa: F401
     OcpModel,
-    PolarCoordinates,
     elastic_modes,
     linearization,
     modal_projection,
@@ -13,3 +12,4 @@ from ancf_core.control.ocp import (  # noqa: F401
     rigid_rotation,
     stiffness,
 )
+from ancf_core.control.polar import PolarCoordinates  # noqa: F401

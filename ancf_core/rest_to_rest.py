@@ -2,10 +2,9 @@
 the code lives in the control room, :mod:`ancf_core.control.rest_to_rest`; this path stays for
 users' scripts."""
 
-from ancf_core.control.rest_to_rest import (  # noqa: F401
-    RestToRest,
+from ancf_core.control.resimulation import (  # noqa: F401
     residual_vibration,
     resimulate,
-    rest_to_rest,
     tip_deviation,
 )
+from ancf_core.control.rest_to_rest import RestToRest, rest_to_rest  # noqa: F401

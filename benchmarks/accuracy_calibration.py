@@ -32,6 +32,7 @@ import math
 from pathlib import Path
 
 from ancf_core.engine.accuracy import CHOSEN_KEYS, DEFAULT_ACCURACY, fastest_frequency
+from ancf_core.engine.options import SolverOptions
 from ancf_core.scene import load_scene, load_scene_mapping, parse_scene
 
 from benchmarks import accuracy_scan, provenance
@@ -123,7 +124,7 @@ def calibrate(name: str, path, options: dict, log=print) -> dict:
             runner = accuracy_scan.Runner(scene)
             reference, _ = accuracy_scan.reference_run(
                 runner, scene.solver.method, scan["reference"]["rtol"])
-        setting = {k: getattr(scene.solver, k) for k in CHOSEN_KEYS}
+        setting = {k: getattr(SolverOptions.of(scene), k) for k in CHOSEN_KEYS}
         results, cpu, steps, failure = runner.run(setting, options.get("repeats", 2),
                                                   max_steps=scene.solver.max_steps)
         error = accuracy_scan.position_error(results, reference, scene) if results else math.inf
@@ -219,7 +220,7 @@ def scaling(elements=(6, 12, 24, 48, 96), t_end: float = 1.0, accuracy=DEFAULT_A
     for n in elements:
         scene = pendulum_mesh(n, f"solver.t_end={t_end}", f"solver.accuracy={accuracy}")
         runner = accuracy_scan.Runner(scene)
-        setting = {k: getattr(scene.solver, k) for k in CHOSEN_KEYS}
+        setting = {k: getattr(SolverOptions.of(scene), k) for k in CHOSEN_KEYS}
         _, cpu, steps, failure = runner.run(setting, repeats=2, max_steps=scene.solver.max_steps)
         rows.append({"elements": n, **setting, "cpu_per_sim_s": cpu / t_end, "steps": steps,
                      "failure": failure})

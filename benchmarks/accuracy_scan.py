@@ -80,7 +80,7 @@ class Runner:
 
     def options(self, setting: dict) -> SolverOptions:
         """The scene's options with ``setting`` (solver keys) applied, compiled."""
-        return SolverOptions.of(self.scene.solver, compiled=True).but(**setting)
+        return SolverOptions.of(self.scene, compiled=True).but(**setting)
 
     def run(self, setting: dict, repeats: int = 1, max_steps: int = MAX_STEPS):
         """(results or None, least CPU s, steps, failure) of the scene at ``setting``."""

@@ -51,7 +51,7 @@ def study(name: str, rounds: int = 2, settings=SETTINGS) -> dict:
         best, r = float("inf"), None
         for _ in range(rounds):
             c = time.process_time()
-            r = simulate(s, SolverOptions.of(s.solver, compiled=True), model=model, progress=False)
+            r = simulate(s, SolverOptions.of(s, compiled=True), model=model, progress=False)
             best = min(best, time.process_time() - c)
         return r, best
 

@@ -99,7 +99,7 @@ def run_ours(scene, rtol: float, compiled: bool, atol: float | None = None, **so
     model = build_model(s)
     setup = time.process_time() - c0
     child0, w0, c1 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter(), time.process_time()
-    r = simulate(s, SolverOptions.of(s.solver, method="index1", compiled=compiled),
+    r = simulate(s, SolverOptions.of(s, method="index1", compiled=compiled),
                  model=model, progress=False)
     cpu, wall = time.process_time() - c1, time.perf_counter() - w0
     child1 = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -182,7 +182,7 @@ def main(argv=None) -> dict:
     for element in scenes:  # warm-up: compiled code from the disk cache, libraries loaded
         for compiled in (False, True):
             warm = with_tolerance(scenes[element], 1e-3)
-            simulate(warm, SolverOptions.of(warm.solver, method="index1", compiled=compiled),
+            simulate(warm, SolverOptions.of(warm, method="index1", compiled=compiled),
                      progress=False)
     run_exudyn(scenes["cable"], 1e-2)
     refs = references(scenes, args.quick)

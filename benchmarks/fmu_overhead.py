@@ -99,7 +99,7 @@ def run_direct(scene) -> dict:
 
 
 def run_stepper(scene, h: float) -> dict:
-    stepper = Stepper(build_model(scene), SolverOptions.of(scene.solver))
+    stepper = Stepper(build_model(scene), SolverOptions.of(scene))
     names = stepper.model.output_names
     cols = [names.index(n) for n in ("tip_x", "tip_y", "pin_fx", "pin_fy")]
     rows = [stepper.outputs()[cols]]
@@ -202,7 +202,7 @@ def torque(t: float) -> float:
 
 def arm_run(overrides, h: float, restart: bool) -> dict:
     scene = load_scene(ARM, overrides=overrides)
-    stepper = Stepper(build_model(scene), SolverOptions.of(scene.solver),
+    stepper = Stepper(build_model(scene), SolverOptions.of(scene),
                       restart_on_input_change=restart)
     names = stepper.model.output_names
     cols = [names.index("tip_x"), names.index("tip_y")]

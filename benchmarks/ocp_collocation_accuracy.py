@@ -66,7 +66,7 @@ def collocation_state(ocp, torque, degree: int, M: int) -> np.ndarray:
 
 def reference_state(ocp, torque) -> np.ndarray:
     """State at T from the project's integrator (CVODES), the torque held at step midpoints."""
-    stepper = Stepper(ocp.model, SolverOptions.of(ocp.model.scene.solver))
+    stepper = Stepper(ocp.model, SolverOptions.of(ocp.model.scene))
     dt = T / REFERENCE_STEPS
     for k in range(REFERENCE_STEPS):
         stepper.step(dt, [torque((k + 0.5) * dt)])

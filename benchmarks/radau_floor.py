@@ -35,7 +35,7 @@ import numpy as np
 import scipy.integrate
 import scipy.sparse as sp
 
-from ancf_core.baselines import compiled_ode_functions, output_times, rest_state
+from tests.integration.scipy_baseline import compiled_ode_functions, output_times, rest_state
 from ancf_core.engine import codecache
 from ancf_core.model.build import build_model
 from ancf_core.scene import default_scene

@@ -5,7 +5,7 @@ as the element count n, so the default-accuracy run costs n^1.6. The remedy it n
 L-stable integrator of high order that steps over the fast modes and follows the slow ones; this
 study measures whether one does: Hairer's RADAU5 (Radau IIA, order 5, its C port in Assimulo's
 ``Radau5ODE``) on the default pendulum's eliminated ODE (the same equations as
-:func:`ancf_core.baselines.simulate_scipy`, compiled right-hand side and exact Jacobian), 1 s,
+:func:`tests.integration.scipy_baseline.simulate_scipy`, compiled right-hand side and exact Jacobian), 1 s,
 on meshes of ``--elements`` at ``--rtols`` (atol = rtol / 100). Per run: accepted steps,
 Jacobians, LU factorisations, error-test failures, and the node error against the converged IDA
 run of the same mesh (:func:`benchmarks.accuracy_scan.reference_run`, the calibration's error).
@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 
-from ancf_core.baselines import compiled_ode_functions, output_times, rest_state
+from tests.integration.scipy_baseline import compiled_ode_functions, output_times, rest_state
 from ancf_core.model.build import build_model
 from ancf_core.run.simulation import evaluate_outputs
 

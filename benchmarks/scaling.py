@@ -44,9 +44,9 @@ def measure(n: int, t_end: float, compiled: bool) -> dict:
     compile_s = 0.0
     if compiled:  # first call compiles into the cache, the timed one loads from it
         t0 = time.perf_counter()
-        simulate(scene, SolverOptions.of(scene.solver, compiled=True), model=model)
+        simulate(scene, SolverOptions.of(scene, compiled=True), model=model)
         compile_s = time.perf_counter() - t0
-    r = simulate(scene, SolverOptions.of(scene.solver, compiled=compiled), model=model)
+    r = simulate(scene, SolverOptions.of(scene, compiled=compiled), model=model)
     cpu = r.stats["cpu_time"]
     return {"elements": n, "coordinates": model.beam.n, "compiled": compiled, "build_s": build,
             "first_run_s": compile_s, "cpu_per_sim_s": cpu / t_end, "steps": r.stats["nsteps"],
@@ -69,7 +69,7 @@ def at_error_target(n: int, t_end: float, target: float) -> dict:
         from dataclasses import replace
 
         scene = replace(base, solver=replace(base.solver, **solver))
-        r = simulate(scene, SolverOptions.of(scene.solver, compiled=True),
+        r = simulate(scene, SolverOptions.of(scene, compiled=True),
                      model=model)  # warm: the libraries are loaded
         return r, r.stats["cpu_time"]
 

@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from ancf_core.scene import load_scene
-from ancf_core.studies.sensitivities import column_name, parameter_values
-from ancf_core.run.simulation import simulate
+from ancf_core.simulation import simulate
+from ancf_core.studies.parameter_keys import column_name, parameter_values
 
 from benchmarks import provenance
 

@@ -89,7 +89,7 @@ def timed(scene, repeats: int, compiled: bool = False) -> dict:
     best, results = np.inf, None
     for _ in range(repeats):
         try:
-            results = simulate(scene, SolverOptions.of(scene.solver, compiled=compiled),
+            results = simulate(scene, SolverOptions.of(scene, compiled=compiled),
                                model=model,
                                progress=False)
         except IntegrationError as err:

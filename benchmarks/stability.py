@@ -76,10 +76,10 @@ def run(scene, form=None, **solver):
     s = replace(scene, solver=replace(scene.solver, compiled=True, max_steps=10_000_000,
                                       **solver))
     warm = replace(s, solver=replace(s.solver, t_end=s.solver.dt_out))
-    simulate(warm, SolverOptions.of(warm.solver, method=form), progress=False)
+    simulate(warm, SolverOptions.of(warm, method=form), progress=False)
     t0 = time.process_time()
     try:
-        r = simulate(s, SolverOptions.of(s.solver, method=form), progress=False)
+        r = simulate(s, SolverOptions.of(s, method=form), progress=False)
     except IntegrationError as err:  # keep what was reached; the row says where it stopped
         r = err.results
     return r, time.process_time() - t0

@@ -71,7 +71,7 @@ def tip(results) -> np.ndarray:
 
 
 def run(scene, label, form, compiled, rtol, ref, solver=None):
-    """(label, rtol, CPU s, error m, steps) of one run; scipy labels use ancf_core.baselines.
+    """(label, rtol, CPU s, error m, steps) of one run; scipy labels use tests.integration.scipy_baseline.
 
     CPU is the solve call on a model built beforehand (``build_cpu_s``, the same for every path
     of one scene): ``simulate`` (integrator construction, integration, outputs) and scipy's
@@ -83,11 +83,11 @@ def run(scene, label, form, compiled, rtol, ref, solver=None):
     t1 = time.process_time()
     try:
         if label.startswith("scipy"):
-            from ancf_core.baselines import simulate_scipy
+            from tests.integration.scipy_baseline import simulate_scipy
 
             r = simulate_scipy(s, method=form, compiled=compiled, model=model)
         else:
-            r = simulate(s, SolverOptions.of(s.solver, method=form, compiled=compiled), model=model)
+            r = simulate(s, SolverOptions.of(s, method=form, compiled=compiled), model=model)
     except IntegrationError as err:  # kept as a row, with no error: on no Pareto front
         return {"path": label, "rtol": rtol, "cpu_s": time.process_time() - t1,
                 "build_cpu_s": t1 - t0, "error_m": None, "steps": 0,

@@ -54,7 +54,7 @@ def scene_of(base, element: str, elements: int):
 def reference_tip(base, element: str, elements: int) -> np.ndarray:
     """(N, 2) tip (m) of a compiled index-1 run at :data:`REFERENCE_RTOL`."""
     s = with_tolerance(scene_of(base, element, elements), REFERENCE_RTOL)
-    return tip(simulate(s, SolverOptions.of(s.solver, method="index1", compiled=True),
+    return tip(simulate(s, SolverOptions.of(s, method="index1", compiled=True),
                         progress=False))
 
 
@@ -103,7 +103,7 @@ def main(argv=None) -> list[dict]:
     for (el, n, rtol), runs in zip(settings, zip(*rounds)):
         best = min(runs, key=lambda r: r["cpu_s"])
         s = with_tolerance(scene_of(base, el, n), rtol)
-        t = tip(simulate(s, SolverOptions.of(s.solver, method="index1", compiled=True),
+        t = tip(simulate(s, SolverOptions.of(s, method="index1", compiled=True),
                          progress=False))
         rows.append({"element": el, "elements": n, "rtol": rtol, "cpu_s": best["cpu_s"],
                      "cpu_rounds_s": [r["cpu_s"] for r in runs], "steps": best["steps"],

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf_core.control.rest_to_rest import rest_to_rest
+from ancf_core.rest_to_rest import rest_to_rest
 from ancf_core.scene import load_scene
 
 SCENE = Path(__file__).resolve().parent / "scenes" / "flexible_arm_cable.toml"

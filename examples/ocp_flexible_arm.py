@@ -32,8 +32,8 @@ import numpy as np
 
 _BACKEND = matplotlib.get_backend()  # the interactive one, before ancf_core.run.plots selects Agg
 
-from ancf_core.control.ocp import elastic_modes, ocp_model, pin_inertia  # noqa: E402
-from ancf_core.control.rest_to_rest import rest_to_rest, tip_deviation  # noqa: E402
+from ancf_core.ocp import elastic_modes, ocp_model, pin_inertia  # noqa: E402
+from ancf_core.rest_to_rest import rest_to_rest, tip_deviation  # noqa: E402
 from ancf_core.scene import load_scene  # noqa: E402
 
 import matplotlib.pyplot as plt  # noqa: E402

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 import ancf_core
-from ancf_core.control.ocp import (PolarCoordinates, elastic_modes, modal_projection, ocp_model,
+from ancf_core.ocp import (PolarCoordinates, elastic_modes, modal_projection, ocp_model,
                            pin_inertia, rigid_rotation)
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

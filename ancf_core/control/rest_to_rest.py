@@ -14,14 +14,16 @@ angle a in the time T from rest to rest, minimising int_0^T tau^2 dt, optionally
 (``docs/optimal_control.md`` says why each is needed):
 
 - direct collocation, Radau IIA (degree 5 by default) on N intervals of the ODE of
-  :func:`ancf_core.control.ocp.ocp_model`; the torque continuous and piecewise linear between the N + 1
-  grid times and zero at t = 0 and T;
-- the free nodal vectors in magnitude-angle form (:class:`ancf_core.control.ocp.PolarCoordinates`), the
-  velocities scaled by the peak rigid rate, the torque by the peak rigid-optimal torque;
+  :func:`ancf_core.control.ocp.ocp_model`; the torque continuous and piecewise linear between
+  the N + 1 grid times and zero at t = 0 and T;
+- the free nodal vectors in magnitude-angle form
+  (:class:`ancf_core.control.polar.PolarCoordinates`), the velocities scaled by the peak rigid
+  rate, the torque by the peak rigid-optimal torque;
 - terminal conditions on the rigid rotation and the elastic modes the grid resolves
   (omega h < :data:`MODE_CUTOFF`), about the rigidly turned rest state;
-- an initial guess: the rigid sine-acceleration torque (:func:`ancf_core.control.slew_torques.sine_torque`, clipped to the
-  bound) simulated by the project's integrator and polished by Newton on each interval's
+- an initial guess: the rigid sine-acceleration torque
+  (:func:`ancf_core.control.slew_torques.sine_torque`, clipped to the bound) simulated by the
+  project's integrator and polished by Newton on each interval's
   collocation equations; if IPOPT fails from it, one restart from the torque that is optimal for
   the arm's linear modal model (:func:`ancf_core.control.slew_torques.linear_optimum`);
 - IPOPT with the exact Hessian and the options of :data:`IPOPT`.
@@ -39,19 +41,23 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ancf_core.control.ocp import (PolarCoordinates, elastic_modes, modal_projection, ocp_model,
-                           pin_inertia, rigid_rotation, stiffness)
+from ancf_core.control.ocp import (elastic_modes, modal_projection, ocp_model, pin_inertia,
+                                   rigid_rotation, stiffness)
+from ancf_core.control.polar import PolarCoordinates
 from casadi_models.elements import element_type
 from ancf_core.control.collocation import interval_derivatives, radau_matrix
 # rigid_optimum and linear_optimum are also used from here (tests, benchmarks)
 from ancf_core.control.slew_torques import MODE_CUTOFF, linear_optimum, rigid_optimum, sine_torque
+from ancf_core.control.resimulation import (midpoint_torques, residual_vibration, resimulate,
+                                            tip_deviation)
 from ancf_core.engine.options import SolverOptions
 from ancf_core.engine.stepper import Stepper
 
+__all__ = ["RestToRest", "midpoint_torques", "residual_vibration", "resimulate", "rest_to_rest",
+           "tip_deviation"]  # the re-simulation's helpers as well: their former place
+
 DEGREE = 5  # Radau IIA stages: order 9 at the interval ends, L-stable
 INTERVALS = 40  # torque intervals
-AFTER = 1.0  # s simulated with zero torque after T to measure the residual vibration
-DT_AFTER = 2e-3  # s between samples of the residual vibration (mode 2 of 2 cable elements: 15 ms)
 SUBSTEPS = 10  # re-simulation steps per OCP interval, the torque held at each step's midpoint
 # value: a piecewise-linear torque so applied gives the same residual vibration to 1 % as 40 do
 IPOPT = {
@@ -96,8 +102,9 @@ class RestToRest:
     t, torque : numpy.ndarray
         Grid times (s) and torques (N m); the torque is linear in between, zero at both ends.
     residual_vibration : float
-        Largest tip distance (m) from the target over :data:`AFTER` s after T, the optimal
-        torque re-simulated with the full model.
+        Largest tip distance (m) from the target over
+        :data:`ancf_core.control.resimulation.AFTER` s after T, the optimal torque
+        re-simulated with the full model.
     rigid_residual_vibration : float
         The same for the rigid arm's optimal torque.
     prediction_error : float
@@ -133,7 +140,8 @@ class RestToRest:
 
 def rest_to_rest(scene, angle: float, duration: float, *, torque_bound: float | None = None,
                  intervals: int | None = None, degree: int | None = None,
-                 ipopt: dict | None = None, form: str = "implicit") -> RestToRest:
+                 ipopt: dict | None = None, form: str = "implicit",
+                 options: SolverOptions | None = None) -> RestToRest:
     """Turn the beam of ``scene`` by ``angle`` (rad, counter-clockwise) in ``duration`` (s) from
     rest to rest, minimising int tau^2 dt with |tau| <= ``torque_bound`` (N m, optional).
 
@@ -142,6 +150,8 @@ def rest_to_rest(scene, angle: float, duration: float, *, torque_bound: float | 
     ``degree`` (default :data:`DEGREE`); ``ipopt`` adds or overrides options of :data:`IPOPT`
     (for both starts: if IPOPT fails from the sine guess, it starts once more from
     :func:`linear_optimum`; ``RestToRest.starts`` says which ran).
+    ``options``: tolerances and order of the re-simulations that check the result (default
+    the scene's ``[solver]``, compiled when a C compiler is found).
     Raises ValueError for a task the rigid arm cannot do within the bound.
     """
     start, cpu = time.perf_counter(), time.process_time()
@@ -153,10 +163,11 @@ def rest_to_rest(scene, angle: float, duration: float, *, torque_bound: float | 
     I_pin = pin_inertia(ocp)
     rigid = rigid_optimum(I_pin, angle, duration, torque_bound)
     tr = _transcribe(ocp, N, duration, angle, degree, torque_bound, ipopt, rigid.cost)
-    from ancf_core.engine.codecache import compiler
+    if options is None:
+        from ancf_core.engine.codecache import compiler
 
-    stepper = Stepper(ocp.model, SolverOptions.of(ocp.model.scene.solver,
-                                                  compiled=compiler() is not None))
+        options = SolverOptions.of(scene, compiled=compiler() is not None)
+    stepper = Stepper(ocp.model, options)
     t_grid = np.linspace(0.0, duration, N + 1)
     # Two starts, measured on the tasks of benchmarks/ocp_tasks.py and the shear element (MUMPS
     # pivtol 1e-2): from the smooth sine torque every task converged but 90 degrees in 2 periods
@@ -197,14 +208,6 @@ def rest_to_rest(scene, angle: float, duration: float, *, torque_bound: float | 
         prediction_error=float(np.hypot(*(predicted - resimulated).T).max()),
         held_modes=tr.modes, wall_time=time.perf_counter() - start,
         cpu_time=time.process_time() - cpu, runs=runs)
-
-
-def midpoint_torques(grid_torques, T: float, per_interval: int) -> np.ndarray:
-    """The piecewise-linear torque through ``grid_torques`` (N + 1 values, N m) at the midpoints
-    of ``per_interval`` equal steps per interval: what a Stepper holds over each step."""
-    N = len(grid_torques) - 1
-    t = (np.arange(N * per_interval) + 0.5) * T / (N * per_interval)
-    return np.interp(t, np.linspace(0.0, T, N + 1), grid_torques)
 
 
 @dataclass
@@ -384,36 +387,3 @@ def _initial_guess(tr: _Transcription, stepper: Stepper, grid_torques) -> np.nda
     V = np.vstack([P, X[nq:] / tr.x_scale[nq:, None]])
     inner = np.asarray(grid_torques)[1:-1] / tr.u_scale
     return np.concatenate([V.ravel(order="F"), inner])
-
-
-def resimulate(stepper: Stepper, torques, h: float, after: float = AFTER,
-               dt: float = DT_AFTER) -> dict:
-    """Hold each of ``torques`` (N m) for ``h`` (s), then zero torque for ``after`` (s), sampling
-    every ``dt`` (s). Returns time (s), tip_x, tip_y (m), the torque sequence and the root
-    cross-section's angle (rad) at the end of the torque."""
-    names = stepper.model.output_names
-    ix, iy = names.index("tip_x"), names.index("tip_y")
-    stepper.reset()
-    rows = [stepper.outputs()]
-    for u in torques:
-        stepper.step(h, [u])
-        rows.append(stepper.outputs())
-    e, _ = stepper.coordinates()
-    root_angle = float(stepper.model.beam.section_angle(ca.DM(e), "root"))
-    for _ in range(int(round(after / dt))):
-        stepper.step(dt, [0.0])
-        rows.append(stepper.outputs())
-    y = np.array(rows)
-    return {"time": y[:, 0], "tip_x": y[:, ix], "tip_y": y[:, iy], "root_angle_T": root_angle,
-            "torque": np.append(torques, 0.0), "T": len(torques) * h}
-
-
-def tip_deviation(run: dict, target) -> np.ndarray:
-    """|r_tip - target| (m) at every sample of a :func:`resimulate` run."""
-    return np.hypot(run["tip_x"] - target[0], run["tip_y"] - target[1])
-
-
-def residual_vibration(run: dict, target) -> float:
-    """Largest tip distance (m) from ``target`` after the torque of a :func:`resimulate` run."""
-    after = run["time"] >= run["T"] - 1e-12
-    return float(tip_deviation(run, target)[after].max())

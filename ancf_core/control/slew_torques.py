@@ -1,6 +1,6 @@
 """Torques for a rest-to-rest turn of a pinned arm by the angle a in the time T: the rigid arm's
-optimum (the comparison :func:`ancf_core.control.rest_to_rest.rest_to_rest` measures against) and the
-two initial guesses it starts IPOPT from.
+optimum (the comparison :func:`ancf_core.control.rest_to_rest.rest_to_rest` measures against)
+and the two initial guesses it starts IPOPT from.
 
 ::
 

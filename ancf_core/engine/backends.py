@@ -1,5 +1,5 @@
-"""The integrator backends of the stepping engine (:mod:`ancf_core.engine.stepper`): SUNDIALS IDA, or
-CVODE for an explicit ODE, in C through ``ida_driver.c`` on the compiled model, or through
+"""The integrator backends of the stepping engine (:mod:`ancf_core.engine.stepper`): SUNDIALS IDA,
+or CVODE for an explicit ODE, in C through ``ida_driver.c`` on the compiled model, or through
 scikit-sundae with Python callbacks on CasADi Functions. Both take the same :class:`Settings`
 and answer the same calls: ``set_p``, ``init``, ``solve``, ``stats``.
 """
@@ -55,29 +55,8 @@ IDA_FLAGS = {-1: "IDA_TOO_MUCH_WORK", -2: "IDA_TOO_MUCH_ACC", -3: "IDA_ERR_FAIL"
              -7: "IDA_LSOLVE_FAIL", -8: "IDA_RES_FAIL", -9: "IDA_REP_RES_ERR",
              -12: "IDA_FIRST_RES_FAIL", -14: "IDA_NO_RECOVERY", -22: "IDA_ILL_INPUT",
              -24: "IDA_BAD_EWT", -26: "IDA_BAD_T"}
-FLAG_ADVICE = {
-    -1: "more than solver.max_steps steps between two outputs: raise solver.max_steps, or loosen "
-        "solver.rtol / solver.atol (a stiff, damped scene: set solver.atol_v)",
-    -2: "solver.rtol / solver.atol ask for more than double precision gives here: loosen them",
-    -3: "the error test failed repeatedly: loosen solver.rtol / solver.atol, or set "
-        "solver.max_order = 2 and solver.atol_v for stiff modes",
-    -4: "Newton did not converge: set solver.max_order = 2, tighten solver.rtol, or use more "
-        "beam.elements",
-    -5: "the linear solver could not start: the model is too large for memory (beam.elements)",
-    -6: "the Newton matrix is singular: a mechanism too few joints hold (joints), or "
-        "solver.method = 'ggl'",
-    -7: "the Newton matrix is singular: a mechanism too few joints hold (joints), or "
-        "solver.method = 'ggl'",
-    -8: "the equations gave NaN or inf: the beam inverted or a number overflowed; check "
-        "material.E, gravity.g and loads[k].value, or tighten solver.rtol",
-    -9: "the equations gave NaN or inf repeatedly: check material.E, gravity.g and "
-        "loads[k].value, or tighten solver.rtol",
-    -12: "the equations gave NaN or inf at the start: check material.E, gravity.g and "
-         "loads[k].value",
-    -14: "the equations failed and IDA could not recover: tighten solver.rtol",
-    -22: "IDA refused its input: check solver.rtol, solver.atol and solver.t_end",
-    -24: "an error weight became zero: raise solver.atol (and solver.atol_v)",
-}
+# What each flag asks the user to change in the scene is the run room's (ancf_core.run.advice,
+# keyed by these names): the engine reports what failed, the run says what to do about it.
 
 
 @dataclass
@@ -106,7 +85,8 @@ class Settings:
 
 
 class CompiledIda:
-    """IDA in C on the compiled residual (ancf_core/engine/ida_driver.c): no Python inside a step."""
+    """IDA in C on the compiled residual (ancf_core/engine/ida_driver.c): no Python inside a
+    step."""
 
     def __init__(self, library: str, settings: Settings, n: int, n_p: int):
         load_sundials()
@@ -307,14 +287,14 @@ class _TooMuchWork:
     success, status = False, -1
 
     def __init__(self, last):
-        self.t, self.y, self.yp, self.nfev, self.njev = last.t, last.y, last.yp, last.nfev, last.njev
+        self.t, self.y, self.yp = last.t, last.y, last.yp
+        self.nfev, self.njev = last.nfev, last.njev
 
 
 STAT_NAMES = ("nsteps", "nfevals", "nlinsetups", "netfails", "nncfails")
 
 
 def flag_text(flag: int) -> str:
-    """A SUNDIALS flag's name, with what to change in the scene where that is known."""
-    name = IDA_FLAGS.get(flag, f"IDA flag {flag}")
-    advice = FLAG_ADVICE.get(flag)
-    return f"{name} ({advice})" if advice else name
+    """A SUNDIALS flag's name (``IDA_CONV_FAIL``), or ``IDA flag <n>`` for one not in
+    :data:`IDA_FLAGS`; :func:`ancf_core.run.advice.with_flag_advice` adds what to change."""
+    return IDA_FLAGS.get(flag, f"IDA flag {flag}")

@@ -1,14 +1,13 @@
 """A run: a scene's motion at its output times, on the one stepping engine.
 
-:class:`ancf_core.engine.stepper.Stepper` advances from output time to output time without restarting
-(IDA steps past an output time and interpolates there, as with any output grid), so a run and
-an FMU's communication steps share one integrator and one set of options. Each output is one
-progress tick; a failure keeps every output computed before it.
+:class:`ancf_core.engine.stepper.Stepper` advances from output time to output time without
+restarting (IDA steps past an output time and interpolates there, as with any output grid), so
+a run and an FMU's communication steps share one integrator and one set of options. Each output
+is one progress tick; a failure keeps every output computed before it.
 """
 
 from __future__ import annotations
 
-import logging
 import time
 from dataclasses import dataclass, field
 
@@ -19,29 +18,10 @@ from ancf_core.model.build import SceneModel
 from ancf_core.engine.options import SolverOptions
 from ancf_core.engine.stepper import IntegrationError, Stepper
 
-__all__ = ["INTERRUPTED", "IntegrationError", "Trajectory", "integrate", "request_stop",
-           "failure_cycle_advice"]
-
-log = logging.getLogger(__name__)
+__all__ = ["INTERRUPTED", "IntegrationError", "Trajectory", "integrate", "output_times"]
 
 INTERRUPTED = "interrupted (SIGINT or SIGTERM)"
 """The failure of a run stopped by the user: it ends at the last output before the signal."""
-
-_STOP = {"requested": False}
-
-
-def request_stop() -> None:
-    """Ask the running :func:`integrate` to stop at its next output time, as interrupted. For a
-    signal handler: the KeyboardInterrupt it also raises can be lost when it lands inside an
-    integrator callback called from C (a landing check saw the SIGINT test's 20 s run go on to
-    its end)."""
-    _STOP["requested"] = True
-
-# Share of IDA steps that fail its error test above which a run is in a failure cycle: the
-# damped steel cantilevers at atol_v = atol failed 50-92 % of their steps (12x the cost of the
-# scenes' atol_v = 100 atol, up to 4e-6 m off at rtol 1e-8; docs/performance.md, "Velocity
-# tolerance on damped steel"), healthy runs measured 0-5 % (the default pendulum 0-2 %).
-FAILURE_CYCLE_SHARE = 0.25
 
 
 @dataclass(frozen=True)
@@ -67,21 +47,6 @@ class Trajectory:
     failure: str | None = None
 
 
-def failure_cycle_advice(stats: dict, solver) -> str | None:
-    """A warning when IDA failed its error test on more than FAILURE_CYCLE_SHARE of its steps
-    (at least 100 steps), else None: the run was far dearer, and often less accurate, than its
-    tolerances promise."""
-    steps, fails = int(stats.get("nsteps", 0)), int(stats.get("netfails", 0))
-    if steps < 100 or fails <= FAILURE_CYCLE_SHARE * steps:
-        return None
-    hint = ("set solver.atol_v (m/s) to about 100 atol for a stiff, damped scene"
-            if getattr(solver, "atol_v", 0.0) <= 0 else "tighten rtol or loosen solver.atol_v")
-    return (f"the integrator failed its error test on {fails} of {steps} steps "
-            f"({100 * fails / steps:.0f} %): a failure cycle, usually fast damped modes whose "
-            f"velocities are held to atol = {solver.atol:g}; {hint} (docs/performance.md, "
-            f"\"Velocity tolerance on damped steel\")")
-
-
 # Relative slack in t_end / dt_out: 1.0 / 0.01 is 99.99999999999999 in binary, and an output
 # grid that ends one step short of t_end because of it would be wrong
 GRID_SLACK = 1e-9
@@ -100,7 +65,7 @@ def output_times(solver) -> np.ndarray:
 
 
 def integrate(model: SceneModel, options: SolverOptions, times, u=None,
-              progress: bool | None = None, on_output=None) -> Trajectory:
+              progress: bool | None = None, on_output=None, stop=None) -> Trajectory:
     """Integrate the model's motion from its reference configuration at rest.
 
     Parameters
@@ -119,6 +84,14 @@ def integrate(model: SceneModel, options: SolverOptions, times, u=None,
     on_output : callable, optional
         ``on_output(t, e, v)`` at every output time (s) as it is reached, t = 0 first, e.g. a
         :class:`ancf_core.run.results.ResultsStream`.
+    stop : threading.Event, optional
+        The run's stop request: once set (e.g. by a signal handler), the run ends at its next
+        output time with the failure :data:`INTERRUPTED`. A signal's KeyboardInterrupt alone
+        can be lost when it lands inside an integrator callback called from C (a landing check
+        saw the SIGINT test's 20 s run go on to its end).
+
+    Its statistics carry IDA's step and error-test counts; what they advise (a failure cycle)
+    is the run room's to tell (:mod:`ancf_core.run.advice`).
     """
     cpu0, wall0 = time.process_time(), time.perf_counter()
     stepper = Stepper(model, options)
@@ -131,7 +104,6 @@ def integrate(model: SceneModel, options: SolverOptions, times, u=None,
     if on_output is not None:
         on_output(0.0, E[0], V[0])
     failure = None
-    _STOP["requested"] = False
     bar = tqdm(total=len(times) - 1, unit="out", disable=None if progress is None else not progress)
     for t_out in times[1:]:
         try:
@@ -148,7 +120,7 @@ def integrate(model: SceneModel, options: SolverOptions, times, u=None,
         if on_output is not None:
             on_output(float(t_out), E[-1], V[-1])
         bar.update(1)
-        if _STOP["requested"]:  # a signal whose KeyboardInterrupt did not reach this loop
+        if stop is not None and stop.is_set():  # a signal whose KeyboardInterrupt got lost
             failure = INTERRUPTED
             break
     bar.close()
@@ -156,8 +128,5 @@ def integrate(model: SceneModel, options: SolverOptions, times, u=None,
     stats.update(cpu_time=time.process_time() - cpu0, wall_time=time.perf_counter() - wall0,
                  build_cpu_time=build_cpu, started_at=started_at, form=stepper.form,
                  compiled=stepper.compiled)
-    advice = failure_cycle_advice(stats, options)
-    if advice:
-        log.warning(advice)
     N = len(E)
     return Trajectory(times[:N], np.array(E), np.array(V), stats, failure)

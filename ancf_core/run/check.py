@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ancf_core.engine.accuracy import CHOSEN_KEYS, check_settings, fastest_frequency
+from ancf_core.engine.accuracy import CHOSEN_KEYS, check_settings, chosen_settings
 from ancf_core.engine.options import SolverOptions
 
 log = logging.getLogger(__name__)
@@ -93,10 +93,10 @@ class AccuracyCheck:
     def _horizon_advice(self) -> str | None:
         if self.horizon is None:
             return None
-        return (f"from t = {self.horizon:.4g} s on the run and one at rtol / {CHECK_FACTOR:g} differ "
-                f"by more than {HORIZON_DISTANCE * 1e3:g} mm (largest node distance "
-                f"{self.error_max:.3g} m): positions after it are not a result of the model at this "
-                f"tolerance. Tighten solver.rtol and solver.atol to push it out, or read what "
+        return (f"from t = {self.horizon:.4g} s on the run and one at rtol / {CHECK_FACTOR:g} "
+                f"differ by more than {HORIZON_DISTANCE * 1e3:g} mm (largest node distance "
+                f"{self.error_max:.3g} m): positions after it are not a result of the model at "
+                f"this tolerance. Tighten solver.rtol and solver.atol to push it out, or read what "
                 f"stays meaningful (energies, time averages; docs/verification.md, \"How far a "
                 f"trajectory is valid\")")
 
@@ -116,16 +116,15 @@ def check_accuracy(scene, results, options: SolverOptions | None = None,
     is logged."""
     from ancf_core.run.simulation import simulate
 
-    options = options or SolverOptions.of(scene.solver)
-    reference = check_settings(scene.solver, options, scene.beam.length,
-                               fastest_frequency(scene.beam, scene.material), factor)
+    options = options or SolverOptions.of(scene)
+    reference = check_settings(scene, options, factor)
     tight = simulate(scene, reference, progress=False, model=model)
     n = min(len(results["time"]), len(tight["time"]))
     a, b = node_positions(results, scene)[:n], node_positions(tight, scene)[:n]
     error = np.linalg.norm(a - b, axis=2).max(axis=1)
     beyond = np.nonzero(error > HORIZON_DISTANCE)[0]
     t = np.asarray(results["time"][:n])
-    chosen = dict(scene.solver.chosen or ())
+    chosen = chosen_settings(scene)
     check = AccuracyCheck(t, error, reference, float(t[beyond[0]]) if beyond.size else None,
                           scene.solver.accuracy,
                           tuple(k for k in CHOSEN_KEYS if k not in chosen))

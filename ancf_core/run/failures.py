@@ -14,6 +14,7 @@ import importlib
 import os
 import signal
 import sys
+import threading
 import traceback
 
 DEBUG_ENV = "ANCF_DEBUG"
@@ -46,13 +47,15 @@ def signal_of(err: BaseException) -> int:
 
 class StopSignals:
     """Context manager: SIGINT, SIGTERM and SIGHUP stop the run at its next output (a batch
-    system's kill or a closed terminal, not only Ctrl-C). The handler asks the integration loop
-    to stop (:func:`ancf_core.engine.integrate.request_stop`) and raises :class:`Interrupted` for
-    whatever else is running (model build, statics). ``received`` is the last signal (or None),
-    ``status`` its exit status, ``reason`` the words run.json records."""
+    system's kill or a closed terminal, not only Ctrl-C). The handler sets ``stop``, the stop
+    request of this command's run (pass it to ``simulate(..., stop=signals.stop)``), and raises
+    :class:`Interrupted` for whatever else is running (model build, statics). ``received`` is
+    the last signal (or None), ``status`` its exit status, ``reason`` the words run.json
+    records."""
 
     def __init__(self) -> None:
         self.received: int | None = None
+        self.stop = threading.Event()
         self._previous: dict = {}
 
     @property
@@ -64,10 +67,8 @@ class StopSignals:
         return f"interrupted ({signal.Signals(self.received or signal.SIGINT).name})"
 
     def _handle(self, signum, frame) -> None:
-        from ancf_core.engine.integrate import request_stop
-
         self.received = signum
-        request_stop()
+        self.stop.set()
         raise Interrupted(signum)
 
     def __enter__(self) -> "StopSignals":
@@ -93,7 +94,8 @@ def require(modules: tuple[str, ...], command: str, extra: str) -> None:
         try:
             importlib.import_module(name)
         except ImportError:
-            raise MissingExtra(f"{command} needs {name}: pip install 'ancf-beam[{extra}]'") from None
+            raise MissingExtra(
+                f"{command} needs {name}: pip install 'ancf-beam[{extra}]'") from None
 
 
 @contextlib.contextmanager

@@ -122,7 +122,8 @@ def prepare_file(out, suffix: str) -> Path:
             raise OutputError(f"--out {shown(out)}: is a folder; give a file name ending in "
                               f"{suffix}")
     except OSError as err:  # a name too long for the file system
-        raise OutputError(f"--out {shown(out)}: cannot be written ({err.strerror or err})") from None
+        raise OutputError(
+            f"--out {shown(out)}: cannot be written ({err.strerror or err})") from None
     if path.suffix != suffix:
         raise OutputError(f"--out {shown(out)}: give a file name ending in {suffix}")
     _usable_folder(path.parent, out)

@@ -109,7 +109,8 @@ def write_csv(path, data: np.ndarray) -> None:
     """Write a structured array as CSV: a header of its field names, 12 significant digits."""
     names = data.dtype.names
     columns = np.column_stack([data[n] for n in names])
-    np.savetxt(new_file(path), columns, delimiter=",", header=",".join(names), comments="", fmt=CSV_FORMAT)
+    np.savetxt(new_file(path), columns, delimiter=",", header=",".join(names), comments="",
+               fmt=CSV_FORMAT)
 
 
 FLUSH_INTERVAL = 0.5

@@ -1,4 +1,5 @@
-"""The convenience call on top of the pipeline: scene -> model -> DAE -> the stepping engine -> results."""
+"""The convenience call on top of the pipeline: scene -> model -> DAE -> the stepping engine ->
+results."""
 
 from __future__ import annotations
 
@@ -10,11 +11,13 @@ import time
 import numpy as np
 
 from ancf_core.engine import codecache
-from ancf_core.engine.accuracy import fastest_frequency, report as accuracy_report
+from ancf_core.engine.accuracy import report as accuracy_report
 from ancf_core.engine.compiled import outputs_function, outputs_request, prepare
 from ancf_core.engine.integrate import IntegrationError, integrate, output_times
 from ancf_core.engine.stepper import engine_request
 from ancf_core.model.build import SceneModel, build_model
+from ancf_core.run import advice
+from ancf_core.run.advice import start_failure  # noqa: F401 - its former place (tests)
 from ancf_core.run.results import Results, structured
 from ancf_core.engine.options import SolverOptions
 from casadi_models.vocabulary import COORDS_PER_NODE
@@ -23,7 +26,7 @@ log = logging.getLogger(__name__)
 
 
 def simulate(scene, options: SolverOptions | None = None, *, progress: bool | None = None,
-             model: SceneModel | None = None, on_output=None, sensitivities=()) -> Results:
+             model: SceneModel | None = None, on_output=None, stop=None) -> Results:
     """Simulate ``scene`` from rest in its reference configuration.
 
     Parameters
@@ -33,8 +36,8 @@ def simulate(scene, options: SolverOptions | None = None, *, progress: bool | No
         which is loaded (``load_scene(path)``).
     options : SolverOptions, optional
         DAE form, tolerances, order, step limit, compiled or not (default: the scene's
-        ``[solver]`` table, ``SolverOptions.of(scene.solver)``; e.g.
-        ``SolverOptions.of(scene.solver, compiled=False)`` to run interpreted). The output grid
+        ``[solver]`` table, ``SolverOptions.of(scene)``; e.g.
+        ``SolverOptions.of(scene, compiled=False)`` to run interpreted). The output grid
         is the scene's ``solver.t_end`` and ``solver.dt_out``.
     progress : bool, optional
         Progress bar (default: only on a terminal).
@@ -44,16 +47,16 @@ def simulate(scene, options: SolverOptions | None = None, *, progress: bool | No
     on_output : callable, optional
         ``on_output(t, e, v)`` at each output time as it is reached (e.g.
         :class:`ancf_core.run.results.ResultsStream`, which writes results.csv as the run goes).
-    sensitivities : sequence of str, optional
-        Scene keys of runtime parameters (``material.E``, ``gravity.g``, ``material.damping``,
-        ``loads[k].value[i]``): adds the columns ``d_<output>__d_<key>`` (output unit /
-        parameter unit), IDAS forward sensitivities through CasADi along this run
-        (:mod:`ancf_core.studies.sensitivities`). The keys are checked before anything is built.
+    stop : threading.Event, optional
+        This run's stop request (a signal handler sets it): the run ends at its next output
+        time and raises IntegrationError with ``reason`` INTERRUPTED.
 
     Returns
     -------
     Results
-        Outputs by name (see ``docs/scenes.md`` and :mod:`ancf_core.model.outputs`).
+        Outputs by name (see ``docs/scenes.md`` and :mod:`ancf_core.model.outputs`). The
+        sensitivities' columns are added by :func:`ancf_core.studies.sensitivities.simulate`
+        (the public :func:`ancf_core.simulation.simulate` with ``sensitivities=``).
 
     Raises
     ------
@@ -66,11 +69,7 @@ def simulate(scene, options: SolverOptions | None = None, *, progress: bool | No
         When ``scene`` is neither a Scene nor a path.
     """
     scene = as_scene(scene)
-    options = options or SolverOptions.of(scene.solver)
-    if sensitivities:
-        from ancf_core.studies.sensitivities import check_keys
-
-        sensitivities = check_keys(scene, sensitivities)
+    options = options or SolverOptions.of(scene)
     tell_locking(scene)
     check_memory(scene, options.compiled)
     if model is None:
@@ -89,33 +88,28 @@ def simulate(scene, options: SolverOptions | None = None, *, progress: bool | No
     prepared = time.perf_counter() - wall
     try:
         traj = integrate(model, options, output_times(scene.solver), progress=progress,
-                         on_output=on_output)
+                         on_output=on_output, stop=stop)
     except RuntimeError as err:
-        failure = start_failure(scene, err)
+        failure = advice.start_failure(scene, err)
         if failure is None:
             raise
         raise failure from None
     traj.stats["compile_wall_time"] = prepared  # finding (or first compiling) the libraries
     traj.stats["options"] = dataclasses.asdict(options)
-    order_chosen = "max_order" in dict(scene.solver.chosen or ())
-    traj.stats["accuracy"] = accuracy_report(
-        scene.solver, options,
-        fastest_frequency(scene.beam, scene.material) if order_chosen else None)
+    traj.stats["accuracy"] = accuracy_report(scene, options)
     results = evaluate_outputs(model, traj.t, traj.e, traj.v, traj.stats, traj.failure,
                                compiled=traj.stats["compiled"], scene=scene)
-    advice = energy_drift_advice(results, scene, options)
-    if advice:
-        log.warning(advice)
-        results.stats.setdefault("warnings", []).append(advice)
-    if sensitivities:
-        from ancf_core.studies.sensitivities import with_sensitivities
-
-        results = with_sensitivities(results, scene, sensitivities, options)
+    for text in (advice.failure_cycle_advice(traj.stats, options),
+                 advice.energy_drift_advice(results, scene, options)):
+        if text:
+            log.warning(text)
+            results.stats.setdefault("warnings", []).append(text)
     if traj.failure is not None:
-        t_reached = float(traj.t[-1])
+        t_reached, reason = float(traj.t[-1]), advice.with_flag_advice(traj.failure)
+        results = dataclasses.replace(results, failure=reason)
         raise IntegrationError(
             f"integration failed after t = {t_reached:.6g} s of {scene.solver.t_end:g} s: "
-            f"{traj.failure}", t_reached, traj.failure, results)
+            f"{reason}", t_reached, reason, results)
     return results
 
 
@@ -132,22 +126,6 @@ def as_scene(scene):
                     f"or the path of a scene file, got a {type(scene).__name__}")
 
 
-def start_failure(scene, err: RuntimeError) -> ValueError | None:
-    """A ValueError naming the beam's keys for CasADi's failure to solve the consistent start
-    (the KKT system [M -C_e'; C_e 0] of the initial accelerations), else None. Its linear solve
-    refuses a matrix whose entries span about 1e15 (measured: a 4-element pendulum with
-    beam.height = 1e-5 m or a 1 mm beam of 0.1 mm section), within what the scene checks pass."""
-    text = str(err)
-    if "Evaluation failed" not in text or "consistent" not in text:
-        return None
-    b, m = scene.beam, scene.material
-    return ValueError(
-        f"beam.length = {b.length!r} ({b.elements} elements), beam.height = {b.height!r}, "
-        f"beam.width = {b.width!r}, material.rho = {m.rho!r}: CasADi could not solve for the "
-        "start's accelerations (its mass matrix, in SI units, spans more decades than the "
-        "solve resolves); use a unit of length near the beam's size, or a thicker section")
-
-
 DENSE_COPIES = 1.05
 """Dense N x N matrices of doubles the interpreted engine (scikit-sundae's IDA with Python
 callbacks) holds, N its unknowns (:func:`unknowns`): measured peak memory 0.45, 1.34 and 4.8 GB
@@ -160,9 +138,18 @@ cross-section's orientation; the crank tip's position; the distance from the gui
 
 
 def unknowns(scene, method: str | None = None) -> int:
-    """Unknowns of the integrated DAE: velocities and positions (2 n for n coordinates), then
-    one multiplier per constraint equation (``ggl`` a correction each too); ``eliminate``
-    integrates the velocities and positions of the free coordinates alone (an upper bound)."""
+    """Unknowns of the integrated DAE of ``scene`` (``method``, default ``solver.method``),
+    counted before any model is built, term by term from the layout of
+    :func:`casadi_models.implicit.implicit_dae` (tests/integration/test_simulate.py holds it
+    to the built DAE's ``size``):
+
+    - ``y = [v; e]``: the velocities and the positions of the n nodal coordinates, 2 n;
+    - ``index1``: then the m multipliers lambda (one per constraint equation,
+      :data:`CONSTRAINT_EQUATIONS`);
+    - ``ggl``: lambda and GGL's correction mu, 2 m;
+    - ``eliminate``: ``[q; w]`` of the free coordinates alone, fewer than 2 n: 2 n is its
+      upper bound (which coordinates a joint frees is only known once it is built).
+    """
     method = scene.solver.method if method is None else method
     n = COORDS_PER_NODE[scene.beam.element] * (scene.beam.elements + 1)
     m = sum(CONSTRAINT_EQUATIONS[j.kind] for j in scene.joints)
@@ -195,54 +182,18 @@ def check_memory(scene, compiled: bool | str | None = None) -> None:
     machine's memory: such a run would swap or be killed without a word."""
     from ancf_core.scene.messages import SceneError
 
-    need, have = memory_estimate(scene, compiled), physical_memory()
-    if need > 0.5 * have:
-        raise SceneError([
-            f"beam.elements = {scene.beam.elements}: the interpreted engine (no C compiler, or "
-            f"solver.compiled = false) would hold about {need / 1e9:.3g} GB of dense Newton "
-            f"matrices, more than half this machine's {have / 1e9:.3g} GB; use fewer elements "
-            f"or compiled code (a C compiler and solver.compiled = 'auto')"])
+    refusal = advice.memory_advice(scene, memory_estimate(scene, compiled), physical_memory())
+    if refusal:
+        raise SceneError([refusal])
 
 
 def tell_locking(scene) -> None:
     """Log :func:`ancf_core.run.advice.locking_advice` for ``scene`` (warnings, then notes)."""
-    from ancf_core.run.advice import locking_advice
-
-    warnings, notes = locking_advice(scene)
+    warnings, notes = advice.locking_advice(scene)
     for text in warnings:
         log.warning(text)
     for text in notes:
         log.info(text)
-
-
-ENERGY_DRIFT = 0.01
-"""Share of the energy scale by which T + U + V may leave its start in a conservative scene
-before a run says so: the default pendulum drifts 1e-6 of it at the default tolerances, steel at
-rtol = atol = 1e-2 ended at 2x the scale and reported "ok" (measured)."""
-
-
-def energy_drift_advice(results: Results, scene,
-                        options: SolverOptions | None = None) -> str | None:
-    """A warning when a conservative scene's total energy drifted by more than ENERGY_DRIFT of
-    its energy scale (the largest kinetic, strain or potential energy change), else None.
-    Conservative: no damping, no driven joint (crank), no input signal (FMU inputs are zero in a
-    direct run)."""
-    options = options or SolverOptions.of(scene.solver)
-    names = results.names
-    if (scene.material.damping > 0 or any(j.kind == "crank" for j in scene.joints) or scene.inputs
-            or "energy_total" not in names or len(results.data) < 2):
-        return None
-    E = results["energy_total"]
-    V = results["energy_potential"]
-    scale = max(np.abs(results["energy_kinetic"]).max(), np.abs(results["energy_strain"]).max(),
-                np.abs(V - V[0]).max())
-    drift = float(np.abs(E - E[0]).max())
-    if scale <= 0 or drift <= ENERGY_DRIFT * scale:
-        return None
-    return (f"the total energy drifted by {drift:.3g} J, {100 * drift / scale:.0f} % of the "
-            f"energy scale {scale:.3g} J, in a scene that conserves it: the integration error is "
-            f"large; tighten solver.rtol and solver.atol (now {options.rtol:g}, "
-            f"{options.atol:g})")
 
 
 def require_same_model(model: SceneModel, scene) -> None:

@@ -28,6 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import MatrixRankWarning, spsolve
 
+from ancf_core.run.advice import NO_EQUILIBRIUM, strain_advice
 from ancf_core.model.build import SceneModel, build_model
 from ancf_core.run.results import structured
 
@@ -196,9 +197,7 @@ def solve_static(scene, *, steps: int | None = None, tol: float = 1e-10, max_ite
         if x_new is None:
             ds, cuts = 0.5 * (target - s), cuts + 1
             if ds < MIN_INCREMENT:
-                hint = "" if path else (
-                    "; no load factor converged: do the joints hold every rigid motion of the "
-                    "beam? (a pinned pendulum under gravity has no equilibrium near its reference)")
+                hint = "" if path else f"; {NO_EQUILIBRIUM}"
                 raise StaticError(
                     f"static solution failed: Newton did not converge from load factor {s:.6g} "
                     f"to {target:.6g} ({reason}); equilibrium reached up to load factor "
@@ -219,8 +218,6 @@ def solve_static(scene, *, steps: int | None = None, tol: float = 1e-10, max_ite
 def _with_strain_warning(result: StaticResult, model: SceneModel) -> StaticResult:
     """``result`` with a warning (logged) when its last equilibrium strains the beam beyond
     what the material law is meant for (:func:`ancf_core.run.advice.strain_advice`)."""
-    from ancf_core.run.advice import strain_advice
-
     strain, at = model.beam.largest_strain(result.e)
     advice = strain_advice(strain, at, model.scene.material.law)
     if advice is None:

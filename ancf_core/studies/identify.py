@@ -9,14 +9,14 @@ of a file, :func:`identify` finds the values of the chosen parameters (``materia
 
 by scipy's trust-region least squares (``scipy.optimize.least_squares``, method ``trf``, a
 Gauss-Newton / Levenberg-Marquardt type method) with the Jacobian from the IDAS forward
-sensitivities of :mod:`ancf_core.studies.sensitivities`, never differences. Positive parameters that start
-above 0 are fitted as their logarithm (E spans decades; a step cannot make it negative); one
-that starts at 0 (the damping of an undamped scene) is fitted as itself, bounded below by 0.
+sensitivities of :mod:`ancf_core.studies.sensitivities`, never differences. Positive parameters
+that start above 0 are fitted as their logarithm (E spans decades; a step cannot make it
+negative); one that starts at 0 (the damping of an undamped scene) is fitted as itself, bounded below by 0.
 
 Standard errors come from the Jacobian and the residual at the optimum, Cov = s^2 (J'J)^-1 with
 s^2 = |r|^2 / (m - k) (m residuals, k parameters), computed from the column-scaled Jacobian
-(:mod:`ancf_core.studies.fit_statistics`: E and a damping time differ by ten decades, J'J in SI units
-is singular to double precision); the intervals are the Wald intervals estimate +-
+(:mod:`ancf_core.studies.fit_statistics`: E and a damping time differ by ten decades, J'J in SI
+units is singular to double precision); the intervals are the Wald intervals estimate +-
 t_(1 - alpha/2, m - k) se, the linearisation of the model at the optimum. A converged fit can
 still be implausible (data in millimetres fitted as metres drive E to 0): such a fit, and a
 parameter combination the data do not determine, is a warning on the ``ancf_core`` logger and
@@ -37,8 +37,9 @@ import numpy as np
 
 from ancf_core.studies.fit_statistics import implausibilities, wald_statistics
 from ancf_core.scene.messages import SceneError, suggestion
-from ancf_core.studies.sensitivities import (DAMPING_KEY, SensitivityModel, check_keys, parameter_units,
-                                     parameter_values)
+from ancf_core.studies.parameter_keys import (DAMPING_KEY, check_keys, parameter_units,
+                                              parameter_values)
+from ancf_core.studies.sensitivities import SensitivityModel
 from ancf_core.engine.options import SolverOptions
 
 log = logging.getLogger(__name__)
@@ -214,14 +215,17 @@ class _Problem:
     def run(self, values):
         """Results of the model at parameter ``values`` (SI) at the data's times (and 0)."""
         from ancf_core.engine.integrate import IntegrationError, integrate
+        from ancf_core.run import advice
         from ancf_core.run.simulation import evaluate_outputs
 
         model = _with_defaults(self.sm.model, self.keys, values)
         traj = integrate(model, self.options, self.times, progress=False)
+        if cycle := advice.failure_cycle_advice(traj.stats, self.options):
+            log.warning(cycle)
         if traj.failure is not None:
+            reason = advice.with_flag_advice(traj.failure)
             raise IntegrationError(f"the run at {dict(zip(self.keys, values))} failed after t = "
-                                   f"{traj.t[-1]:.6g} s: {traj.failure}", float(traj.t[-1]),
-                                   traj.failure)
+                                   f"{traj.t[-1]:.6g} s: {reason}", float(traj.t[-1]), reason)
         self.runs += 1
         scene = _scene_at(self.scene, self.keys, values)
         return evaluate_outputs(model, traj.t, traj.e, traj.v, traj.stats,
@@ -286,7 +290,7 @@ def identify(scene, data, fit, *, sigma=None, start=None, options: SolverOptions
         ``time`` (s, >= 0, increasing) and measured columns named after the scene's outputs
         (their SI units), e.g. from :func:`read_measurements`.
     fit : sequence of str
-        Scene keys of runtime parameters (:func:`ancf_core.studies.sensitivities.sensitivity_keys`).
+        Scene keys of runtime parameters (:func:`.parameter_keys.sensitivity_keys`).
     sigma : dict of str to float, optional
         Scale of each column's residual (its units; default 1): weights columns of different
         units or noise levels.
@@ -313,7 +317,7 @@ def identify(scene, data, fit, *, sigma=None, start=None, options: SolverOptions
     keys = check_keys(scene, fit, "fit")
     columns = check_data(scene, data)
     p_start = _start_values(scene, data, keys, columns, sigma or {}, start or {}, confidence)
-    options = options or SolverOptions.of(scene.solver)
+    options = options or SolverOptions.of(scene)
     problem = _Problem(scene, data, keys, sigma or {}, options)
     # theta: log p for a positive parameter that starts > 0, else p over its scale
     log_fit = np.array([k in POSITIVE and p > 0 for k, p in zip(keys, p_start)])

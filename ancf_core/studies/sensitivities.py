@@ -1,9 +1,9 @@
 """Exact sensitivities of a run's outputs to its runtime parameters: IDAS forward sensitivities
 through CasADi.
 
-``d y_i(t) / d p_j`` for every output y_i (:mod:`ancf_core.model.outputs`) at every output time and
-every chosen parameter p_j of the parameter table (:mod:`ancf_core.model.parameters`: ``material.E``,
-``gravity.g``, ``material.damping``, ``loads[k].value...``), as results columns
+``d y_i(t) / d p_j`` for every output y_i (:mod:`ancf_core.model.outputs`) at every output time
+and every chosen parameter p_j of the parameter table (:mod:`ancf_core.model.parameters`:
+``material.E``, ``gravity.g``, ``material.damping``, ``loads[k].value...``), as results columns
 ``d_<output>__d_<key>`` (units: the output's over the parameter's).
 
 How: the scene's DAE form (:mod:`casadi_models.dae`, the same form the run integrates) goes to
@@ -16,8 +16,10 @@ E, g, ... included). Nothing is differenced. The trajectory itself is the plain 
 sensitivities.
 
 Each parameter is differentiated relative to its value, p_j = p_j0 (1 + s_j) (by a scale of its
-own where p_j0 = 0, :data:`ZERO_SCALES`), so that the sensitivity states have the size of the
-states and the integrator's absolute tolerances fit them.
+own where p_j0 = 0, :data:`ancf_core.studies.parameter_keys.ZERO_SCALES`), so that the
+sensitivity states have the size of the states and the integrator's absolute tolerances fit
+them. A run with its sensitivities: :func:`simulate_with_sensitivities` (the public
+``ancf_core.simulation.simulate(..., sensitivities=...)``).
 """
 
 from __future__ import annotations
@@ -29,17 +31,13 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
-from ancf_core.scene.messages import SceneError, suggestion
-from ancf_core.model.parameters import NUMBER, parameter_table
+from ancf_core.engine.integrate import IntegrationError
 from ancf_core.engine.options import SolverOptions
+from ancf_core.studies.parameter_keys import (DAMPING_KEY, DAMPING_PLACEHOLDER, check_keys,
+                                              column_name, parameter_scales, parameter_units,
+                                              parameter_values)
 
 log = logging.getLogger(__name__)
-
-DAMPING_KEY = "material.damping"
-# The damping term exists in a model only when the scene's damping is > 0 (its presence shapes
-# the code, parameters.py); a model asked for d/d damping at 0 is built with the term and this
-# placeholder, which u then replaces by the actual value (0 multiplies the term out exactly)
-DAMPING_PLACEHOLDER = 1.0  # s
 
 # IDACalcIC's first output time as a share of the integration interval: the algebraic states
 # and x' at the start are computed there (consistent values of the augmented system, whose
@@ -48,72 +46,8 @@ DAMPING_PLACEHOLDER = 1.0  # s
 # same sensitivities as exactly consistent init_xdot to 5e-13 (default pendulum, measured).
 FIRST_TIME = 1e-4
 # IDAS takes the algebraic states (multipliers, accelerations) out of its error test, as the
-# engine does (ida_backends.MULTIPLIER_ATOL): they follow the differential states.
+# engine does (engine.backends.MULTIPLIER_ATOL): they follow the differential states.
 SUPPRESS_ALGEBRAIC = True
-
-
-def sensitivity_keys(scene) -> tuple[str, ...]:
-    """The scene keys a run of ``scene`` can be differentiated by: the numbers of its parameter
-    table, and ``material.damping`` even when the scene's damping is 0 (no model is built)."""
-    keys = [p.key for p in parameter_table(scene, ()) if p.kind == NUMBER]
-    if DAMPING_KEY not in keys:
-        keys.insert(2, DAMPING_KEY)
-    return tuple(keys)
-
-
-def check_keys(scene, keys, option: str = "sensitivities") -> tuple[str, ...]:
-    """``keys`` as a tuple when each is a runtime parameter of ``scene`` (once); else SceneError
-    naming every bad key (``option`` is what the caller calls them, e.g. ``--sensitivity``) and
-    listing the valid ones. No model is built."""
-    if isinstance(keys, str):
-        keys = (keys,)
-    keys = tuple(keys)
-    valid = sensitivity_keys(scene)
-    problems = []
-    for key in keys:
-        if key not in valid:
-            problems.append(f"{option} {key!r}: not a runtime parameter of this scene"
-                            f"{suggestion(key, valid)}; the valid keys are {', '.join(valid)}")
-    for key in sorted({k for k in keys if keys.count(k) > 1}):
-        problems.append(f"{option} {key!r}: given {keys.count(key)} times")
-    if not keys:
-        problems.append(f"{option}: no key given; the valid keys are {', '.join(valid)}")
-    if problems:
-        raise SceneError(problems)
-    return keys
-
-
-def column_name(output: str, key: str) -> str:
-    """The results column of d output / d key: ``d_tip_x__d_material.E``."""
-    return f"d_{output}__d_{key}"
-
-
-def parameter_units(scene) -> dict[str, str]:
-    """Scene key -> SI unit of every differentiable parameter."""
-    units = {p.key: p.unit for p in parameter_table(scene, ()) if p.kind == NUMBER}
-    units.setdefault(DAMPING_KEY, "s")
-    return units
-
-
-def parameter_values(scene, keys) -> np.ndarray:
-    """The scene's values of ``keys`` (SI units)."""
-    table = {p.key: p.default for p in parameter_table(scene, ())}
-    return np.array([table.get(k, 0.0) if k != DAMPING_KEY else scene.material.damping
-                     for k in keys], float)
-
-
-ZERO_SCALES = {DAMPING_KEY: 1e-4}
-"""The scale (SI) by which a parameter is differentiated where its value is 0, else 1: the
-damping's (s). At 1 s, d/d damping at 0 failed IDACalcIC's line search (the augmented Newton
-matrix's second-order terms then hold E times the damping Jacobian over a 1 s time constant);
-1e-4 s is a small damping of this model's cross-section modes (measured: ok)."""
-
-
-def parameter_scales(keys, values) -> np.ndarray:
-    """The scales of :func:`parameter_values`: |value|, or :data:`ZERO_SCALES` (default 1) at 0."""
-    values = np.asarray(values, float)
-    zero = np.array([ZERO_SCALES.get(k, 1.0) for k in keys])
-    return np.where(values != 0, np.abs(values), zero)
 
 
 class SensitivityError(RuntimeError):
@@ -172,7 +106,7 @@ class SensitivityModel:
 
         self.keys = check_keys(scene, keys)
         self.scene = scene
-        self.options = options or SolverOptions.of(scene.solver)
+        self.options = options or SolverOptions.of(scene)
         cpu0, wall0 = time.process_time(), time.perf_counter()
         shaped = scene
         if DAMPING_KEY in self.keys and scene.material.damping <= 0:
@@ -262,7 +196,7 @@ class SensitivityModel:
         return fwd
 
     def _atol(self) -> np.ndarray:
-        """Absolute tolerances of x and z as the engine sets them (ida_backends.Settings):
+        """Absolute tolerances of x and z as the engine sets them (engine.backends.Settings):
         positions atol, velocities atol_v (atol when 0); z is out of the error test."""
         o, dae = self.options, self.dae
         atol_v = o.atol_v if o.atol_v > 0 else o.atol
@@ -373,11 +307,9 @@ def add_columns(results, sens: Sensitivities):
 
 def with_sensitivities(results, scene, keys, options: SolverOptions | None = None):
     """``results`` (a run of ``scene``, complete or not) with the sensitivity columns of
-    ``keys`` along it (:func:`add_columns`). Raises :class:`ancf_core.engine.integrate.IntegrationError`
-    naming the time reached when the sensitivity integration stops; its ``results`` hold the
-    columns up to there (NaN after)."""
-    from ancf_core.engine.integrate import IntegrationError
-
+    ``keys`` along it (:func:`add_columns`). Raises :class:`IntegrationError` naming the time
+    reached when the sensitivity integration stops; its ``results`` hold the columns up to
+    there (NaN after)."""
     model = SensitivityModel(scene, keys, options)
     try:
         sens = model.evaluate(results["time"], results.e, results.v)
@@ -385,3 +317,24 @@ def with_sensitivities(results, scene, keys, options: SolverOptions | None = Non
         raise IntegrationError(str(err), err.t_reached, err.reason,
                                add_columns(results, err.partial)) from None
     return add_columns(results, sens)
+
+
+def simulate_with_sensitivities(scene, keys, options: SolverOptions | None = None, **run):
+    """A run of ``scene`` (:func:`ancf_core.run.simulation.simulate` with ``options`` and its
+    keyword arguments ``run``) plus the columns ``d_<output>__d_<key>`` (output unit /
+    parameter unit) of the scene keys ``keys`` (``material.E``, ``gravity.g``,
+    ``material.damping``, ``loads[k].value[i]``), IDAS forward sensitivities along it. The keys
+    are checked before anything is built (SceneError naming each bad one). Raises
+    IntegrationError when either integration stops early: a run that stops keeps its own time
+    reached, with the sensitivities of the outputs it computed in its ``results``."""
+    from ancf_core.run.simulation import as_scene, simulate
+
+    scene = as_scene(scene)
+    keys = check_keys(scene, keys)
+    options = options or SolverOptions.of(scene)
+    try:
+        results = simulate(scene, options, **run)
+    except IntegrationError as err:
+        partial = with_sensitivities(err.results, scene, keys, options)
+        raise IntegrationError(str(err), err.t_reached, err.reason, partial) from None
+    return with_sensitivities(results, scene, keys, options)

@@ -13,7 +13,8 @@ over them needs one library), and shared through the code cache. A failed point 
 with its reason and never stops the sweep. A rerun into the same DIR reuses a point's earlier
 result only when it was ok and its whole scene (every value, the base scene's and the
 ``--set`` ones included, not only the varied keys) is the same: a changed base recomputes the
-points, and failed or invalid points are run again. Dask is the ``sweep`` extra (``pip install "ancf-beam[sweep]"``); nothing else imports it.
+points, and failed or invalid points are run again. Dask is the ``sweep`` extra
+(``pip install "ancf-beam[sweep]"``); nothing else imports it.
 """
 
 from __future__ import annotations
@@ -185,11 +186,12 @@ def prepare_libraries(scene_path, overrides, points) -> int:
     is invalid are left to :func:`run_point` to report."""
     from ancf_core.engine import codecache
     from ancf_core.engine.compiled import outputs_request, prepare
-    from ancf_core.scene.messages import SceneError
-    from ancf_core.model.build import build_model
-    from ancf_core.scene import load_scene
     from ancf_core.engine.options import SolverOptions
-    from ancf_core.engine.stepper import engine_request
+    from ancf_core.engine.stepper import engine_key, engine_request
+    from ancf_core.model.build import build_model
+    from ancf_core.model.parameters import structure_key
+    from ancf_core.scene import load_scene
+    from ancf_core.scene.messages import SceneError
 
     seen = set()
     for values in points:
@@ -197,12 +199,14 @@ def prepare_libraries(scene_path, overrides, points) -> int:
             scene = load_scene(scene_path, overrides=point_overrides(overrides, values))
         except SceneError:
             continue
-        key = (codecache.structure(scene), scene.solver.method, scene.solver.baumgarte)
+        options = SolverOptions.of(scene)
+        # the engine's own key, from the scene without a build: a model is built per library
+        key = engine_key(structure_key(scene, tuple(scene.fmu.inputs)), options)
         if key in seen or not codecache.use_compiled(scene.solver.compiled):
             continue
         seen.add(key)
         model = build_model(scene)
-        prepare(engine_request(model, SolverOptions.of(scene.solver)), outputs_request(model),
+        prepare(engine_request(model, options), outputs_request(model),
                 compiled=scene.solver.compiled)
     return len(seen)
 

@@ -126,7 +126,7 @@ def test_last_chunk_stops_at_t_end():
     for t_end in (1.5, 2.0):
         scene = load_scene(None, overrides=["beam.elements=4", "outputs.ry_norm_at=[]",
                                             f"solver.t_end={t_end}"])
-        steps[t_end] = simulate(scene, SolverOptions.of(scene.solver, compiled=False),
+        steps[t_end] = simulate(scene, SolverOptions.of(scene, compiled=False),
                                 progress=False).stats["nsteps"]
     assert steps[1.5] < steps[2.0], steps
 

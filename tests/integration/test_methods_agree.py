@@ -2,7 +2,7 @@
 
 The index-1 form (IDAS, optionally with Baumgarte terms), the stabilised index-2 GGL form (IDAS)
 and the eliminated ODE (CVODES through CasADi, and scipy's Radau through
-:func:`ancf_core.baselines.simulate_scipy`) integrate the same mechanics; their motions and
+:func:`tests.integration.scipy_baseline.simulate_scipy`) integrate the same mechanics; their motions and
 reactions may differ only by integration error. Tolerances are multiples of the relative tolerance
 times the scale of the quantity (length L for positions, the largest |value| for reactions).
 
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from ancf_core.engine.options import SolverOptions
-from ancf_core.baselines import simulate_scipy
+from .scipy_baseline import simulate_scipy
 from ancf_core.scene import load_scene
 from ancf_core.run.simulation import simulate
 
@@ -65,7 +65,7 @@ def _pendulum(element, *overrides):
 
 
 def _run(scene, form):
-    return simulate(scene, SolverOptions.of(scene.solver, method=form, compiled=False),
+    return simulate(scene, SolverOptions.of(scene, method=form, compiled=False),
                     progress=False)
 
 

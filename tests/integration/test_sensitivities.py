@@ -18,9 +18,9 @@ from ancf_core.engine.integrate import IntegrationError
 from ancf_core.scene.messages import SceneError
 from ancf_core.model.parameters import parameter_table
 from ancf_core.scene import load_scene
-from ancf_core.studies.sensitivities import (SensitivityError, SensitivityModel, column_name,
-                                     parameter_values, sensitivity_keys)
-from ancf_core.run.simulation import simulate
+from ancf_core.simulation import simulate
+from ancf_core.studies.parameter_keys import column_name, parameter_values, sensitivity_keys
+from ancf_core.studies.sensitivities import SensitivityError, SensitivityModel
 from ancf_core.engine.options import SolverOptions
 
 BASE = ["beam.elements=4", "solver.t_end=0.3", "solver.compiled=false",
@@ -140,7 +140,7 @@ def test_a_failed_sensitivity_integration_reports_the_time_reached():
     scene = load_scene(None, overrides=[*BASE, "solver.t_end=0.05"])
     plain = simulate(scene, progress=False)
     # 3 steps per output interval cannot start IDAS from rest at these tolerances
-    sm = SensitivityModel(scene, ["material.E"], SolverOptions.of(scene.solver, max_steps=3))
+    sm = SensitivityModel(scene, ["material.E"], SolverOptions.of(scene, max_steps=3))
     with pytest.raises(SensitivityError, match=r"failed after t = 0 s of 0.05 s") as err:
         sm.evaluate(plain["time"], plain.e, plain.v)
     assert err.value.t_reached == 0.0

@@ -96,7 +96,7 @@ def test_a_constant_signal_is_the_constant_input():
     model = build_model(held)
     u = model.default_u()
     u[0] = 2.0
-    traj = integrate(model, SolverOptions.of(held.solver), output_times(held.solver), u=u,
+    traj = integrate(model, SolverOptions.of(held), output_times(held.solver), u=u,
                      progress=False)
     b = evaluate_outputs(model, traj.t, traj.e, traj.v, u=u)
     assert np.abs(a["tip_x"] - b["tip_x"]).max() < 1e-6
@@ -118,7 +118,7 @@ def test_a_ramp_signal_matches_fine_steps_of_held_values():
                  progress=False)
     held = load_scene(None, overrides=[*SIGNAL_BASE, "fmu.inputs=['root_torque']"])
     model = build_model(held)
-    stepper = Stepper(model, SolverOptions.of(held.solver))
+    stepper = Stepper(model, SolverOptions.of(held))
     h = 1e-4
     for k in range(2000):
         t = (k + 0.5) * h
@@ -145,21 +145,53 @@ def test_signal_mistakes_are_scene_errors():
 
 
 def test_a_stop_requested_during_a_run_ends_it_at_the_next_output_as_interrupted():
-    """What a signal handler asks for (ancf_core.engine.integrate.request_stop), without the
-    KeyboardInterrupt it also raises: the run ends after the output at which the stop came and
-    keeps every output before it."""
-    from ancf_core.engine.integrate import INTERRUPTED, IntegrationError, request_stop
+    """What a signal handler asks for (the run's ``stop`` event, set by
+    ancf_core.run.failures.StopSignals), without the KeyboardInterrupt it also raises: the run
+    ends after the output at which the stop came and keeps every output before it."""
+    import threading
+
+    from ancf_core.engine.integrate import INTERRUPTED, IntegrationError
 
     scene = load_scene(None, overrides=["beam.elements=4", "solver.t_end=0.1",
                                         "outputs.ry_norm_at=[]", "solver.compiled=false"])
+    stop = threading.Event()
 
     def stop_at_five_hundredths(t, e, v):
         if t >= 0.05 - 1e-12:
-            request_stop()
+            stop.set()
 
     with pytest.raises(IntegrationError) as err:
-        simulate(scene, progress=False, on_output=stop_at_five_hundredths)
+        simulate(scene, progress=False, on_output=stop_at_five_hundredths, stop=stop)
     assert err.value.reason == INTERRUPTED
     assert err.value.results["time"][-1] == pytest.approx(0.05)
-    # the next run starts with no stop pending
+    # the request belongs to that run: another run (no stop passed) goes to its end
     assert simulate(scene, progress=False)["time"][-1] == pytest.approx(0.1)
+
+
+UNKNOWN_SCENES = {  # every joint kind and element: pin, clamp, crank + slider; shear, cable
+    "pendulum": [], "cable": ["beam.element=cable", "outputs.ry_norm_at=[]"],
+    "clamp": "examples/scenes/cantilever_tip_force.toml",
+    "slider_crank": "examples/scenes/slider_crank.toml",
+}
+
+
+@pytest.mark.parametrize("name", sorted(UNKNOWN_SCENES))
+def test_the_memory_estimate_counts_the_unknowns_of_the_built_dae(name):
+    """``unknowns`` counts before any build what the built implicit DAE holds: exactly for
+    index1 and ggl, an upper bound for eliminate (its free coordinates)."""
+    from pathlib import Path
+
+    from casadi_models.implicit import implicit_dae
+    from ancf_core.run.simulation import unknowns
+
+    given = UNKNOWN_SCENES[name]
+    if isinstance(given, str):
+        scene = load_scene(Path(__file__).resolve().parents[2] / given,
+                           overrides=["beam.elements=3"])
+    else:
+        scene = load_scene(None, overrides=[*given, "beam.elements=3"])
+    system = build_model(scene).system
+    for method in ("index1", "ggl"):
+        assert unknowns(scene, method) == implicit_dae(system, method).size, method
+    if all(j.kind in ("pin", "clamp") for j in scene.joints):  # eliminate needs linear joints
+        assert implicit_dae(system, "eliminate").size < unknowns(scene, "eliminate")

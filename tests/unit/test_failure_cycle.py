@@ -2,7 +2,7 @@
 
 from types import SimpleNamespace
 
-from ancf_core.engine.integrate import FAILURE_CYCLE_SHARE, failure_cycle_advice
+from ancf_core.run.advice import FAILURE_CYCLE_SHARE, failure_cycle_advice
 
 SOLVER = SimpleNamespace(atol=1e-7, atol_v=0.0)
 
@@ -28,12 +28,19 @@ def test_healthy_and_short_runs_pass_silently():
 
 def test_every_solver_failure_names_a_scene_key_to_change():
     """A failure is told with its SUNDIALS name and what to change in the scene; IDA_BAD_T (an
-    output time behind the integrator) is a bug of ours, not the scene's."""
+    output time behind the integrator) is a bug of ours, not the scene's. The engine names the
+    flag, the run room's advice adds the rest."""
     import re
 
     from ancf_core.engine.backends import IDA_FLAGS, flag_text
+    from ancf_core.run.advice import FLAG_ADVICE, with_flag_advice
 
     keys = re.compile(r"\b(solver|beam|material|gravity|loads|joints)\b")
-    for flag in IDA_FLAGS:
+    for flag, name in IDA_FLAGS.items():
+        assert flag_text(flag) == name  # data only: no advice in the engine
         if flag != -26:
-            assert keys.search(flag_text(flag)), (flag, flag_text(flag))
+            told = with_flag_advice(flag_text(flag))
+            assert told.startswith(f"{name} (") and keys.search(told), (flag, told)
+    assert set(FLAG_ADVICE) <= set(IDA_FLAGS.values())  # no advice for a flag nobody reports
+    assert with_flag_advice("IDA_BAD_T") == "IDA_BAD_T"
+    assert with_flag_advice("IDA flag -99") == "IDA flag -99"

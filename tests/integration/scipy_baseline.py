@@ -1,11 +1,14 @@
 """Baseline integrators on the same equations: scipy's implicit Runge-Kutta and BDF.
 
 The reference for the method-agreement tests (rockit's habit: one problem, several methods that
-must agree). The joint constraints are eliminated (:func:`casadi_models.dae.eliminated`), which
-leaves an ODE x' = f(t, x) in the independent coordinates and velocities, x = [q; w]; scipy's
+must agree) and for the speed-against-error studies, which import it as
+``tests.integration.scipy_baseline`` (benchmarks/references.py says why the shared references
+live with the tests); it is not part of the shipped package. The joint constraints are
+eliminated (:func:`casadi_models.dae.eliminated`), which leaves an ODE x' = f(t, x) in the
+independent coordinates and velocities, x = [q; w]; scipy's
 ``solve_ivp`` integrates it with the CasADi right-hand side and its exact, sparse CasADi Jacobian.
-The outputs are evaluated by :func:`ancf_core.run.simulation.evaluate_outputs`, so they carry the same
-names, units and reactions as :func:`ancf_core.run.simulation.simulate`.
+The outputs are evaluated by :func:`ancf_core.run.simulation.evaluate_outputs`, so they carry
+the same names, units and reactions as :func:`ancf_core.run.simulation.simulate`.
 
 Expect it to be much slower than IDAS (every right-hand side is a Python call into CasADi's
 virtual machine); it is a check, not a production path.
@@ -21,6 +24,7 @@ import scipy.integrate
 
 from casadi_models.dae import eliminated
 from ancf_core.engine.integrate import IntegrationError
+from ancf_core.engine.options import SolverOptions
 from ancf_core.model.build import SceneModel, build_model
 from ancf_core.run.results import Results
 from ancf_core.run.simulation import evaluate_outputs
@@ -31,7 +35,8 @@ METHODS = ("Radau", "BDF")
 
 def output_times(solver) -> np.ndarray:
     """Output times (s) of a scene's ``[solver]`` table, those of
-    :func:`ancf_core.engine.integrate.integrate` (:func:`ancf_core.engine.integrate.output_times`)."""
+    :func:`ancf_core.engine.integrate.integrate`
+    (:func:`ancf_core.engine.integrate.output_times`)."""
     from ancf_core.engine.integrate import output_times as times
 
     return times(solver)
@@ -88,9 +93,9 @@ def simulate_scipy(scene, method: str = "Radau", rtol: float | None = None,
     method : {"Radau", "BDF"}
         The ``solve_ivp`` method.
     rtol : float, optional
-        Relative tolerance (-); default ``scene.solver.rtol``.
+        Relative tolerance (-); default the scene's (``SolverOptions.of(scene).rtol``).
     atol : float, optional
-        Absolute tolerance (units of the states: m, -, m/s, 1/s); default ``scene.solver.atol``.
+        Absolute tolerance (units of the states: m, -, m/s, 1/s); default the scene's.
     model : SceneModel, optional
         A model already built from ``scene``.
     compiled : bool
@@ -115,9 +120,9 @@ def simulate_scipy(scene, method: str = "Radau", rtol: float | None = None,
     """
     if method not in METHODS:
         raise ValueError(f"method={method!r} is not one of {METHODS}")
-    solver = scene.solver
-    rtol = solver.rtol if rtol is None else float(rtol)
-    atol = solver.atol if atol is None else float(atol)
+    solver, options = scene.solver, SolverOptions.of(scene)
+    rtol = options.rtol if rtol is None else float(rtol)
+    atol = options.atol if atol is None else float(atol)
     cpu0 = time.process_time()
     model = model or build_model(scene)
     dae, rhs, jac = compiled_ode_functions(model) if compiled else ode_functions(model)
