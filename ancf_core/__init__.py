@@ -10,7 +10,7 @@ __version__ = "0.1.0"
 
 # Lazy, so that `import ancf_core` (the CLI, the FMU's start-up) does not build CasADi machinery
 # it may not need.
-_PUBLIC = {"ocp_model": "ancf_core.control.ocp", "simulate": "ancf_core.run.simulation",
+_PUBLIC = {"ocp_model": "ancf_core.control.ocp", "simulate": "ancf_core.simulation",
            "load_scene": "ancf_core.scene", "solve_static": "ancf_core.run.statics",
            "rest_to_rest": "ancf_core.control.rest_to_rest"}
 

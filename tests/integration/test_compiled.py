@@ -34,7 +34,7 @@ FORCE_PER_RTOL = 10.0
 
 def assert_same_outputs(compiled, plain, scene):
     assert compiled.names == plain.names
-    rtol, L = scene.solver.rtol, scene.beam.length
+    rtol, L = SolverOptions.of(scene).rtol, scene.beam.length
     for name in ("tip_x", "tip_y"):
         assert np.abs(compiled[name] - plain[name]).max() < TIP_PER_RTOL * rtol * L, name
     for name in ("pin_fx", "pin_fy"):
@@ -51,9 +51,9 @@ def assert_same_outputs(compiled, plain, scene):
 def test_compiled_model_gives_the_same_results(tmp_path, monkeypatch, form):
     monkeypatch.chdir(tmp_path)  # nothing generated may land in the working directory
     scene = load_scene(None, overrides=OVERRIDES)
-    compiled = simulate(scene, SolverOptions.of(scene.solver, method=form, compiled=True),
+    compiled = simulate(scene, SolverOptions.of(scene, method=form, compiled=True),
                         progress=False)
-    plain = simulate(scene, SolverOptions.of(scene.solver, method=form, compiled=False),
+    plain = simulate(scene, SolverOptions.of(scene, method=form, compiled=False),
                      progress=False)
     assert compiled.stats["compiled"] is True and plain.stats["compiled"] is False
     assert_same_outputs(compiled, plain, scene)
@@ -63,7 +63,7 @@ def test_compiled_model_gives_the_same_results(tmp_path, monkeypatch, form):
 @pytest.mark.expected_warning("a coarse shear mesh, slender elements: the locking warning is right and beside the point")
 def test_second_run_loads_the_library_without_compiling(monkeypatch):
     scene = load_scene(None, overrides=[*OVERRIDES, "solver.method=ggl"])
-    first = simulate(scene, SolverOptions.of(scene.solver, compiled=True), progress=False)
+    first = simulate(scene, SolverOptions.of(scene, compiled=True), progress=False)
 
     def no_compiling(jobs):
         raise AssertionError(f"compiled again: {[r.key for r, _ in jobs]}")
@@ -72,16 +72,16 @@ def test_second_run_loads_the_library_without_compiling(monkeypatch):
     # other tolerances and end time: the same structure, the same libraries
     again = load_scene(None, overrides=[*OVERRIDES, "solver.method=ggl", "solver.rtol=1e-7",
                                         "solver.t_end=0.05"])
-    second = simulate(again, SolverOptions.of(again.solver, compiled=True), progress=False)
+    second = simulate(again, SolverOptions.of(again, compiled=True), progress=False)
     assert second.stats["compiled"] is True
     n = len(second["time"])
-    assert np.abs(second["tip_y"] - first["tip_y"][:n]).max() < 10 * scene.solver.rtol
+    assert np.abs(second["tip_y"] - first["tip_y"][:n]).max() < 10 * SolverOptions.of(scene).rtol
 
 
 def test_compiled_stepper_matches_the_interpreted_one():
     """The FMU's engine: the same steps, compiled and interpreted, give the same outputs."""
     model = build_model(load_scene(None, overrides=OVERRIDES))
-    options = SolverOptions.of(model.scene.solver)
+    options = SolverOptions.of(model.scene)
     a, b = Stepper(model, options.but(compiled=True)), Stepper(model, options.but(compiled=False))
     assert a.compiled and not b.compiled
     for _ in range(5):

@@ -37,7 +37,7 @@ def engine(tmp_path_factory):
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("ANCF_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
         model = build_model(load_scene(None, overrides=OVERRIDES))
-        options = SolverOptions.of(model.scene.solver)
+        options = SolverOptions.of(model.scene)
         library = codecache.ensure(engine_request(model, options))[0]
         dae = implicit_dae(model.system, options.method, options.index1_baumgarte)
         yield str(library), model, dae, Settings.of(options, dae)
@@ -97,7 +97,7 @@ def test_a_missing_driver_source_with_auto_runs_interpreted_with_a_warning(missi
                                                                           caplog):
     model, missing = missing_driver
     caplog.set_level(logging.WARNING, logger="ancf_core")
-    stepper = Stepper(model, SolverOptions.of(model.scene.solver, compiled="auto"))
+    stepper = Stepper(model, SolverOptions.of(model.scene, compiled="auto"))
     assert not stepper.compiled
     assert str(missing) in caplog.text and "running interpreted" in caplog.text
     stepper.step(0.01)
@@ -107,7 +107,7 @@ def test_a_missing_driver_source_with_auto_runs_interpreted_with_a_warning(missi
 def test_a_missing_driver_source_with_compiled_true_is_a_compile_error(missing_driver):
     model, missing = missing_driver
     with pytest.raises(codecache.CompileError, match="cannot be read") as err:
-        Stepper(model, SolverOptions.of(model.scene.solver, compiled=True))
+        Stepper(model, SolverOptions.of(model.scene, compiled=True))
     assert str(missing) in str(err.value)
 
 

@@ -53,7 +53,7 @@ def _energy_drift(scene, rtol):
     # the scene resolves the solver: with atol set, the velocities are held to it (atol_v = 0)
     scene = dataclasses.replace(scene, solver=dataclasses.replace(
         scene.solver, rtol=rtol, atol=ATOL_PER_RTOL * rtol))
-    r = simulate(scene, SolverOptions.of(scene.solver, compiled=False), progress=False)
+    r = simulate(scene, SolverOptions.of(scene, compiled=False), progress=False)
     return np.ptp(r["energy_total"]), np.abs(r["energy_potential"]).max()
 
 
@@ -73,7 +73,7 @@ def test_energy_drift_scales_with_rtol(element):
 def test_constraint_residual_stays_at_rounding_over_a_long_run(baumgarte):
     scene = _pendulum(overrides=[f"solver.t_end={LONG_RUN}", "beam.elements=4",
                                  "outputs.ry_norm_at=[]", f"solver.baumgarte={baumgarte}"])
-    r = simulate(scene, SolverOptions.of(scene.solver, compiled=False), progress=False)
+    r = simulate(scene, SolverOptions.of(scene, compiled=False), progress=False)
     assert r["time"][-1] == pytest.approx(LONG_RUN)
     assert r["constraint_residual"].max() < RESIDUAL
 
@@ -81,13 +81,13 @@ def test_constraint_residual_stays_at_rounding_over_a_long_run(baumgarte):
 def test_baumgarte_run_survives_chunk_restarts():
     scene = _pendulum("cable", [f"solver.t_end={LONG_RUN}", "beam.elements=4",
                                 f"solver.baumgarte={BAUMGARTE}"])
-    r = simulate(scene, SolverOptions.of(scene.solver, compiled=False), progress=False)
+    r = simulate(scene, SolverOptions.of(scene, compiled=False), progress=False)
     assert r["constraint_residual"].max() < RESIDUAL
 
 
 def test_damped_energy_decreases_monotonically():
     damped = _pendulum(overrides=[f"material.damping={DAMPING}"])
-    r = simulate(damped, SolverOptions.of(damped.solver, compiled=False),
+    r = simulate(damped, SolverOptions.of(damped, compiled=False),
                  progress=False)
     energy = r["energy_total"]
     assert np.diff(energy).max() < ENERGY_NOISE

@@ -31,7 +31,7 @@ def _tip_paths(element):
     for n in MESHES:
         scene = load_scene(None, overrides=[f"beam.element={element}", f"beam.elements={n}",
                                             "outputs.ry_norm_at=[]"])
-        r = simulate(scene, SolverOptions.of(scene.solver, compiled=False), progress=False)
+        r = simulate(scene, SolverOptions.of(scene, compiled=False), progress=False)
         paths[n] = np.column_stack([r["tip_x"], r["tip_y"]])
     return paths
 

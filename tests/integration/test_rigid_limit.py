@@ -108,7 +108,7 @@ def runs():
     def get(element, E):
         if (element, E) not in cache:
             scene = _scene(element, E)
-            options = SolverOptions.of(scene.solver, compiled=False)
+            options = SolverOptions.of(scene, compiled=False)
             cache[element, E] = scene, simulate(scene, options, progress=False)
         return cache[element, E]
 

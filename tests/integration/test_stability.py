@@ -98,7 +98,7 @@ NODAL_STRETCH = 1e-6
 
 def _run(scene, form=None, **solver):
     s = dataclasses.replace(scene, solver=dataclasses.replace(scene.solver, **solver))
-    r = simulate(s, SolverOptions.of(s.solver, method=form, compiled=False), progress=False)
+    r = simulate(s, SolverOptions.of(s, method=form, compiled=False), progress=False)
     assert r["time"][-1] == pytest.approx(s.solver.t_end)
     return r
 
@@ -228,7 +228,7 @@ def test_a_restart_from_a_fast_state_starts():
     consistent values (KKT accelerations and multipliers), without IDACalcIC, and steps on."""
     e, v = np.loadtxt(RESTART_STATE, delimiter=",", comments="#", skiprows=5).T
     scene = load_scene(None, overrides=["solver.rtol=1e-7", "solver.atol=1e-9"])
-    stepper = Stepper(build_model(scene), SolverOptions.of(scene.solver, compiled=False))
+    stepper = Stepper(build_model(scene), SolverOptions.of(scene, compiled=False))
     stepper.set_state({"t": 19.0, "e": e, "v": v, "u": stepper.model.default_u(), "steps": 0})
     stepper.step(0.01)
     assert stepper.t == pytest.approx(19.01) and stepper.restarts == 1

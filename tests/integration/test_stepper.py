@@ -29,11 +29,11 @@ AGREE = 1.2e-8  # m
 
 def test_stepper_restarts_hundreds_of_times_at_rtol_1e_9():
     scene = load_scene(SCENE, overrides=TIGHT)
-    stepper = Stepper(build_model(scene), SolverOptions.of(scene.solver, compiled=False))
+    stepper = Stepper(build_model(scene), SolverOptions.of(scene, compiled=False))
     for _ in range(round(scene.solver.t_end / H)):
         stepper.step(H, [])
     assert stepper.t == pytest.approx(0.3)
-    direct = simulate(scene, SolverOptions.of(scene.solver, compiled=False), progress=False)
+    direct = simulate(scene, SolverOptions.of(scene, compiled=False), progress=False)
     y = dict(zip(stepper.model.output_names, stepper.outputs()))
     distance = np.hypot(y["tip_x"] - direct["tip_x"][-1], y["tip_y"] - direct["tip_y"][-1])
     assert distance < AGREE, distance

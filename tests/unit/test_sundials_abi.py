@@ -59,7 +59,7 @@ def foreign_sundials(monkeypatch):
 @pytest.mark.expected_warning("the fallback to interpreted code under test")
 def test_auto_runs_interpreted_with_a_warning_on_another_build(foreign_sundials, caplog):
     caplog.set_level(logging.WARNING, logger="ancf_core")
-    options = SolverOptions.of(foreign_sundials.scene.solver, compiled="auto")
+    options = SolverOptions.of(foreign_sundials.scene, compiled="auto")
     stepper = Stepper(foreign_sundials, options)
     assert not stepper.compiled
     assert "64-bit indices" in caplog.text and "running interpreted" in caplog.text
@@ -68,6 +68,6 @@ def test_auto_runs_interpreted_with_a_warning_on_another_build(foreign_sundials,
 
 
 def test_compiled_true_is_an_error_on_another_build(foreign_sundials):
-    options = SolverOptions.of(foreign_sundials.scene.solver, compiled=True)
+    options = SolverOptions.of(foreign_sundials.scene, compiled=True)
     with pytest.raises(codecache.CompileError, match="64-bit indices"):
         Stepper(foreign_sundials, options)
