@@ -5,7 +5,8 @@ slave (``resources/ancf_beam_bundle.py``) and imported by it.
 other versions are installed or imported by the host; :func:`bundle_in_use` puts them into
 ``sys.modules`` while a callback runs them, so imports inside their functions get the bundled
 modules too and the host's own ``import ancf_core`` is not disturbed. Also here: the workaround
-for pythonfmu 0.7's crash at exit, and the message for a package the host lacks.
+for pythonfmu 0.7's crash at exit, the message for a package the host lacks, and the slave's scene
+parameters (:func:`scene_parameters`).
 
 The slave imports this file once per FMU folder, as a module of its own
 (``ancf_beam_fmu.bundle_of``): the state below (:data:`_MODS` and the rest) belongs to one
@@ -19,6 +20,7 @@ from __future__ import annotations
 import atexit
 import contextlib
 import importlib
+from dataclasses import dataclass, replace
 import sys
 import weakref
 from pathlib import Path
@@ -104,9 +106,10 @@ def guard_exit_crash(resources: str | None, model_identifier: str) -> None:
     aborts the process now and then ("corrupted double-linked list", SIGABRT, seen in ~1 of
     12 fmpy runs; valgrind shows the invalid access in ``finalizePythonInterpreter``). Calling
     the exported ``finalizePythonInterpreter`` from a Python ``atexit`` handler resets it while
-    it is still valid; the later calls then find it empty. In a host that is Python (``sys.orig_argv``
-    non-empty) the wrapper never initialised the interpreter, so this only drops an idle object;
-    in a non-Python host the wrapper finalises Python itself and nothing is registered.
+    it is still valid; the later calls then find it empty. In a host that is Python
+    (``sys.orig_argv`` non-empty) the wrapper never initialised the interpreter, so this only
+    drops an idle object; in a non-Python host the wrapper finalises Python itself and nothing
+    is registered.
     """
     if not (resources and sys.platform.startswith("linux") and getattr(sys, "orig_argv", None)):
         return
@@ -127,6 +130,79 @@ def guard_exit_crash(resources: str | None, model_identifier: str) -> None:
             pass
 
     atexit.register(reset_interpreter_guard)
+
+
+# --- the slave's scene parameters (pure: the builder and the tests import them too) -----------
+
+PARAMETERS = ("material.E", "material.nu", "material.rho", "material.damping", "gravity.g",
+              "beam.length", "beam.width", "beam.height",
+              "solver.accuracy", "solver.rtol", "solver.atol")
+"""The scene numbers an importer may set before initialisation, as FMU parameters named by
+their key (:func:`scene_parameters` adds unit and description from the project's tables)."""
+
+DESCRIPTIONS = {
+    "material.nu": "Poisson's ratio",
+    "material.rho": "mass density",
+    "beam.length": "beam length",
+    "beam.width": "cross-section width (out of plane)",
+    "beam.height": "cross-section height (in plane)",
+    "solver.accuracy": "largest node-position error accepted over the run: chooses the BDF "
+                       "order and the tolerances rtol, atol left at their start values",
+    "solver.rtol": "relative tolerance of the integrator",
+    "solver.atol": "absolute tolerance of the integrator (m, m/s)",
+}
+"""Descriptions of the :data:`PARAMETERS` that the parameter table
+(:mod:`ancf_core.model.parameters`) has no entry for; the scene schema gives their units, no
+descriptions."""
+
+
+@dataclass(frozen=True)
+class SceneParameter:
+    """An FMU parameter of the slave: it sets the scene number ``table.key``; ``unit`` in FMI
+    notation."""
+
+    table: str
+    key: str
+    unit: str
+    description: str
+
+
+def fmi_unit(unit: str) -> str:
+    """A unit as the scene schema writes it (``"-"``, ``"kg/m^3"``) in the FMI notation of
+    ``fmu.build.BASE_UNITS`` (``"1"``, ``"kg/m3"``)."""
+    return "1" if unit == "-" else unit.replace("^", "")
+
+
+def scene_parameters(scene, parameters=None, schema=None) -> tuple[SceneParameter, ...]:
+    """The :data:`PARAMETERS` of ``scene``: unit from the scene schema, description from the
+    parameter table's entry of that key (Young's modulus, gravity, damping), else
+    :data:`DESCRIPTIONS`.
+
+    ``parameters``, ``schema``: the bundle's ``ancf_core.model.parameters`` and
+    ``ancf_core.scene.schema``; None (the builder, the tests) imports the ordinary ones. It
+    builds a scene, whose checks import: the slave calls it inside :func:`bundle_in_use`.
+    """
+    parameters = parameters or importlib.import_module("ancf_core.model.parameters")
+    schema = schema or importlib.import_module("ancf_core.scene.schema")
+    # damping on: the table lists damping only when it is > 0 (its presence shapes the code)
+    damped = replace(scene, material=replace(scene.material, damping=1.0))
+    described = {p.key: p.description for p in parameters.parameter_table(damped, ())}
+    out = []
+    for name in PARAMETERS:
+        table, _, key = name.partition(".")
+        out.append(SceneParameter(table, key, fmi_unit(schema.SCHEMA[table][key].unit),
+                                  described.get(name) or DESCRIPTIONS[name]))
+    return tuple(out)
+
+
+def refused_alone(schema, table: str, key: str, value) -> bool:
+    """Whether the scene schema refuses ``value`` for ``table.key`` on its own (its type or
+    its range), whatever the other keys hold."""
+    check = schema.SCHEMA[table][key]
+    try:
+        return bool(check.rule and check.rule(check.convert(value)))
+    except Exception:  # noqa: BLE001 - a value the key cannot convert is refused
+        return True
 
 
 def _requirements_error(err: ModuleNotFoundError) -> ModuleNotFoundError:

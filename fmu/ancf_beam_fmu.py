@@ -34,9 +34,8 @@ from pythonfmu.default_experiment import DefaultExperiment
 LOADER_PREFIX = "ancf_beam_bundle_"
 """Module name of a folder's bundle loader: this prefix and a digest of the folder."""
 
-# the live loaders by folder; setdefault: this top level is executed again for every instance
-# (module docstring), and a new dict would forget them. Weak: a loader lives as long as an
-# instance uses it, so a long-lived host does not keep those of freed instances.
+# live loaders by folder; setdefault: this top level runs again for every instance (docstring).
+# Weak: a loader lives while an instance uses it; a long-lived host keeps none of freed ones.
 _LOADERS = globals().setdefault("_LOADERS", weakref.WeakValueDictionary())
 
 
@@ -57,33 +56,20 @@ def bundle_of(folder: Path):
         name = LOADER_PREFIX + hashlib.sha256(repr(key).encode()).hexdigest()[:16]
         spec = importlib.util.spec_from_file_location(name, folder / "ancf_beam_bundle.py")
         loader = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(loader)
+        sys.modules[name] = loader  # while it runs: its dataclasses look their module up there
+        try:
+            spec.loader.exec_module(loader)
+        finally:
+            del sys.modules[name]
         loader.load(folder)  # raises naming a missing package: the instance is not created
         _LOADERS[key] = loader
     return loader
 
 
-# (scene table, key, unit, description) of the physical parameters, settable before initialisation
-PARAMETERS = (
-    ("material", "E", "Pa", "Young's modulus"),
-    ("material", "nu", "1", "Poisson's ratio"),
-    ("material", "rho", "kg/m3", "mass density"),
-    ("material", "damping", "s", "Kelvin-Voigt damping time constant"),
-    ("gravity", "g", "m/s2", "gravity, acting along -y"),
-    ("beam", "length", "m", "beam length"),
-    ("beam", "width", "m", "cross-section width (out of plane)"),
-    ("beam", "height", "m", "cross-section height (in plane)"),
-    ("solver", "accuracy", "m", "largest node-position error accepted over the run: chooses the "
-     "BDF order and the tolerances rtol, atol left at their start values"),
-    ("solver", "rtol", "1", "relative tolerance of the integrator"),
-    ("solver", "atol", "1", "absolute tolerance of the integrator (m, m/s)"),
-)
-
-
 def load_parameters(scene, parameters=None):
-    """The parameter table's entries (:mod:`ancf_core.model.parameters`) that set the scene's constant
-    loads: ``load<k>_fx``, ``load<k>_fy`` (N) for a force, ``load<k>_m`` (N m) for a moment.
-    They are runtime numbers of the compiled code: a new value compiles nothing.
+    """The parameter table's entries (:mod:`ancf_core.model.parameters`) that set the scene's
+    constant loads: ``load<k>_fx``, ``load<k>_fy`` (N) for a force, ``load<k>_m`` (N m) for a
+    moment. They are runtime numbers of the compiled code: a new value compiles nothing.
 
     ``parameters`` is the bundle's ``ancf_core.model.parameters`` module; None (the builder, the
     tests) imports the ordinary one.
@@ -109,10 +95,14 @@ class AncfBeam(Fmi2Slave):
         self._mods = self._bundle.attach(self, folder)
         with self._bundle.bundle_in_use():  # the scene's checks import from the bundle
             self.scene = self._mods["ancf_core.scene"].load_scene(folder / "scene.toml")
+            mods = self._mods  # scene_parameters builds a scene: its checks import from here
+            self._parameters = self._bundle.scene_parameters(
+                self.scene, mods["ancf_core.model.parameters"], mods["ancf_core.scene.schema"])
+            self._chosen = self._mods["ancf_core.engine.options"].chosen_settings(self.scene)
         self.modelName = "ancf_beam"
-        solver = self.scene.solver
-        self.default_experiment = DefaultExperiment(0.0, solver.t_end, solver.dt_out, solver.rtol)
+        s = self.scene.solver
         self.values = {}
+        self._start = {}  # every variable's start value, by name
         self.units = {}
         self._causality = {}
         self._stage = "instantiated"  # -> initialising -> stepping -> terminated
@@ -122,6 +112,7 @@ class AncfBeam(Fmi2Slave):
         self._built_from = None  # the configured scene the stepper was built from
         self._initializing = False
         self._register_parameters()
+        self.default_experiment = DefaultExperiment(0.0, s.t_end, s.dt_out, self.values["rtol"])
         self._register_inputs()
         for d in self._mods["ancf_core.model.outputs"].output_table(self.scene):
             if d.name != "time":
@@ -130,6 +121,7 @@ class AncfBeam(Fmi2Slave):
 
     def _add(self, kind, name, start, unit, description, causality, variability, settable=False):
         self.values[name] = start
+        self._start[name] = start
         self.units[name] = unit
         self._causality[name] = causality
         setter = (lambda v, n=name: self._set(n, v)) if settable else None
@@ -202,9 +194,9 @@ class AncfBeam(Fmi2Slave):
         return self.values[name]
 
     def _register_parameters(self) -> None:
-        for table, key, unit, text in PARAMETERS:
-            start = float(getattr(getattr(self.scene, table), key))
-            self._add(Real, key, start, unit, text, Fmi2Causality.parameter,
+        for p in self._parameters:  # one left to solver.accuracy: the chosen value
+            start = float(self._chosen.get(p.key, getattr(getattr(self.scene, p.table), p.key)))
+            self._add(Real, p.key, start, p.unit, p.description, Fmi2Causality.parameter,
                       Fmi2Variability.fixed, settable=True)
         for p in self._load_parameters(self.scene):
             self._add(Real, p.name, p.default, p.unit, p.description, Fmi2Causality.parameter,
@@ -212,7 +204,8 @@ class AncfBeam(Fmi2Slave):
         b = self.scene.beam
         self._add(Integer, "elements", int(b.elements), None, "number of elements (structural)",
                   Fmi2Causality.parameter, Fmi2Variability.fixed, settable=True)
-        self._add(String, "element", b.element, None, "element type: shear, cable or shear_locking_free (structural)",
+        self._add(String, "element", b.element, None,
+                  "element type: shear, cable or shear_locking_free (structural)",
                   Fmi2Causality.parameter, Fmi2Variability.fixed, settable=True)
 
     def _register_inputs(self) -> None:
@@ -233,8 +226,10 @@ class AncfBeam(Fmi2Slave):
     def _configured_scene(self):
         s = self.scene
         tables = {t: getattr(s, t) for t in ("beam", "material", "gravity", "solver")}
-        for table, key, _, _ in PARAMETERS:
-            tables[table] = dataclasses.replace(tables[table], **{key: float(self.values[key])})
+        for p in self._parameters:  # a tolerance at its chosen start stays chosen
+            if self._chosen.get(p.key) != float(self.values[p.key]):
+                tables[p.table] = dataclasses.replace(tables[p.table],
+                                                      **{p.key: float(self.values[p.key])})
         tables["loads"] = self._mods["ancf_core.model.parameters"].with_numbers(
             s, {p.name: self.values[p.name] for p in self._load_parameters(s)}).loads
         tables["beam"] = dataclasses.replace(tables["beam"], elements=int(self.values["elements"]),
@@ -274,9 +269,14 @@ class AncfBeam(Fmi2Slave):
         return True
 
     def _log_build_error(self, err: Exception) -> None:
-        """Log why the model could not be built, naming the FMU parameters the error names."""
-        names = [key for table, key, _, _ in PARAMETERS if f"{table}.{key} =" in str(err)]
-        names += [k for k in ("elements", "element") if f"beam.{k} =" in str(err)]
+        """Log why the model could not be built, naming the FMU parameters whose value the
+        scene schema refuses on its own, else (a problem of several keys together) those the
+        importer set away from their start."""
+        schema = self._mods["ancf_core.scene.schema"]
+        keys = [(p.table, p.key) for p in self._parameters] + [("beam", "elements"),
+                                                              ("beam", "element")]
+        names = [k for t, k in keys if self._bundle.refused_alone(schema, t, k, self.values[k])]
+        names = names or [k for _, k in keys if self.values[k] != self._start[k]]
         where = f" (FMU parameter(s) {', '.join(names)})" if names else ""
         self._failure = f"initialisation failed{where}: {err}"
         self.log(self._failure, Fmi2Status.error)
@@ -300,7 +300,7 @@ class AncfBeam(Fmi2Slave):
                 raise ValueError(f"with elements = {scene.beam.elements} the outputs would be "
                                  f"{list(model.output_names)[1:]}, not the FMU's "
                                  f"{registered[1:]}: build the FMU from a scene with that mesh")
-            options = mods["ancf_core.engine.options"].SolverOptions.of(scene.solver)
+            options = mods["ancf_core.engine.options"].SolverOptions.of(scene)
             self.stepper = mods["ancf_core.engine.stepper"].Stepper(model, options)
             self._built_from = scene
             self._publish()
@@ -338,7 +338,8 @@ class AncfBeam(Fmi2Slave):
         if not step_size > 0:
             return f"communicationStepSize = {step_size!r} must be > 0"
         if abs(current_time - self.stepper.t) > 1e-9 * max(1.0, abs(current_time)):
-            return f"currentCommunicationPoint = {current_time} but the FMU is at t = {self.stepper.t}"
+            return (f"currentCommunicationPoint = {current_time} but the FMU is at "
+                    f"t = {self.stepper.t}")
         return None
 
     def _inputs(self) -> list[float]:
@@ -369,7 +370,8 @@ class AncfBeam(Fmi2Slave):
         state = {"values": dict(self.values)}
         if self.stepper is not None:
             st = self.stepper.get_state()
-            state["stepper"] = {k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in st.items()}
+            state["stepper"] = {k: (v.tolist() if hasattr(v, "tolist") else v)
+                                for k, v in st.items()}
         state["stage"] = self._stage
         return state
 

@@ -105,7 +105,7 @@ def _compiled_libraries(scene) -> list[Path]:
         return []
     model = build_model(scene)
     try:
-        return codecache.ensure(engine_request(model, SolverOptions.of(scene.solver)),
+        return codecache.ensure(engine_request(model, SolverOptions.of(scene)),
                                 outputs_request(model))
     except codecache.CacheFolderError:
         raise  # the user named that folder: building on without it would hide the mistake
@@ -156,10 +156,11 @@ def _dependencies(scene) -> dict[str, list[str]]:
 
 def _units(scene) -> dict[str, str]:
     from ancf_core.model.outputs import INPUTS, output_table
-    from fmu.ancf_beam_fmu import PARAMETERS, load_parameters
+    from fmu.ancf_beam_bundle import scene_parameters
+    from fmu.ancf_beam_fmu import load_parameters
 
     units = {d.name: d.unit for d in (*output_table(scene), *INPUTS)}
-    units.update({key: unit for _, key, unit, _ in PARAMETERS})
+    units.update({p.key: p.unit for p in scene_parameters(scene)})
     units.update({p.name: p.unit for p in load_parameters(scene)})
     return units
 

@@ -61,7 +61,6 @@ typedef struct {
   fmi2CallbackFunctions own, master;
   fmi2Boolean debug;
   fmi2Status worst; /* worst status logged by the slave during the current call */
-  fmi2String name;
 #define F(name) name##TYPE *name;
   FUNCTIONS
 #undef F
@@ -131,7 +130,6 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
   snprintf(dot, sizeof path - (dot - path), "_pythonfmu.so");
   s->master = *functions;
   s->debug = loggingOn;
-  s->name = instanceName;
   s->lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
   if (!s->lib) {
     snprintf(text, sizeof text, "cannot load %s: %s", path, dlerror());

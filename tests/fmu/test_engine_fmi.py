@@ -94,7 +94,7 @@ def test_outputs_feed_through_from_the_inputs_at_t0_and_between_steps(fmu):
     """The pin reaction is algebraic in the tip force: it shows the force set in initialisation
     mode at t = 0 and a force set between steps before the next step."""
     model = build_model(scene_of(PENDULUM_6EL, INPUTS))
-    stepper = Stepper(model, SolverOptions.of(model.scene.solver))
+    stepper = Stepper(model, SolverOptions.of(model.scene))
     names = list(model.output_names)
 
     order = [d.name for d in model.inputs]

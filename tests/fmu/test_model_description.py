@@ -12,7 +12,8 @@ from fmpy.validation import validate_fmu
 
 from ancf_core.cli import main as ancf_main
 from ancf_core.model.outputs import INPUTS, output_table
-from fmu.ancf_beam_fmu import PARAMETERS, load_parameters
+from fmu.ancf_beam_bundle import scene_parameters
+from fmu.ancf_beam_fmu import load_parameters
 from fmu_support import CANTILEVER, PENDULUM_6EL, build, scene_of
 
 pytestmark = pytest.mark.fmu
@@ -46,7 +47,7 @@ def test_variables_are_the_output_table_the_inputs_and_the_parameters(built):
     assert by_causality["output"] == [d.name for d in output_table(scene) if d.name != "time"]
     assert by_causality.get("input", []) == [n for n in ALL_INPUTS if n in scene.fmu.inputs]
     loads = [p.name for p in load_parameters(scene)]
-    assert by_causality["parameter"] == [key for _, key, _, _ in PARAMETERS] + loads + \
+    assert by_causality["parameter"] == [p.key for p in scene_parameters(scene)] + loads + \
         list(STRUCTURAL)
 
 
@@ -55,7 +56,7 @@ def test_every_variable_is_described_and_every_real_has_a_declared_unit(built):
     md = read_model_description(str(path))
     declared = {u.name for u in md.unitDefinitions}
     expected = {d.name: d.unit for d in (*output_table(scene), *INPUTS)}
-    expected.update({key: unit for _, key, unit, _ in PARAMETERS})
+    expected.update({p.key: p.unit for p in scene_parameters(scene)})
     expected.update({p.name: p.unit for p in load_parameters(scene)})
     for v in md.modelVariables:
         assert v.description, v.name
@@ -70,10 +71,10 @@ def test_parameters_are_fixed_with_the_scene_as_start_and_outputs_are_initial_un
     path, scene = built
     md = read_model_description(str(path))
     variables = {v.name: v for v in md.modelVariables}
-    for table, key, _, _ in PARAMETERS:
-        v = variables[key]
+    for p in scene_parameters(scene):
+        v = variables[p.key]
         assert v.variability == "fixed"
-        assert float(v.start) == pytest.approx(getattr(getattr(scene, table), key), rel=1e-15)
+        assert float(v.start) == pytest.approx(getattr(getattr(scene, p.table), p.key), rel=1e-15)
     assert int(variables["elements"].start) == scene.beam.elements
     assert variables["element"].start == scene.beam.element
     outputs = [v for v in md.modelVariables if v.causality == "output"]

@@ -51,7 +51,7 @@ def direct(rtol):
     u = model.default_u()
     u[model.u_names.index("root_torque")] = TORQUE
     # the scene's options, as the FMU's stepper
-    traj = integrate(model, SolverOptions.of(scene.solver), output_times(scene.solver), u=u,
+    traj = integrate(model, SolverOptions.of(scene), output_times(scene.solver), u=u,
                      progress=False)
     return evaluate_outputs(model, traj.t, traj.e, traj.v, u=u)
 
