@@ -289,10 +289,8 @@ class AncfBeam(Fmi2Slave):
         self._failure = None
         mods = self._mods
         with self._bundle.bundle_in_use():
-            shipped = Path(self.resources or ".") / "lib"  # compiled at `ancf fmu build`
-            codecache = mods["ancf_core.engine.codecache"]
-            if shipped.is_dir() and shipped not in codecache.SHIPPED:
-                codecache.SHIPPED.append(shipped)
+            lib = Path(self.resources or ".") / "lib"  # compiled at `ancf fmu build`
+            shipped = (lib,) if lib.is_dir() else ()  # this instance's, searched before the cache
             model = mods["ancf_core.model.build"].build_model(scene)
             registered = [d.name for d in mods["ancf_core.model.outputs"].output_table(self.scene)]
             if list(model.output_names) != registered:
@@ -301,7 +299,8 @@ class AncfBeam(Fmi2Slave):
                                  f"{list(model.output_names)[1:]}, not the FMU's "
                                  f"{registered[1:]}: build the FMU from a scene with that mesh")
             options = mods["ancf_core.engine.options"].SolverOptions.of(scene)
-            self.stepper = mods["ancf_core.engine.stepper"].Stepper(model, options)
+            self.stepper = mods["ancf_core.engine.stepper"].Stepper(model, options,
+                                                                   shipped=shipped)
             self._built_from = scene
             self._publish()
 
