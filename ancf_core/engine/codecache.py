@@ -48,10 +48,6 @@ FORMAT = "ancf-lib-1"  # bump when the layout of the libraries changes
 PACKAGES = ("casadi_models", "ancf_core")
 
 
-SHIPPED: list[Path] = []
-"""Superseded by the ``shipped`` argument of :func:`ensure` and :func:`load` (and of
-:class:`ancf_core.engine.stepper.Stepper`): searched after those folders while fmu/ still
-appends its resources/lib here; to go once it passes them instead."""
 
 
 class CompileError(RuntimeError):
@@ -199,7 +195,7 @@ def ensure(*requests: Request, shipped: Iterable[Path] = ()) -> list[Path]:
     problem = folder_problem(folder)
     if problem:  # whoever can write there could swap a library between its check and its load
         raise CompileError(f"refusing the cache folder of compiled model code: {problem}")
-    shipped = (*map(Path, shipped), *SHIPPED)
+    shipped = tuple(map(Path, shipped))
     paths = [_shipped(shipped, f"ancf_{r.key}.so") or folder / f"ancf_{r.key}.so"
              for r in requests]
     for p in paths:
