@@ -11,8 +11,9 @@ __version__ = "0.1.0"
 # Lazy, so that `import ancf_core` (the CLI, the FMU's start-up) does not build CasADi machinery
 # it may not need.
 _PUBLIC = {"ocp_model": "ancf_core.control.ocp", "simulate": "ancf_core.simulation",
-           "load_scene": "ancf_core.scene", "solve_static": "ancf_core.run.statics",
-           "rest_to_rest": "ancf_core.control.rest_to_rest"}
+           "load_scene": "ancf_core.scene", "solve_static": "ancf_core.run.statics"}
+# not rest_to_rest: ancf_core.rest_to_rest is the public module of that name, and an imported
+# submodule is an attribute of its package, which would shadow the function here
 
 
 def __getattr__(name):

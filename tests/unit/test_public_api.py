@@ -30,12 +30,8 @@ LAZY = {  # from ancf_core import <name>: the documented object it is
     "load_scene": "ancf_core.scene.load_scene",
     "simulate": "ancf_core.simulation.simulate",
     "ocp_model": "ancf_core.ocp.ocp_model",
-    "rest_to_rest": "ancf_core.rest_to_rest.rest_to_rest",
     "solve_static": "ancf_core.run.statics.solve_static",
 }
-SHADOWED = pytest.mark.xfail(strict=True, reason=(
-    "importing the facade module ancf_core.rest_to_rest sets the package attribute "
-    "rest_to_rest to that module, so ancf_core.__getattr__ is no longer asked"))
 
 
 def public(path: str):
@@ -69,8 +65,7 @@ def test_public_function_takes_its_documented_parameters(path):
     assert str(plain) == SIGNATURES[path]
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=SHADOWED) if n == "rest_to_rest" else n
-                                  for n in LAZY])
+@pytest.mark.parametrize("name", LAZY)
 def test_lazy_top_level_name_is_the_documented_object(name):
     # as in a program that has imported every public path already, whatever the tests' order
     for path in [*ROOMS, *SIGNATURES, *LAZY.values()]:
