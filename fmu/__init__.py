@@ -1,6 +1,7 @@
 """The FMI 2.0 co-simulation FMU of an ancf-beam scene (pythonfmu), and fmpy helpers.
 
-Imports ancf_core; nothing in the package imports fmu (the ``ancf fmu`` command loads it lazily).
+Imports ancf_core's rooms below it; only ``ancf_core.cli`` imports fmu (lazily, for ``ancf fmu``):
+the direction docs/architecture.md draws and pyproject's import-linter contract checks.
 """
 
 import sys
