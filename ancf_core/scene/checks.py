@@ -13,7 +13,7 @@ from typing import Any
 
 from casadi_models.vocabulary import COORDS_PER_NODE, node_index
 from ancf_core.scene.messages import show_value, suggestion
-from ancf_core.scene.names import ry_norm_name
+from ancf_core.scene.names import PIVOT_INPUTS, ry_norm_name
 from ancf_core.scene.schema import CRANK_TOLERANCE, JOINT_KEYS, LOAD_KINDS, NODE_NAMES, SCHEMA
 from ancf_core.scene.scales import check_scales
 
@@ -193,11 +193,11 @@ def _check_pivot_joint(clean: dict[str, Any], problems: list[str]) -> None:
     """The pivot inputs move the ground point of the first joint, so it must be a pin or clamp."""
     inputs = clean["fmu"].get("inputs", ())
     first = clean["joints"][0].get("kind") if clean["joints"] else None
-    if any(n.startswith("pivot_") for n in inputs) and not clean["joints"]:
+    if any(n in PIVOT_INPUTS for n in inputs) and not clean["joints"]:
         problems.append(f"fmu.inputs = {show_value(list(inputs))}: the pivot inputs move the "
                         "ground point of joints[0], and the scene has no joint; add a pin or a "
                         "clamp")
-    if first in ("crank", "slider") and any(n.startswith("pivot_") for n in inputs):
+    if first in ("crank", "slider") and any(n in PIVOT_INPUTS for n in inputs):
         problems.append(f"fmu.inputs = {show_value(list(inputs))}: the pivot inputs move the "
                         f"ground point of joints[0], a {show_value(first)}; make joints[0] a "
                         "pin or a clamp")

@@ -41,6 +41,10 @@ INPUTS = (
 INPUT_NAMES = tuple(d.name for d in INPUTS)
 """The names of :data:`INPUTS`, in their order."""
 
+PIVOT_INPUTS = ("pivot_ax", "pivot_ay")
+"""The inputs that move the first joint's ground point (its motion is integrated by the
+stepper, so they need a pin joint and cannot be driven by a signal); the others are loads."""
+
 
 def ry_norm_name(x: float) -> str:
     """Column name of the cross-section stretch at arc length ``x`` (m) from the root, in

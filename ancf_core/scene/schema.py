@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ancf_core.scene.messages import suggestion, type_phrase
-from ancf_core.scene.names import INPUT_NAMES
+from ancf_core.scene.names import INPUT_NAMES, PIVOT_INPUTS
 from casadi_models.vocabulary import ELEMENT_NAMES as ELEMENTS
 from casadi_models.vocabulary import FORMS as METHODS
 from casadi_models.vocabulary import JOINT_KINDS, LAWS, LOAD_KINDS, NODE_NAMES
@@ -105,7 +105,7 @@ def _inputs_rule(value: tuple[str, ...]) -> str | None:
     return None
 
 
-SIGNAL_INPUTS = tuple(n for n in FMU_INPUTS if not n.startswith("pivot_"))
+SIGNAL_INPUTS = tuple(n for n in FMU_INPUTS if n not in PIVOT_INPUTS)
 """Inputs a scene may drive with a signal ([[inputs]]): the loads (a moving pivot's
 acceleration needs its integrated motion, which the FMU's stepper keeps; not as a signal)."""
 

@@ -93,3 +93,13 @@ def test_inputs_listed_in_any_order_act_on_their_own_terms():
                                   Q(["tip_force_y"], {"tip_force_y": 5.0}))
     np.testing.assert_array_equal(Q(["tip_force_y", "root_torque"], {"root_torque": 2.0}),
                                   Q(["root_torque"], {"root_torque": 2.0}))
+
+
+def test_the_scene_s_pivot_inputs_are_those_that_move_the_pivot():
+    """scene/names.py declares them for the scene's checks (which may not import the model);
+    the model's INPUT_ACTIONS says what each input acts as: both must agree."""
+    from ancf_core.model.parameters import INPUT_ACTIONS, PIVOT_ACCELERATION
+    from ancf_core.scene.names import PIVOT_INPUTS
+
+    moving = {n for n, a in INPUT_ACTIONS.items() if a.kind == PIVOT_ACCELERATION}
+    assert set(PIVOT_INPUTS) == moving
