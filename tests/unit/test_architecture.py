@@ -4,6 +4,8 @@ docs/architecture.md names every module of the three packages and no other."""
 
 import importlib
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -19,13 +21,18 @@ DOC = (REPO / "docs" / "architecture.md").read_text(encoding="utf-8")
 DOTTED = r"(?:casadi_models|ancf_core|fmu)(?:\.\w+)*"
 
 
-def test_the_rooms_import_only_downwards():
+def test_the_rooms_import_only_downwards(tmp_path):
+    """lint-imports as a subprocess: in-process, its logging.config.dictConfig disables every
+    logger that exists (the project's too), and the later tests' caplog would see nothing. Run
+    from a folder outside the checkout (it puts its working folder on sys.path), so it reads
+    the installed packages."""
     pytest.importorskip("importlinter")
-    from importlinter import cli
-
-    # 0: every contract kept; the report (which import breaks which layer) goes to stdout
-    assert cli.lint_imports(config_filename=str(REPO / "pyproject.toml"),
-                            no_cache=True) == 0
+    lint = Path(sys.executable).parent / "lint-imports"
+    done = subprocess.run([str(lint), "--no-cache", str(REPO / "pyproject.toml")], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    # 0: every contract kept; otherwise the report names each import that breaks a layer
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-2000:]
+    assert "Contracts: 1 kept, 0 broken." in done.stdout
 
 
 @pytest.mark.parametrize("package", PACKAGES, ids=lambda p: p.__name__)
