@@ -18,6 +18,13 @@ LAWS = ("svk", "paper", "svk_split")
 """Material laws (:mod:`casadi_models.material`)."""
 FORMS = ("index1", "ggl", "eliminate")
 """DAE forms (``solver.method``; :mod:`casadi_models.dae`, :mod:`casadi_models.implicit`)."""
+INTEGRATORS = ("ida", "bathe", "generalized_alpha")
+"""Time integrators (``solver.integrator``; :mod:`ancf_core.engine`): ``"ida"`` SUNDIALS'
+variable-order BDF (IDA, CVODE for the ``"eliminate"`` form), ``"bathe"`` Bathe's composite
+scheme (a trapezoidal and a three-point backward-difference half step, TR-BDF2: L-stable, second
+order), ``"generalized_alpha"`` Chung & Hulbert's (1993). Declared here beside the DAE forms so
+that every choice of a scene has one list, although the engine, not this package, implements
+them."""
 JOINT_KINDS = ("pin", "clamp", "crank", "slider")
 """Joints (:mod:`casadi_models.constraints`)."""
 LOAD_KINDS = ("force", "moment")

@@ -22,6 +22,11 @@ holds the velocities to its ``atol`` (``atol_v = 0``, as before the mapping exis
 ``method`` (the DAE form) is never changed: the index-1 form is the cheapest where it applies
 (docs/performance.md, "Work-precision on the default pendulum").
 
+The integrator (``solver.integrator``, ``rho_inf``, ``step``) is not chosen here yet: left out,
+it is IDA (:data:`ancf_core.scene.schema.INTEGRATOR_DEFAULT`) until the one-step integrators are
+calibrated (issue 30); with a one-step integrator the tolerances above are still chosen, the
+same way.
+
 The scene keeps what its file says (None for a key left to the accuracy); the values are chosen
 where the engine's options are made, :meth:`ancf_core.engine.options.SolverOptions.of`.
 """
@@ -168,7 +173,9 @@ def check_settings(scene, options, factor: float):
     """The options of an a-posteriori check run ``factor`` times more accurate than ``options``
     (a run of ``scene``): the mapping at ``solver.accuracy / factor`` for the keys chosen from
     the accuracy (so the order can rise with it), the run's tolerances divided by ``factor``
-    for the keys the scene set."""
+    for the keys the scene set, and a fixed step (s, a one-step integrator's) divided by
+    sqrt(``factor``): both one-step integrators are of second order, so their error falls by
+    about ``factor`` (left as it was, the check would rerun the same steps and find no error)."""
     chosen = chosen_settings(scene)
     fixed_order = None if "max_order" in chosen else options.max_order
     tighter = settings_for(scene.solver.accuracy / factor, scene.beam.length,
@@ -179,4 +186,6 @@ def check_settings(scene, options, factor: float):
         changes[k] = tighter[k] if k in chosen and k in tighter else getattr(options, k) / factor
     if "max_order" in chosen:
         changes["max_order"] = tighter["max_order"]
+    if options.step is not None:
+        changes["step"] = options.step / math.sqrt(factor)
     return options.but(**changes)

@@ -14,7 +14,8 @@ from typing import Any
 from casadi_models.vocabulary import COORDS_PER_NODE, node_index
 from ancf_core.scene.messages import show_value, suggestion
 from ancf_core.scene.names import PIVOT_INPUTS, ry_norm_name
-from ancf_core.scene.schema import CRANK_TOLERANCE, JOINT_KEYS, LOAD_KINDS, NODE_NAMES, SCHEMA
+from ancf_core.scene.schema import (CRANK_TOLERANCE, INTEGRATOR_DEFAULT, INTEGRATOR_KEYS,
+                                   JOINT_KEYS, LOAD_KINDS, NODE_NAMES, SCHEMA)
 from ancf_core.scene.scales import check_scales
 
 
@@ -53,6 +54,7 @@ def cross_checks(clean: dict[str, Any], problems: list[str]) -> None:
     for i, joint in enumerate(clean["joints"]):
         _check_joint_keys(i, joint, beam, problems)
     _check_pivot_joint(clean, problems)
+    _check_integrator_keys(solver, problems)
     _check_output_size(clean, problems)
     check_scales(clean, problems)
     _check_ry_points(clean["outputs"].get("ry_norm_at", ()), beam.get("length"), problems)
@@ -60,6 +62,27 @@ def cross_checks(clean: dict[str, Any], problems: list[str]) -> None:
     for i, load in enumerate(clean["loads"]):
         _check_node(f"loads[{i}].at", load.get("at"), elements, problems)
         _check_load_value(i, load, problems)
+
+
+def _check_integrator_keys(solver: dict[str, Any], problems: list[str]) -> None:
+    """A key of :data:`INTEGRATOR_KEYS` only with an integrator that has it; a fixed step that
+    reaches every output within ``solver.max_steps``."""
+    integrator = solver.get("integrator")
+    for key, owners in INTEGRATOR_KEYS.items():
+        if key not in solver or (integrator or INTEGRATOR_DEFAULT) in owners:
+            continue
+        takes = " or ".join(show_value(o) for o in owners)
+        # a misspelt integrator is left out of solver (and reported): not an owner either
+        chosen = f"not solver.integrator = {show_value(integrator)}" if integrator else \
+            f"and solver.integrator left out is {show_value(INTEGRATOR_DEFAULT)}"
+        problems.append(f"solver.{key} = {show_value(solver[key])}: only solver.integrator = "
+                        f"{takes} takes it, {chosen}")
+    step, dt_out, max_steps = solver.get("step"), solver.get("dt_out"), solver.get("max_steps")
+    if step and dt_out and max_steps and dt_out / step > max_steps:
+        problems.append(f"solver.step = {show_value(step)}: {dt_out / step:.3g} steps per output "
+                        f"interval solver.dt_out = {show_value(dt_out)}, more than "
+                        f"solver.max_steps = {show_value(max_steps)}; raise the step (or "
+                        "max_steps)")
 
 
 def _check_signals(clean: dict[str, Any], problems: list[str]) -> None:

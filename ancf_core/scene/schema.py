@@ -18,11 +18,21 @@ from ancf_core.scene.messages import suggestion, type_phrase
 from ancf_core.scene.names import INPUT_NAMES, PIVOT_INPUTS
 from casadi_models.vocabulary import ELEMENT_NAMES as ELEMENTS
 from casadi_models.vocabulary import FORMS as METHODS
-from casadi_models.vocabulary import JOINT_KINDS, LAWS, LOAD_KINDS, NODE_NAMES
+from casadi_models.vocabulary import INTEGRATORS, JOINT_KINDS, LAWS, LOAD_KINDS, NODE_NAMES
 
 JOINT_KEYS = {"pin": (), "clamp": (), "crank": ("center", "length", "speed", "ramp_time"),
               "slider": ("direction",)}
 """The keys each joint kind needs besides ``kind`` and ``at`` (and no other kind may have)."""
+INTEGRATOR_KEYS = {"max_order": ("ida",), "rho_inf": ("generalized_alpha",),
+                   "step": ("bathe", "generalized_alpha")}
+"""The ``[solver]`` keys only some integrators have, and which: the BDF order is IDA's, the
+spectral radius at infinity generalized-alpha's, a fixed step the one-step integrators'."""
+INTEGRATOR_DEFAULT = "ida"
+"""The integrator of a scene that leaves ``solver.integrator`` out (the scene keeps None, so that
+``solver.accuracy`` may choose it once the one-step integrators are calibrated, issue 30)."""
+RHO_INF_DEFAULT = 0.6
+"""generalized-alpha's spectral radius at infinity (-) when ``solver.rho_inf`` is left out: the
+value of the peer measured in issue 30 (Exudyn's generalized-alpha)."""
 CRANK_TOLERANCE = 1e-9  # relative: the crank tip must be the node's reference position
 ARRAY_TABLES = ("joints", "loads", "inputs")
 FMU_INPUTS = INPUT_NAMES
@@ -233,6 +243,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "max_order": Key(_int, "-", rule=_rule(lambda v: 1 <= v <= 5, "must be in 1..5")),
         "compiled": Key(_compiled, "-"),
         "max_steps": Key(_int, "-", rule=_rule(lambda v: v >= 1, "must be >= 1")),
+        "integrator": Key(_str, "-", rule=_one_of(INTEGRATORS, "integrator")),
+        "rho_inf": Key(_float, "-", rule=_rule(lambda v: 0.0 <= v <= 1.0, "must lie in [0, 1]")),
+        "step": Key(_float, "s", rule=_positive),
     },
     "outputs": {"ry_norm_at": Key(_floats, "m"), "midspan_deflection": Key(_bool, "-")},
     "fmu": {"inputs": Key(_names, "-", rule=_inputs_rule)},

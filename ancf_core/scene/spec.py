@@ -215,7 +215,8 @@ class InputSignal:
 
 @dataclass(frozen=True)
 class SolverSpec:
-    """Time integration options (the engine's IDA, or CVODE for ``eliminate``).
+    """Time integration options (the engine's IDA, or CVODE for ``eliminate``, or a one-step
+    integrator).
 
     Attributes
     ----------
@@ -245,6 +246,17 @@ class SolverSpec:
         Compile the model with a C compiler: ``True``, ``False`` or ``"auto"`` (if one is found).
     max_steps : int
         Maximum number of integrator steps between two output times, >= 1.
+    integrator : str or None
+        ``"ida"`` (SUNDIALS' variable-order BDF), ``"bathe"`` (Bathe's composite TR-BDF2) or
+        ``"generalized_alpha"`` (:data:`casadi_models.vocabulary.INTEGRATORS`); None: ``"ida"``
+        (:data:`ancf_core.scene.schema.INTEGRATOR_DEFAULT`).
+    rho_inf : float or None
+        Spectral radius at infinity (-) of generalized-alpha, in [0, 1] (1 leaves the highest
+        frequencies undamped, 0 damps them out in one step); only with ``integrator =
+        "generalized_alpha"``. None: 0.6.
+    step : float or None
+        Fixed step (s), > 0, of a one-step integrator (``"bathe"``, ``"generalized_alpha"``);
+        None: the integrator chooses its steps.
     """
 
     t_end: float = 1.0
@@ -258,6 +270,9 @@ class SolverSpec:
     max_order: int | None = None
     compiled: bool | str = "auto"
     max_steps: int = 100000
+    integrator: str | None = None
+    rho_inf: float | None = None
+    step: float | None = None
 
 
 @dataclass(frozen=True)

@@ -213,6 +213,22 @@ def test_the_check_divides_the_tolerances_the_scene_set():
     assert tight.rtol == pytest.approx(1e-6) and tight.atol == pytest.approx(1e-8)
 
 
+def test_the_check_shrinks_a_fixed_step_by_the_square_root_of_the_factor():
+    """Both one-step integrators are of second order: step / 10 is 100x more accurate. A check
+    that kept the step would rerun the same steps and report no error at all."""
+    scene = load_scene(None, overrides=["solver.integrator=bathe", "solver.step=2.5e-3"])
+    options = SolverOptions.of(scene)
+    tight = check_settings(scene, options, 100.0)
+    assert tight.step == pytest.approx(2.5e-4) and tight.integrator == "bathe"
+    assert check_settings(default_scene(), SolverOptions.of(default_scene()), 100.0).step is None
+
+
+def test_the_mapping_chooses_the_same_with_a_one_step_integrator():
+    """Not calibrated yet (issue 30): the integrator changes none of the accuracy's choices."""
+    one_step = load_scene(None, overrides=["solver.integrator=generalized_alpha"])
+    assert chosen_settings(one_step) == chosen_settings(default_scene())
+
+
 def test_default_accuracy_is_documented():
     from pathlib import Path
     text = (Path(__file__).parents[2] / "docs" / "scenes.md").read_text(encoding="utf-8")

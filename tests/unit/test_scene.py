@@ -60,6 +60,8 @@ def test_solver_defaults():
     s = default_scene().solver
     assert (s.accuracy, s.method, s.baumgarte) == (DEFAULT_ACCURACY, "index1", 0.0)
     assert (s.compiled, s.max_steps) == ("auto", 100000)
+    # left to the engine's defaults (or, once calibrated, to the accuracy): unset in the scene
+    assert (s.integrator, s.rho_inf, s.step) == (None, None, None)
     # every tolerance of the default scene comes from the accuracy
     scene = default_scene()
     assert chosen_settings(scene) == settings_for(DEFAULT_ACCURACY, scene.beam.length,
@@ -114,7 +116,8 @@ def _with_everything() -> Scene:
         beam=dataclasses.replace(s.beam, angle=-0.3, origin=(0.1, -2.5e-3)),
         joints=(JointSpec("clamp", "root"), JointSpec("pin", 12)),
         loads=(LoadSpec("force", "tip", (1.5, -2.0)), LoadSpec("moment", 4, 0.25)),
-        solver=dataclasses.replace(s.solver, compiled=False, method="ggl", baumgarte=10.0),
+        solver=dataclasses.replace(s.solver, compiled=False, method="ggl", baumgarte=10.0,
+                                   integrator="generalized_alpha", rho_inf=0.8, step=1e-3),
         outputs=OutputSpec((0.45, 1.2), midspan_deflection=True),
         inputs=(InputSignal("root_torque", (0.0, 0.5), (1.0, -2.0)),),
     )
@@ -136,6 +139,16 @@ def test_dump_then_load_gives_the_same_scene(make, tmp_path):
 def test_mapping_round_trip(make):
     scene = make()
     assert parse_scene(scene_to_mapping(scene)) == scene
+
+
+def test_the_integrator_keys_are_written_only_when_set():
+    """Left out, integrator, rho_inf and step are not written (TOML has no null; read back they
+    are left out again); set, they are written and read back."""
+    assert not {"integrator", "rho_inf", "step"} & set(scene_to_mapping(default_scene())["solver"])
+    scene = load_scene(None, overrides=["solver.integrator=bathe", "solver.step=2.5e-3"])
+    solver = tomllib.loads(dump_scene(scene))["solver"]
+    assert (solver["integrator"], solver["step"]) == ("bathe", 2.5e-3) and "rho_inf" not in solver
+    assert parse_scene(tomllib.loads(dump_scene(scene)), scene.name) == scene
 
 
 def test_section_given_by_inertia_is_written_back_that_way():

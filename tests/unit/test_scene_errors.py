@@ -43,6 +43,12 @@ def setter(table: str, key: str, value):
     return edit
 
 
+def solver_setter(**values):
+    def edit(m):
+        m.setdefault("solver", {}).update(values)
+    return edit
+
+
 def deleter(table: str, *keys: str):
     def edit(m):
         for key in keys:
@@ -132,6 +138,20 @@ BAD = {
                            ["solver.baumgarte = -1.0: must be >= 0"]),
     "max_order six": (setter("solver", "max_order", 6), ["solver.max_order = 6", "1..5"]),
     "max_steps zero": (setter("solver", "max_steps", 0), ["solver.max_steps = 0: must be >= 1"]),
+    "rho_inf above one": (setter("solver", "rho_inf", 1.5),
+                          ["solver.rho_inf = 1.5: must lie in [0, 1]"]),
+    "rho_inf negative": (setter("solver", "rho_inf", -0.1),
+                         ["solver.rho_inf = -0.1: must lie in [0, 1]"]),
+    "rho_inf is a string": (setter("solver", "rho_inf", "0.6"),
+                            ["solver.rho_inf = '0.6'", "expected a number"]),
+    "rho_inf not a number": (setter("solver", "rho_inf", math.nan),
+                             ["solver.rho_inf = nan", "finite"]),
+    "step zero": (setter("solver", "step", 0.0), ["solver.step = 0.0: must be > 0"]),
+    "step negative": (setter("solver", "step", -1e-3), ["solver.step = -0.001: must be > 0"]),
+    "step is a bool": (setter("solver", "step", True), ["solver.step = true",
+                                                        "expected a number"]),
+    "integrator is a number": (setter("solver", "integrator", 2),
+                               ["solver.integrator = 2", "expected a string"]),
     "empty name": (setter("scene", "name", " "), ["scene.name = ' '", "empty"]),
     # unknown choices, with the valid ones and the close match
     "element": (setter("beam", "element", "cabel"),
@@ -140,6 +160,11 @@ BAD = {
             ["material.law = 'svq'", "'svk', 'paper'", "did you mean 'svk'?"]),
     "method": (setter("solver", "method", "index-1"),
                ["solver.method = 'index-1'", "'ggl'", "did you mean 'index1'?"]),
+    "integrator": (setter("solver", "integrator", "generalised_alpha"),
+                   ["solver.integrator = 'generalised_alpha'", "'ida', 'bathe'",
+                    "did you mean 'generalized_alpha'?"]),
+    "integrator as before": (setter("solver", "integrator", "IDA"),
+                             ["solver.integrator = 'IDA'", "did you mean 'ida'?"]),
     "joint kind": (lambda m: m["joints"][0].update(kind="pinn"),
                    ["joints[0].kind = 'pinn'", "'pin', 'clamp'", "did you mean 'pin'?"]),
     "load kind": (lambda m: m.update(loads=[{"kind": "forse", "at": "tip", "value": [0, 1]}]),
@@ -173,6 +198,30 @@ BAD = {
     "moment of two numbers": (lambda m: m.update(loads=[{"kind": "moment", "at": 3,
                                                           "value": [1, 2]}]),
                               ["loads[0].value = [1.0, 2.0]", "one number"]),
+    # the integrator's own keys with another integrator: both keys named
+    "rho_inf with the default integrator": (
+        setter("solver", "rho_inf", 0.8),
+        ["solver.rho_inf = 0.8", "solver.integrator = 'generalized_alpha'",
+         "solver.integrator left out is 'ida'"]),
+    "rho_inf with bathe": (
+        solver_setter(integrator="bathe", rho_inf=0.8),
+        ["solver.rho_inf = 0.8", "not solver.integrator = 'bathe'"]),
+    "rho_inf with ida": (
+        solver_setter(integrator="ida", rho_inf=0.6),
+        ["solver.rho_inf = 0.6", "not solver.integrator = 'ida'"]),
+    "step with the default integrator": (
+        setter("solver", "step", 1e-3),
+        ["solver.step = 0.001", "'bathe' or 'generalized_alpha'",
+         "solver.integrator left out is 'ida'"]),
+    "step with ida": (solver_setter(integrator="ida", step=1e-3),
+                      ["solver.step = 0.001", "not solver.integrator = 'ida'"]),
+    "max_order with a one-step integrator": (
+        solver_setter(integrator="generalized_alpha", max_order=2),
+        ["solver.max_order = 2", "solver.integrator = 'ida'",
+         "not solver.integrator = 'generalized_alpha'"]),
+    "step too small for max_steps": (
+        solver_setter(integrator="bathe", step=1e-300),
+        ["solver.step = 1e-300", "solver.dt_out = 0.01", "solver.max_steps = 100000"]),
 }
 
 
@@ -197,6 +246,27 @@ def test_one_error_lists_every_problem():
         parse_scene({"beam": {"length": -1}, "material": {}})
     lines = str(info.value).splitlines()
     assert lines == [f"  - {p}" for p in info.value.problems] and len(lines) >= 6
+
+
+def test_a_misspelt_integrator_is_reported_once_and_blames_no_key_it_has():
+    """rho_inf with a misspelt 'generalized_alpha': the misspelling and rho_inf are reported,
+    rho_inf's message says what it needs without calling the integrator unset."""
+    problems = problems_of(solver_setter(integrator="generalised_alpha", rho_inf=0.8))
+    assert_reported(problems, "did you mean 'generalized_alpha'?")
+    assert_reported(problems, "solver.rho_inf = 0.8", "solver.integrator = 'generalized_alpha'")
+    assert len(problems) == 2, problems
+
+
+@pytest.mark.parametrize("values", [
+    {"integrator": "ida"}, {"integrator": "ida", "max_order": 2},
+    {"integrator": "bathe"}, {"integrator": "bathe", "step": 2.5e-3},
+    {"integrator": "generalized_alpha"},
+    {"integrator": "generalized_alpha", "rho_inf": 0.0, "step": 2.5e-4},
+    {"integrator": "generalized_alpha", "rho_inf": 1, "step": 1e-7},  # 1e5 steps per 0.01 s
+])
+def test_the_integrators_and_their_keys_load(values):
+    scene = parse_scene({**load_scene_mapping(None), "solver": values})
+    assert {k: getattr(scene.solver, k) for k in values} == values
 
 
 def test_free_beam_without_joints_is_allowed():
