@@ -7,7 +7,7 @@ and answer the same calls: ``set_p``, ``init``, ``solve``, ``stats``.
 from __future__ import annotations
 
 import ctypes
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -61,7 +61,10 @@ IDA_FLAGS = {-1: "IDA_TOO_MUCH_WORK", -2: "IDA_TOO_MUCH_ACC", -3: "IDA_ERR_FAIL"
 
 @dataclass
 class Settings:
-    """What IDA is told: tolerances per unknown, which are algebraic, BDF order, step limit."""
+    """What the integrator is told: tolerances per unknown, which are algebraic, BDF order, step
+    limit; for a one-step integrator (``integrator`` not "ida") also its spectral radius
+    ``rho_inf``, fixed ``step`` (s, None: adaptive) and where the positions its error test
+    measures and their velocities are in y (``ImplicitDae.rows``)."""
 
     rtol: float
     atol: np.ndarray
@@ -70,6 +73,11 @@ class Settings:
     max_steps: int
     band: tuple[int, int] | None
     explicit: bool = False
+    integrator: str = "ida"
+    rho_inf: float = 0.6
+    step: float | None = None
+    positions: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    velocities: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
 
     @classmethod
     def of(cls, solver, dae: ImplicitDae) -> "Settings":
@@ -81,7 +89,9 @@ class Settings:
         lower, upper = dae.band
         banded = lower + upper + 1 <= DENSE_SHARE * dae.size
         return cls(solver.rtol, atol, dae.algebraic, int(solver.max_order),
-                   int(solver.max_steps), (lower, upper) if banded else None, dae.explicit)
+                   int(solver.max_steps), (lower, upper) if banded else None, dae.explicit,
+                   getattr(solver, "integrator", "ida"), float(getattr(solver, "rho_inf", 0.6)),
+                   getattr(solver, "step", None), *(dae.rows or (np.zeros(0, int),) * 2))
 
 
 class CompiledIda:

@@ -40,6 +40,7 @@ from ancf_core.engine import codecache
 from ancf_core.engine.backends import (Settings, Call, CompiledIda, PythonCvode, PythonIda,
                                        flag_text)
 from ancf_core.engine.compiled import outputs_function
+from ancf_core.engine.onestep import GENERALIZED_ALPHA, ONE_STEP, PythonOneStep
 from ancf_core.engine.options import SolverOptions
 from ancf_core.engine.sundials import check_abi, sundials_libraries
 from ancf_core.model.build import SceneModel
@@ -101,6 +102,9 @@ class Stepper:
         self.dae = implicit_dae(model.system, self.form, baumgarte)
         compiled = options.compiled
         settings = Settings.of(options, self.dae)
+        problem = _one_step_problem(settings, self.form)
+        if problem:
+            raise ValueError(problem)
         shipped = tuple(shipped)
         self._ida, self.compiled = _integrator(model, self.dae, baumgarte, settings, compiled,
                                                shipped)
@@ -276,8 +280,24 @@ def _integrator(model: SceneModel, dae: ImplicitDae, baumgarte: float, settings:
                     raise
                 raise codecache.CompileError(f"compiled model code unavailable: {err}") from err
             log.warning("compiled model code unavailable, running interpreted: %s", err)
+    if settings.integrator in ONE_STEP:
+        return PythonOneStep(dae.residual, dae.newton_matrix, settings), False
     backend = PythonCvode if dae.explicit else PythonIda
     return backend(dae.residual, dae.newton_matrix, settings), False
+
+
+def _one_step_problem(settings: Settings, form: str) -> str | None:
+    """Why the one-step integrator of ``settings`` cannot run the ``form`` DAE, or None."""
+    if settings.integrator not in ONE_STEP:
+        return None
+    if form == "eliminate":
+        return (f"solver.integrator = {settings.integrator!r} integrates the implicit DAE "
+                f"(solver.method = 'index1' or 'ggl'), not solver.method = 'eliminate' (an "
+                f"explicit ODE for CVODE)")
+    if settings.integrator == GENERALIZED_ALPHA and settings.step is None:
+        return (f"solver.integrator = {settings.integrator!r} runs at a fixed step only: set "
+                f"solver.step (s), e.g. 2.5e-4 for a tip error of about 1e-5 m on the pendulum")
+    return None
 
 
 def engine_request(model: SceneModel, options: SolverOptions) -> codecache.Request:

@@ -1,0 +1,300 @@
+"""One-step implicit integrators of the implicit DAE F(t, y, y', p) = 0: Bathe's composite
+scheme (a TR-BDF2) and first-order generalized-alpha, beside IDA in the engine.
+
+Both take the residual and the Newton matrix J(cj) = dF/dy + cj dF/dy' the IDA backends take
+(:mod:`casadi_models.implicit`), and keep nothing between steps but (y, y') at t_n: a restart at
+an input change is the consistent (y, y') the :class:`ancf_core.engine.stepper.Stepper`
+computes anyway. :class:`PythonOneStep` runs them with NumPy/LAPACK on CasADi Functions (the
+fallback without a compiler, and the reference ``onestep_driver.c`` is tested against);
+:class:`ancf_core.engine.onestep_compiled.CompiledOneStep` runs the same algorithm in C.
+
+**Bathe's scheme as TR-BDF2** (Bank et al. 1985; Hosea & Shampine 1996; Bathe & Baig 2005 use
+the split gamma = 1/2): a trapezoidal stage to t_n + gamma h,
+y'_g = (2 / (gamma h)) (y_g - y_n) - y'_n, then the BDF2 stage to t_n + h through the three
+points t_n, t_n + gamma h, t_n + h (derivative of the quadratic interpolant at t_n + h):
+y'_{n+1} = [(1 - gamma)/gamma y_n - 1/(gamma (1 - gamma)) y_g + (2 - gamma)/(1 - gamma) y_{n+1}]
+/ h. With gamma = 2 - sqrt 2 both stages have cj = (2 + sqrt 2)/h, so one factorisation serves
+both. L-stable, second order. Local error (Hosea & Shampine): exact - numerical =
+C h^3 y''' with C = (-3 gamma^2 + 4 gamma - 2) / (12 (2 - gamma)) = -0.0404 (checked on
+y' = lambda y: -0.04026 at h lambda = -5e-3); y''' is estimated as 2 y'[t_n, t_g, t_{n+1}], the
+second divided difference of y'.
+
+**Generalized-alpha, first-order form** (Jansen, Whiting & Hulbert 2000; Arnold & Bruels 2007
+for constrained systems): alpha_m = (3 - rho)/(2 (1 + rho)), alpha_f = 1/(1 + rho),
+gamma = 1/2 + alpha_m - alpha_f; y_{n+1} = y_n + h y'_n + h gamma (y'_{n+1} - y'_n); F = 0 at
+(t_n + alpha_f h, y_n + alpha_f (y_{n+1} - y_n), y'_n + alpha_m (y'_{n+1} - y'_n)), Newton matrix
+alpha_f J(cj) with cj = alpha_m / (alpha_f gamma h). Its y'_n is a pseudo-derivative, history:
+issue 30 measured it first order across input jumps (1.5e-4 / 7.2e-5 / 3.5e-5 m at 1 / 2 / 4
+steps per ms with the torque changed every 1 ms), reset or not. It runs at a fixed step only
+(``solver.step``): no error estimate is implemented for it.
+
+The algebraic unknowns (multipliers) enter F without their y', so their y' is set to 0 after
+each stage (the formulas would give meaningless values that only spoil the predictors).
+Error control measures the positions only (what users ask for is the tip), WRMS with
+rtol |y_n| + atol; h_new = h min(2, max(0.2, 0.9 err^(-1/3))), a step with err > 1 is repeated.
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+
+from ancf_core.engine.backends import Call
+
+BATHE, GENERALIZED_ALPHA = "bathe", "generalized_alpha"
+ONE_STEP = (BATHE, GENERALIZED_ALPHA)
+BATHE_GAMMA = 2.0 - math.sqrt(2.0)
+# Newton stops when its estimated distance to the solution (rate/(1 - rate) |delta|, IDA's
+# test) is below this share of the WRMS tolerance: at a fixed step no error test catches a
+# loose Newton, so it is 33x tighter than IDA's 0.33
+NEWTON_TOL = 0.01
+MAX_ITERS = 4  # Newton iterations per stage (IDA's maxcor)
+RATE_MAX = 0.9  # a contraction slower than this is a convergence failure (IDA's RATEMAX)
+RATE_REFACTOR = 0.3  # refactor for the next stage when the last one contracted slower
+CJ_REUSE = 0.25  # reuse a factorisation while |cj / cj_factored - 1| <= this (IDA's XRATE)
+SS_FRESH = 20.0  # rate / (1 - rate) assumed right after a factorisation (IDA's value)
+# A stage accepted after one iteration trusts the rate measured before; every this many steps
+# it is measured again (a second iteration), so a matrix gone stale is seen and refactored
+REMEASURE_STEPS = 20
+MAX_FAILS = 10  # failed attempts of one step before giving up (IDA's maxnef, maxncf)
+GROW, SHRINK, SAFETY = 2.0, 0.2, 0.9  # step controller limits and safety factor
+H_FIRST = 1e-5  # s, first step of an adaptive run; the controller doubles it per step
+LANDING_SLACK = 1e-6  # a last step this much longer than planned lands instead of a sliver
+# SUNDIALS' flags for the same failures (ancf_core.engine.backends.IDA_FLAGS and the advice)
+TOO_MUCH_WORK, ERR_FAIL, CONV_FAIL, LSETUP_FAIL, RES_FAIL = -1, -3, -4, -6, -8
+
+
+def coefficients(integrator: str, rho_inf: float) -> tuple[float, float, float]:
+    """The method's constants: (gamma, 0, 0) of Bathe's scheme, (alpha_m, alpha_f, gamma) of
+    generalized-alpha with spectral radius ``rho_inf`` at infinity (module docstring)."""
+    if integrator == BATHE:
+        return BATHE_GAMMA, 0.0, 0.0
+    if integrator == GENERALIZED_ALPHA:
+        am, af = (3.0 - rho_inf) / (2.0 * (1.0 + rho_inf)), 1.0 / (1.0 + rho_inf)
+        return am, af, 0.5 + am - af
+    raise ValueError(f"solver.integrator = {integrator!r}: not one of the one-step "
+                     f"integrators {ONE_STEP}")
+
+
+def error_constant(gamma: float) -> float:
+    """TR-BDF2's local error constant C (exact - numerical = C h^3 y''', Hosea & Shampine)."""
+    return (-3.0 * gamma**2 + 4.0 * gamma - 2.0) / (12.0 * (2.0 - gamma))
+
+
+class _BandLu:
+    """LAPACK's banded (or dense) LU of the Newton matrix from its CasADi triplets."""
+
+    def __init__(self, n: int, rows, cols, band):
+        from scipy.linalg import lapack
+
+        self._lapack, self._n, self._band = lapack, n, band
+        if band:
+            kl, ku = band
+            self._ab = np.zeros((2 * kl + ku + 1, n))  # dgbtrf's storage, kl rows for fill-in
+            self._at = (kl + ku + np.asarray(rows) - np.asarray(cols), np.asarray(cols))
+        else:
+            self._ab = np.zeros((n, n))
+            self._at = (np.asarray(rows), np.asarray(cols))
+
+    def factor(self, values: np.ndarray) -> bool:
+        """Factor the matrix with these nonzeros; False when it is singular."""
+        self._ab[:] = 0.0
+        self._ab[self._at] = values
+        if self._band:
+            self._lu, self._piv, info = self._lapack.dgbtrf(self._ab, *self._band)
+        else:
+            self._lu, self._piv, info = self._lapack.dgetrf(self._ab)
+        return info == 0
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        if self._band:
+            x, _ = self._lapack.dgbtrs(self._lu, *self._band, b, self._piv)
+        else:
+            x, _ = self._lapack.dgetrs(self._lu, self._piv, b)
+        return x
+
+
+class PythonOneStep:
+    """A one-step integrator (``settings.integrator``) with the residual and Newton matrix as
+    CasADi Functions, LAPACK's band LU: the same calls as the IDA backends (``set_p``,
+    ``init``, ``solve``, ``stats``)."""
+
+    def __init__(self, residual: ca.Function, newton: ca.Function, settings):
+        self._res, self._jac = Call(residual), Call(newton)
+        n = residual.size1_in(1)
+        rows, cols = newton.sparsity_out(0).get_triplet()
+        self._lu = _BandLu(n, rows, cols, settings.band)
+        self._integrator = settings.integrator
+        self._c = coefficients(settings.integrator, settings.rho_inf)
+        self._rtol, self._atol = settings.rtol, np.asarray(settings.atol, float)
+        self._alg = np.asarray(settings.algebraic, int)
+        self._pos = np.asarray(settings.positions, int)
+        self._vel = np.asarray(settings.velocities, int)
+        self._fixed, self._max_steps = settings.step, settings.max_steps
+        self._h = settings.step or H_FIRST
+        self._cj_f, self._ss, self._refactor = 0.0, SS_FRESH, True
+        self._counts = dict(nsteps=0, nfevals=0, nlinsetups=0, netfails=0, nncfails=0,
+                            nniters=0)
+        self.t, self.y, self.yp = 0.0, np.zeros(n), np.zeros(n)
+
+    def set_p(self, u: np.ndarray) -> None:
+        """The model's parameter vector u from now on."""
+        self._res.args[3][:] = u
+        self._jac.args[3][:] = u
+
+    def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:
+        """(Re)start at t (s) from consistent (y, y'): nothing else is kept but the step size."""
+        self.t, self.y, self.yp = float(t), np.array(y, float), np.array(yp, float)
+        self.yp[self._alg] = 0.0
+        self._refactor = True
+        return 0
+
+    def stats(self) -> dict:
+        """Steps, residuals, factorisations, error-test and Newton failures, Newton iterations."""
+        return dict(self._counts)
+
+    def solve(self, tout: float, land: bool = True):
+        """(flag, t, y, yp) at ``tout`` (s), always landed on exactly (``land`` is IDA's
+        choice; a one-step method loses nothing by shortening its last step)."""
+        taken = 0
+        while self.t < tout:
+            if taken == self._max_steps:
+                return TOO_MUCH_WORK, self.t, self.y.copy(), self.yp.copy()
+            flag = self._one_step(tout)
+            if flag < 0:
+                return flag, self.t, self.y.copy(), self.yp.copy()
+            taken += 1
+        return 0, self.t, self.y.copy(), self.yp.copy()
+
+    def _one_step(self, tout: float) -> int:
+        """One accepted step towards ``tout``, retried smaller on failure; a flag."""
+        planned = self._fixed or self._h
+        h, fails = planned, 0
+        while True:
+            landing = tout - self.t <= h * (1.0 + LANDING_SLACK)
+            if landing:
+                h = tout - self.t
+            flag, y, yp, err = self._attempt(h)
+            if flag < 0:
+                return flag
+            if flag == 0 and not (self._fixed is None and err > 1.0):
+                break
+            fails += 1
+            if flag > 0:
+                self._counts["nncfails"] += 1
+                h *= 0.25
+            else:
+                self._counts["netfails"] += 1
+                h *= max(SHRINK, SAFETY * err ** (-1.0 / 3.0))
+            self._refactor = True
+            if fails == MAX_FAILS or h < 1e-12 * max(1.0, abs(self.t)):
+                return CONV_FAIL if flag > 0 else ERR_FAIL
+        self.t = tout if landing else self.t + h
+        self.y, self.yp = y, yp
+        self._counts["nsteps"] += 1
+        if self._counts["nsteps"] % REMEASURE_STEPS == 0:
+            self._ss = SS_FRESH
+        if self._fixed is None:
+            grown = h * min(GROW, max(SHRINK, SAFETY * max(err, 1e-12) ** (-1.0 / 3.0)))
+            self._h = max(grown, planned) if landing and fails == 0 else grown
+        return 0
+
+    def _attempt(self, h: float):
+        """(flag, y, yp, err) of one step of size h from (t, y, yp): flag 0, 1 for a Newton
+        failure (retry smaller), < 0 fatal; err the WRMS error estimate of the positions."""
+        t, yn, ypn = self.t, self.y, self.yp
+        w = 1.0 / (self._rtol * np.abs(yn) + self._atol)
+        if self._integrator == GENERALIZED_ALPHA:
+            am, af, gm = self._c
+            cj = am / (af * gm * h)
+            a = (1.0 - af) * yn
+            b = ypn - am * (yn + h * ypn) / (gm * h)
+            flag, y = self._stage(t + af * h, a, b, af, cj, yn + h * ypn, w)
+            if flag:
+                return flag, None, None, 0.0
+            yp = ypn + (y - yn - h * ypn) / (gm * h)
+            yp[self._alg] = 0.0
+            return 0, y, yp, 0.0
+        g = self._c[0]
+        cj = (2.0 + math.sqrt(2.0)) / h  # 2/(g h) = (2 - g)/((1 - g) h) at g = 2 - sqrt 2
+        b1 = -cj * yn - ypn
+        flag, yg = self._stage(t + g * h, 0.0, b1, 1.0, cj, yn + g * h * ypn, w)
+        if flag:
+            return flag, None, None, 0.0
+        ypg = b1 + cj * yg
+        ypg[self._alg] = 0.0
+        b2 = ((1.0 - g) / g * yn - yg / (g * (1.0 - g))) / h
+        flag, y = self._stage(t + h, 0.0, b2, 1.0, cj, yn + (yg - yn) / g, w)
+        if flag:
+            return flag, None, None, 0.0
+        yp = b2 + cj * y
+        yp[self._alg] = 0.0
+        p, v = self._pos, self._vel
+        r = np.zeros_like(y)
+        r[p] = 2.0 * error_constant(g) * h * self._cj_f * ((y[v] - yg[v]) / (1.0 - g)
+                                                             - (yg[v] - yn[v]) / g)
+        est = self._lu.solve(r)[p]
+        return 0, y, yp, float(np.sqrt(np.mean((est * w[p]) ** 2)))
+
+    def _stage(self, t: float, a, b, s: float, cj: float, y0: np.ndarray, w: np.ndarray):
+        """Solve F(t, a + s y, b + s cj y) = 0 for y by modified Newton from ``y0``: (flag, y),
+        flag 0, 1 (not converged with a fresh matrix) or < 0 (residual or matrix failed)."""
+        for _ in range(2):
+            fresh = self._refactor or abs(cj / self._cj_f - 1.0) > CJ_REUSE
+            if fresh:
+                flag = self._factor(t, a + s * y0, b + s * cj * y0, cj)
+                if flag:
+                    return flag, None
+            flag, y = self._newton(t, a, b, s, cj, y0.copy(), w)
+            if flag <= 0:
+                return flag, y
+            if fresh:
+                return 1, None
+            self._refactor = True
+        return 1, None
+
+    def _factor(self, t, y, yp, cj) -> int:
+        j = self._jac.args
+        j[0][0], j[1][:], j[2][:], j[4][0] = t, y, yp, cj
+        values = self._jac()
+        self._counts["nlinsetups"] += 1
+        if not np.all(np.isfinite(values)):
+            return LSETUP_FAIL
+        if not self._lu.factor(values):
+            return LSETUP_FAIL
+        self._cj_f, self._ss, self._refactor = cj, SS_FRESH, False
+        return 0
+
+    def _newton(self, t, a, b, s, cj, y, w):
+        """Modified Newton iterations with IDA's convergence test: (flag, y)."""
+        r = self._res.args
+        r[0][0] = t
+        scale = 2.0 / (1.0 + cj / self._cj_f)  # IDA's correction for a stale cj
+        old = 0.0
+        for k in range(MAX_ITERS):
+            r[1][:] = a + s * y
+            r[2][:] = b + s * cj * y
+            F = self._res()
+            self._counts["nfevals"] += 1
+            self._counts["nniters"] += 1
+            if not np.all(np.isfinite(F)):
+                return 1, None
+            delta = self._lu.solve(F) * (-scale / s)
+            y = y + delta
+            norm = float(np.sqrt(np.mean((delta * w) ** 2)))
+            if k == 0:
+                old = norm
+                if norm <= 1e-4 * NEWTON_TOL:
+                    return 0, y
+            else:
+                rate = (norm / old) ** (1.0 / k)
+                if rate > RATE_MAX:
+                    return 1, None
+                self._ss = rate / (1.0 - rate)
+            if self._ss * norm <= NEWTON_TOL:
+                if k > 0 and rate > RATE_REFACTOR:
+                    self._refactor = True
+                return 0, y
+        return 1, None
