@@ -177,9 +177,9 @@ class Request:
     names: tuple[str, ...]
     build: Callable[[], list[ca.Function]]
     with_jacobian: tuple[str, ...] = ()
-    extra_source: Path | None = None
-    """A C file appended to the generated code (e.g. a driver calling the generated Functions),
-    read when the library is compiled: a cached library does not need it."""
+    extra_source: Path | tuple[Path, ...] | None = None
+    """C files appended, in order, to the generated code (e.g. drivers calling the generated
+    Functions), read when the library is compiled: a cached library does not need them."""
     link: tuple[str, ...] = ()
     """Further arguments of the link (shared libraries the extra source calls, rpath)."""
 
@@ -314,11 +314,12 @@ def _compile_all(jobs: list[tuple[Request, Path]]) -> None:
 
 def _generate(request: Request, folder: Path) -> Path:
     extra = ""
-    if request.extra_source is not None:
+    sources = request.extra_source
+    for path in (sources,) if isinstance(sources, Path) else sources or ():
         try:
-            extra = request.extra_source.read_text()
+            extra += "\n" + path.read_text()
         except OSError as err:
-            raise CompileError(f"{request.extra_source}, C source of library {request.key}, "
+            raise CompileError(f"{path}, C source of library {request.key}, "
                                f"cannot be read: {err.strerror or err}") from None
     functions = request.build()
     names = tuple(f.name() for f in functions)

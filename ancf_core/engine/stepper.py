@@ -41,6 +41,7 @@ from ancf_core.engine.backends import (Settings, Call, CompiledIda, PythonCvode,
                                        flag_text)
 from ancf_core.engine.compiled import outputs_function
 from ancf_core.engine.onestep import GENERALIZED_ALPHA, ONE_STEP, PythonOneStep
+from ancf_core.engine.onestep_compiled import CompiledOneStep
 from ancf_core.engine.options import SolverOptions
 from ancf_core.engine.sundials import check_abi, sundials_libraries
 from ancf_core.model.build import SceneModel
@@ -60,6 +61,7 @@ class IntegrationError(RuntimeError):
 
 RESIDUAL, NEWTON = "ancf_implicit_residual", "ancf_implicit_newton"
 DRIVER = Path(__file__).with_name("ida_driver.c")
+ONESTEP_DRIVER = Path(__file__).with_name("onestep_driver.c")  # appended after DRIVER, uses it
 
 
 class Stepper:
@@ -271,7 +273,8 @@ def _integrator(model: SceneModel, dae: ImplicitDae, baumgarte: float, settings:
             check_abi()  # before compiling: a library for another ABI would be of no use
             request = _library_request(model, dae.form, baumgarte, lambda: dae)
             path = codecache.ensure(request, shipped=shipped)[0]
-            return CompiledIda(str(path), settings, dae.size, model.system.u.numel()), True
+            backend = CompiledOneStep if settings.integrator in ONE_STEP else CompiledIda
+            return backend(str(path), settings, dae.size, model.system.u.numel()), True
         except codecache.CacheFolderError:
             raise
         except Exception as err:  # noqa: BLE001 - whatever fails, the interpreted engine runs
@@ -321,7 +324,7 @@ def engine_key(structure_key: str, options: SolverOptions) -> str:
 def _library_request(model: SceneModel, form: str, baumgarte: float,
                      dae: Callable[[], ImplicitDae]) -> codecache.Request:
     """The library of the ``form`` DAE's (``dae()``) residual and Newton matrix with the IDA
-    driver, linked against scikit-sundae's SUNDIALS (whose file names are part of the key).
+    driver and the one-step driver (one library serves every ``solver.integrator``), linked against scikit-sundae's SUNDIALS (whose file names are part of the key).
     The DAE and the driver's source are needed only when the library is compiled
     (:class:`codecache.Request`)."""
     folder, libraries = sundials_libraries()
@@ -329,7 +332,7 @@ def _library_request(model: SceneModel, form: str, baumgarte: float,
         codecache.library_key(model.key, f"implicit-{form}", float(baumgarte), *libraries),
         (RESIDUAL, NEWTON),
         lambda: [_renamed(dae().residual, RESIDUAL), _renamed(dae().newton_matrix, NEWTON)],
-        extra_source=DRIVER,
+        extra_source=(DRIVER, ONESTEP_DRIVER),
         link=(*[str(folder / name) for name in libraries], f"-Wl,-rpath,{folder}"))
 
 

@@ -1,0 +1,427 @@
+/* One-step implicit integrators (Bathe's scheme as TR-BDF2, first-order generalized-alpha) on a
+   compiled model: the C half of ancf_core/engine/onestep_compiled.py, the same algorithm as
+   ancf_core/engine/onestep.py's PythonOneStep (whose docstring derives every formula) step for
+   step and operation for operation, so the two agree to round-off.
+
+   Appended after ida_driver.c to the C that CasADi generates for the engine's RESIDUAL and
+   NEWTON (ancf_core/engine/stepper.py): it uses that file's SUNDIALS declarations, the
+   generated functions' prototypes and its pattern check (pattern_problem). The Newton matrix
+   is factored by SUNDIALS' band (or dense) LU; a step is residuals, back-substitutions and,
+   when Newton slows or cj moves, one factorisation. ancf_onestep_create returns NULL and says
+   why; the other functions return 0 or a SUNDIALS-like flag (< 0, IDA's meanings). */
+
+int SUNLinSolInitialize(SUNLinearSolver S);
+int SUNLinSolSetup(SUNLinearSolver S, SUNMatrix A);
+int SUNLinSolSolve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sunrealtype tol);
+int SUNMatZero(SUNMatrix A);
+
+/* the constants of ancf_core/engine/onestep.py, with their reasons there */
+#define OS_NEWTON_TOL 0.01
+#define OS_MAX_ITERS 4
+#define OS_RATE_MAX 0.9
+#define OS_RATE_REFACTOR 0.3
+#define OS_CJ_REUSE 0.25
+#define OS_SS_FRESH 20.0
+#define OS_REMEASURE_STEPS 20
+#define OS_MAX_FAILS 10
+#define OS_GROW 2.0
+#define OS_SHRINK 0.2
+#define OS_SAFETY 0.9
+#define OS_H_FIRST 1e-5
+#define OS_LANDING_SLACK 1e-6
+enum { OS_TOO_MUCH_WORK = -1, OS_ERR_FAIL = -3, OS_CONV_FAIL = -4, OS_LSETUP_FAIL = -6 };
+enum { OS_BATHE = 0, OS_ALPHA = 1 };
+
+void ancf_onestep_free(void *h);
+
+typedef struct {
+  SUNContext ctx;
+  N_Vector x, b;
+  SUNMatrix A;
+  SUNLinearSolver LS;
+  int n, np, banded, method, nalg, npos, refactor;
+  double c[3], rtol, step, h, cj_f, ss, t, targ, cjarg;
+  long maxsteps;
+  long counts[6]; /* nsteps, nfevals, nlinsetups, netfails, nncfails, nniters */
+  int *alg, *pos, *vel;
+  double *atol, *p, *J, *yn, *ypn, *y, *yp, *yg, *ypg, *w, *a, *bb, *y0, *ev, *evp, *F;
+  const casadi_real **arg;
+  casadi_real **res;
+  casadi_int *iw;
+  casadi_real *work;
+  const casadi_int *colind, *row;
+} OneStep;
+
+/* sqrt(mean((x w)^2)) over the entries idx[0 ... m-1] (all m when idx is NULL) */
+static double wrms(const double *x, const double *w, const int *idx, int m) {
+  double sum = 0.0;
+  int i;
+  for (i = 0; i < m; ++i) {
+    int j = idx ? idx[i] : i;
+    double z = x[j] * w[j];
+    sum += z * z;
+  }
+  return sqrt(sum / m);
+}
+
+/* F at (t, y, yp) into d->F; nonzero when the generated code fails or F is not finite */
+static int os_residual(OneStep *d, double t, const double *y, const double *yp) {
+  int i;
+  d->targ = t;
+  d->arg[0] = &d->targ;
+  d->arg[1] = y;
+  d->arg[2] = yp;
+  d->arg[3] = d->p;
+  d->res[0] = d->F;
+  d->counts[1]++;
+  if (ancf_implicit_residual(d->arg, d->res, d->iw, d->work, 0)) return 1;
+  for (i = 0; i < d->n; ++i)
+    if (!isfinite(d->F[i])) return 1;
+  return 0;
+}
+
+/* J(cj) at (t, y, yp) factored in place; 0 or OS_LSETUP_FAIL */
+static int os_factor(OneStep *d, double t, const double *y, const double *yp, double cj) {
+  int j, k;
+  long nnz = d->colind[d->n];
+  d->targ = t;
+  d->cjarg = cj;
+  d->arg[0] = &d->targ;
+  d->arg[1] = y;
+  d->arg[2] = yp;
+  d->arg[3] = d->p;
+  d->arg[4] = &d->cjarg;
+  d->res[0] = d->J;
+  d->counts[2]++;
+  if (ancf_implicit_newton(d->arg, d->res, d->iw, d->work, 0)) return OS_LSETUP_FAIL;
+  for (k = 0; k < nnz; ++k)
+    if (!isfinite(d->J[k])) return OS_LSETUP_FAIL;
+  SUNMatZero(d->A); /* the LU overwrote it */
+  for (j = 0; j < d->n; ++j) {
+    sunrealtype *col = d->banded ? SUNBandMatrix_Column(d->A, j) : SUNDenseMatrix_Column(d->A, j);
+    for (k = d->colind[j]; k < d->colind[j + 1]; ++k)
+      col[d->banded ? d->row[k] - j : d->row[k]] = d->J[k];
+  }
+  if (SUNLinSolSetup(d->LS, d->A) != 0) return OS_LSETUP_FAIL; /* > 0: a zero pivot */
+  d->cj_f = cj;
+  d->ss = OS_SS_FRESH;
+  d->refactor = 0;
+  return 0;
+}
+
+/* x = LU^-1 rhs (rhs may be d->F) */
+static int os_backsolve(OneStep *d, const double *rhs, double *x) {
+  memcpy(N_VGetArrayPointer(d->b), rhs, d->n * sizeof(double));
+  if (SUNLinSolSolve(d->LS, d->A, d->x, d->b, 0.0) != 0) return 1;
+  memcpy(x, N_VGetArrayPointer(d->x), d->n * sizeof(double));
+  return 0;
+}
+
+/* Modified Newton on F(t, a + s y, b + s cj y) = 0 from y (in place): 0 converged, 1 not */
+static int os_newton(OneStep *d, double t, const double *a, double s, double cj, double *y) {
+  double scale = 2.0 / (1.0 + cj / d->cj_f), old = 0.0, rate = 0.0, sc = s * cj, norm;
+  double *delta = N_VGetArrayPointer(d->x);
+  int i, k;
+  for (k = 0; k < OS_MAX_ITERS; ++k) {
+    for (i = 0; i < d->n; ++i) {
+      d->ev[i] = (a ? a[i] : 0.0) + s * y[i];
+      d->evp[i] = d->bb[i] + sc * y[i];
+    }
+    d->counts[5]++;
+    if (os_residual(d, t, d->ev, d->evp)) return 1;
+    memcpy(N_VGetArrayPointer(d->b), d->F, d->n * sizeof(double));
+    if (SUNLinSolSolve(d->LS, d->A, d->x, d->b, 0.0) != 0) return 1;
+    for (i = 0; i < d->n; ++i) {
+      delta[i] = delta[i] * (-scale / s);
+      y[i] = y[i] + delta[i];
+    }
+    norm = wrms(delta, d->w, NULL, d->n);
+    if (k == 0) {
+      old = norm;
+      if (norm <= 1e-4 * OS_NEWTON_TOL) return 0;
+    } else {
+      rate = pow(norm / old, 1.0 / k);
+      if (rate > OS_RATE_MAX) return 1;
+      d->ss = rate / (1.0 - rate);
+    }
+    if (d->ss * norm <= OS_NEWTON_TOL) {
+      if (k > 0 && rate > OS_RATE_REFACTOR) d->refactor = 1;
+      return 0;
+    }
+  }
+  return 1;
+}
+
+/* One stage: y solves F(t, a + s y, b + s cj y) = 0 (b in d->bb), from the predictor y0
+   (d->y0); 0, 1 (not converged on a fresh matrix) or a flag < 0 */
+static int os_stage(OneStep *d, double t, const double *a, double s, double cj, double *y) {
+  int attempt, i, flag;
+  for (attempt = 0; attempt < 2; ++attempt) {
+    int fresh = d->refactor || fabs(cj / d->cj_f - 1.0) > OS_CJ_REUSE;
+    if (fresh) {
+      for (i = 0; i < d->n; ++i) {
+        d->ev[i] = (a ? a[i] : 0.0) + s * d->y0[i];
+        d->evp[i] = d->bb[i] + s * cj * d->y0[i];
+      }
+      flag = os_factor(d, t, d->ev, d->evp, cj);
+      if (flag) return flag;
+    }
+    memcpy(y, d->y0, d->n * sizeof(double));
+    if (!os_newton(d, t, a, s, cj, y)) return 0;
+    if (fresh) return 1;
+    d->refactor = 1;
+  }
+  return 1;
+}
+
+/* One attempt of size h from (t, yn, ypn) into d->y, d->yp; err: WRMS error estimate of the
+   positions (Bathe only). 0, 1 (Newton failed: retry smaller) or a flag < 0. */
+static int os_attempt(OneStep *d, double h, double *err) {
+  int i, flag, n = d->n;
+  double *yn = d->yn, *ypn = d->ypn, *y = d->y, *yp = d->yp;
+  *err = 0.0;
+  for (i = 0; i < n; ++i) d->w[i] = 1.0 / (d->rtol * fabs(yn[i]) + d->atol[i]);
+  if (d->method == OS_ALPHA) {
+    double am = d->c[0], af = d->c[1], gm = d->c[2], cj = am / (af * gm * h);
+    for (i = 0; i < n; ++i) {
+      d->a[i] = (1.0 - af) * yn[i];
+      d->bb[i] = ypn[i] - am * (yn[i] + h * ypn[i]) / (gm * h);
+      d->y0[i] = yn[i] + h * ypn[i];
+    }
+    flag = os_stage(d, d->t + af * h, d->a, af, cj, y);
+    if (flag) return flag;
+    for (i = 0; i < n; ++i) yp[i] = ypn[i] + (y[i] - yn[i] - h * ypn[i]) / (gm * h);
+    for (i = 0; i < d->nalg; ++i) yp[d->alg[i]] = 0.0;
+    return 0;
+  } else {
+    double g = d->c[0], cj = (2.0 + sqrt(2.0)) / h, C;
+    double *yg = d->yg, *ypg = d->ypg, *r = d->ev, *est = d->evp;
+    for (i = 0; i < n; ++i) {
+      d->bb[i] = -cj * yn[i] - ypn[i];
+      d->y0[i] = yn[i] + g * h * ypn[i];
+    }
+    flag = os_stage(d, d->t + g * h, NULL, 1.0, cj, yg);
+    if (flag) return flag;
+    for (i = 0; i < n; ++i) ypg[i] = d->bb[i] + cj * yg[i];
+    for (i = 0; i < d->nalg; ++i) ypg[d->alg[i]] = 0.0;
+    for (i = 0; i < n; ++i) {
+      d->bb[i] = ((1.0 - g) / g * yn[i] - yg[i] / (g * (1.0 - g))) / h;
+      d->y0[i] = yn[i] + (yg[i] - yn[i]) / g;
+    }
+    flag = os_stage(d, d->t + h, NULL, 1.0, cj, y);
+    if (flag) return flag;
+    for (i = 0; i < n; ++i) yp[i] = d->bb[i] + cj * y[i];
+    for (i = 0; i < d->nalg; ++i) yp[d->alg[i]] = 0.0;
+    /* the position error, filtered through J(cj)^-1 cj (Hosea & Shampine) */
+    C = (-3.0 * g * g + 4.0 * g - 2.0) / (12.0 * (2.0 - g));
+    memset(r, 0, n * sizeof(double));
+    for (i = 0; i < d->npos; ++i) {
+      int v = d->vel[i];
+      r[d->pos[i]] = 2.0 * C * h * d->cj_f * ((y[v] - yg[v]) / (1.0 - g) - (yg[v] - yn[v]) / g);
+    }
+    if (os_backsolve(d, r, est)) return OS_LSETUP_FAIL;
+    *err = wrms(est, d->w, d->pos, d->npos);
+    return 0;
+  }
+}
+
+/* One accepted step towards tout, retried smaller on failure; 0 or a flag */
+static int os_one_step(OneStep *d, double tout) {
+  double planned = d->step > 0 ? d->step : d->h, h = planned, err = 0.0;
+  int fails = 0, landing, flag;
+  for (;;) {
+    landing = tout - d->t <= h * (1.0 + OS_LANDING_SLACK);
+    if (landing) h = tout - d->t;
+    flag = os_attempt(d, h, &err);
+    if (flag < 0) return flag;
+    if (flag == 0 && !(d->step <= 0 && err > 1.0)) break;
+    fails++;
+    if (flag > 0) {
+      d->counts[4]++;
+      h *= 0.25;
+    } else {
+      double f = OS_SAFETY * pow(err, -1.0 / 3.0);
+      d->counts[3]++;
+      h *= f > OS_SHRINK ? f : OS_SHRINK;
+    }
+    d->refactor = 1;
+    if (fails == OS_MAX_FAILS || h < 1e-12 * (fabs(d->t) > 1.0 ? fabs(d->t) : 1.0))
+      return flag > 0 ? OS_CONV_FAIL : OS_ERR_FAIL;
+  }
+  d->t = landing ? tout : d->t + h;
+  memcpy(d->yn, d->y, d->n * sizeof(double));
+  memcpy(d->ypn, d->yp, d->n * sizeof(double));
+  d->counts[0]++;
+  if (d->counts[0] % OS_REMEASURE_STEPS == 0) d->ss = OS_SS_FRESH;
+  if (d->step <= 0) {
+    double f = OS_SAFETY * pow(err > 1e-12 ? err : 1e-12, -1.0 / 3.0), grown;
+    f = f > OS_SHRINK ? f : OS_SHRINK;
+    grown = h * (f < OS_GROW ? f : OS_GROW);
+    d->h = landing && fails == 0 && planned > grown ? planned : grown;
+  }
+  return 0;
+}
+
+#define NEED(ok, ...)                          \
+  do {                                         \
+    if (!(ok)) {                               \
+      snprintf(why, (size_t)len, __VA_ARGS__); \
+      ancf_onestep_free(d);                    \
+      return NULL;                             \
+    }                                          \
+  } while (0)
+#define MADE(pointer, call) \
+  NEED(((pointer) = (call)) != NULL, "%s gave NULL (out of memory)", #call)
+#define CALL(call)                                                  \
+  do {                                                              \
+    int flag_ = (call);                                             \
+    NEED(flag_ == 0, "%s returned SUNDIALS flag %d", #call, flag_); \
+  } while (0)
+
+/* A one-step integrator for n unknowns. lband < 0: dense LU; method 0 Bathe (coef: gamma),
+   1 generalized-alpha (coef: alpha_m, alpha_f, gamma); step > 0 fixed step (s), else adaptive;
+   alg: the nalg algebraic unknowns; pos, vel: the npos positions and their velocities in y;
+   np: entries of the parameter vector. NULL on failure, the reason in why (len bytes). */
+void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double *atol,
+                          const int *alg, int nalg, const int *pos, const int *vel, int npos,
+                          int method, const double *coef, double step, long maxsteps, int np,
+                          char *why, int len) {
+  casadi_int sz[2][4];
+  const casadi_int *sp = ancf_implicit_newton_sparsity_out(0);
+  long np_model = nnz_of(ancf_implicit_residual_sparsity_in(3));
+  OneStep *d = NULL;
+  int i;
+  if (!why || len < 0) len = 0;
+  if (len > 0) why[0] = 0;
+  NEED(n > 0 && atol && coef && (alg || nalg == 0) && ((pos && vel) || npos == 0),
+       "n = %d unknowns, atol %s, coef %s, alg %s, pos/vel %s: expected n > 0 and the arrays",
+       n, atol ? "given" : "NULL", coef ? "given" : "NULL", alg ? "given" : "NULL",
+       pos && vel ? "given" : "NULL");
+  NEED(method == OS_BATHE || method == OS_ALPHA, "method %d: expected 0 (Bathe) or 1 "
+       "(generalized-alpha)", method);
+  NEED(method == OS_ALPHA || npos > 0 || step > 0, "an adaptive step needs the positions "
+       "(npos = %d)", npos);
+  NEED(np == np_model, "the library's model has %ld parameters, the driver was given %d",
+       np_model, np);
+  for (i = 0; i < nalg; ++i)
+    NEED(alg[i] >= 0 && alg[i] < n, "algebraic unknown %d outside 0 ... %d", alg[i], n - 1);
+  for (i = 0; i < npos; ++i)
+    NEED(pos[i] >= 0 && pos[i] < n && vel[i] >= 0 && vel[i] < n,
+         "position %d / velocity %d outside 0 ... %d", pos[i], vel[i], n - 1);
+  if (pattern_problem(sp, n, lband >= 0, lband, uband, why, len)) return NULL;
+  MADE(d, (OneStep *)calloc(1, sizeof(OneStep)));
+  d->n = n;
+  d->np = np;
+  d->banded = lband >= 0;
+  d->method = method;
+  d->nalg = nalg;
+  d->npos = npos;
+  d->rtol = rtol;
+  d->step = step > 0 ? step : 0.0;
+  d->h = step > 0 ? step : OS_H_FIRST;
+  d->ss = OS_SS_FRESH;
+  d->refactor = 1;
+  d->maxsteps = maxsteps;
+  for (i = 0; i < 3; ++i) d->c[i] = coef[i];
+  d->colind = sp + 2;
+  d->row = sp + 2 + n + 1;
+  CALL(SUNContext_Create(0, &d->ctx));
+  CALL(SUNContext_ClearErrHandlers(d->ctx));
+  ancf_implicit_residual_work(&sz[0][0], &sz[0][1], &sz[0][2], &sz[0][3]);
+  ancf_implicit_newton_work(&sz[1][0], &sz[1][1], &sz[1][2], &sz[1][3]);
+  for (i = 0; i < 4; ++i) sz[0][i] = sz[0][i] > sz[1][i] ? sz[0][i] : sz[1][i];
+  MADE(d->arg, (const casadi_real **)calloc(sz[0][0] + 1, sizeof(casadi_real *)));
+  MADE(d->res, (casadi_real **)calloc(sz[0][1] + 1, sizeof(casadi_real *)));
+  MADE(d->iw, (casadi_int *)calloc(sz[0][2] + 1, sizeof(casadi_int)));
+  MADE(d->work, (casadi_real *)calloc(sz[0][3] + 1, sizeof(casadi_real)));
+  MADE(d->p, (double *)calloc(np + 1, sizeof(double)));
+  MADE(d->J, (double *)calloc(d->colind[n] + 1, sizeof(double)));
+  MADE(d->alg, (int *)calloc(nalg + 1, sizeof(int)));
+  MADE(d->pos, (int *)calloc(npos + 1, sizeof(int)));
+  MADE(d->vel, (int *)calloc(npos + 1, sizeof(int)));
+  if (nalg) memcpy(d->alg, alg, nalg * sizeof(int));
+  if (npos) memcpy(d->pos, pos, npos * sizeof(int));
+  if (npos) memcpy(d->vel, vel, npos * sizeof(int));
+  MADE(d->atol, (double *)calloc(n, sizeof(double)));
+  memcpy(d->atol, atol, n * sizeof(double));
+#define VEC(name) MADE(d->name, (double *)calloc(n, sizeof(double)))
+  VEC(yn); VEC(ypn); VEC(y); VEC(yp); VEC(yg); VEC(ypg); VEC(w); VEC(a); VEC(bb); VEC(y0);
+  VEC(ev); VEC(evp); VEC(F);
+#undef VEC
+  MADE(d->x, N_VNew_Serial(n, d->ctx));
+  MADE(d->b, N_VNew_Serial(n, d->ctx));
+  if (d->banded) {
+    MADE(d->A, SUNBandMatrix(n, uband, lband, d->ctx));
+    MADE(d->LS, SUNLinSol_Band(d->x, d->A, d->ctx));
+  } else {
+    MADE(d->A, SUNDenseMatrix(n, n, d->ctx));
+    MADE(d->LS, SUNLinSol_Dense(d->x, d->A, d->ctx));
+  }
+  CALL(SUNLinSolInitialize(d->LS));
+  return d;
+}
+#undef CALL
+#undef MADE
+#undef NEED
+
+int ancf_onestep_set_p(void *h, const double *p, int np) {
+  OneStep *d = (OneStep *)h;
+  if (np != d->np) return -1;
+  memcpy(d->p, p, np * sizeof(double));
+  return 0;
+}
+
+/* (Re)start at t0 from consistent y0, yp0: nothing else is kept but the step size */
+int ancf_onestep_init(void *h, double t0, const double *y0, const double *yp0) {
+  OneStep *d = (OneStep *)h;
+  int i;
+  d->t = t0;
+  memcpy(d->yn, y0, d->n * sizeof(double));
+  memcpy(d->ypn, yp0, d->n * sizeof(double));
+  for (i = 0; i < d->nalg; ++i) d->ypn[d->alg[i]] = 0.0;
+  d->refactor = 1;
+  return 0;
+}
+
+/* Step to tout and land on it exactly (land is IDA's choice, ignored: a one-step method loses
+   nothing by shortening its last step); y, yp receive the solution at *tret */
+int ancf_onestep_solve(void *h, double tout, int land, double *tret, double *y, double *yp) {
+  OneStep *d = (OneStep *)h;
+  long taken = 0;
+  int flag = 0;
+  (void)land;
+  while (d->t < tout) {
+    if (taken == d->maxsteps) {
+      flag = OS_TOO_MUCH_WORK;
+      break;
+    }
+    flag = os_one_step(d, tout);
+    if (flag < 0) break;
+    taken++;
+  }
+  *tret = d->t;
+  memcpy(y, d->yn, d->n * sizeof(double));
+  memcpy(yp, d->ypn, d->n * sizeof(double));
+  return flag < 0 ? flag : 0;
+}
+
+/* nsteps, nfevals, nlinsetups, netfails, nncfails, nniters since the driver was made */
+void ancf_onestep_stats(void *h, long *out) {
+  OneStep *d = (OneStep *)h;
+  memcpy(out, d->counts, sizeof(d->counts));
+}
+
+void ancf_onestep_free(void *h) {
+  OneStep *d = (OneStep *)h;
+  if (!d) return;
+  if (d->LS) SUNLinSolFree(d->LS);
+  if (d->A) SUNMatDestroy(d->A);
+  if (d->x) N_VDestroy(d->x);
+  if (d->b) N_VDestroy(d->b);
+  if (d->ctx) SUNContext_Free(&d->ctx);
+  free(d->arg); free(d->res); free(d->iw); free(d->work); free(d->p); free(d->J);
+  free(d->alg); free(d->pos); free(d->vel); free(d->atol);
+  free(d->yn); free(d->ypn); free(d->y); free(d->yp); free(d->yg); free(d->ypg); free(d->w);
+  free(d->a); free(d->bb); free(d->y0); free(d->ev); free(d->evp); free(d->F);
+  free(d);
+}
