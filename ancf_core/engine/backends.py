@@ -1,7 +1,9 @@
 """The integrator backends of the stepping engine (:mod:`ancf_core.engine.stepper`): SUNDIALS IDA,
 or CVODE for an explicit ODE, in C through ``ida_driver.c`` on the compiled model, or through
 scikit-sundae with Python callbacks on CasADi Functions. Both take the same :class:`Settings`
-and answer the same calls: ``set_p``, ``init``, ``solve``, ``stats``.
+and answer the same calls: ``set_p``, ``init``, ``solve``, ``stats``, as do the one-step
+integrators of :mod:`ancf_core.engine.onestep` (``solver.integrator`` "bathe",
+"generalized_alpha").
 """
 
 from __future__ import annotations
@@ -90,8 +92,8 @@ class Settings:
         banded = lower + upper + 1 <= DENSE_SHARE * dae.size
         return cls(solver.rtol, atol, dae.algebraic, int(solver.max_order),
                    int(solver.max_steps), (lower, upper) if banded else None, dae.explicit,
-                   getattr(solver, "integrator", "ida"), float(getattr(solver, "rho_inf", 0.6)),
-                   getattr(solver, "step", None), *(dae.rows or (np.zeros(0, int),) * 2))
+                   solver.integrator, float(solver.rho_inf), solver.step,
+                   *(dae.rows or (np.zeros(0, int),) * 2))
 
 
 class CompiledIda:

@@ -2,7 +2,9 @@
 
 :class:`ancf_core.engine.stepper.Stepper` advances from output time to output time without
 restarting (IDA steps past an output time and interpolates there, as with any output grid), so
-a run and an FMU's communication steps share one integrator and one set of options. Each output
+a run and an FMU's communication steps share one integrator and one set of options. A one-step
+integrator (``solver.integrator`` "bathe", "generalized_alpha") lands on each output time
+instead, shortening its last step there. Each output
 is one progress tick; a failure keeps every output computed before it.
 """
 

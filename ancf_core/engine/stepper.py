@@ -20,6 +20,11 @@ What the engine does between two steps:
   order 1 from exactly consistent values (the KKT system of the exact constraints), never from
   IDACalcIC.
 
+With ``solver.integrator`` "bathe" or "generalized_alpha" a one-step integrator
+(:mod:`ancf_core.engine.onestep`, in C through ``onestep_driver.c``) takes IDA's place on the
+same residual and Newton matrix: it keeps only (y, y') between steps and lands on every
+communication point, so a restart at an input change costs the consistent values alone.
+
 A state capture is a restart point: :meth:`Stepper.get_state` re-initialises the integrator at
 the captured state both when stepping goes on and when the state is restored later, so a
 rollback reproduces the continued run bit for bit, in this process or after serialisation.

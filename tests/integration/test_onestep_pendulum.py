@@ -1,0 +1,88 @@
+"""The one-step integrators (solver.integrator = "bathe" | "generalized_alpha") on the pendulum:
+the tip against a tight IDA run, second order, the constraint at position level, and the C
+driver (onestep_driver.c) against the Python reference (ancf_core/engine/onestep.py).
+
+    pin  o=====o=====o=====o=====o  tip      the default pendulum (shear), 4 elements, 1 s
+"""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from ancf_core.engine import codecache
+from ancf_core.engine.options import SolverOptions
+from ancf_core.engine.stepper import Stepper
+from ancf_core.model.build import build_model
+from ancf_core.scene import load_scene
+
+pytestmark = pytest.mark.integration
+
+FOUR = ["beam.elements=4", "outputs.ry_norm_at=[]"]
+TWO = ["beam.elements=2", "outputs.ry_norm_at=[]"]
+# Issue 30 measured a tip error of about 1e-5 m at h = 2.5e-4 s on the 1 s pendulum (6-96
+# cable elements, both methods); measured here 2.2e-6 m (Bathe) and 5.2e-6 m (alpha)
+TIP_AT_QUARTER_MS = 1e-5  # m
+# The reference: IDA at rtol 1e-10 is ~1e-8 m from rtol 1e-11, far below the errors compared
+REFERENCE = dict(integrator="ida", rtol=1e-10, atol=1e-12, max_steps=10**6)
+# Halving h divides the error by 4 (measured 3.99 Bathe, 3.74 alpha at 5e-4 -> 2.5e-4 s);
+# the next error term's share is ~h omega of the fastest mode the tip sees
+ORDER_SLACK = 0.3
+
+
+@pytest.fixture(scope="module")
+def four():
+    scene = load_scene(None, overrides=FOUR)
+    return scene, build_model(scene)
+
+
+def _tip(scene, model, t_end=1.0, **options):
+    stepper = Stepper(model, SolverOptions.of(scene).but(**options))
+    for k in range(1, round(t_end / 0.01) + 1):
+        stepper.advance(k * 0.01)
+    y = dict(zip(model.output_names, stepper.outputs()))
+    return np.array([y["tip_x"], y["tip_y"]]), stepper
+
+
+@pytest.fixture(scope="module")
+def reference(four):
+    return _tip(*four, **REFERENCE)[0]
+
+
+@pytest.mark.parametrize("integrator", ["bathe", "generalized_alpha"])
+def test_fixed_step_tip_error_and_second_order_on_the_4_element_pendulum(four, reference,
+                                                                         integrator):
+    errors = [np.linalg.norm(_tip(*four, integrator=integrator, step=h)[0] - reference)
+              for h in (5e-4, 2.5e-4)]
+    assert errors[1] < TIP_AT_QUARTER_MS, errors
+    assert abs(np.log2(errors[0] / errors[1]) - 2) < ORDER_SLACK, errors
+
+
+@pytest.mark.parametrize("integrator", ["bathe", "generalized_alpha"])
+def test_the_ggl_form_keeps_the_pin_at_position_level(integrator):
+    scene = load_scene(None, overrides=TWO)
+    model = build_model(scene)
+    s = model.system
+    constraint = ca.Function("C", [s.e, s.t, s.u], [s.C])
+    _, stepper = _tip(scene, model, t_end=0.3, method="ggl", integrator=integrator, step=1e-3,
+                      compiled=False)
+    e, _ = stepper.coordinates()
+    # GGL solves C(e) = 0 itself at every stage, to Newton's tolerance (0.01 of atol 1e-7 m);
+    # the pin's C is linear in e, so generalized-alpha's mid-point keeps it too
+    assert np.abs(np.array(constraint(e, stepper.t, model.default_u()))).max() < 1e-9
+
+
+@pytest.mark.skipif(codecache.compiler() is None, reason="no C compiler")
+@pytest.mark.parametrize("options", [dict(integrator="bathe"),
+                                     dict(integrator="generalized_alpha", step=1e-3)],
+                         ids=["bathe-adaptive", "alpha-fixed"])
+@pytest.mark.parametrize("method", ["index1", "ggl"])
+def test_the_c_driver_takes_the_python_reference_s_steps(options, method):
+    scene = load_scene(None, overrides=TWO)
+    model = build_model(scene)
+    runs = [_tip(scene, model, t_end=0.3, method=method, compiled=compiled, **options)[1]
+            for compiled in (True, False)]
+    assert runs[0].compiled and not runs[1].compiled
+    # the same operations in the same order: round-off apart (measured 1e-13 relative, the
+    # sums of the WRMS norms are ordered differently), and the same decisions
+    np.testing.assert_allclose(runs[0].x, runs[1].x, rtol=0, atol=1e-11 * np.abs(runs[1].x).max())
+    assert runs[0].stats() == runs[1].stats()
