@@ -329,9 +329,9 @@ def engine_key(structure_key: str, options: SolverOptions) -> str:
 def _library_request(model: SceneModel, form: str, baumgarte: float,
                      dae: Callable[[], ImplicitDae]) -> codecache.Request:
     """The library of the ``form`` DAE's (``dae()``) residual and Newton matrix with the IDA
-    driver and the one-step driver (one library serves every ``solver.integrator``), linked against scikit-sundae's SUNDIALS (whose file names are part of the key).
-    The DAE and the driver's source are needed only when the library is compiled
-    (:class:`codecache.Request`)."""
+    driver and the one-step driver (one library serves every ``solver.integrator``), linked
+    against scikit-sundae's SUNDIALS (whose file names are part of the key). The DAE and the
+    drivers' sources are needed only when the library is compiled (:class:`codecache.Request`)."""
     folder, libraries = sundials_libraries()
     return codecache.Request(
         codecache.library_key(model.key, f"implicit-{form}", float(baumgarte), *libraries),
