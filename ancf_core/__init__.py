@@ -1,4 +1,5 @@
-"""The ancf-beam solver core: scenes, model building, the stepping engine (SUNDIALS IDA/CVODE), results, plots, CLI."""
+"""The ancf-beam solver core, in rooms (docs/architecture.md): scene, model, engine (SUNDIALS
+IDA/CVODE and the one-step integrators), run, studies, control; the CLI on top."""
 
 import sys
 

@@ -11,7 +11,8 @@ by scipy's trust-region least squares (``scipy.optimize.least_squares``, method 
 Gauss-Newton / Levenberg-Marquardt type method) with the Jacobian from the IDAS forward
 sensitivities of :mod:`ancf_core.studies.sensitivities`, never differences. Positive parameters
 that start above 0 are fitted as their logarithm (E spans decades; a step cannot make it
-negative); one that starts at 0 (the damping of an undamped scene) is fitted as itself, bounded below by 0.
+negative); one that starts at 0 (the damping of an undamped scene) is fitted as itself, bounded
+below by 0.
 
 Standard errors come from the Jacobian and the residual at the optimum, Cov = s^2 (J'J)^-1 with
 s^2 = |r|^2 / (m - k) (m residuals, k parameters), computed from the column-scaled Jacobian
