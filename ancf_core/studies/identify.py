@@ -38,7 +38,7 @@ import numpy as np
 from ancf_core.studies.fit_statistics import implausibilities, wald_statistics
 from ancf_core.studies.measurements import (check_data, parse_sigma,  # noqa: F401 (public path)
                                             read_measurements)
-from ancf_core.scene.messages import SceneError, suggestion
+from ancf_core.scene.messages import SceneError
 from ancf_core.studies.parameter_keys import (DAMPING_KEY, check_keys, parameter_units,
                                               parameter_values)
 from ancf_core.studies.sensitivities import SensitivityModel
