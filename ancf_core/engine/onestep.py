@@ -47,12 +47,18 @@ BATHE, GENERALIZED_ALPHA = "bathe", "generalized_alpha"
 ONE_STEP = (BATHE, GENERALIZED_ALPHA)
 BATHE_GAMMA = 2.0 - math.sqrt(2.0)
 # Newton stops when its estimated distance to the solution (rate/(1 - rate) |delta|, IDA's
-# test) is below this share of the WRMS tolerance: at a fixed step no error test catches a
-# loose Newton, so it is 33x tighter than IDA's 0.33
-NEWTON_TOL = 0.01
+# test) is below this share of the WRMS tolerance the error test uses (IDA's 0.33)
+NEWTON_TOL = 0.33
+# Generalized-alpha has no error test, and its Newton error stays in the pseudo-derivative it
+# carries: at 0.33 its tip error on the 4-element pendulum grew from 2.0e-5 to 2.7e-5 m
+# (h = 5e-4 s); at this share it is 2.1e-5 m (measured)
+NEWTON_TOL_ALPHA = 0.033
 MAX_ITERS = 4  # Newton iterations per stage (IDA's maxcor)
 RATE_MAX = 0.9  # a contraction slower than this is a convergence failure (IDA's RATEMAX)
-RATE_REFACTOR = 0.3  # refactor for the next stage when the last one contracted slower
+# Refactor for the next stage when the last one contracted slower: at 0.05 the next stage
+# converges in one iteration from a predictor up to 6 tolerances away (0.33 / (0.05 / 0.95));
+# IDA's 0.3 left 2-3 iterations per stage on the 4-element pendulum (measured)
+RATE_REFACTOR = 0.05
 CJ_REUSE = 0.25  # reuse a factorisation while |cj / cj_factored - 1| <= this (IDA's XRATE)
 SS_FRESH = 20.0  # rate / (1 - rate) assumed right after a factorisation (IDA's value)
 # A stage accepted after one iteration trusts the rate measured before; every this many steps
@@ -60,6 +66,10 @@ SS_FRESH = 20.0  # rate / (1 - rate) assumed right after a factorisation (IDA's 
 REMEASURE_STEPS = 20
 MAX_FAILS = 10  # failed attempts of one step before giving up (IDA's maxnef, maxncf)
 GROW, SHRINK, SAFETY = 2.0, 0.2, 0.9  # step controller limits and safety factor
+# An accepted step's successor keeps its size unless the controller asks for at least this much
+# more (IDA keeps h below 2x): h, hence cj, stays put, the factored matrix stays exact, and
+# Newton converges in one iteration per stage
+HOLD = 1.5
 H_FIRST = 1e-5  # s, first step of an adaptive run; the controller doubles it per step
 LANDING_SLACK = 1e-6  # a last step this much longer than planned lands instead of a sliver
 # SUNDIALS' flags for the same failures (ancf_core.engine.backends.IDA_FLAGS and the advice)
@@ -81,6 +91,15 @@ def coefficients(integrator: str, rho_inf: float) -> tuple[float, float, float]:
 def error_constant(gamma: float) -> float:
     """TR-BDF2's local error constant C (exact - numerical = C h^3 y''', Hosea & Shampine)."""
     return (-3.0 * gamma**2 + 4.0 * gamma - 2.0) / (12.0 * (2.0 - gamma))
+
+
+def _step_ratio(err: float) -> float:
+    """The next step over this accepted one's for the WRMS error estimate ``err`` (<= 1):
+    SAFETY err^(-1/3) within [SHRINK, GROW], 1 when that is in [1, HOLD)."""
+    ratio = SAFETY * max(err, 1e-12) ** (-1.0 / 3.0)
+    if 1.0 <= ratio < HOLD:
+        return 1.0
+    return min(GROW, max(SHRINK, ratio))
 
 
 class _BandLu:
@@ -134,7 +153,11 @@ class PythonOneStep:
         self._vel = np.asarray(settings.velocities, int)
         self._fixed, self._max_steps = settings.step, settings.max_steps
         self._h = settings.step or H_FIRST
-        self._cj_f, self._ss, self._refactor = 0.0, SS_FRESH, True
+        self._cj_f, self._refactor = 0.0, True
+        # the contraction of the factored matrix itself, cj apart (None: not measured since it
+        # was factored), and the last step's size and first stage for the predictors
+        self._rate_j, self._h_prev, self._yg_prev = None, 0.0, np.zeros(n)
+        self._yg = self._yg_prev
         self._counts = dict(nsteps=0, nfevals=0, nlinsetups=0, netfails=0, nncfails=0,
                             nniters=0)
         self.t, self.y, self.yp = 0.0, np.zeros(n), np.zeros(n)
@@ -148,7 +171,7 @@ class PythonOneStep:
         """(Re)start at t (s) from consistent (y, y'): nothing else is kept but the step size."""
         self.t, self.y, self.yp = float(t), np.array(y, float), np.array(yp, float)
         self.yp[self._alg] = 0.0
-        self._refactor = True
+        self._refactor, self._h_prev = True, 0.0
         return 0
 
     def stats(self) -> dict:
@@ -172,6 +195,8 @@ class PythonOneStep:
         """One accepted step towards ``tout``, retried smaller on failure; a flag."""
         planned = self._fixed or self._h
         h, fails = planned, 0
+        if self._fixed is None:  # equal steps to tout: no short last step to move cj twice
+            h = (tout - self.t) / max(1.0, math.ceil((tout - self.t) / planned - LANDING_SLACK))
         while True:
             landing = tout - self.t <= h * (1.0 + LANDING_SLACK)
             if landing:
@@ -193,11 +218,12 @@ class PythonOneStep:
                 return CONV_FAIL if flag > 0 else ERR_FAIL
         self.t = tout if landing else self.t + h
         self.y, self.yp = y, yp
+        self._h_prev, self._yg_prev = h, self._yg
         self._counts["nsteps"] += 1
         if self._counts["nsteps"] % REMEASURE_STEPS == 0:
-            self._ss = SS_FRESH
+            self._rate_j = None
         if self._fixed is None:
-            grown = h * min(GROW, max(SHRINK, SAFETY * max(err, 1e-12) ** (-1.0 / 3.0)))
+            grown = h * _step_ratio(err)
             self._h = max(grown, planned) if landing and fails == 0 else grown
         return 0
 
@@ -220,23 +246,40 @@ class PythonOneStep:
         g = self._c[0]
         cj = (2.0 + math.sqrt(2.0)) / h  # 2/(g h) = (2 - g)/((1 - g) h) at g = 2 - sqrt 2
         b1 = -cj * yn - ypn
-        flag, yg = self._stage(t + g * h, 0.0, b1, 1.0, cj, yn + g * h * ypn, w)
+        flag, yg = self._stage(t + g * h, 0.0, b1, 1.0, cj, self._predict_first(h), w)
         if flag:
             return flag, None, None, 0.0
         ypg = b1 + cj * yg
         ypg[self._alg] = 0.0
         b2 = ((1.0 - g) / g * yn - yg / (g * (1.0 - g))) / h
-        flag, y = self._stage(t + h, 0.0, b2, 1.0, cj, yn + (yg - yn) / g, w)
+        # the quadratic through y_n, y'_n and y_g; the multipliers (no y') on the line
+        y0 = yn + h * ypn + (yg - yn - g * h * ypn) / g**2
+        y0[self._alg] = (yn + (yg - yn) / g)[self._alg]
+        flag, y = self._stage(t + h, 0.0, b2, 1.0, cj, y0, w)
         if flag:
             return flag, None, None, 0.0
         yp = b2 + cj * y
         yp[self._alg] = 0.0
+        self._yg = yg
         p, v = self._pos, self._vel
         r = np.zeros_like(y)
         r[p] = 2.0 * error_constant(g) * h * self._cj_f * ((y[v] - yg[v]) / (1.0 - g)
                                                              - (yg[v] - yn[v]) / g)
         est = self._lu.solve(r)[p]
         return 0, y, yp, float(np.sqrt(np.mean((est * w[p]) ** 2)))
+
+    def _predict_first(self, h: float) -> np.ndarray:
+        """The first stage's predictor at t_n + gamma h: the quadratic through the last step's
+        y_g, y_n and y'_n (the line through y_g and y_n for the multipliers), y_n + gamma h y'_n
+        right after a (re)start. A predictor only: it changes how far Newton starts, not the
+        solution, and a restart (an input change) forgets it."""
+        yn, ypn, tau = self.y, self.yp, self._c[0] * h
+        if self._h_prev <= 0.0:
+            return yn + tau * ypn
+        d = (1.0 - self._c[0]) * self._h_prev
+        y0 = yn + tau * ypn + (self._yg_prev - yn + d * ypn) * (tau / d) ** 2
+        y0[self._alg] = (yn + (yn - self._yg_prev) * (tau / d))[self._alg]
+        return y0
 
     def _stage(self, t: float, a, b, s: float, cj: float, y0: np.ndarray, w: np.ndarray):
         """Solve F(t, a + s y, b + s cj y) = 0 for y by modified Newton from ``y0``: (flag, y),
@@ -264,15 +307,22 @@ class PythonOneStep:
             return LSETUP_FAIL
         if not self._lu.factor(values):
             return LSETUP_FAIL
-        self._cj_f, self._ss, self._refactor = cj, SS_FRESH, False
+        self._cj_f, self._rate_j, self._refactor = cj, None, False
         return 0
 
     def _newton(self, t, a, b, s, cj, y, w):
-        """Modified Newton iterations with IDA's convergence test: (flag, y)."""
+        """Modified Newton iterations with IDA's convergence test: (flag, y). The rate that
+        test needs before a second iteration has measured it is the factored matrix's own
+        (``_rate_j``, measured at an earlier stage) plus what the stale cj adds: with IDA's
+        scaling 2/(1 + r) of the correction, r = cj / cj_factored, an error in the mass or
+        in the stiffness terms alike is multiplied by |r - 1| / (r + 1) per iteration."""
         r = self._res.args
         r[0][0] = t
-        scale = 2.0 / (1.0 + cj / self._cj_f)  # IDA's correction for a stale cj
-        old = 0.0
+        ratio = cj / self._cj_f
+        scale = 2.0 / (1.0 + ratio)  # IDA's correction for a stale cj
+        q = abs(ratio - 1.0) / (ratio + 1.0)
+        old = rate = 0.0
+        tol = NEWTON_TOL_ALPHA if self._integrator == GENERALIZED_ALPHA else NEWTON_TOL
         for k in range(MAX_ITERS):
             r[1][:] = a + s * y
             r[2][:] = b + s * cj * y
@@ -286,15 +336,21 @@ class PythonOneStep:
             norm = float(np.sqrt(np.mean((delta * w) ** 2)))
             if k == 0:
                 old = norm
-                if norm <= 1e-4 * NEWTON_TOL:
+                if norm <= 1e-4 * tol:
                     return 0, y
+                if self._rate_j is None:
+                    ss = SS_FRESH
+                else:
+                    rate = min(self._rate_j + q, RATE_MAX)
+                    ss = rate / (1.0 - rate)
             else:
                 rate = (norm / old) ** (1.0 / k)
                 if rate > RATE_MAX:
                     return 1, None
-                self._ss = rate / (1.0 - rate)
-            if self._ss * norm <= NEWTON_TOL:
-                if k > 0 and rate > RATE_REFACTOR:
+                ss = rate / (1.0 - rate)
+                self._rate_j = max(rate - q, 0.0)
+            if ss * norm <= tol:
+                if rate > RATE_REFACTOR:
                     self._refactor = True
                 return 0, y
         return 1, None

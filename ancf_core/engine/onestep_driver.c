@@ -16,10 +16,11 @@ int SUNLinSolSolve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sunre
 int SUNMatZero(SUNMatrix A);
 
 /* the constants of ancf_core/engine/onestep.py, with their reasons there */
-#define OS_NEWTON_TOL 0.01
+#define OS_NEWTON_TOL 0.33
+#define OS_NEWTON_TOL_ALPHA 0.033
 #define OS_MAX_ITERS 4
 #define OS_RATE_MAX 0.9
-#define OS_RATE_REFACTOR 0.3
+#define OS_RATE_REFACTOR 0.05
 #define OS_CJ_REUSE 0.25
 #define OS_SS_FRESH 20.0
 #define OS_REMEASURE_STEPS 20
@@ -27,6 +28,7 @@ int SUNMatZero(SUNMatrix A);
 #define OS_GROW 2.0
 #define OS_SHRINK 0.2
 #define OS_SAFETY 0.9
+#define OS_HOLD 1.5
 #define OS_H_FIRST 1e-5
 #define OS_LANDING_SLACK 1e-6
 enum { OS_TOO_MUCH_WORK = -1, OS_ERR_FAIL = -3, OS_CONV_FAIL = -4, OS_LSETUP_FAIL = -6 };
@@ -39,12 +41,12 @@ typedef struct {
   N_Vector x, b;
   SUNMatrix A;
   SUNLinearSolver LS;
-  int n, np, banded, method, nalg, npos, refactor;
-  double c[3], rtol, step, h, cj_f, ss, t, targ, cjarg;
+  int n, np, banded, method, nalg, npos, refactor, rate_known;
+  double c[3], rtol, step, h, cj_f, rate_j, h_prev, t, targ, cjarg;
   long maxsteps;
   long counts[6]; /* nsteps, nfevals, nlinsetups, netfails, nncfails, nniters */
   int *alg, *pos, *vel;
-  double *atol, *p, *J, *yn, *ypn, *y, *yp, *yg, *ypg, *w, *a, *bb, *y0, *ev, *evp, *F;
+  double *atol, *p, *J, *yn, *ypn, *y, *yp, *yg, *ypg, *w, *a, *bb, *y0, *ev, *evp, *F, *yg_prev;
   const casadi_real **arg;
   casadi_real **res;
   casadi_int *iw;
@@ -104,7 +106,7 @@ static int os_factor(OneStep *d, double t, const double *y, const double *yp, do
   }
   if (SUNLinSolSetup(d->LS, d->A) != 0) return OS_LSETUP_FAIL; /* > 0: a zero pivot */
   d->cj_f = cj;
-  d->ss = OS_SS_FRESH;
+  d->rate_known = 0;
   d->refactor = 0;
   return 0;
 }
@@ -117,9 +119,13 @@ static int os_backsolve(OneStep *d, const double *rhs, double *x) {
   return 0;
 }
 
-/* Modified Newton on F(t, a + s y, b + s cj y) = 0 from y (in place): 0 converged, 1 not */
+/* Modified Newton on F(t, a + s y, b + s cj y) = 0 from y (in place): 0 converged, 1 not.
+   Before a second iteration measures it, the rate is the matrix's own (rate_j) plus
+   |r - 1| / (r + 1), r = cj / cj_f, what the stale cj adds (PythonOneStep._newton) */
 static int os_newton(OneStep *d, double t, const double *a, double s, double cj, double *y) {
-  double scale = 2.0 / (1.0 + cj / d->cj_f), old = 0.0, rate = 0.0, sc = s * cj, norm;
+  double ratio = cj / d->cj_f, scale = 2.0 / (1.0 + ratio), q = fabs(ratio - 1.0) / (ratio + 1.0);
+  double old = 0.0, rate = 0.0, sc = s * cj, norm, ss;
+  double tol = d->method == OS_ALPHA ? OS_NEWTON_TOL_ALPHA : OS_NEWTON_TOL;
   double *delta = N_VGetArrayPointer(d->x);
   int i, k;
   for (k = 0; k < OS_MAX_ITERS; ++k) {
@@ -138,14 +144,22 @@ static int os_newton(OneStep *d, double t, const double *a, double s, double cj,
     norm = wrms(delta, d->w, NULL, d->n);
     if (k == 0) {
       old = norm;
-      if (norm <= 1e-4 * OS_NEWTON_TOL) return 0;
+      if (norm <= 1e-4 * tol) return 0;
+      if (!d->rate_known) {
+        ss = OS_SS_FRESH;
+      } else {
+        rate = d->rate_j + q < OS_RATE_MAX ? d->rate_j + q : OS_RATE_MAX;
+        ss = rate / (1.0 - rate);
+      }
     } else {
       rate = pow(norm / old, 1.0 / k);
       if (rate > OS_RATE_MAX) return 1;
-      d->ss = rate / (1.0 - rate);
+      ss = rate / (1.0 - rate);
+      d->rate_j = rate - q > 0.0 ? rate - q : 0.0;
+      d->rate_known = 1;
     }
-    if (d->ss * norm <= OS_NEWTON_TOL) {
-      if (k > 0 && rate > OS_RATE_REFACTOR) d->refactor = 1;
+    if (ss * norm <= tol) {
+      if (rate > OS_RATE_REFACTOR) d->refactor = 1;
       return 0;
     }
   }
@@ -196,17 +210,28 @@ static int os_attempt(OneStep *d, double h, double *err) {
   } else {
     double g = d->c[0], cj = (2.0 + sqrt(2.0)) / h, C;
     double *yg = d->yg, *ypg = d->ypg, *r = d->ev, *est = d->evp;
+    double tau = g * h, dp = (1.0 - g) * d->h_prev, f = tau / dp;
     for (i = 0; i < n; ++i) {
       d->bb[i] = -cj * yn[i] - ypn[i];
-      d->y0[i] = yn[i] + g * h * ypn[i];
+      d->y0[i] = d->h_prev <= 0.0 ? yn[i] + tau * ypn[i]
+                                   : yn[i] + tau * ypn[i] + (d->yg_prev[i] - yn[i] + dp * ypn[i]) * (f * f);
     }
+    if (d->h_prev > 0.0)
+      for (i = 0; i < d->nalg; ++i) {
+        int j = d->alg[i];
+        d->y0[j] = yn[j] + (yn[j] - d->yg_prev[j]) * f;
+      }
     flag = os_stage(d, d->t + g * h, NULL, 1.0, cj, yg);
     if (flag) return flag;
     for (i = 0; i < n; ++i) ypg[i] = d->bb[i] + cj * yg[i];
     for (i = 0; i < d->nalg; ++i) ypg[d->alg[i]] = 0.0;
     for (i = 0; i < n; ++i) {
       d->bb[i] = ((1.0 - g) / g * yn[i] - yg[i] / (g * (1.0 - g))) / h;
-      d->y0[i] = yn[i] + (yg[i] - yn[i]) / g;
+      d->y0[i] = yn[i] + h * ypn[i] + (yg[i] - yn[i] - g * h * ypn[i]) / (g * g);
+    }
+    for (i = 0; i < d->nalg; ++i) {
+      int j = d->alg[i];
+      d->y0[j] = yn[j] + (yg[j] - yn[j]) / g;
     }
     flag = os_stage(d, d->t + h, NULL, 1.0, cj, y);
     if (flag) return flag;
@@ -229,6 +254,10 @@ static int os_attempt(OneStep *d, double h, double *err) {
 static int os_one_step(OneStep *d, double tout) {
   double planned = d->step > 0 ? d->step : d->h, h = planned, err = 0.0;
   int fails = 0, landing, flag;
+  if (d->step <= 0) { /* equal steps to tout */
+    double m = ceil((tout - d->t) / planned - OS_LANDING_SLACK);
+    h = (tout - d->t) / (m > 1.0 ? m : 1.0);
+  }
   for (;;) {
     landing = tout - d->t <= h * (1.0 + OS_LANDING_SLACK);
     if (landing) h = tout - d->t;
@@ -251,10 +280,13 @@ static int os_one_step(OneStep *d, double tout) {
   d->t = landing ? tout : d->t + h;
   memcpy(d->yn, d->y, d->n * sizeof(double));
   memcpy(d->ypn, d->yp, d->n * sizeof(double));
+  d->h_prev = h;
+  if (d->method == OS_BATHE) memcpy(d->yg_prev, d->yg, d->n * sizeof(double));
   d->counts[0]++;
-  if (d->counts[0] % OS_REMEASURE_STEPS == 0) d->ss = OS_SS_FRESH;
+  if (d->counts[0] % OS_REMEASURE_STEPS == 0) d->rate_known = 0;
   if (d->step <= 0) {
     double f = OS_SAFETY * pow(err > 1e-12 ? err : 1e-12, -1.0 / 3.0), grown;
+    if (f >= 1.0 && f < OS_HOLD) f = 1.0;
     f = f > OS_SHRINK ? f : OS_SHRINK;
     grown = h * (f < OS_GROW ? f : OS_GROW);
     d->h = landing && fails == 0 && planned > grown ? planned : grown;
@@ -319,7 +351,6 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
   d->rtol = rtol;
   d->step = step > 0 ? step : 0.0;
   d->h = step > 0 ? step : OS_H_FIRST;
-  d->ss = OS_SS_FRESH;
   d->refactor = 1;
   d->maxsteps = maxsteps;
   for (i = 0; i < 3; ++i) d->c[i] = coef[i];
@@ -346,7 +377,7 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
   memcpy(d->atol, atol, n * sizeof(double));
 #define VEC(name) MADE(d->name, (double *)calloc(n, sizeof(double)))
   VEC(yn); VEC(ypn); VEC(y); VEC(yp); VEC(yg); VEC(ypg); VEC(w); VEC(a); VEC(bb); VEC(y0);
-  VEC(ev); VEC(evp); VEC(F);
+  VEC(ev); VEC(evp); VEC(F); VEC(yg_prev);
 #undef VEC
   MADE(d->x, N_VNew_Serial(n, d->ctx));
   MADE(d->b, N_VNew_Serial(n, d->ctx));
@@ -380,6 +411,7 @@ int ancf_onestep_init(void *h, double t0, const double *y0, const double *yp0) {
   memcpy(d->ypn, yp0, d->n * sizeof(double));
   for (i = 0; i < d->nalg; ++i) d->ypn[d->alg[i]] = 0.0;
   d->refactor = 1;
+  d->h_prev = 0.0;
   return 0;
 }
 
@@ -422,6 +454,6 @@ void ancf_onestep_free(void *h) {
   free(d->arg); free(d->res); free(d->iw); free(d->work); free(d->p); free(d->J);
   free(d->alg); free(d->pos); free(d->vel); free(d->atol);
   free(d->yn); free(d->ypn); free(d->y); free(d->yp); free(d->yg); free(d->ypg); free(d->w);
-  free(d->a); free(d->bb); free(d->y0); free(d->ev); free(d->evp); free(d->F);
+  free(d->a); free(d->bb); free(d->y0); free(d->ev); free(d->evp); free(d->F); free(d->yg_prev);
   free(d);
 }
