@@ -31,7 +31,26 @@ steps per ms with the torque changed every 1 ms), reset or not. It runs at a fix
 The algebraic unknowns (multipliers) enter F without their y', so their y' is set to 0 after
 each stage (the formulas would give meaningless values that only spoil the predictors).
 Error control measures the positions only (what users ask for is the tip), WRMS with
-rtol |y_n| + atol; h_new = h min(2, max(0.2, 0.9 err^(-1/3))), a step with err > 1 is repeated.
+rtol |y_n| + atol; h_new = h min(2, max(0.2, 0.9 err^(-1/3))), held at h while that ratio is in
+[1, 1.5) (cj, hence the factored matrix, stays exact), steps equal up to each output time; a step
+with err > 1 is repeated. The estimate is the local error: per step it is 0.95-1.06 (10th-90th
+percentile) of the position error of the same step against 32 substeps on the 4-element
+pendulum at rtol 1e-6 and 1e-7, 1.000 on the linear oscillator (tests/unit/test_onestep.py).
+The tip error after a run follows about k rtol^(2/3) (local errors of a step h ~ rtol^(1/3)
+add up), with atol = rtol, against IDA at rtol 1e-11 (the arm: CVODE, solver.method =
+'eliminate'): k = 0.52 / 0.70 / 0.75 m at rtol 1e-6 / 1e-7 / 1e-8 on the 4-element default
+pendulum (1 s; tip 5.2e-5 / 1.5e-5 / 3.5e-6 m), 0.55 / 0.34 / 0.33 m on 12 elements (5.5e-5 /
+7.2e-6 / 1.5e-6 m), 0.92 / 0.51 / 0.46 / 0.51 m on examples/scenes/flexible_arm.toml as
+solver.method = 'index1' with a torque of 0.5, -0.5, 0 N m over 0.1 s each (0.5 s; rtol 1e-6 ...
+1e-9: 9.2e-5 / 1.1e-5 / 2.2e-6 / 5.1e-7 m).
+
+Newton stops at 0.33 of the error test's WRMS tolerance (IDA's share; 0.033 for
+generalized-alpha, which has no error test). Its convergence test needs the contraction rate
+before a second iteration can measure it: the factored matrix's own, measured at an earlier
+stage, plus what a cj that moved since the factorisation adds (:meth:`PythonOneStep._newton`).
+Trusting a rate measured at the factorisation's own cj (the first version) stopped Newton up
+to 1e3 times short of its tolerance after h had moved, and the tip error did not follow rtol
+(1.4e-5 / 2.2e-4 / 1.4e-5 m at rtol 1e-6 / 1e-7 / 1e-8 on the 4-element pendulum).
 """
 
 from __future__ import annotations

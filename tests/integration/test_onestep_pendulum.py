@@ -86,3 +86,14 @@ def test_the_c_driver_takes_the_python_reference_s_steps(options, method):
     # sums of the WRMS norms are ordered differently), and the same decisions
     np.testing.assert_allclose(runs[0].x, runs[1].x, rtol=0, atol=1e-11 * np.abs(runs[1].x).max())
     assert runs[0].stats() == runs[1].stats()
+
+
+@pytest.mark.skipif(codecache.compiler() is None, reason="no C compiler")
+def test_the_adaptive_bathe_tip_error_falls_with_rtol(four, reference):
+    # measured 5.2e-5 / 1.5e-5 / 3.5e-6 m (3.4x and 4.3x per decade; per-step control of a
+    # local error ~h^3 gives rtol^(2/3), 4.6x). A controller that ignores rtol (before the
+    # Newton test saw a stale cj: 1.4e-5 / 2.2e-4 / 1.4e-5 m) fails the 2x per decade asked
+    errors = [np.linalg.norm(_tip(*four, integrator="bathe", rtol=rtol, atol=rtol)[0]
+                             - reference) for rtol in (1e-6, 1e-7, 1e-8)]
+    gains = np.divide(errors[:-1], errors[1:])
+    assert np.all((gains > 2) & (gains < 12)), (errors, gains)

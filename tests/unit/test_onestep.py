@@ -150,3 +150,40 @@ def test_the_eliminated_form_and_an_adaptive_generalized_alpha_are_refused_by_na
     assert "solver.step" in _one_step_problem(_settings(GENERALIZED_ALPHA, None), "ggl")
     assert _one_step_problem(_settings(GENERALIZED_ALPHA, 1e-3), "ggl") is None
     assert _one_step_problem(_settings("ida", None), "eliminate") is None
+
+
+def test_bathe_s_error_estimate_is_the_local_error_of_order_three():
+    # one step from (x, v) = (0, omega), where x''' = -omega^3 (from x = 1 it is 0 and the
+    # local error of order four): the estimate (WRMS of the positions, Hosea & Shampine's
+    # filtered divided difference) against the exact local error in the same norm
+    rtol = 1e-9  # atol = rtol, x_n = 0: the weight is 1 / rtol
+    estimates, ratios = [], []
+    for h in (1e-2, 5e-3):
+        solver = _integrator(BATHE, None, rtol=rtol)
+        solver.init(0.0, *_consistent(0.0, OMEGA, 0.0))
+        flag, y, _, err = solver._attempt(h)
+        assert flag == 0
+        true = abs(y[1] - _exact(0.0, OMEGA, 0.0, h)[0]) / rtol
+        estimates.append(err)
+        ratios.append(err / true)
+    # local error C h^3 x''': halving h divides it by 8; the next term's share is ~h omega
+    assert abs(np.log2(estimates[0] / estimates[1]) - 3) < ORDER_SLACK, estimates
+    # the estimate is the error, not a bound: measured 1.0006 and 1.0001 of it; 1 % leaves
+    # the next term (h omega = 0.03-0.06 here) room, a wrong constant or order fails it
+    assert np.allclose(ratios, 1.0, atol=0.01), ratios
+
+
+def test_the_adaptive_error_falls_with_rtol_as_rtol_to_the_two_thirds():
+    # Per-step control of a local error C h^3 y''': h ~ rtol^(1/3), so local errors that add
+    # up give h^2 ~ rtol^(2/3) (4.6x per decade), errors that partly cancel up to rtol (10x).
+    # Measured 8.5x and 9.3x here, 3.4-8.4x on the pendulum and the flexible arm; each decade
+    # must gain 2x to 12x, a controller that ignores rtol (the bug this guards) gains ~1x
+    errors = []
+    for rtol in (1e-5, 1e-6, 1e-7):
+        solver = _integrator(BATHE, None, rtol=rtol)
+        solver.init(0.0, *_consistent(1.0, 0.0, 0.0))
+        flag, _, y, _ = solver.solve(1.0)
+        assert flag == 0
+        errors.append(abs(y[1] - _exact(1.0, 0.0, 0.0, 1.0)[0]))
+    gains = np.divide(errors[:-1], errors[1:])
+    assert np.all((gains > 2) & (gains < 12)), (errors, gains)
