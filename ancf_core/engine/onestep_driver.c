@@ -213,8 +213,8 @@ static int os_attempt(OneStep *d, double h, double *err) {
     double tau = g * h, dp = (1.0 - g) * d->h_prev, f = tau / dp;
     for (i = 0; i < n; ++i) {
       d->bb[i] = -cj * yn[i] - ypn[i];
-      d->y0[i] = d->h_prev <= 0.0 ? yn[i] + tau * ypn[i]
-                                   : yn[i] + tau * ypn[i] + (d->yg_prev[i] - yn[i] + dp * ypn[i]) * (f * f);
+      d->y0[i] = yn[i] + tau * ypn[i];
+      if (d->h_prev > 0.0) d->y0[i] = d->y0[i] + (d->yg_prev[i] - yn[i] + dp * ypn[i]) * (f * f);
     }
     if (d->h_prev > 0.0)
       for (i = 0; i < d->nalg; ++i) {
