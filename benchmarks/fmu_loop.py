@@ -1,0 +1,163 @@
+"""The FMU inside a control loop (issue 31, item 1): a PD law on the tip recomputes the root
+torque at every 1 ms communication step through fmpy, for 1 s, with IDA (the scene's default
+integrator) and with Bathe's scheme at a fixed step.
+
+::
+
+    pin  o=====================================o  tip    examples/scenes/pendulum_root_torque.toml
+      ^  root_torque = -k (phi + pi/2) - c phi'     6 cable elements, E = 1e8 Pa, 1 s
+      |  (examples/cosim_fmpy.py's law, k = c = 10), phi = atan2(tip_y, tip_x)
+
+Modes, each the least of ``--repeats`` process-CPU timings of the stepping alone:
+
+- ``loop``: the FMU driven by :mod:`fmu.master` in a fresh Python process that has not imported
+  this project (as :mod:`benchmarks.fmu_overhead` runs it), the torque set before every step;
+- ``held``: the same FMU and process, the torque held at 0 N m (set once);
+- ``direct``: :func:`ancf_core.run.simulation.simulate` of the scene in this process (torque 0).
+
+Prints the ratios the issue targets (loop / held <= 2, held / direct <= 1.3) and the loop's tip
+at 1 s against the same loop on an FMU built with IDA at rtol 1e-10. Writes
+``benchmarks/data/fmu_loop.json``; the table is in docs/fmu.md, "Inputs that change every
+step"::
+
+    python -m benchmarks.fmu_loop [--bathe-step 1e-3] [--repeats 3] [--json FILE]
+    python -m benchmarks.fmu_loop --markdown    # the table of the stored data, no runs
+
+About 2 minutes (four FMU builds).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ancf_core.model.build import build_model
+from ancf_core.run.simulation import simulate
+from ancf_core.scene import load_scene
+from fmu.build import build_fmu
+
+from benchmarks import provenance
+
+DATA = Path(__file__).resolve().parent / "data" / "fmu_loop.json"
+SCENE = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "pendulum_root_torque.toml"
+T_END, H = 1.0, 1e-3  # s
+REFERENCE = ["solver.integrator='ida'", "solver.rtol=1e-10", "solver.atol=1e-12",
+             "solver.max_steps=1000000"]
+
+HOST = r"""
+import json, math, sys, time
+from fmu.master import Unpacked
+
+path, t_end, h, repeats, mode = (sys.argv[1], float(sys.argv[2]), float(sys.argv[3]),
+                                 int(sys.argv[4]), sys.argv[5])
+
+
+def pd(t, y):  # examples/cosim_fmpy.py's law, k = c = 10 N m/rad, N m s/rad
+    x, z, vx, vz = y["tip_x"], y["tip_y"], y["tip_vx"], y["tip_vy"]
+    phi = math.atan2(z, x)
+    return {"root_torque": -10.0 * (phi + math.pi / 2) - 10.0 * (x * vz - z * vx) / (x * x + z * z)}
+
+
+fmu = Unpacked(path)
+best = None
+for k in range(repeats + 1):  # the first loads the libraries
+    beam = fmu.instance("beam", logging=False)
+    beam.initialize()
+    cpu = time.process_time()
+    out = beam.run(t_end, h, inputs={"root_torque": 0.0},
+                   controller=pd if mode == "loop" else None)
+    cpu = time.process_time() - cpu
+    beam.free()
+    if k and (best is None or cpu < best[0]):
+        best = (cpu, out)
+fmu.close()
+cpu, out = best
+print(json.dumps({"cpu": cpu, "tip": [out["tip_x"][-1], out["tip_y"][-1]]}))
+"""
+
+
+def run_fmu(path: Path, mode: str, repeats: int) -> dict:
+    """{"cpu": s, "tip": [x, y] m at T_END} of ``mode`` ("loop" or "held") in a fresh process."""
+    done = subprocess.run([sys.executable, "-c", HOST, str(path), str(T_END), str(H),
+                           str(repeats), mode], capture_output=True, text=True, check=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def run_direct(overrides, repeats: int) -> float:
+    """Least CPU (s) of ``simulate`` of the scene over T_END (torque 0) in this process."""
+    scene = load_scene(SCENE, overrides=[*overrides, f"solver.t_end={T_END}"])
+    model = build_model(scene)
+    simulate(scene, model=model, progress=False)  # loads the library
+    best = np.inf
+    for _ in range(repeats):
+        cpu = time.process_time()
+        simulate(scene, model=model, progress=False)
+        best = min(best, time.process_time() - cpu)
+    return best
+
+
+def measure(bathe_step: float, repeats: int, tmp: Path) -> dict:
+    """Rows of IDA and Bathe: loop, held and direct CPU, their ratios, the loop's tip error."""
+    reference = run_fmu(build_fmu(SCENE, tmp / "reference.fmu", overrides=REFERENCE), "loop", 1)
+    cases = {"ida": [], f"bathe h={bathe_step:g}": ["solver.integrator='bathe'",
+                                                    f"solver.step={bathe_step!r}"]}
+    rows = []
+    for k, (name, overrides) in enumerate(cases.items()):
+        path = build_fmu(SCENE, tmp / f"case{k}.fmu", overrides=overrides)
+        loop, held = run_fmu(path, "loop", repeats), run_fmu(path, "held", repeats)
+        direct = run_direct(overrides, repeats)
+        rows.append({"integrator": name, "loop": loop["cpu"], "held": held["cpu"],
+                     "direct": direct, "loop_per_held": loop["cpu"] / held["cpu"],
+                     "held_per_direct": held["cpu"] / direct,
+                     "tip_error": float(np.linalg.norm(np.subtract(loop["tip"],
+                                                                   reference["tip"])))})
+    return {"rows": rows, "reference_tip": reference["tip"]}
+
+
+def markdown(result: dict) -> str:
+    lines = ["| integrator | loop (s) | held (s) | direct (s) | loop / held | held / direct "
+             "| loop tip error at 1 s (m) |", "|---|---|---|---|---|---|---|"]
+    for r in result["rows"]:
+        lines.append(f"| {r['integrator']} | {r['loop']:.3f} | {r['held']:.3f} | "
+                     f"{r['direct']:.4f} | {r['loop_per_held']:.2f} | "
+                     f"{r['held_per_direct']:.2f} | {r['tip_error']:.2g} |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> dict:
+    """Run (or, with --markdown, print the stored table); returns the result."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--bathe-step", type=float, default=1e-3, help="s (default 1e-3)")
+    parser.add_argument("--repeats", type=int, default=3, help="timings per mode (least kept)")
+    parser.add_argument("--json", default=None, help=f"default {DATA.relative_to(provenance.ROOT)}")
+    parser.add_argument("--markdown", action="store_true", help="print the stored table")
+    args = parser.parse_args(argv)
+    if args.repeats < 1:
+        parser.error(f"--repeats {args.repeats}: at least 1")
+    if not args.bathe_step > 0:
+        parser.error(f"--bathe-step {args.bathe_step}: must be > 0 s")
+    if args.markdown:
+        result = json.loads(Path(args.json or DATA).read_text())
+        print(markdown(result))
+        return result
+    prov = provenance.envelope(provenance.command("benchmarks.fmu_loop", argv),
+                               extra=("pythonfmu", "fmpy"))
+    with tempfile.TemporaryDirectory(prefix="fmu_loop_") as tmp:
+        result = provenance.stamped(measure(args.bathe_step, args.repeats, Path(tmp)), prov)
+    path = provenance.output(args.json, DATA)
+    if path:
+        provenance.write_json(path, result, prov)
+    print(markdown(result))
+    print(f"\n{result['provenance']}")
+    return result
+
+
+if __name__ == "__main__":
+    main()
