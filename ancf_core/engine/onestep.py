@@ -164,6 +164,11 @@ class PythonOneStep:
         n = residual.size1_in(1)
         rows, cols = newton.sparsity_out(0).get_triplet()
         self._lu = _BandLu(n, rows, cols, settings.band)
+        self._lu_z = _BandLu(n, rows, cols, settings.band)  # the consistency matrix's own
+        self._is_alg_nz = np.isin(cols, settings.algebraic)  # nonzeros in algebraic columns
+        self._alg_mask = np.zeros(n, bool)
+        self._alg_mask[settings.algebraic] = True
+        self._z_ready = False  # the consistency matrix is factored
         self._integrator = settings.integrator
         self._c = coefficients(settings.integrator, settings.rho_inf)
         self._rtol, self._atol = settings.rtol, np.asarray(settings.atol, float)
@@ -178,7 +183,7 @@ class PythonOneStep:
         self._rate_j, self._h_prev, self._yg_prev = None, 0.0, np.zeros(n)
         self._yg = self._yg_prev
         self._counts = dict(nsteps=0, nfevals=0, nlinsetups=0, netfails=0, nncfails=0,
-                            nniters=0)
+                            nniters=0, ncsetups=0)
         self.t, self.y, self.yp = 0.0, np.zeros(n), np.zeros(n)
 
     def set_p(self, u: np.ndarray) -> None:
@@ -193,8 +198,83 @@ class PythonOneStep:
         self._refactor, self._h_prev = True, 0.0
         return 0
 
+    def consistent(self, t: float, y: np.ndarray, yp: np.ndarray):
+        """(flag, y, yp) after an input change at t (s): y' of the differential unknowns and
+        y of the algebraic ones (multipliers) consistent with F for the parameters set last,
+        the positions and velocities kept (they do not jump); the integrator goes on from
+        them with its Newton matrix and predictors.
+
+        Newton on z = (y' differential, y algebraic) with the consistency matrix, whose
+        differential columns are dF/dy' = J(1) - J(0) and algebraic ones dF/dy = J(0),
+        factored apart from the Newton matrix and reused from an earlier change while Newton
+        contracts with it (two Newton matrices cost as much as ~27 residuals on the 6-element
+        torque pendulum, measured). F is linear in z in the index-1 form: a fresh matrix
+        converges in one iteration, which a second confirms. In the GGL form the constraint
+        rows hold no z and the matrix is singular: LSETUP_FAIL (the caller then solves the
+        KKT system)."""
+        y, yp = np.array(y, float).ravel(), np.array(yp, float).ravel()
+        yp[self._alg] = 0.0
+        for _ in range(2):
+            fresh = not self._z_ready
+            if fresh and not self._factor_z(t, y, yp):
+                return LSETUP_FAIL, y, yp
+            flag, y1, yp1 = self._z_newton(t, y, yp)
+            if flag == 0:
+                self.t, self.y, self.yp = float(t), y1.copy(), yp1.copy()
+                return 0, y1, yp1
+            if fresh:
+                return CONV_FAIL, y, yp
+            self._z_ready = False
+        return CONV_FAIL, y, yp
+
+    def _factor_z(self, t, y, yp) -> bool:
+        """Factor the consistency matrix at (t, y, yp); False when it is singular."""
+        j = self._jac.args
+        j[0][0], j[1][:], j[2][:] = t, y, yp
+        j[4][0] = 0.0
+        j0 = self._jac().copy()
+        j[4][0] = 1.0
+        values = np.where(self._is_alg_nz, j0, self._jac() - j0)
+        self._counts["ncsetups"] += 1
+        self._z_ready = bool(np.all(np.isfinite(values))) and self._lu_z.factor(values)
+        return self._z_ready
+
+    def _z_newton(self, t, y, yp):
+        """(flag, y, yp): Newton on z with the factored consistency matrix, IDA's test at
+        NEWTON_TOL (an error in y'_n of that size moves the step's stages by h times it);
+        flag 0 converged, 1 not."""
+        r = self._res.args
+        alg = self._alg_mask
+        old = 0.0
+        for k in range(MAX_ITERS):
+            r[0][0], r[1][:], r[2][:] = t, y, yp
+            F = self._res()
+            self._counts["nfevals"] += 1
+            if not np.all(np.isfinite(F)):
+                return 1, y, yp
+            delta = self._lu_z.solve(F)
+            z = np.where(alg, y, yp)
+            w = 1.0 / (self._rtol * np.abs(z) + self._atol)
+            z = z - delta
+            y, yp = np.where(alg, z, y), np.where(alg, yp, z)
+            norm = float(np.sqrt(np.mean((delta * w) ** 2)))
+            if k == 0:
+                old = norm
+                if norm <= 1e-4 * NEWTON_TOL:
+                    return 0, y, yp
+                continue
+            rate = (norm / old) ** (1.0 / k)
+            if rate > RATE_MAX:
+                return 1, y, yp
+            if rate / (1.0 - rate) * norm <= NEWTON_TOL:
+                if rate > RATE_REFACTOR:
+                    self._z_ready = False
+                return 0, y, yp
+        return 1, y, yp
+
     def stats(self) -> dict:
-        """Steps, residuals, factorisations, error-test and Newton failures, Newton iterations."""
+        """Steps, residuals, factorisations, error-test and Newton failures, Newton iterations,
+        factorisations of the consistency matrix."""
         return dict(self._counts)
 
     def solve(self, tout: float, land: bool = True):

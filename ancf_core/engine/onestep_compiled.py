@@ -12,7 +12,8 @@ from ancf_core.engine import codecache
 from ancf_core.engine.onestep import BATHE, coefficients
 from ancf_core.engine.sundials import check_abi, load_sundials
 
-STAT_NAMES = ("nsteps", "nfevals", "nlinsetups", "netfails", "nncfails", "nniters")
+STAT_NAMES = ("nsteps", "nfevals", "nlinsetups", "netfails", "nncfails", "nniters",
+              "ncsetups")
 
 
 def _int_array(values) -> np.ndarray:
@@ -37,6 +38,8 @@ class CompiledOneStep:
                                             ctypes.c_char_p, i32]
         lib.ancf_onestep_init.argtypes = [ptr, dbl, ptr, ptr]
         lib.ancf_onestep_solve.argtypes = [ptr, dbl, i32, ptr, ptr, ptr]
+        lib.ancf_onestep_consistent.argtypes = [ptr, dbl, ptr, ptr]
+        lib.ancf_onestep_consistent.restype = i32
         lib.ancf_onestep_set_p.argtypes = [ptr, ptr, i32]
         lib.ancf_onestep_set_p.restype = i32
         lib.ancf_onestep_stats.argtypes = [ptr, ptr]
@@ -85,12 +88,25 @@ class CompiledOneStep:
                              f"compiled model expects {self._n}")
         return self._lib.ancf_onestep_init(self._h, t, y.ctypes.data, yp.ctypes.data)
 
+    def consistent(self, t: float, y: np.ndarray, yp: np.ndarray):
+        """(flag, y, yp): y' (differential unknowns) and the multipliers consistent at t (s)
+        with the parameters set last, positions and velocities kept; the integrator goes on
+        from them (:meth:`PythonOneStep.consistent`)."""
+        y = np.array(y, float).ravel()
+        yp = np.array(yp, float).ravel()
+        if y.size != self._n or yp.size != self._n:
+            raise ValueError(f"state: y has {y.size} and yp {yp.size} values, the compiled "
+                             f"model expects {self._n}")
+        flag = self._lib.ancf_onestep_consistent(self._h, t, y.ctypes.data, yp.ctypes.data)
+        return flag, y, yp
+
     def solve(self, tout: float, land: bool = True):
         """(flag, t, y, yp) at ``tout`` (s), landed on exactly."""
         flag = self._solve(self._h, tout, int(land), self._t_ref, self._y_ptr, self._yp_ptr)
         return flag, self._t.value, self._y.copy(), self._yp.copy()
 
     def stats(self) -> dict:
-        """Steps, residuals, factorisations, error-test and Newton failures, Newton iterations."""
+        """Steps, residuals, factorisations, error-test and Newton failures, Newton iterations,
+        factorisations of the consistency matrix."""
         self._lib.ancf_onestep_stats(self._h, self._counts.ctypes.data)
         return dict(zip(STAT_NAMES, map(int, self._counts)))

@@ -39,14 +39,15 @@ void ancf_onestep_free(void *h);
 typedef struct {
   SUNContext ctx;
   N_Vector x, b;
-  SUNMatrix A;
-  SUNLinearSolver LS;
-  int n, np, banded, method, nalg, npos, refactor, rate_known;
+  SUNMatrix A, Az; /* the Newton matrix; the consistency matrix (ancf_onestep_consistent) */
+  SUNLinearSolver LS, LSz;
+  int n, np, banded, method, nalg, npos, refactor, rate_known, z_ready;
   double c[3], rtol, step, h, cj_f, rate_j, h_prev, t, targ, cjarg;
   long maxsteps;
-  long counts[6]; /* nsteps, nfevals, nlinsetups, netfails, nncfails, nniters */
-  int *alg, *pos, *vel;
-  double *atol, *p, *J, *yn, *ypn, *y, *yp, *yg, *ypg, *w, *a, *bb, *y0, *ev, *evp, *F, *yg_prev;
+  long counts[7]; /* nsteps, nfevals, nlinsetups, netfails, nncfails, nniters, ncsetups */
+  int *alg, *pos, *vel, *isalg;
+  double *atol, *p, *J, *J0, *yn, *ypn, *y, *yp, *yg, *ypg, *w, *a, *bb, *y0, *ev, *evp, *F;
+  double *yg_prev;
   const casadi_real **arg;
   casadi_real **res;
   casadi_int *iw;
@@ -367,10 +368,13 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
   MADE(d->work, (casadi_real *)calloc(sz[0][3] + 1, sizeof(casadi_real)));
   MADE(d->p, (double *)calloc(np + 1, sizeof(double)));
   MADE(d->J, (double *)calloc(d->colind[n] + 1, sizeof(double)));
+  MADE(d->J0, (double *)calloc(d->colind[n] + 1, sizeof(double)));
+  MADE(d->isalg, (int *)calloc(n, sizeof(int)));
   MADE(d->alg, (int *)calloc(nalg + 1, sizeof(int)));
   MADE(d->pos, (int *)calloc(npos + 1, sizeof(int)));
   MADE(d->vel, (int *)calloc(npos + 1, sizeof(int)));
   if (nalg) memcpy(d->alg, alg, nalg * sizeof(int));
+  for (i = 0; i < nalg; ++i) d->isalg[alg[i]] = 1;
   if (npos) memcpy(d->pos, pos, npos * sizeof(int));
   if (npos) memcpy(d->vel, vel, npos * sizeof(int));
   MADE(d->atol, (double *)calloc(n, sizeof(double)));
@@ -384,11 +388,16 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
   if (d->banded) {
     MADE(d->A, SUNBandMatrix(n, uband, lband, d->ctx));
     MADE(d->LS, SUNLinSol_Band(d->x, d->A, d->ctx));
+    MADE(d->Az, SUNBandMatrix(n, uband, lband, d->ctx));
+    MADE(d->LSz, SUNLinSol_Band(d->x, d->Az, d->ctx));
   } else {
     MADE(d->A, SUNDenseMatrix(n, n, d->ctx));
     MADE(d->LS, SUNLinSol_Dense(d->x, d->A, d->ctx));
+    MADE(d->Az, SUNDenseMatrix(n, n, d->ctx));
+    MADE(d->LSz, SUNLinSol_Dense(d->x, d->Az, d->ctx));
   }
   CALL(SUNLinSolInitialize(d->LS));
+  CALL(SUNLinSolInitialize(d->LSz));
   return d;
 }
 #undef CALL
@@ -437,7 +446,98 @@ int ancf_onestep_solve(void *h, double tout, int land, double *tret, double *y, 
   return flag < 0 ? flag : 0;
 }
 
-/* nsteps, nfevals, nlinsetups, netfails, nncfails, nniters since the driver was made */
+/* The consistency matrix at (t, y, yp) factored into Az/LSz: its differential columns
+   dF/dy' = J(1) - J(0), its algebraic ones dF/dy = J(0); 0 or OS_LSETUP_FAIL */
+static int os_factor_z(OneStep *d, double t, const double *y, const double *yp) {
+  long k;
+  int j;
+  d->targ = t;
+  d->arg[0] = &d->targ;
+  d->arg[1] = y;
+  d->arg[2] = yp;
+  d->arg[3] = d->p;
+  d->arg[4] = &d->cjarg;
+  d->cjarg = 0.0;
+  d->res[0] = d->J0;
+  if (ancf_implicit_newton(d->arg, d->res, d->iw, d->work, 0)) return OS_LSETUP_FAIL;
+  d->cjarg = 1.0;
+  d->res[0] = d->J; /* J's values are only the scratch of os_factor: its LU is in A */
+  if (ancf_implicit_newton(d->arg, d->res, d->iw, d->work, 0)) return OS_LSETUP_FAIL;
+  d->counts[6]++;
+  SUNMatZero(d->Az);
+  for (j = 0; j < d->n; ++j) {
+    sunrealtype *col = d->banded ? SUNBandMatrix_Column(d->Az, j) : SUNDenseMatrix_Column(d->Az, j);
+    for (k = d->colind[j]; k < d->colind[j + 1]; ++k) {
+      double v = d->isalg[j] ? d->J0[k] : d->J[k] - d->J0[k];
+      if (!isfinite(v)) return OS_LSETUP_FAIL;
+      col[d->banded ? d->row[k] - j : d->row[k]] = v;
+    }
+  }
+  if (SUNLinSolSetup(d->LSz, d->Az) != 0) return OS_LSETUP_FAIL;
+  d->z_ready = 1;
+  return 0;
+}
+
+/* Newton on z with the factored consistency matrix, y and yp in place: 0 converged, 1 not
+   (PythonOneStep._z_newton) */
+static int os_z_newton(OneStep *d, double t, double *y, double *yp) {
+  double *delta = N_VGetArrayPointer(d->x), norm, old = 0.0, rate;
+  int i, k;
+  for (k = 0; k < OS_MAX_ITERS; ++k) {
+    if (os_residual(d, t, y, yp)) return 1;
+    memcpy(N_VGetArrayPointer(d->b), d->F, d->n * sizeof(double));
+    if (SUNLinSolSolve(d->LSz, d->Az, d->x, d->b, 0.0) != 0) return 1;
+    for (i = 0, norm = 0.0; i < d->n; ++i) {
+      double *z = d->isalg[i] ? &y[i] : &yp[i], w = 1.0 / (d->rtol * fabs(*z) + d->atol[i]);
+      *z -= delta[i];
+      norm += delta[i] * w * delta[i] * w;
+    }
+    norm = sqrt(norm / d->n);
+    if (k == 0) {
+      old = norm;
+      if (norm <= 1e-4 * OS_NEWTON_TOL) return 0;
+      continue;
+    }
+    rate = pow(norm / old, 1.0 / k);
+    if (rate > OS_RATE_MAX) return 1;
+    if (rate / (1.0 - rate) * norm <= OS_NEWTON_TOL) {
+      if (rate > OS_RATE_REFACTOR) d->z_ready = 0;
+      return 0;
+    }
+  }
+  return 1;
+}
+
+/* y' of the differential unknowns and y of the algebraic ones consistent with F at (t, y, yp)
+   for the parameters set last, the other entries of y kept (an input change: positions and
+   velocities do not jump); y, yp in place, and the driver goes on from them at t with its
+   Newton matrix and predictors (PythonOneStep.consistent). The consistency matrix is reused
+   from an earlier change while Newton contracts with it, refactored when it does not.
+   0, OS_LSETUP_FAIL (singular: the GGL form's constraint rows hold no z) or OS_CONV_FAIL. */
+int ancf_onestep_consistent(void *h, double t, double *y, double *yp) {
+  OneStep *d = (OneStep *)h;
+  int i, attempt, fresh, flag;
+  for (i = 0; i < d->nalg; ++i) yp[d->alg[i]] = 0.0;
+  memcpy(d->ev, y, d->n * sizeof(double));
+  memcpy(d->evp, yp, d->n * sizeof(double));
+  for (attempt = 0; attempt < 2; ++attempt) {
+    fresh = !d->z_ready;
+    if (fresh && (flag = os_factor_z(d, t, y, yp)) != 0) return flag;
+    if (!os_z_newton(d, t, y, yp)) break;
+    if (fresh) return OS_CONV_FAIL;
+    d->z_ready = 0;
+    memcpy(y, d->ev, d->n * sizeof(double));
+    memcpy(yp, d->evp, d->n * sizeof(double));
+  }
+  if (attempt == 2) return OS_CONV_FAIL;
+  d->t = t;
+  memcpy(d->yn, y, d->n * sizeof(double));
+  memcpy(d->ypn, yp, d->n * sizeof(double));
+  return 0;
+}
+
+/* nsteps, nfevals, nlinsetups, netfails, nncfails, nniters, ncsetups since the driver was
+   made */
 void ancf_onestep_stats(void *h, long *out) {
   OneStep *d = (OneStep *)h;
   memcpy(out, d->counts, sizeof(d->counts));
@@ -448,11 +548,13 @@ void ancf_onestep_free(void *h) {
   if (!d) return;
   if (d->LS) SUNLinSolFree(d->LS);
   if (d->A) SUNMatDestroy(d->A);
+  if (d->LSz) SUNLinSolFree(d->LSz);
+  if (d->Az) SUNMatDestroy(d->Az);
   if (d->x) N_VDestroy(d->x);
   if (d->b) N_VDestroy(d->b);
   if (d->ctx) SUNContext_Free(&d->ctx);
   free(d->arg); free(d->res); free(d->iw); free(d->work); free(d->p); free(d->J);
-  free(d->alg); free(d->pos); free(d->vel); free(d->atol);
+  free(d->J0); free(d->isalg); free(d->alg); free(d->pos); free(d->vel); free(d->atol);
   free(d->yn); free(d->ypn); free(d->y); free(d->yp); free(d->yg); free(d->ypg); free(d->w);
   free(d->a); free(d->bb); free(d->y0); free(d->ev); free(d->evp); free(d->F); free(d->yg_prev);
   free(d);

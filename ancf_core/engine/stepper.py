@@ -23,7 +23,9 @@ What the engine does between two steps:
 With ``solver.integrator`` "bathe" or "generalized_alpha" a one-step integrator
 (:mod:`ancf_core.engine.onestep`, in C through ``onestep_driver.c``) takes IDA's place on the
 same residual and Newton matrix: it keeps only (y, y') between steps and lands on every
-communication point, so a restart at an input change costs the consistent values alone.
+communication point. At an input change nothing is restarted: in the index-1 form the driver
+makes y' and the multipliers consistent with the new inputs (one linear solve, in C when
+compiled) and goes on with its Newton matrix; the GGL form restarts from the KKT system.
 
 A state capture is a restart point: :meth:`Stepper.get_state` re-initialises the integrator at
 the captured state both when stepping goes on and when the state is restored later, so a
@@ -86,7 +88,9 @@ class Stepper:
         every 1 ms step, integrating through failed the error test at 485 of 500 jumps (then
         retried from a restart) and, where it passed, left the tip 6.6e-7 m off against 1.3e-9
         m restarted (rtol 1e-8; ``python -m benchmarks.fmu_overhead``): a BDF error estimate
-        assumes a smooth solution, and a jump in the forces breaks that.
+        assumes a smooth solution, and a jump in the forces breaks that. A one-step integrator
+        (index-1 form) is not restarted: its driver makes y' and the multipliers consistent
+        with the new inputs and goes on (``consistent``), positions and velocities kept.
     shipped : iterable of Path
         Read-only folders of libraries compiled ahead (an FMU's resources/lib), searched before
         the code cache (:func:`ancf_core.engine.codecache.ensure`).
@@ -118,6 +122,11 @@ class Stepper:
         self._outputs = Call(outputs_function(model, compiled if self.compiled else False,
                                               shipped=shipped))
         self.restart_on_input_change = restart_on_input_change
+        # a one-step integrator keeps nothing an input change spoils: only y' and the
+        # multipliers are made consistent (in the driver); the GGL form's constraint rows hold
+        # none of them (its matrix for that is singular), so it restarts from the KKT system
+        self._jump_in_place = (restart_on_input_change and settings.integrator in ONE_STEP
+                               and self.form == "index1")
         self._n_in = len(model.inputs)
         self._land = self._n_in > 0
         self.restarts = 0
@@ -163,12 +172,27 @@ class Stepper:
             raise ValueError(f"inputs: {inputs.size} values for {self._n_in} inputs "
                              f"{[d.name for d in self.model.inputs]}")
         if not np.array_equal(inputs, self._u[: self._n_in]):
-            if self.restart_on_input_change and not self._fresh:
+            if self._jump_in_place and not self._fresh:
+                self._u[: self._n_in] = inputs
+                self._consistent_in_place()
+            elif self.restart_on_input_change and not self._fresh:
                 e, v = self.coordinates()
                 self._u[: self._n_in] = inputs
                 self._set_coordinates(e, v)
             self._u[: self._n_in] = inputs
             self._u_dirty = True
+
+    def _consistent_in_place(self) -> None:
+        """y', multipliers consistent with the new u at ``t`` from the one-step backend, in C
+        when compiled; positions and velocities stay (they do not jump) and the integrator goes
+        on. Should that fail, a restart from the KKT system follows instead."""
+        self._ida.set_p(self._u)
+        self._u_dirty = False
+        flag, y, yp = self._ida.consistent(self.t, self._y, self._yp)
+        if flag < 0:
+            self._set_coordinates(*self.coordinates())
+        else:
+            self._y, self._yp = y, yp
 
     def step(self, h: float, inputs=None) -> None:
         """Advance by ``h`` (s) with the inputs (units of ``model.inputs``; default: those set

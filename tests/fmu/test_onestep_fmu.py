@@ -10,8 +10,9 @@ damping) built as FMUs at 1, 2 and 4 internal steps per 1 ms communication step,
       ^  root_torque(t_k) = 3 sin(2 pi 5 t_k) + (-1)^k N m, held over [t_k, t_k + 1 ms)
 
 The reference is the same loop on an FMU built with IDA at rtol 1e-10 (restarted at every
-change): Bathe's scheme restarts from the consistent (y, y') at each jump and carries no history
-across it (issue 30 measured generalized-alpha's pseudo-acceleration first order there).
+change). Bathe's scheme carries no history across a jump but (y, y'): at each one its driver
+makes y' and the multipliers consistent with the new torque, positions and velocities kept,
+and goes on (issue 30 measured generalized-alpha's pseudo-acceleration first order there).
 """
 
 import math
@@ -19,6 +20,7 @@ import math
 import numpy as np
 import pytest
 
+from ancf_core.engine import codecache
 from ancf_core.engine.options import SolverOptions
 from ancf_core.engine.stepper import Stepper
 from ancf_core.model.build import build_model
@@ -33,8 +35,9 @@ STEPS = (1e-3, 5e-4, 2.5e-4)  # s, Bathe's fixed step: 1, 2, 4 per communication
 TIGHT = ["solver.integrator='ida'", "solver.rtol=1e-10", "solver.atol=1e-12",
          "solver.max_steps=1000000"]
 # Halving the step divides the tip error by 4 (second order): measured 2.40e-7 / 6.24e-8 /
-# 1.60e-8 m at 1 / 2 / 4 steps per ms (ratios 3.85, 3.90; the IDA FMU at rtol 1e-6 is 1.9e-12 m
-# from the reference). log2 within 0.3 of 2: first order (issue 30's generalized-alpha across
+# 1.60e-8 m at 1 / 2 / 4 steps per ms (ratios 3.85, 3.90, the same to 3 digits whether an input
+# change restarts the integrator or is made consistent in place; the IDA FMU at rtol 1e-6 is
+# 1.9e-12 m from the reference). log2 within 0.3 of 2: first order (issue 30's generalized-alpha across
 # jumps, ratio 2) fails it, so does a jump that spoils the restart.
 ORDER_SLACK = 0.3
 TIP_AT_ONE_PER_MS = 5e-7  # m, 2x the measured 2.40e-7 m
@@ -88,20 +91,74 @@ def _stepper_counts(changing: bool) -> dict:
     return {**stepper.stats(), "n": n}
 
 
-# An input change restarts the one-step integrator from consistent (y, y'): the restart computes
-# the consistent values (a KKT solve outside the counters), refactors the Newton matrix and
-# starts the stages' predictors afresh. Measured (engine 596a1b7) over 100 changes at 4 internal
-# steps per 1 ms: 7.7 extra residuals and 0.96 extra factorisations per change, against 8.3
-# residuals per communication step held (2.07 per internal step, 0.01 factorisations). The
-# bound is the target: a change costs at most one communication step's residuals and one
-# factorisation (an IDA restart took ~50 internal steps per change, issue 31).
-def test_a_torque_change_costs_no_more_than_a_step():
+# An input change does not restart the one-step integrator: its driver makes y' and the
+# multipliers consistent with the new torque (Newton on them with a consistency matrix factored
+# once and reused while it contracts: two residuals per change) and goes on with its Newton
+# matrix and predictors. Measured (this engine) over 100 changes at 4 internal steps per 1 ms:
+# 17.2 extra residuals per change (2 of them the consistency solve, the rest Newton iterations
+# of the stages: the jump excites fast modes the predictors cannot foresee, so stages take 2
+# iterations instead of 1 for a few steps) and 1 factorisation in all, against 8.3 residuals
+# per communication step held. A Newton matrix costs ~13 residuals (87 against 6.5 us
+# compiled), so refactoring it at every change (then 9.8 extra residuals and 0.97
+# factorisations per change) costs more; the previous engine's restart (7.7 residuals, 0.96
+# factorisations and a KKT solve in CasADi per change) cost ~0.34 ms per change more.
+EXTRA_RESIDUALS_PER_CHANGE = 18.0  # measured 17.2 (5 % margin): counts, not timings
+FACTORISATIONS_PER_CHANGE = 0.05  # Newton and consistency matrices; measured 1 / 99
+
+
+def test_a_torque_change_costs_two_residuals_and_the_stages_it_perturbs():
     changing, held = _stepper_counts(True), _stepper_counts(False)
     n = held["n"]
     assert changing["nsteps"] == held["nsteps"] == 4 * n  # fixed steps: nothing is repeated
-    assert changing["restarts"] == n and held["restarts"] == 1
-    assert changing["netfails"] == changing["nncfails"] == 0
-    per_communication_step = held["nfevals"] / n
+    assert changing["restarts"] == held["restarts"] == 1  # no restart at a change
+    assert changing["netfails"] == changing["nncfails"] == changing["retries"] == 0
     extra = (changing["nfevals"] - held["nfevals"]) / (n - 1)
-    assert extra <= per_communication_step, (changing, held)
-    assert (changing["nlinsetups"] - held["nlinsetups"]) / (n - 1) <= 1.0, (changing, held)
+    assert extra <= EXTRA_RESIDUALS_PER_CHANGE, (changing, held)
+    setups = (changing["nlinsetups"] + changing["ncsetups"] - held["nlinsetups"]) / (n - 1)
+    assert setups <= FACTORISATIONS_PER_CHANGE, (changing, held)
+
+
+@pytest.mark.parametrize("compiled", [
+    pytest.param(True, marks=pytest.mark.skipif(codecache.compiler() is None,
+                                                reason="no C compiler")),
+    False], ids=["c", "python"])
+def test_the_driver_s_consistent_values_are_the_kkt_system_s(compiled):
+    scene = scene_of(SCENE, ["solver.integrator='bathe'", "solver.step=2.5e-4",
+                             f"solver.compiled={str(compiled).lower()}"])
+    stepper = Stepper(build_model(scene), SolverOptions.of(scene))
+    for k in range(20):
+        stepper.step(H, [torque(k * H, k)])
+    assert stepper.compiled == compiled
+    y, yp = stepper._y.copy(), stepper._yp.copy()
+    stepper.set_inputs([torque(20 * H, 20) + 5.0])
+    e, v = stepper.coordinates()
+    kkt_y, kkt_yp = (np.array(a).ravel() for a in stepper.dae.consistent(e, v, stepper.t,
+                                                                         stepper._u))
+    np.testing.assert_array_equal(stepper._y[stepper.dae.rows[0]], y[stepper.dae.rows[0]])
+    np.testing.assert_array_equal(stepper._y[stepper.dae.rows[1]], y[stepper.dae.rows[1]])
+    assert np.abs(stepper._yp - yp).max() > 1.0  # the torque jump moved the accelerations
+    # Newton stops at 0.33 of the WRMS tolerance (rtol |z| + atol, 1e-7): the accelerations
+    # and multipliers agree with the KKT solve to a few 1e-7 relative
+    scale = 1e-7 * (np.abs(kkt_yp) + 1.0)
+    assert np.all(np.abs(stepper._yp - kkt_yp) <= scale), np.abs(stepper._yp - kkt_yp) / scale
+    alg = stepper.dae.algebraic
+    assert np.all(np.abs(stepper._y[alg] - kkt_y[alg]) <= 1e-7 * (np.abs(kkt_y[alg]) + 1.0))
+
+
+@pytest.mark.skipif(codecache.compiler() is None, reason="no C compiler")
+def test_the_c_driver_makes_the_python_reference_s_consistent_values():
+    runs = []
+    for compiled in (True, False):
+        scene = scene_of(SCENE, ["solver.integrator='bathe'", "solver.step=5e-4",
+                                 f"solver.compiled={str(compiled).lower()}"])
+        stepper = Stepper(build_model(scene), SolverOptions.of(scene))
+        for k in range(30):
+            stepper.step(H, [torque(k * H, k)])
+        runs.append(stepper)
+    assert runs[0].compiled and not runs[1].compiled
+    # the same operations in the same order: round-off apart (measured ~2e-14 relative), and
+    # the same decisions, counted
+    scale = np.abs(runs[1].x).max()
+    np.testing.assert_allclose(runs[0].x, runs[1].x, rtol=0, atol=1e-11 * scale)
+    assert runs[0].stats() == runs[1].stats()
+    assert runs[0].stats()["ncsetups"] >= 1

@@ -105,25 +105,45 @@ def test_generalized_alpha_damps_the_highest_frequencies_to_rho_inf(rho_inf):
     assert _spectral_radius(GENERALIZED_ALPHA, 1e8, rho_inf) == pytest.approx(rho_inf, abs=1e-3)
 
 
-def _jumping_input_error(steps_per_jump, n_jumps=50, H=0.02):
-    """Bathe restarted from the consistent y' at each of n_jumps input changes, H s apart,
-    steps_per_jump fixed steps per interval, against the exact piecewise solution."""
+def _jumping_input_error(steps_per_jump, in_place, n_jumps=50, H=0.02):
+    """Bathe from the consistent y' at each of n_jumps input changes, H s apart (restarted,
+    or made consistent in place by the driver: ``in_place``), steps_per_jump fixed steps per
+    interval, against the exact piecewise solution."""
     rng = np.random.default_rng(7)
     solver = _integrator(BATHE, H / steps_per_jump)
     x, v, exact = 1.0, 0.0, (1.0, 0.0)
+    y, yp = _consistent(x, v, 0.0)
     for k in range(n_jumps):
         p = OMEGA**2 * rng.uniform(-1, 1)  # a new static offset every H
         solver.set_p(np.array([p]))
-        solver.init(k * H, *_consistent(x, v, p))
-        flag, _, y, _ = solver.solve((k + 1) * H)
+        if in_place and k:
+            assert solver.consistent(k * H, y, yp)[0] == 0
+        else:
+            solver.init(k * H, *_consistent(x, v, p))
+        flag, _, y, yp = solver.solve((k + 1) * H)
         assert flag == 0
         v, x = y
         exact = _exact(*exact, p, H)
     return abs(x - exact[0])
 
 
-def test_bathe_stays_second_order_with_an_input_that_jumps_at_every_step():
-    errors = [_jumping_input_error(m) for m in (1, 2, 4)]
+def test_an_input_change_in_place_gives_the_exact_y_prime_and_keeps_y():
+    solver = _integrator(BATHE, 0.01)
+    solver.init(0.0, *_consistent(1.0, 0.0, 0.0))
+    _, t, y, yp = solver.solve(0.05)
+    p = 3.0 * OMEGA**2
+    solver.set_p(np.array([p]))
+    flag, y1, yp1 = solver.consistent(t, y, yp)
+    assert flag == 0
+    np.testing.assert_array_equal(y1, y)
+    # F is linear in y': one correction is exact, to round-off of omega^2 x ~ 40
+    np.testing.assert_allclose(yp1, _consistent(y[1], y[0], p)[1], rtol=0, atol=1e-12)
+    assert solver.stats()["ncsetups"] == 1
+
+
+@pytest.mark.parametrize("in_place", [False, True], ids=["restarted", "in-place"])
+def test_bathe_stays_second_order_with_an_input_that_jumps_at_every_step(in_place):
+    errors = [_jumping_input_error(m, in_place) for m in (1, 2, 4)]
     orders = np.log2(np.divide(errors[:-1], errors[1:]))
     assert np.all(np.abs(orders - 2) < ORDER_SLACK), (errors, orders)
 
