@@ -202,7 +202,10 @@ class PythonOneStep:
         """(flag, y, yp) after an input change at t (s): y' of the differential unknowns and
         y of the algebraic ones (multipliers) consistent with F for the parameters set last,
         the positions and velocities kept (they do not jump); the integrator goes on from
-        them with its Newton matrix and predictors.
+        them with its Newton matrix and predictors, but measures the Newton rate again: the
+        rate measured on the smooth motion's predictor errors (down to 1e-7) let stages
+        after a jump stop after one iteration 1e5 tolerances short (the PD loop of
+        benchmarks.fmu_loop at h = 1e-3 s ended 4e-4 m off; remeasured 3.5e-7 m, as restarted).
 
         Newton on z = (y' differential, y algebraic) with the consistency matrix, whose
         differential columns are dF/dy' = J(1) - J(0) and algebraic ones dF/dy = J(0),
@@ -221,6 +224,7 @@ class PythonOneStep:
             flag, y1, yp1 = self._z_newton(t, y, yp)
             if flag == 0:
                 self.t, self.y, self.yp = float(t), y1.copy(), yp1.copy()
+                self._rate_j = None  # measured again: see the docstring
                 return 0, y1, yp1
             if fresh:
                 return CONV_FAIL, y, yp

@@ -511,7 +511,7 @@ static int os_z_newton(OneStep *d, double t, double *y, double *yp) {
 /* y' of the differential unknowns and y of the algebraic ones consistent with F at (t, y, yp)
    for the parameters set last, the other entries of y kept (an input change: positions and
    velocities do not jump); y, yp in place, and the driver goes on from them at t with its
-   Newton matrix and predictors (PythonOneStep.consistent). The consistency matrix is reused
+   Newton matrix and predictors, its Newton rate measured again (PythonOneStep.consistent). The consistency matrix is reused
    from an earlier change while Newton contracts with it, refactored when it does not.
    0, OS_LSETUP_FAIL (singular: the GGL form's constraint rows hold no z) or OS_CONV_FAIL. */
 int ancf_onestep_consistent(void *h, double t, double *y, double *yp) {
@@ -530,6 +530,7 @@ int ancf_onestep_consistent(void *h, double t, double *y, double *yp) {
     memcpy(yp, d->evp, d->n * sizeof(double));
   }
   if (attempt == 2) return OS_CONV_FAIL;
+  d->rate_known = 0; /* the jump's error is not the one the Newton rate was measured on */
   d->t = t;
   memcpy(d->yn, y, d->n * sizeof(double));
   memcpy(d->ypn, yp, d->n * sizeof(double));

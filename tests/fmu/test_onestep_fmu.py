@@ -162,3 +162,33 @@ def test_the_c_driver_makes_the_python_reference_s_consistent_values():
     np.testing.assert_allclose(runs[0].x, runs[1].x, rtol=0, atol=1e-11 * scale)
     assert runs[0].stats() == runs[1].stats()
     assert runs[0].stats()["ncsetups"] >= 1
+
+
+def _pd_loop_tip(in_place: bool) -> np.ndarray:
+    """Tip (m) after 1 s of benchmarks.fmu_loop's PD law on the Stepper, Bathe at 1e-3 s, the
+    torque changed at every 1 ms step, made consistent in place or restarted."""
+    scene = scene_of(SCENE, ["solver.integrator='bathe'", "solver.step=1e-3"])
+    model = build_model(scene)
+    stepper = Stepper(model, SolverOptions.of(scene))
+    stepper._jump_in_place = in_place  # the restart is the reference engine
+    names = model.output_names
+    for _ in range(1000):
+        y = dict(zip(names, stepper.outputs()))
+        phi = math.atan2(y["tip_y"], y["tip_x"])
+        rate = ((y["tip_x"] * y["tip_vy"] - y["tip_y"] * y["tip_vx"])
+                / (y["tip_x"] ** 2 + y["tip_y"] ** 2))
+        stepper.step(H, [-10.0 * (phi + math.pi / 2) - 10.0 * rate])
+    y = dict(zip(names, stepper.outputs()))
+    return np.array([y["tip_x"], y["tip_y"]])
+
+
+# In place and restarted differ by where Newton stops only: measured 1.9e-8 m (at the scene's
+# own tolerances both are ~3.3e-7 m from IDA at rtol 1e-10, benchmarks.fmu_loop). Trusting the
+# Newton rate of the smooth motion after a change (the first in-place engine) ended 4.1e-4 m
+# off: stages stopped after one iteration 1e5 tolerances short.
+IN_PLACE_AGAINST_RESTART = 1e-7  # m, 5x the measured gap
+
+
+def test_the_pd_loop_made_consistent_in_place_ends_where_the_restarted_one_does():
+    gap = np.linalg.norm(_pd_loop_tip(True) - _pd_loop_tip(False))
+    assert gap < IN_PLACE_AGAINST_RESTART, gap
