@@ -15,8 +15,10 @@ Modes, each the least of ``--repeats`` process-CPU timings of the stepping alone
 - ``held``: the same FMU and process, the torque held at 0 N m (set once);
 - ``direct``: :func:`ancf_core.run.simulation.simulate` of the scene in this process (torque 0).
 
-Prints the ratios the issue targets (loop / held <= 2, held / direct <= 1.3) and the loop's tip
-at 1 s against the same loop on an FMU built with IDA at rtol 1e-10. Writes
+Prints the ratios the issue targets (loop / held <= 2, held / direct <= 1.3), the loop's tip
+at 1 s against the same loop on an FMU built with IDA at rtol 1e-10, and the engine's counters
+(steps, residuals, factorisations) of the loop and the held torque on the Stepper in this
+process (the same law and steps, no timing). Writes
 ``benchmarks/data/fmu_loop.json``; the table is in docs/fmu.md, "Inputs that change every
 step"::
 
@@ -30,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import subprocess
 import sys
 import tempfile
@@ -38,6 +41,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ancf_core.engine.options import SolverOptions
+from ancf_core.engine.stepper import Stepper
 from ancf_core.model.build import build_model
 from ancf_core.run.simulation import simulate
 from ancf_core.scene import load_scene
@@ -103,6 +108,29 @@ def run_direct(overrides, repeats: int) -> float:
     return best
 
 
+def pd_law(y: dict) -> float:
+    """The HOST's PD law (N m) from the outputs ``y`` (by name)."""
+    x, z, vx, vz = y["tip_x"], y["tip_y"], y["tip_vx"], y["tip_vy"]
+    phi = math.atan2(z, x)
+    return -10.0 * (phi + math.pi / 2) - 10.0 * (x * vz - z * vx) / (x * x + z * z)
+
+
+def run_counts(overrides) -> dict:
+    """The engine's counters (``Stepper.stats()``) over T_END of the loop and of the held
+    torque, the same law and steps as the FMU in this process: where a change's cost goes."""
+    scene = load_scene(SCENE, overrides=list(overrides))
+    model = build_model(scene)
+    counts = {}
+    for mode in ("loop", "held"):
+        stepper = Stepper(model, SolverOptions.of(scene))
+        stepper.set_inputs([0.0])
+        for _ in range(round(T_END / H)):
+            y = dict(zip(model.output_names, stepper.outputs()))
+            stepper.step(H, [pd_law(y)] if mode == "loop" else None)
+        counts[mode] = stepper.stats()
+    return counts
+
+
 def measure(bathe_step: float, repeats: int, tmp: Path) -> dict:
     """Rows of IDA and Bathe: loop, held and direct CPU, their ratios, the loop's tip error."""
     reference = run_fmu(build_fmu(SCENE, tmp / "reference.fmu", overrides=REFERENCE), "loop", 1)
@@ -113,7 +141,9 @@ def measure(bathe_step: float, repeats: int, tmp: Path) -> dict:
         path = build_fmu(SCENE, tmp / f"case{k}.fmu", overrides=overrides)
         loop, held = run_fmu(path, "loop", repeats), run_fmu(path, "held", repeats)
         direct = run_direct(overrides, repeats)
+        counts = run_counts(overrides)
         rows.append({"integrator": name, "loop": loop["cpu"], "held": held["cpu"],
+                     "counts_loop": counts["loop"], "counts_held": counts["held"],
                      "direct": direct, "loop_per_held": loop["cpu"] / held["cpu"],
                      "held_per_direct": held["cpu"] / direct,
                      "tip_error": float(np.linalg.norm(np.subtract(loop["tip"],
@@ -155,6 +185,9 @@ def main(argv=None) -> dict:
     if path:
         provenance.write_json(path, result, prov)
     print(markdown(result))
+    for r in result["rows"]:
+        print(f"{r['integrator']}: engine counters loop {r['counts_loop']}, held "
+              f"{r['counts_held']}")
     print(f"\n{result['provenance']}")
     return result
 
