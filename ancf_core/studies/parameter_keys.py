@@ -43,6 +43,11 @@ def check_keys(scene, keys, option: str = "sensitivities") -> tuple[str, ...]:
         problems.append(f"{option} {key!r}: given {keys.count(key)} times")
     if not keys:
         problems.append(f"{option}: no key given; the valid keys are {', '.join(valid)}")
+    integrator = scene.solver.integrator
+    if integrator not in (None, "ida"):  # never run the user's one-step choice silently as IDAS
+        problems.append(f"solver.integrator = {integrator!r}: {option} are IDAS forward "
+                        f"sensitivities (SUNDIALS' BDF through CasADi), which the one-step "
+                        f"integrators do not provide; leave solver.integrator out or set 'ida'")
     if problems:
         raise SceneError(problems)
     return keys

@@ -171,3 +171,15 @@ def test_the_primal_failure_keeps_its_time(tmp_path):
         simulate(scene, progress=False, sensitivities=["material.E"])
     assert err.value.t_reached < 0.05
     assert column_name("tip_x", "material.E") in err.value.results.names
+
+
+@pytest.mark.parametrize("integrator", ["bathe", "generalized_alpha"])
+def test_sensitivities_with_a_one_step_integrator_are_refused_before_the_build(integrator):
+    """The sensitivities are IDAS's: a scene asking for a one-step integrator is told so rather
+    than integrated silently with another method."""
+    from ancf_core.scene.messages import SceneError
+    from ancf_core.studies.parameter_keys import check_keys
+
+    scene = load_scene(None, overrides=[f"solver.integrator='{integrator}'", "solver.step=5e-4"])
+    with pytest.raises(SceneError, match=rf"solver.integrator = '{integrator}'.*IDAS"):
+        check_keys(scene, ["material.E"])
