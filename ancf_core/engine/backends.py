@@ -96,7 +96,36 @@ class Settings:
                    *(dae.rows or (np.zeros(0, int),) * 2))
 
 
-class CompiledIda:
+class CompiledDriver:
+    """What the C drivers' wrappers share (:class:`CompiledIda`,
+    :class:`ancf_core.engine.onestep_compiled.CompiledOneStep`): the handle's check at creation,
+    its release, and the parameter vector's length check."""
+
+    _h = None
+
+    def _created(self, handle, why, what: str, library: str) -> None:
+        """Keep ``handle``, or raise RuntimeError with the driver's reason (``why``, a buffer
+        the C side wrote which call failed into)."""
+        if not handle:
+            raise RuntimeError(f"the {what} driver of {library} could not be created: "
+                               f"{why.value.decode(errors='replace') or 'no reason given'}")
+        self._h = handle
+
+    def __del__(self):
+        if getattr(self, "_h", None):
+            self._free(self._h)
+            self._h = None
+
+    def _parameters(self, u: np.ndarray) -> np.ndarray:
+        """u as the contiguous vector of ``self._np`` values the C side reads."""
+        u = np.ascontiguousarray(u, float).ravel()
+        if u.size != self._np:  # the C side would read or write past the vector
+            raise ValueError(f"parameter vector u: {u.size} values, the compiled model expects "
+                             f"{self._np}")
+        return u
+
+
+class CompiledIda(CompiledDriver):
     """IDA in C on the compiled residual (ancf_core/engine/ida_driver.c): no Python inside a
     step."""
 
@@ -132,25 +161,15 @@ class CompiledIda:
             raise ValueError(f"settings.atol: {atol.size} tolerances for {n} unknowns")
         lower, upper = settings.band or (-1, -1)
         why = ctypes.create_string_buffer(512)
-        self._h = lib.ancf_ida_create(n, lower, upper, settings.rtol, atol.ctypes.data,
-                                      ident.ctypes.data, settings.max_order, settings.max_steps,
-                                      n_p, int(settings.explicit), why, len(why))
-        if not self._h:
-            raise RuntimeError(f"the IDA driver of {library} could not be created: "
-                               f"{why.value.decode(errors='replace') or 'no reason given'}")
         self._free = lib.ancf_ida_free
-
-    def __del__(self):
-        if getattr(self, "_h", None):
-            self._free(self._h)
-            self._h = None
+        self._created(lib.ancf_ida_create(n, lower, upper, settings.rtol, atol.ctypes.data,
+                                          ident.ctypes.data, settings.max_order,
+                                          settings.max_steps, n_p, int(settings.explicit), why,
+                                          len(why)), why, "IDA", library)
 
     def set_p(self, u: np.ndarray) -> None:
         """The model's parameter vector u (units of ``model.u_names``) from now on."""
-        u = np.ascontiguousarray(u, float).ravel()
-        if u.size != self._np:  # the C side would read or write past the vector
-            raise ValueError(f"parameter vector u: {u.size} values, the compiled model expects "
-                             f"{self._np}")
+        u = self._parameters(u)
         self._lib.ancf_ida_set_p(self._h, u.ctypes.data, self._np)
 
     def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:

@@ -9,6 +9,7 @@ import ctypes
 import numpy as np
 
 from ancf_core.engine import codecache
+from ancf_core.engine.backends import CompiledDriver
 from ancf_core.engine.onestep import BATHE, coefficients
 from ancf_core.engine.sundials import check_abi, load_sundials
 
@@ -20,7 +21,7 @@ def _int_array(values) -> np.ndarray:
     return np.ascontiguousarray(values, dtype=np.intc)
 
 
-class CompiledOneStep:
+class CompiledOneStep(CompiledDriver):
     """``settings.integrator`` in C on the compiled residual and Newton matrix of
     ``library``."""
 
@@ -58,26 +59,16 @@ class CompiledOneStep:
         coef = np.ascontiguousarray(coefficients(settings.integrator, settings.rho_inf), float)
         lower, upper = settings.band or (-1, -1)
         why = ctypes.create_string_buffer(512)
-        self._h = lib.ancf_onestep_create(
+        self._free = lib.ancf_onestep_free
+        self._created(lib.ancf_onestep_create(
             n, lower, upper, settings.rtol, atol.ctypes.data, alg.ctypes.data, alg.size,
             pos.ctypes.data, vel.ctypes.data, pos.size, 0 if settings.integrator == BATHE else 1,
-            coef.ctypes.data, settings.step or 0.0, settings.max_steps, n_p, why, len(why))
-        if not self._h:
-            raise RuntimeError(f"the one-step driver of {library} could not be created: "
-                               f"{why.value.decode(errors='replace') or 'no reason given'}")
-        self._free = lib.ancf_onestep_free
-
-    def __del__(self):
-        if getattr(self, "_h", None):
-            self._free(self._h)
-            self._h = None
+            coef.ctypes.data, settings.step or 0.0, settings.max_steps, n_p, why, len(why)),
+            why, "one-step", library)
 
     def set_p(self, u: np.ndarray) -> None:
         """The model's parameter vector u (units of ``model.u_names``) from now on."""
-        u = np.ascontiguousarray(u, float).ravel()
-        if u.size != self._np:
-            raise ValueError(f"parameter vector u: {u.size} values, the compiled model expects "
-                             f"{self._np}")
+        u = self._parameters(u)
         self._lib.ancf_onestep_set_p(self._h, u.ctypes.data, self._np)
 
     def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:
