@@ -412,7 +412,8 @@ static int parameter_problem(const Beam *b, int i, char *text, size_t len) {
 }
 
 /* Every parameter's problem in the Python FMU's form: "initialisation failed (FMU
-   parameter(s) E, nu): ...", one "  - key = value: reason" line each; 0 when there is none. */
+   parameter(s) E, nu): " and a line "  - key = value: reason" each (SceneError's); 0 when
+   there is none. */
 static int parameter_problems(Beam *b) {
   char names[1024] = "", lines[MESSAGE_MAX - 1200] = "", one[600];
   int i, n = 0;
@@ -421,12 +422,12 @@ static int parameter_problems(Beam *b) {
       continue;
     if (n++) strncat(names, ", ", sizeof names - strlen(names) - 1);
     strncat(names, fmu_variables[i].name, sizeof names - strlen(names) - 1);
-    strncat(lines, "\n  - ", sizeof lines - strlen(lines) - 1);
+    strncat(lines, n > 1 ? "\n  - " : "  - ", sizeof lines - strlen(lines) - 1);
     strncat(lines, one, sizeof lines - strlen(lines) - 1);
   }
   if (n)
-    snprintf(b->failure, sizeof b->failure, "initialisation failed (FMU parameter(s) %s): "
-             "scene '%s':%s", names, FMU_SCENE_NAME, lines);
+    snprintf(b->failure, sizeof b->failure, "initialisation failed (FMU parameter(s) %s): %s",
+             names, lines);
   return n;
 }
 

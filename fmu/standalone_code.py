@@ -30,17 +30,22 @@ FLAGS = ("-O1", "-fPIC", "-shared", "-fvisibility=hidden", "-Wl,-Bsymbolic")
 library) in one process never bind each other's ``ancf_*`` or CasADi symbols."""
 
 
-def renamed(f: ca.Function, name: str) -> ca.Function:
-    """``f`` under another name (the name the C calls it by)."""
+def renamed(f: ca.Function, name: str, dense: bool = False) -> ca.Function:
+    """``f`` under another name (the name the C calls it by); ``dense``: its outputs densified
+    (the C reads them as plain arrays: the eliminated form's velocities have structural zeros,
+    which CasADi's C would leave out)."""
     args = f.mx_in()
-    return ca.Function(name, args, f.call(args), f.name_in(), f.name_out())
+    out = f.call(args)
+    return ca.Function(name, args, [ca.densify(o) for o in out] if dense else out,
+                       f.name_in(), f.name_out())
 
 
 def model_functions(model, dae) -> list[ca.Function]:
-    """The Functions the standalone binary calls, under their C names."""
-    return [renamed(dae.residual, RESIDUAL), renamed(dae.newton_matrix, NEWTON),
-            renamed(dae.consistent, CONSISTENT), renamed(dae.coordinates, COORDINATES),
-            renamed(state_outputs(model), OUTPUTS)]
+    """The Functions the standalone binary calls, under their C names (the drivers read the
+    Newton matrix's pattern, the others are dense)."""
+    return [renamed(dae.residual, RESIDUAL, dense=True), renamed(dae.newton_matrix, NEWTON),
+            renamed(dae.consistent, CONSISTENT, True), renamed(dae.coordinates, COORDINATES, True),
+            renamed(state_outputs(model), OUTPUTS, True)]
 
 
 def write_source(folder: Path, model, dae, tables: str, headers: Path) -> Path:
@@ -48,6 +53,9 @@ def write_source(folder: Path, model, dae, tables: str, headers: Path) -> Path:
     FMI layer; ``headers``: the FMI 2.0 headers' folder (fmpy ships them)."""
     cg = ca.CodeGenerator("ancf_standalone_model.c", {"with_header": False})
     for f in model_functions(model, dae):
+        sparse = [f.name_in(i) for i in range(f.n_in()) if not f.sparsity_in(i).is_dense()]
+        if sparse:  # the C passes plain arrays
+            raise ValueError(f"{f.name()}: inputs {sparse} are sparse; the C passes them dense")
         cg.add(f)
     cg.generate(str(folder) + "/")
     source = folder / "ancf_standalone_model.c"

@@ -134,21 +134,26 @@ def _c_ints(values) -> str:
 def parameter_facts(scene, model) -> dict[str, dict]:
     """Per FMU parameter name: its role, u slot, scene key and range rule."""
     slots = {p.name: i for i, p in enumerate(model.parameters)}
+    chosen = accuracy.chosen_settings(scene)
     facts = {}
     for p in scene_parameters(scene):
         name = p.key
         role = "u" if name in slots else name if name in ("rtol", "atol", "accuracy") \
             else "fixed"
-        facts[name] = {"role": role, "slot": slots.get(name, -1),
+        # the start as the slave holds it (the XML's has 16 digits, a chosen rtol needs 17)
+        start = float(chosen.get(name, getattr(getattr(scene, p.table), name)))
+        facts[name] = {"role": role, "slot": slots.get(name, -1), "start": start,
                        "key": f"{p.table}.{p.key}",
                        "rule": interval(scene_schema.SCHEMA[p.table][p.key].rule,
                                         f"{p.table}.{p.key}")}
     for p in load_parameters(scene):
-        facts[p.name] = {"role": "u", "slot": slots[p.name], "key": p.key, "rule": None}
+        facts[p.name] = {"role": "u", "slot": slots[p.name], "key": p.key, "rule": None,
+                         "start": float(p.default)}
     beam = scene_schema.SCHEMA["beam"]
     facts["elements"] = {"role": "fixed", "slot": -1, "key": "beam.elements",
+                         "start": float(scene.beam.elements),
                          "rule": interval(beam["elements"].rule, "beam.elements")}
-    facts["element"] = {"role": "fixed", "slot": -1, "key": "beam.element",
+    facts["element"] = {"role": "fixed", "slot": -1, "key": "beam.element", "start": 0.0,
                         "rule": (0.0, False, 0.0, False, beam["element"].rule(""))}
     return facts
 
@@ -176,7 +181,9 @@ def c_tables(scene, model, dae, settings, options, root: ET.Element) -> str:
             index = len(rules)
             rules.append(rule)
         start = v["start"]
-        number = float(start) if start is not None and v["type"] != "String" else 0.0
+        number = facts[name]["start"] if name in facts else 0.0
+        if name in facts and v["type"] == "Real":
+            start = repr(number)  # the structural message shows the built value so
         rows.append(f"  {{{_c_string(name)}, {TYPES[v['type']]}, {ROLES[role]}, {slot}, "
                     f"{repr(number)}, {_c_string(start or '')}, {_c_string(key)}, {index}}},")
     rule_rows = [f"  {{{_c_doubles([lo])[1:-1]}, {int(lo_open)}, {_c_doubles([hi])[1:-1]}, "
@@ -205,7 +212,6 @@ def c_tables(scene, model, dae, settings, options, root: ET.Element) -> str:
         f"#define FMU_NALG {len(settings.algebraic)}",
         f"#define FMU_NPOS {len(settings.positions)}",
         f"#define FMU_JUMP_IN_PLACE {int(settings.integrator != 'ida' and dae.form == 'index1')}",
-        f"#define FMU_SCENE_NAME {_c_string(scene.name)}",
         f"#define FMU_T_END {repr(float(s.t_end))}",
         f"#define FMU_LENGTH {repr(float(scene.beam.length))}",
         f"#define FMU_FASTEST_PER_SQRT_E {repr(bound / math.sqrt(scene.material.E))}",
