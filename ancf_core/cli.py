@@ -100,6 +100,8 @@ def _parser() -> argparse.ArgumentParser:
     build = fmu_sub.add_parser("build", help="build the FMU (scene and project code bundled)")
     _scene_args(build)
     build.add_argument("--out", default="ancf_beam.fmu", help="FMU file to write")
+    build.add_argument("--standalone", action="store_true", help="a C binary that needs no "
+                       "Python at the importer (needsExecutionTool false; docs/fmu.md)")
     build.set_defaults(func=_fmu_build)
     sweep = sub.add_parser("sweep", help="run a scene at many parameter values on "
                                          "dask.distributed; writes sweep.csv and points/<id>/")
@@ -358,9 +360,11 @@ def _fmu_build(args) -> int:
     require(("pythonfmu", "fmpy"), "ancf fmu build", "fmu")
     # fmu sits above ancf_core; the command loads it only when asked (nothing else imports it)
     from fmu.build import build_fmu
+    from fmu.standalone import build_standalone_fmu
 
     prepare_file(args.out, ".fmu")
-    path = build_fmu(args.scene, args.out, overrides=args.overrides)
+    builder = build_standalone_fmu if args.standalone else build_fmu
+    path = builder(args.scene, args.out, overrides=args.overrides)
     print(f"wrote {path}")
     return 0
 

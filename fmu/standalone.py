@@ -110,7 +110,7 @@ def _build(scene, options: SolverOptions, dest: Path) -> None:
     settings = Settings.of(options, dae)
     problem = _one_step_problem(settings, dae.form)
     if problem:
-        raise SceneError([f"solver.integrator = {settings.integrator!r}: {problem}"])
+        raise SceneError([problem])  # it names solver.integrator
     root = model_description(scene)
     import fmpy
 
