@@ -58,7 +58,6 @@ typedef struct {
   int built_integer[FMU_NV];
   char built_text[FMU_NV][TEXT_MAX];
   void *driver;
-  double driver_tol[4]; /* rtol, atol, atol_v, order the driver was made with */
   double t, y[FMU_N], yp[FMU_N], ynew[FMU_N], ypnew[FMU_N], u[FMU_NU], e[FMU_NE], v[FMU_NE];
   double out[FMU_NOUT], zero[FMU_NE];
   long steps, restarts, retries;
@@ -459,7 +458,8 @@ static fmi2Status build(Beam *b) {
              "be created: %s", why);
     FAIL(b, fmi2Error, "%s", b->failure);
   }
-  memcpy(b->driver_tol, tol, sizeof tol);
+  say(b, fmi2OK, "logAll", "integrator: rtol = %.17g, atol = %.17g, atol_v = %.17g, max_order "
+      "= %d", tol[0], tol[1], tol[2], (int)tol[3]);
   if (stepper_reset(b)) {
     snprintf(b->failure, sizeof b->failure, "initialisation failed: ancf_consistent (the "
              "initial state's KKT system) failed");

@@ -1,0 +1,150 @@
+"""The standalone FMU's life cycle in C: parameters checked as the Python FMU checks them
+(fmi2Error, the reason logged), structural parameters refused with the build that takes them,
+tolerances chosen from ``accuracy`` as the engine chooses them, exact rollback through
+get/set/serialised states, fmi2Reset, and instances that share nothing.
+
+    pin  o=====================================o  tip     6 elements, released from rest
+      ^  root_torque (input)                   ^ tip_force_y (input)
+"""
+
+import dataclasses
+import re
+
+import numpy as np
+import pytest
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2Error
+
+from ancf_core.engine.options import SolverOptions
+from fmu_support import PENDULUM_6EL, Unpacked
+from ancf_core.scene import load_scene
+from fmu.standalone import build_standalone_fmu
+
+pytestmark = pytest.mark.fmu
+
+INPUTS = ["fmu.inputs=['root_torque', 'tip_force_y']"]  # tolerances left to solver.accuracy
+H = 1e-3  # s
+INTEGRATOR = re.compile(r"integrator: rtol = (\S+), atol = (\S+), atol_v = (\S+), "
+                        r"max_order = (\d+)")
+
+
+def law(t, y):
+    """A PD law on the tip angle and a damper on the tip: the inputs change at every step (of
+    the state only, not of the master's clock)."""
+    return {"root_torque": -5.0 * (np.arctan2(y["tip_y"], y["tip_x"]) + 0.3) - y["tip_vy"],
+            "tip_force_y": -2.0 * y["tip_vy"]}
+
+
+@pytest.fixture(scope="module")
+def fmu(tmp_path_factory):
+    path = build_standalone_fmu(PENDULUM_6EL, tmp_path_factory.mktemp("c") / "beam.fmu",
+                                overrides=INPUTS)
+    unpacked = Unpacked(path)
+    yield unpacked
+    unpacked.close()
+
+
+def _refused(call, text: str, instance) -> None:
+    with pytest.raises(FMICallException) as failure:
+        call()
+    assert failure.value.status == fmi2Error, failure.value
+    assert any(status == fmi2Error and text in message for status, message in instance.messages), \
+        instance.messages
+
+
+def test_a_bad_parameter_is_fmi2error_with_the_python_fmus_reason(fmu):
+    bad = fmu.instance("bad", logging=False)  # errors reach the master without debug logging
+    _refused(lambda: bad.initialize(E=-1.0), "initialisation failed (FMU parameter(s) E): "
+             "  - material.E = -1.0: must lie in (0, 1e+15] Pa", bad)
+    _refused(lambda: bad.slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=H),
+             "doStep refused: initialisation failed", bad)
+    bad.free()
+    good = fmu.instance("good")
+    good.initialize()
+    assert good.run(2 * H, H)["tip_y"][-1] < 0.0  # the process goes on
+    good.free()
+
+
+def test_structural_parameters_are_refused_naming_the_build_that_takes_them(fmu):
+    bad = fmu.instance("structural")
+    _refused(lambda: bad.initialize(length=1.3, elements=0),
+             "FMU parameter(s) length, elements)", bad)
+    text = [m for s, m in bad.messages if s == fmi2Error][0]
+    assert "beam.length = 1.3: shapes the compiled code" in text
+    assert "--standalone --set beam.length=1.3" in text
+    assert "beam.elements = 0: must be >= 1" in text  # the schema's range first
+    bad.free()
+
+
+def test_sets_the_fmi_standard_forbids_are_errors_and_nothing_is_set(fmu):
+    beam = fmu.instance("sets", logging=False)
+    beam.initialize()
+    _refused(lambda: beam.set(tip_x=1.0), "tip_x is an output: it cannot be set", beam)
+    _refused(lambda: beam.set(root_torque=float("nan")), "root_torque = nan: not a finite", beam)
+    _refused(lambda: beam.set(E=2e6), "E is a fixed parameter: it can only be set before "
+             "initialisation ends (now: stepping)", beam)
+    assert beam.get(["E", "root_torque"]).tolist() == [load_scene(PENDULUM_6EL).material.E, 0.0]
+    beam.free()
+
+
+@pytest.mark.parametrize("start", [{}, {"accuracy": 1e-3}, {"accuracy": 1e-3, "E": 3e7},
+                                   {"accuracy": 1e-6, "rtol": 1e-6}, {"atol": 1e-9}])
+def test_the_tolerances_are_those_the_engine_chooses_for_the_parameters(fmu, start):
+    beam = fmu.instance("tolerances")
+    beam.initialize(**start)
+    logged = [INTEGRATOR.search(m) for _, m in beam.messages]
+    rtol, atol, atol_v, order = [m for m in logged if m][-1].groups()
+    beam.free()
+    scene = load_scene(PENDULUM_6EL, overrides=INPUTS)
+    solver = dataclasses.replace(scene.solver, **{k: v for k, v in start.items()
+                                                  if k in ("accuracy", "rtol", "atol")})
+    material = dataclasses.replace(scene.material, E=start.get("E", scene.material.E))
+    expected = SolverOptions.of(dataclasses.replace(scene, solver=solver, material=material))
+    assert (float(rtol), float(atol), float(atol_v), int(order)) == (
+        expected.rtol, expected.atol, expected.atol_v, expected.max_order)
+
+
+def test_rollback_through_states_and_serialised_states_is_exact(fmu):
+    beam = fmu.instance("rollback")
+    beam.initialize()
+    beam.run(0.02, H, controller=law)
+    state = beam.slave.getFMUstate()
+    ahead = beam.run(0.04, H, controller=law)
+    beam.slave.setFMUstate(state)
+    beam.t = 0.02
+    again = beam.run(0.04, H, controller=law)
+    other = fmu.instance("other")
+    other.initialize(E=2e6)  # another beam, then this one's state
+    other.slave.setFMUstate(other.slave.deSerializeFMUstate(beam.slave.serializeFMUstate(state)))
+    other.t = 0.02
+    moved = other.run(0.04, H, controller=law)
+    # a state is a restart point: the same steps after it (the master's own clock, a sum of
+    # steps, differs in the last bit from the restored 0.02; the FMU steps by the same h)
+    for name in ahead.dtype.names[1:]:
+        assert np.array_equal(ahead[name], again[name]), name
+        assert np.array_equal(ahead[name], moved[name]), name
+    beam.slave.freeFMUstate(state)
+    beam.free()
+    other.free()
+
+
+def test_reset_and_interleaved_instances_reproduce_a_lone_run(fmu):
+    lone = fmu.instance("lone")
+    lone.initialize(E=2e6)
+    reference = lone.run(0.02, H, controller=law)
+    lone.slave.reset()
+    lone.initialize(E=2e6)
+    after_reset = lone.run(0.02, H, controller=law)
+    a, b = fmu.instance("a"), fmu.instance("b")
+    a.initialize(E=2e6)
+    b.initialize()
+    rows_a, rows_b = [], []
+    for k in range(20):  # one step each in turn
+        rows_a.append(a.run((k + 1) * H, H, controller=law)[-1])
+        rows_b.append(b.run((k + 1) * H, H, controller=law)[-1])
+    for name in reference.dtype.names:
+        assert np.array_equal(after_reset[name], reference[name]), name
+        assert np.array_equal([r[name] for r in rows_a], reference[name][1:]), name
+    assert abs(rows_b[-1]["tip_y"] - rows_a[-1]["tip_y"]) > 1e-6  # b is another beam
+    for instance in (lone, a, b):
+        instance.free()
