@@ -1,0 +1,62 @@
+"""The standalone FMU with a one-step integrator (``solver.integrator = "bathe"``): an input
+change at every step is made consistent in C (``ancf_onestep_consistent``), and the loop gives
+the Python FMU's tip; a scene a one-step integrator cannot run is refused before anything is
+compiled, naming ``solver.integrator``.
+
+``examples/scenes/pendulum_root_torque.toml`` (6 cable elements) with Bathe at a fixed 0.5 ms
+step, a PD law recomputing the torque at every 1 ms step (fmpy, :mod:`fmu.master`)::
+
+    pin  o=====================================o  tip      released from rest, horizontal
+      ^  root_torque = -k (phi + 0.3) - c tip_vy
+"""
+
+import numpy as np
+import pytest
+
+from ancf_core.scene import SceneError
+from fmu_support import PINNED, SCENES, Unpacked, build
+from fmu.standalone import build_standalone_fmu
+
+pytestmark = pytest.mark.fmu
+
+SCENE = SCENES / "pendulum_root_torque.toml"
+BATHE = ["solver.integrator='bathe'", "solver.step=5e-4"]
+H, STOP = 1e-3, 0.1  # s: 100 input changes
+# The Python FMU runs the same C driver on the same generated code; its consistent values and
+# outputs come from CasADi's virtual machine, the C's from CasADi's C: measured identical
+# (2026-12-25). The bound is issue 31's 1e-8 m.
+TIP_SAME = 1e-8  # m
+
+
+def law(t, y):
+    return {"root_torque": -20.0 * (np.arctan2(y["tip_y"], y["tip_x"]) + 0.3) - 2.0 * y["tip_vy"]}
+
+
+def _loop(path) -> np.ndarray:
+    fmu = Unpacked(path)
+    try:
+        beam = fmu.instance("beam", logging=False)
+        beam.initialize()
+        out = beam.run(STOP, H, controller=law)
+        beam.free()
+    finally:
+        fmu.close()
+    return out
+
+
+def test_the_bathe_loop_equals_the_python_fmus(tmp_path_factory):
+    standalone = build_standalone_fmu(SCENE, tmp_path_factory.mktemp("c") / "bathe.fmu",
+                                      overrides=[*PINNED, *BATHE])
+    python = build(tmp_path_factory, "bathe", SCENE, [*BATHE, "solver.compiled=true"])
+    ours, reference = _loop(standalone), _loop(python)
+    for name in ("tip_x", "tip_y"):
+        assert np.max(np.abs(ours[name] - reference[name])) < TIP_SAME, name
+    assert reference["tip_y"][-1] < -1e-3  # it moved
+
+
+def test_a_form_a_one_step_integrator_cannot_run_is_refused_naming_the_key(tmp_path):
+    out = tmp_path / "refused.fmu"
+    with pytest.raises(SceneError, match=r"solver.integrator = 'bathe' integrates the implicit "
+                                         r"DAE.*solver.method = 'eliminate'"):
+        build_standalone_fmu(SCENE, out, overrides=[*BATHE, "solver.method='eliminate'"])
+    assert not out.exists() and not list(tmp_path.iterdir())  # no partial file left
