@@ -1,6 +1,7 @@
 """Public entry point ``ancf_core.ocp`` (README, docs/optimal_control.md): the OCP model as plain
-CasADi symbols; the code lives in the control room, :mod:`ancf_core.control.ocp`, and this path
-stays for users' scripts."""
+CasADi symbols and the rest-to-rest slew as an open ``casadi.Opti`` (``slew_problem``); the code
+lives in the control room (:mod:`ancf_core.control.ocp`, :mod:`ancf_core.control.slew_problem`)
+and this path stays for users' scripts."""
 
 from ancf_core.control.ocp import (  # noqa: F401
     OcpModel,
@@ -13,3 +14,4 @@ from ancf_core.control.ocp import (  # noqa: F401
     stiffness,
 )
 from ancf_core.control.polar import PolarCoordinates  # noqa: F401
+from ancf_core.control.slew_problem import SlewProblem, slew_problem  # noqa: F401

@@ -19,6 +19,7 @@ ROOMS = {  # documented path -> the module of the room that defines it
     "ancf_core.scene.load_scene": "ancf_core.scene.load",
     "ancf_core.ocp.ocp_model": "ancf_core.control.ocp",
     "ancf_core.rest_to_rest.rest_to_rest": "ancf_core.control.rest_to_rest",
+    "ancf_core.ocp.slew_problem": "ancf_core.control.slew_problem",
 }
 SIGNATURES = {  # the functions defined at their public path: their documented parameters
     "ancf_core.simulation.simulate": "(scene, options=None, *, progress=None, model=None, "
