@@ -81,15 +81,22 @@ int main(int argc, char **argv) {
   double h = atof(argv[5]), w0 = now(CLOCK_MONOTONIC);
   for (tok = strtok(argv[7], ","); tok && nvr < 256; tok = strtok(NULL, ","))
     vr[nvr++] = (unsigned)atoi(tok);
-  if (!(lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL))) { fprintf(stderr, "%s\n", dlerror()); return 2; }
-  *(void **)&inst = dlsym(lib, "fmi2Instantiate"); *(void **)&setup = dlsym(lib, "fmi2SetupExperiment");
+  if (!(lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL))) {
+    fprintf(stderr, "%s\n", dlerror());
+    return 2;
+  }
+  *(void **)&inst = dlsym(lib, "fmi2Instantiate");
+  *(void **)&setup = dlsym(lib, "fmi2SetupExperiment");
   *(void **)&enter = dlsym(lib, "fmi2EnterInitializationMode");
-  *(void **)&exit_ = dlsym(lib, "fmi2ExitInitializationMode"); *(void **)&term = dlsym(lib, "fmi2Terminate");
-  *(void **)&step = dlsym(lib, "fmi2DoStep"); *(void **)&get = dlsym(lib, "fmi2GetReal");
+  *(void **)&exit_ = dlsym(lib, "fmi2ExitInitializationMode");
+  *(void **)&term = dlsym(lib, "fmi2Terminate");
+  *(void **)&step = dlsym(lib, "fmi2DoStep");
+  *(void **)&get = dlsym(lib, "fmi2GetReal");
   *(void **)&fr = dlsym(lib, "fmi2FreeInstance");
   printf("{\"ready\": [");
   for (r = 0; r <= repeats; ++r) {
-    double w = r ? now(CLOCK_MONOTONIC) : w0, cpu; C c = inst("beam", 1, argv[2], argv[3], &cb, 0, 0);
+    double w = r ? now(CLOCK_MONOTONIC) : w0, cpu;
+    C c = inst("beam", 1, argv[2], argv[3], &cb, 0, 0);
     if (!c || setup(c, 0, 0, 0, 0, 0) || enter(c) || exit_(c)) return 3;
     printf("%s[%.9g, ", r ? ", " : "", now(CLOCK_MONOTONIC) - w);
     cpu = now(CLOCK_PROCESS_CPUTIME_ID);

@@ -481,6 +481,7 @@ static fmi2Status build(Beam *b) {
 
 static void set_starts(Beam *b) {
   int i;
+  memset(b->out, 0, sizeof b->out); /* the outputs' start values (the Python FMU's) */
   for (i = 0; i < FMU_NV; ++i) {
     const FmuVariable *f = &fmu_variables[i];
     b->real[i] = f->type == TYPE_REAL ? f->start : 0.0;
@@ -489,7 +490,7 @@ static void set_starts(Beam *b) {
   }
 }
 
-/* ---- FMI 2.0: instances ----------------------------------------------------------------------- */
+/* ---- FMI 2.0: instances ---------------------------------------------------------------------- */
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
@@ -592,7 +593,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
   return fmi2OK;
 }
 
-/* ---- FMI 2.0: variables ----------------------------------------------------------------------- */
+/* ---- FMI 2.0: variables ---------------------------------------------------------------------- */
 
 static const char *type_name(int type) {
   return type == TYPE_REAL ? "Real" : type == TYPE_INTEGER ? "Integer" : "String";
@@ -614,7 +615,7 @@ static const char *refusal(Beam *b, const fmi2ValueReference *vr, size_t n, int 
     }
     f = &fmu_variables[vr[k]];
     if (f->type != type) {
-      snprintf(why, len, "%s is a %s variable, not %s", f->name, type_name(f->type),
+      snprintf(why, len, "%s is of type %s, not %s", f->name, type_name(f->type),
                type_name(type));
       return why;
     }
@@ -698,7 +699,7 @@ static fmi2Status check_reads(Beam *b, const fmi2ValueReference *vr, size_t n, i
     if (vr[k] >= FMU_NV)
       FAIL(b, fmi2Error, "%s: no variable has value reference %u", call, vr[k]);
     if (fmu_variables[vr[k]].type != type)
-      FAIL(b, fmi2Error, "%s: %s is a %s variable", call, fmu_variables[vr[k]].name,
+      FAIL(b, fmi2Error, "%s: %s is of type %s", call, fmu_variables[vr[k]].name,
            type_name(fmu_variables[vr[k]].type));
   }
   return fmi2OK;
@@ -723,7 +724,8 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
   }
   for (k = 0; k < n; ++k) {
     const FmuVariable *f = &fmu_variables[vr[k]];
-    value[k] = f->role == ROLE_OUTPUT ? (b->has_stepper ? b->out[f->slot] : 0.0) : b->real[vr[k]];
+    /* the outputs stay readable after fmi2Terminate, as the Python FMU's */
+    value[k] = f->role == ROLE_OUTPUT ? b->out[f->slot] : b->real[vr[k]];
   }
   return status;
 }
@@ -757,12 +759,13 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
   return fmi2OK;
 }
 
-/* ---- FMI 2.0: stepping ------------------------------------------------------------------------ */
+/* ---- FMI 2.0: stepping ----------------------------------------------------------------------- */
 
 static const char *step_refusal(Beam *b, double t, double h, char *why, size_t len) {
   if (b->stage == STAGE_TERMINATED)
     return "the FMU was terminated (fmi2Terminate); reset or free it";
-  if (b->stage != STAGE_STEPPING) return "initialisation has not ended (fmi2ExitInitializationMode)";
+  if (b->stage != STAGE_STEPPING)
+    return "initialisation has not ended (fmi2ExitInitializationMode)";
   if (b->failure[0]) return b->failure;
   if (!b->has_stepper) return "the model was not built";
   if (!(h > 0)) {
@@ -874,7 +877,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
   FAIL(b, fmi2Error, "fmi2GetDirectionalDerivative: not provided");
 }
 
-/* ---- FMI 2.0: state ------------------------------------------------------------------------- */
+/* ---- FMI 2.0: state -------------------------------------------------------------------------- */
 
 /* The state now (AncfBeam._get_fmu_state, Stepper.get_state): a restart point, here too. */
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *out) {

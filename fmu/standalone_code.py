@@ -7,7 +7,8 @@ The functions generated here are the engine's (:func:`ancf_core.engine.stepper.e
 generates the same residual and Newton matrix under the same names, which the drivers call)
 plus those a :class:`ancf_core.engine.stepper.Stepper` evaluates in Python: the exactly
 consistent (y, y') of the KKT system (``ancf_consistent``), the coordinates of y
-(``ancf_coordinates``) and the outputs (``ancf_outputs``, :func:`ancf_core.engine.compiled.state_outputs`).
+(``ancf_coordinates``) and the outputs (``ancf_outputs``,
+:func:`ancf_core.engine.compiled.state_outputs`).
 CasADi writes their linear solves (QR) as plain C, so the library needs no CasADi at run time.
 """
 

@@ -38,10 +38,12 @@ FMPY_ONLY = r"""
 import importlib.util, json, sys
 import numpy as np
 from fmpy import simulate_fmu
-absent = [m for m in ("casadi", "scipy", "sksundae", "pythonfmu", "ancf_core") if importlib.util.find_spec(m)]
+absent = [m for m in ("casadi", "scipy", "sksundae", "pythonfmu", "ancf_core")
+          if importlib.util.find_spec(m)]
 assert not absent, absent
 path, stop, h, e = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
-signal = np.array([(0.0, 0.0), (0.05, 0.4), (stop, -0.3)], dtype=[("time", float), ("root_torque", float)])
+signal = np.array([(0.0, 0.0), (0.05, 0.4), (stop, -0.3)],
+                  dtype=[("time", float), ("root_torque", float)])
 out = {}
 for k, start in enumerate(({}, {"E": e})):  # two runs in one process
     r = simulate_fmu(path, stop_time=stop, output_interval=h, input=signal, start_values=start)
