@@ -33,8 +33,9 @@ from ancf_core.engine.options import SolverOptions
 
 from benchmarks import provenance
 
-REFERENCE = {"rtol": 1e-10, "atol": 1e-12, "atol_v": 0.0, "max_order": 5}
-"""Tolerances of the converged run; the reference check at 10x looser is in the JSON."""
+REFERENCE = {"integrator": "ida", "rtol": 1e-10, "atol": 1e-12, "atol_v": 0.0, "max_order": 5}
+"""Integrator and tolerances of the converged run (IDA named: left to the accuracy, a fine mesh
+would get Bathe's scheme); the reference check at 10x looser is in the JSON."""
 RTOLS = [10.0 ** (-k / 2) for k in range(4, 19)]  # 1e-2 .. 1e-9, half decades
 ORDERS = (2, 3, 5)
 ATOL_RATIOS = (1.0, 1e-2)  # atol = rtol x ratio (m, and - for the slopes)

@@ -22,10 +22,13 @@ holds the velocities to its ``atol`` (``atol_v = 0``, as before the mapping exis
 ``method`` (the DAE form) is never changed: the index-1 form is the cheapest where it applies
 (docs/performance.md, "Work-precision on the default pendulum").
 
-The integrator (``solver.integrator``, ``rho_inf``, ``step``) is not chosen here yet: left out,
-it is IDA (:data:`ancf_core.scene.schema.INTEGRATOR_DEFAULT`) until the one-step integrators are
-calibrated (issue 30); with a one-step integrator the tolerances above are still chosen, the
-same way.
+The integrator is chosen too when ``solver.integrator`` is left out (:func:`integrator_for`):
+Bathe's one-step scheme (``"bathe"``, adaptive, :func:`bathe_settings`) on a soft beam whose
+fastest mode holds BDF-5's step far below what the motion needs (fine meshes, slender
+sections), IDA everywhere else: the eliminated form (an ODE for CVODE), a nearly rigid beam, and
+every scene whose fastest mode BDF-5 can follow (docs/performance.md, "Accuracy chooses the
+integrator"). Sensitivities are IDAS's: they ask for ``integrator="ida"``
+(:func:`chosen_settings`).
 
 The scene keeps what its file says (None for a key left to the accuracy); the values are chosen
 where the engine's options are made, :meth:`ancf_core.engine.options.SolverOptions.of`.
@@ -33,12 +36,37 @@ where the engine's options are made, :meth:`ancf_core.engine.options.SolverOptio
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from ancf_core.scene.spec import DEFAULT_ACCURACY  # noqa: F401 - the scene's default, here too
 
 CHOSEN_KEYS = ("max_order", "rtol", "atol", "atol_v")
-"""The ``[solver]`` keys :func:`settings_for` chooses when the scene does not set them."""
+"""The ``[solver]`` keys :func:`settings_for` chooses when the scene does not set them (and
+``integrator``, :func:`integrator_for`)."""
+
+ONE_STEP_ABOVE = 5000.0
+"""Bathe's scheme where the fastest mode (rad/s, :func:`fastest_frequency`) is at least this.
+BDF-5 is stable on an undamped mode only for h omega < 0.71: its steps grow with that mode (1.3
+omega per simulated second on the cable pendulum, 2107 to 197604 from 6 to 96 elements), while
+Bathe's L-stable steps follow the motion (about 300-4000 per second for 1e-3 to 1e-5 m on every
+mesh) at 3-4 residuals each against IDA's 1.05. Measured (``python -m
+benchmarks.onestep_accuracy``): IDA cheaper on the default pendulum's 6 (862 rad/s) and 12
+cable elements (2380) and 10-20x cheaper at g = 50 (1700 rad/s, whose motion itself needs short
+steps); Bathe cheaper from 24 cable elements (9520) and on the slender pendulum (6.3e5)."""
+
+SOFT_BELOW = 30.0
+"""...and only on a beam that bends within its motion: slowest bending mode (rad/s,
+:func:`slowest_bending`) below this. The steel pendulum (285 rad/s) swings as a rigid body, and
+Bathe's large steps over its stiff modes bled its energy (28 % lost in 0.3 s at rtol 1e-3; an
+error 100x its error estimate's at rtol 1e-3 to 1e-7, measured): it stays with IDA's BDF-2. The
+soft pendulums, slender one included, bend at 0.63 rad/s."""
+
+BATHE_ERROR_FACTOR = 4.0
+"""K in the largest node error ~ K L rtol^(2/3) (m) of adaptive Bathe runs over 1 s
+(:mod:`ancf_core.engine.onestep`: local errors of steps h ~ rtol^(1/3) add up): the largest K
+that the scans of the scenes it is chosen on needed at 1e-2 to 1e-6 m, rounded up (slender
+pendulum 3.9, the 24- and 96-element cable pendulums 1.8, the 96-element default 1.6)."""
 
 LOW_ORDER_ABOVE = 5.0
 """BDF order 2 when accuracy / L times :func:`fastest_frequency` (rad/s) is at least this (rad/s).
@@ -112,6 +140,44 @@ def fastest_frequency(beam, material) -> float:
     return bound
 
 
+def slowest_bending(beam, material) -> float:
+    """The slowest bending frequency (rad/s) of ``beam`` (a :class:`ancf_core.scene.BeamSpec`) of
+    ``material``, clamped at one end: 3.516 sqrt(E I / (rho A L^4)) (Euler-Bernoulli), I / A =
+    h^2 / 12. Whether the beam bends within a motion of seconds, or moves as a rigid body."""
+    return 3.516 * math.sqrt(material.E * beam.height**2 / (12.0 * material.rho)) / beam.length**2
+
+
+def integrator_for(scene) -> str:
+    """The integrator ``solver.accuracy`` chooses for ``scene`` when its ``solver.integrator``
+    is left out: ``"bathe"`` on a soft beam (:data:`SOFT_BELOW`) whose fastest mode is at least
+    :data:`ONE_STEP_ABOVE`, in an implicit DAE form, with every tolerance left to the accuracy;
+    ``"ida"`` else."""
+    solver = scene.solver
+    if solver.integrator is not None:
+        return solver.integrator
+    if solver.method == "eliminate" or solver.step is not None:
+        return "ida"  # the one-step integrators take the implicit forms; a step is theirs
+    if any(getattr(solver, k) is not None for k in CHOSEN_KEYS):
+        return "ida"  # tolerances (or a BDF order) a scene sets were meant for IDA
+    if slowest_bending(scene.beam, scene.material) >= SOFT_BELOW:
+        return "ida"
+    return "bathe" if fastest_frequency(scene.beam, scene.material) >= ONE_STEP_ABOVE else "ida"
+
+
+def bathe_settings(accuracy: float, length: float) -> dict:
+    """Tolerances of adaptive Bathe for a largest node error of ``accuracy`` (m) on a beam of
+    ``length`` (m): rtol = (accuracy / (K L))^(3/2), K = :data:`BATHE_ERROR_FACTOR`; atol as
+    :func:`settings_for`'s, the velocities at atol (they enter Newton's test, not the error
+    estimate). ``max_order`` is IDA's and unread here; it is 5 so the options stay valid."""
+    if not accuracy > 0 or not math.isfinite(accuracy):
+        raise ValueError(f"accuracy={accuracy!r} must be a positive number of metres")
+    if not length > 0:
+        raise ValueError(f"length={length!r} must be > 0")
+    rtol = (accuracy / (BATHE_ERROR_FACTOR * length)) ** 1.5
+    atol = rtol if length >= 1.0 else rtol * length
+    return {"max_order": 5, "rtol": rtol, "atol": atol, "atol_v": atol}
+
+
 def settings_for(accuracy: float, length: float, fastest: float, order: int | None = None) -> dict:
     """BDF order and tolerances for a largest node-position error of ``accuracy`` (m) on a beam
     of length ``length`` (m) whose fastest mode to resolve is ``fastest`` (rad/s,
@@ -135,36 +201,48 @@ def settings_for(accuracy: float, length: float, fastest: float, order: int | No
             "atol_v": VELOCITY_RATIO[2 if order <= 2 else 5] * atol}
 
 
-def chosen_settings(scene) -> dict:
+def chosen_settings(scene, integrator: str | None = None) -> dict:
     """The keys of :data:`CHOSEN_KEYS` that ``scene``'s ``[solver]`` leaves unset (None), with
-    the values :func:`settings_for` chooses for them at its ``accuracy`` (m) on its beam; ``{}``
-    when the scene sets them all (the fastest mode is then not computed). A BDF order the scene
-    sets is kept and the tolerances are that order's; a scene that sets ``atol`` and not
-    ``atol_v`` gets ``atol_v = 0`` (the velocities at its atol)."""
+    the values chosen for them at its ``accuracy`` (m) on its beam, and ``integrator`` when the
+    scene leaves it out (:func:`integrator_for`); ``{}`` when the scene sets them all. With
+    adaptive Bathe the tolerances are :func:`bathe_settings`', else :func:`settings_for`'s (a
+    BDF order the scene sets is kept and the tolerances are that order's). A scene that sets
+    ``atol`` and not ``atol_v`` gets ``atol_v = 0`` (the velocities at its atol).
+    ``integrator``: the integrator the caller must use (sensitivities: ``"ida"``), chosen
+    over the accuracy's when the scene leaves it out."""
     solver = scene.solver
+    chosen = {}
+    if solver.integrator is None:
+        chosen["integrator"] = integrator or integrator_for(scene)
+    used = solver.integrator or chosen["integrator"]
     unset = [k for k in CHOSEN_KEYS if getattr(solver, k) is None]
     if not unset:
-        return {}
-    fixed_order = None if "max_order" in unset else solver.max_order
-    settings = settings_for(solver.accuracy, scene.beam.length,
-                            fastest_frequency(scene.beam, scene.material), fixed_order)
+        return chosen
+    if used == "bathe" and solver.step is None:
+        settings = bathe_settings(solver.accuracy, scene.beam.length)
+        if "max_order" not in unset:
+            settings["max_order"] = solver.max_order
+    else:
+        fixed_order = None if "max_order" in unset else solver.max_order
+        settings = settings_for(solver.accuracy, scene.beam.length,
+                                fastest_frequency(scene.beam, scene.material), fixed_order)
     if "atol_v" in unset and "atol" not in unset:
         settings["atol_v"] = 0.0  # the velocities at the user's atol
-    return {k: settings[k] for k in unset}
+    return {**chosen, **{k: settings[k] for k in unset}}
 
 
 def report(scene, options) -> dict:
     """For run.json (``solver.accuracy``): the accuracy ``scene`` asks for (m), the keys chosen
     from it (:func:`chosen_settings`) and the ones the scene set, whether the run used the
     chosen values (``options``, the :class:`ancf_core.engine.options.SolverOptions` that ran)
-    and, when the BDF order was chosen, the fastest mode (rad/s, :func:`fastest_frequency`) it
-    was chosen on."""
+    and, when the BDF order or the integrator was chosen, the fastest mode (rad/s,
+    :func:`fastest_frequency`) it was chosen on."""
     chosen = chosen_settings(scene)
     out = {"requested_m": scene.solver.accuracy,
            "chosen": chosen,
            "set_by_scene": [k for k in CHOSEN_KEYS if k not in chosen],
            "run_as_chosen": all(getattr(options, k) == v for k, v in chosen.items())}
-    if "max_order" in chosen:
+    if "max_order" in chosen or "integrator" in chosen:
         out["fastest_mode_rad_s"] = fastest_frequency(scene.beam, scene.material)
     return out
 
@@ -172,15 +250,15 @@ def report(scene, options) -> dict:
 def check_settings(scene, options, factor: float):
     """The options of an a-posteriori check run ``factor`` times more accurate than ``options``
     (a run of ``scene``): the mapping at ``solver.accuracy / factor`` for the keys chosen from
-    the accuracy (so the order can rise with it), the run's tolerances divided by ``factor``
+    the accuracy (so the order can rise with it; the integrator stays the run's), the run's tolerances divided by ``factor``
     for the keys the scene set, and a fixed step (s, a one-step integrator's) divided by
     sqrt(``factor``): both one-step integrators are of second order, so their error falls by
     about ``factor`` (left as it was, the check would rerun the same steps and find no error)."""
     chosen = chosen_settings(scene)
-    fixed_order = None if "max_order" in chosen else options.max_order
-    tighter = settings_for(scene.solver.accuracy / factor, scene.beam.length,
-                           fastest_frequency(scene.beam, scene.material), fixed_order) \
-        if chosen else {}
+    tighter = {}
+    if chosen:  # the mapping at the tighter accuracy, for the integrator that ran
+        solver = dataclasses.replace(scene.solver, accuracy=scene.solver.accuracy / factor)
+        tighter = chosen_settings(dataclasses.replace(scene, solver=solver), options.integrator)
     changes = {}
     for k in ("rtol", "atol", "atol_v"):
         changes[k] = tighter[k] if k in chosen and k in tighter else getattr(options, k) / factor

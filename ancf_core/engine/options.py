@@ -89,12 +89,14 @@ class SolverOptions:
         """From a scene's ``[solver]`` table (:class:`ancf_core.scene.Scene`), the keys it leaves
         unset chosen from its ``solver.accuracy`` (m) on its beam
         (:func:`ancf_core.engine.accuracy.chosen_settings`), then ``changes`` (e.g.
-        ``compiled=False``) applied; None values change nothing. An unset ``integrator`` or
-        ``rho_inf`` takes the field's default (``"ida"``, 0.6), an unset ``step`` stays None."""
+        ``compiled=False``) applied; None values change nothing. An unset ``integrator`` is the
+        accuracy's choice (:func:`ancf_core.engine.accuracy.integrator_for`), or the one
+        ``changes`` names, with that integrator's tolerances (sensitivities pass
+        ``integrator="ida"``); an unset ``rho_inf`` is 0.6, an unset ``step`` stays None."""
         values = {f.name: getattr(scene.solver, f.name) for f in dataclasses.fields(cls)}
         # None in the scene is "left out": the fields' defaults, or the accuracy's choice below
         values = {k: v for k, v in values.items() if v is not None}
-        values.update(chosen_settings(scene))
+        values.update(chosen_settings(scene, changes.get("integrator")))
         values.update({k: v for k, v in changes.items() if v is not None})
         return cls(**values)
 

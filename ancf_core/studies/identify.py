@@ -246,7 +246,7 @@ def identify(scene, data, fit, *, sigma=None, start=None, options: SolverOptions
     keys = check_keys(scene, fit, "fit")
     columns = check_data(scene, data)
     p_start = _start_values(scene, data, keys, columns, sigma or {}, start or {}, confidence)
-    options = options or SolverOptions.of(scene)
+    options = options or SolverOptions.of(scene, integrator="ida")
     problem = _Problem(scene, data, keys, sigma or {}, options)
     # theta: log p for a positive parameter that starts > 0, else p over its scale
     log_fit = np.array([k in POSITIVE and p > 0 for k, p in zip(keys, p_start)])

@@ -106,7 +106,7 @@ class SensitivityModel:
 
         self.keys = check_keys(scene, keys)
         self.scene = scene
-        self.options = options or SolverOptions.of(scene)
+        self.options = options or SolverOptions.of(scene, integrator="ida")
         cpu0, wall0 = time.process_time(), time.perf_counter()
         shaped = scene
         if DAMPING_KEY in self.keys and scene.material.damping <= 0:
@@ -331,7 +331,7 @@ def simulate_with_sensitivities(scene, keys, options: SolverOptions | None = Non
 
     scene = as_scene(scene)
     keys = check_keys(scene, keys)
-    options = options or SolverOptions.of(scene)
+    options = options or SolverOptions.of(scene, integrator="ida")
     try:
         results = simulate(scene, options, **run)
     except IntegrationError as err:

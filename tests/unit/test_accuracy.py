@@ -46,10 +46,13 @@ def test_order_two_for_loose_accuracies_and_five_for_tight_ones():
 
 
 def test_a_finer_mesh_switches_to_order_two_at_tighter_accuracies():
-    """BDF-5's step is held by the fast modes of a fine mesh: order 2 takes over earlier."""
+    """BDF-5's step is held by the fast modes of a fine mesh: order 2 takes over earlier (when
+    IDA is asked for: left to the accuracy, the fine mesh gets Bathe's scheme,
+    tests/unit/test_accuracy_integrator.py)."""
     coarse = load_scene(None, overrides=["solver.accuracy=1e-3"])
     fine = load_scene(None, overrides=["solver.accuracy=1e-3", "beam.elements=96"])
-    assert SolverOptions.of(coarse).max_order == 5 and SolverOptions.of(fine).max_order == 2
+    assert SolverOptions.of(coarse).max_order == 5
+    assert SolverOptions.of(fine, integrator="ida").max_order == 2
 
 
 def test_a_stiffer_material_switches_to_order_two_at_tighter_accuracies():
@@ -115,7 +118,7 @@ def test_keys_the_scene_leaves_out_come_from_the_accuracy():
     scene = load_scene(None, overrides=["solver.accuracy=1e-3"])
     expected = settings_for(1e-3, scene.beam.length, fastest(scene))
     assert {k: getattr(SolverOptions.of(scene), k) for k in CHOSEN_KEYS} == expected
-    assert chosen_settings(scene) == expected
+    assert chosen_settings(scene) == {"integrator": "ida", **expected}  # 4 shear elements
 
 
 def test_the_scene_keeps_what_its_file_says():
@@ -137,7 +140,8 @@ def test_an_explicit_key_overrides_the_accuracy_and_the_others_are_still_chosen(
 
 def test_a_scene_that_sets_every_key_chooses_nothing():
     scene = load_scene(None, overrides=["solver.max_order=3", "solver.rtol=1e-6",
-                                        "solver.atol=1e-8", "solver.atol_v=1e-7"])
+                                        "solver.atol=1e-8", "solver.atol_v=1e-7",
+                                        "solver.integrator=ida"])
     assert chosen_settings(scene) == {}
     options = SolverOptions.of(scene)
     assert (options.max_order, options.rtol, options.atol, options.atol_v) == (3, 1e-6, 1e-8,
@@ -177,7 +181,7 @@ def test_the_report_tells_what_was_chosen_and_whether_the_run_used_it():
     assert out["set_by_scene"] == ["rtol"] and out["run_as_chosen"] is True
     assert out["fastest_mode_rad_s"] == fastest(scene)  # the order was chosen on it
     assert report(scene, options.but(atol=1.0))["run_as_chosen"] is False
-    fixed = load_scene(None, overrides=["solver.max_order=2"])
+    fixed = load_scene(None, overrides=["solver.max_order=2", "solver.integrator=ida"])
     assert "fastest_mode_rad_s" not in report(fixed, SolverOptions.of(fixed))
 
 
@@ -224,9 +228,12 @@ def test_the_check_shrinks_a_fixed_step_by_the_square_root_of_the_factor():
 
 
 def test_the_mapping_chooses_the_same_with_a_one_step_integrator():
-    """Not calibrated yet (issue 30): the integrator changes none of the accuracy's choices."""
+    """Generalized-alpha runs at a fixed step (no error estimate): its Newton test takes the
+    tolerances the accuracy gives IDA. Adaptive Bathe has its own (test_accuracy_integrator)."""
     one_step = load_scene(None, overrides=["solver.integrator=generalized_alpha"])
-    assert chosen_settings(one_step) == chosen_settings(default_scene())
+    ida = chosen_settings(default_scene())
+    assert ida.pop("integrator") == "ida"
+    assert chosen_settings(one_step) == ida
 
 
 def test_default_accuracy_is_documented():

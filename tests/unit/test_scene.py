@@ -60,12 +60,13 @@ def test_solver_defaults():
     s = default_scene().solver
     assert (s.accuracy, s.method, s.baumgarte) == (DEFAULT_ACCURACY, "index1", 0.0)
     assert (s.compiled, s.max_steps) == ("auto", 100000)
-    # left to the engine's defaults (or, once calibrated, to the accuracy): unset in the scene
+    # left to the engine's defaults or to the accuracy: unset in the scene
     assert (s.integrator, s.rho_inf, s.step) == (None, None, None)
-    # every tolerance of the default scene comes from the accuracy
+    # the integrator and every tolerance of the default scene come from the accuracy: IDA, on
+    # 4 shear elements whose fastest mode BDF-5 follows
     scene = default_scene()
-    assert chosen_settings(scene) == settings_for(DEFAULT_ACCURACY, scene.beam.length,
-                                                  fastest_frequency(scene.beam, scene.material))
+    assert chosen_settings(scene) == {"integrator": "ida", **settings_for(
+        DEFAULT_ACCURACY, scene.beam.length, fastest_frequency(scene.beam, scene.material))}
 
 
 def test_scene_modules_do_not_import_casadi():
