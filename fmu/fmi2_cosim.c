@@ -61,6 +61,7 @@ typedef struct {
   double t, y[FMU_N], yp[FMU_N], ynew[FMU_N], ypnew[FMU_N], u[FMU_NU], e[FMU_NE], v[FMU_NE];
   double out[FMU_NOUT], zero[FMU_NE];
   long steps, restarts, retries;
+  const char *failed; /* the call a failed step failed in, for its message */
   const casadi_real **arg;
   casadi_real **res;
   casadi_int *iw;
@@ -271,15 +272,22 @@ static int stepper_reset(Beam *b) {
   return set_coordinates(b, fmu_e0, b->zero);
 }
 
-/* (Re)start if due, then one driver call to t_target into ynew (Stepper._solve) */
+#define DRIVER_CALL(name) (FMU_INTEGRATOR == 0 ? "ancf_ida_" name : "ancf_onestep_" name)
+#define RESTART_CALL "ancf_consistent (the restart's KKT system)"
+
+/* (Re)start if due, then one driver call to t_target into ynew (Stepper._solve); a negative
+   flag with b->failed naming the call that failed */
 static int solve(Beam *b, double t_target, int land) {
+  int flag;
   if (b->fresh) {
-    int flag;
+    b->failed = RESTART_CALL;
     if (restart_here(b)) return -8;
+    b->failed = DRIVER_CALL("init");
     if ((flag = driver_init(b)) < 0) return flag;
     b->fresh = 0;
     b->restarts++;
   }
+  b->failed = DRIVER_CALL("solve");
   return driver_solve(b, t_target, land);
 }
 
@@ -302,12 +310,14 @@ static void advance_pivot(Beam *b, double h) {
 static int advance(Beam *b, double t_target, int land) {
   int flag, continued = !b->fresh;
   if (b->u_dirty) {
+    b->failed = DRIVER_CALL("set_p");
     if (driver_set_p(b) < 0) return -22;
     b->u_dirty = 0;
   }
   flag = solve(b, t_target, land);
   if (flag < 0 && continued) {
     b->retries++;
+    b->failed = RESTART_CALL;
     if (restart_here(b)) return -8;
     flag = solve(b, t_target, land);
   }
@@ -335,7 +345,9 @@ static int set_inputs(Beam *b) {
   if (FMU_JUMP_IN_PLACE && !b->fresh) {
     for (i = 0; i < FMU_NV; ++i)
       if (fmu_variables[i].role == ROLE_INPUT) b->u[fmu_variables[i].slot] = b->real[i];
+    b->failed = DRIVER_CALL("set_p");
     if (driver_set_p(b) < 0) return 1;
+    b->failed = RESTART_CALL;
     memcpy(b->ynew, b->y, sizeof b->y);
     memcpy(b->ypnew, b->yp, sizeof b->yp);
     if (FMU_INTEGRATOR != 0 && ancf_onestep_consistent(b->driver, b->t, b->ynew, b->ypnew) >= 0) {
@@ -345,6 +357,7 @@ static int set_inputs(Beam *b) {
       return 1;
     }
   } else if (!b->fresh) {
+    b->failed = "ancf_coordinates or ancf_consistent (the restart at the new inputs)";
     if (coordinates(b)) return 1;
     memcpy(e, b->e, sizeof e);
     memcpy(v, b->v, sizeof v);
@@ -794,11 +807,11 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_pr
   restarts = b->restarts;
   if (b->inputs_changed && set_inputs(b))
     FAIL(b, fmi2Discard, "doStep from t = %.17g by %.17g s failed: the values consistent with "
-         "the new inputs could not be computed", t, h);
+         "the new inputs could not be computed (%s)", t, h, b->failed);
   flag = advance(b, b->t + h, FMU_NIN > 0);
   if (flag < 0)
     FAIL(b, fmi2Discard, "doStep from t = %.17g by %.17g s failed: step from t = %.9g s by h "
-         "= %g s failed: %s (%d)", t, h, b->t, h, flag_text(flag), flag);
+         "= %g s failed: %s (flag %d of %s)", t, h, b->t, h, flag_text(flag), flag, b->failed);
   b->steps++;
   b->inputs_changed = 0;
   if (evaluate_outputs(b)) FAIL(b, fmi2Error, "doStep: ancf_outputs failed at t = %.17g", b->t);

@@ -13,7 +13,7 @@ import re
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import fmi2Error
+from fmpy.fmi2 import fmi2Discard, fmi2Error
 
 from ancf_core.engine.options import SolverOptions
 from fmu_support import PENDULUM_6EL, Unpacked
@@ -148,3 +148,48 @@ def test_reset_and_interleaved_instances_reproduce_a_lone_run(fmu):
     assert abs(rows_b[-1]["tip_y"] - rows_a[-1]["tip_y"]) > 1e-6  # b is another beam
     for instance in (lone, a, b):
         instance.free()
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """Another standalone FMU (2 elements) whose integrator may take 50 steps per doStep."""
+    path = build_standalone_fmu(PENDULUM_6EL, tmp_path_factory.mktemp("small") / "small.fmu",
+                                overrides=[*INPUTS, "beam.elements=2", "solver.max_steps=50"])
+    unpacked = Unpacked(path)
+    yield unpacked
+    unpacked.close()
+
+
+def test_a_failed_step_is_discard_naming_the_call_and_a_shorter_one_goes_on(small):
+    beam = small.instance("discard", logging=False)
+    beam.initialize()
+    with pytest.raises(FMICallException) as failure:  # 0.5 s: more than 50 of IDA's steps
+        beam.slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.5)
+    assert failure.value.status == fmi2Discard
+    assert any(status == fmi2Discard and "IDA_TOO_MUCH_WORK" in m and "ancf_ida_solve" in m
+               for status, m in beam.messages), beam.messages
+    out = beam.run(0.01, H)  # from t = 0, where it stayed
+    assert out["tip_y"][-1] < 0.0
+    beam.free()
+
+
+def test_two_standalone_fmus_in_one_process_keep_to_their_own_code(fmu, small):
+    """Each library binds its own symbols (hidden, -Bsymbolic): stepped in turn, each gives
+    its lone run."""
+    lone = {}
+    for name, unpacked in (("six", fmu), ("two", small)):
+        beam = unpacked.instance(name)
+        beam.initialize()
+        lone[name] = beam.run(0.01, H, controller=law)
+        beam.free()
+    six, two = fmu.instance("six"), small.instance("two")
+    six.initialize()
+    two.initialize()
+    for k in range(10):
+        six_row = six.run((k + 1) * H, H, controller=law)[-1]
+        two_row = two.run((k + 1) * H, H, controller=law)[-1]
+        assert six_row["tip_y"] == lone["six"]["tip_y"][k + 1]
+        assert two_row["tip_y"] == lone["two"]["tip_y"][k + 1]
+    assert lone["six"]["tip_y"][-1] != lone["two"]["tip_y"][-1]
+    six.free()
+    two.free()
