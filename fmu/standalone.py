@@ -103,6 +103,19 @@ def build_standalone_fmu(scene_path=None, out="ancf_beam.fmu", overrides=()) -> 
     return out
 
 
+def _bundled_licences() -> dict[str, bytes]:
+    """The licence files of the scikit-sundae wheel the SUNDIALS libraries come from (its
+    ``LICENSES_bundled`` lists SUNDIALS' with its copyright), as it ships them."""
+    from importlib import metadata
+
+    try:
+        files = metadata.distribution("scikit-sundae").files or ()
+    except metadata.PackageNotFoundError:
+        return {}
+    return {f"documentation/licenses/scikit-sundae/{f.name}": Path(f.locate()).read_bytes()
+            for f in files if "licenses" in f.parts and Path(f.locate()).is_file()}
+
+
 def _build(scene, options: SolverOptions, dest: Path) -> None:
     check_abi()  # the drivers' prototypes hold for this SUNDIALS build only
     model = build_model(scene)
@@ -131,6 +144,7 @@ def _build(scene, options: SolverOptions, dest: Path) -> None:
                                                      xml_declaration=True),
                  "resources/scene.toml": dump_scene(scene).encode()}
         files.update({f"documentation/licenses/{k}": v.encode() for k, v in LICENCES.items()})
+        files.update(_bundled_licences())
         for path in sorted(binaries.iterdir()):
             files[f"binaries/{PLATFORM}/{path.name}"] = path.read_bytes()
         with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as z:

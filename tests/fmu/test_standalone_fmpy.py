@@ -111,6 +111,7 @@ def test_the_licences_and_the_scene_are_shipped(fmus):
     with zipfile.ZipFile(fmus[0]) as z:
         names = z.namelist()
     assert {"documentation/licenses/SUNDIALS.txt", "documentation/licenses/CasADi.txt",
+            "documentation/licenses/scikit-sundae/LICENSES_bundled",
             "resources/scene.toml", "binaries/linux64/ancf_beam.so"} <= set(names)
     assert any(n.startswith("binaries/linux64/libsundials_ida") for n in names)
 
