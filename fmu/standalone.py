@@ -137,8 +137,8 @@ def _build(scene, options: SolverOptions, dest: Path) -> None:
         for name in names:
             shutil.copy2(folder / name, binaries / name)
             shipped.append(binaries / name)
-        source = write_source(tmp, model, dae, c_tables(scene, model, dae, settings, options,
-                                                        root), headers)
+        source = write_source(tmp, model, dae, c_tables(scene, model, dae, settings, root),
+                              headers)
         compile_library(source, binaries / f"{MODEL_IDENTIFIER}.so", shipped)
         files = {"modelDescription.xml": ET.tostring(root, encoding="UTF-8",
                                                      xml_declaration=True),

@@ -4,7 +4,7 @@ references, units, descriptions, parameters and dependencies, completed as :mod:
 completes it), and the C tables of those variables, of the parameters' ranges (from the scene
 schema's rules) and of the integrator (from the scene's solver options).
 
-Parameter roles in the C (``FMU_ROLE_*``): an entry of the model's parameter vector u (``E``,
+Parameter roles (:data:`ROLES`, ``ROLE_*`` in the C): an entry of the model's parameter vector u (``E``,
 ``g``, ``damping``, the loads: runtime numbers of the compiled code), a tolerance (``rtol``,
 ``atol``, ``accuracy``: they choose the driver's settings at initialisation, as
 :func:`ancf_core.engine.accuracy.settings_for` does), or structural (``nu``, ``rho``, the
@@ -14,6 +14,7 @@ refused at initialisation with the ``--set`` that builds it).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import shutil
 import tempfile
@@ -158,8 +159,13 @@ def parameter_facts(scene, model) -> dict[str, dict]:
     return facts
 
 
-def c_tables(scene, model, dae, settings, options, root: ET.Element) -> str:
-    """The C definitions ``fmu/fmi2_cosim.c`` reads (its ``FMU_*`` names)."""
+def c_tables(scene, model, dae, settings, root: ET.Element) -> str:
+    """The C definitions ``fmu/fmi2_cosim.c`` reads (its ``FMU_*`` and ``fmu_*`` names) for
+    ``scene``, its built ``model``, implicit ``dae``, the integrator's
+    :class:`ancf_core.engine.backends.Settings` and the model description ``root``. The fastest
+    mode is stored per sqrt(Pa): it scales as sqrt(E) (the element's stiffness is linear in E),
+    so the C chooses the tolerances for any E as :func:`ancf_core.engine.accuracy.settings_for`
+    does."""
     variables_ = variables(root)
     facts = parameter_facts(scene, model)
     outputs = list(model.output_names[1:])
@@ -190,8 +196,9 @@ def c_tables(scene, model, dae, settings, options, root: ET.Element) -> str:
                  f"{int(hi_open)}, {_c_string(msg)}}}," for lo, lo_open, hi, hi_open, msg in rules]
     s = scene.solver
     chosen = accuracy.chosen_settings(scene)
-    bound = accuracy.fastest_frequency(scene.beam, scene.material.__class__(
-        **{**scene.material.__dict__, "damping": 0.0}))
+    # undamped: the C takes the damped limit itself, for the damping set at the importer
+    bound = accuracy.fastest_frequency(scene.beam, dataclasses.replace(scene.material,
+                                                                       damping=0.0))
     pivot = model.pivot
     lower, upper = settings.band if settings.band is not None else (-1, -1)
     coef = _coefficients(settings)
