@@ -23,7 +23,13 @@ model and the integrator are made), the first in a process with the library's lo
 largest distance between the standalone and the Python FMU at the communication points is
 printed too.
 
-Prints a Markdown table and writes ``benchmarks/data/fmu_standalone.json``; the table is in
+A second table: issue 31's control loop (:mod:`benchmarks.fmu_loop`: a PD law recomputing the
+root torque at every 1 ms step through fmpy in a fresh process, ``loop``; the torque held,
+``held``; ``simulate()``, ``direct``) on standalone FMUs of
+``examples/scenes/pendulum_root_torque.toml`` with IDA and with Bathe at a fixed step, the
+loop's tip at 1 s against the same loop on a standalone FMU at rtol 1e-10.
+
+Prints Markdown tables and writes ``benchmarks/data/fmu_standalone.json``; the tables are in
 ``docs/fmu.md``, "Standalone FMU"::
 
     python -m benchmarks.fmu_standalone [--elements 6 12 24] [--steps 1e-3 1e-2] [--repeats 5]
@@ -52,7 +58,7 @@ from fmu.build import build_fmu
 from fmu.master import Unpacked
 from fmu.standalone import build_standalone_fmu
 
-from benchmarks import provenance
+from benchmarks import fmu_loop, provenance
 from benchmarks.fmu_overhead import run_fmu
 
 DATA = provenance.DATA / "fmu_standalone.json"
@@ -208,6 +214,28 @@ def measure(elements: int, steps, repeats: int, tmp: Path, exe: Path) -> list[di
     return rows
 
 
+def loop_rows(bathe_step: float, repeats: int, tmp: Path) -> list[dict]:
+    """Issue 31's loop on standalone FMUs (IDA; Bathe at ``bathe_step`` s): loop, held and
+    direct CPU (s), their ratios, the loop's tip distance (m) at 1 s from the rtol 1e-10 loop."""
+    scene = fmu_loop.SCENE
+    reference = fmu_loop.run_fmu(build_standalone_fmu(scene, tmp / "loop_reference.fmu",
+                                                      fmu_loop.REFERENCE), "loop", 1)
+    cases = {"ida": [], f"bathe h={bathe_step:g}": ["solver.integrator='bathe'",
+                                                    f"solver.step={bathe_step!r}"]}
+    rows = []
+    for k, (name, overrides) in enumerate(cases.items()):
+        path = build_standalone_fmu(scene, tmp / f"loop{k}.fmu", overrides)
+        loop = fmu_loop.run_fmu(path, "loop", repeats)
+        held = fmu_loop.run_fmu(path, "held", repeats)
+        direct = fmu_loop.run_direct(overrides, repeats)
+        rows.append({"integrator": name, "loop": loop["cpu"], "held": held["cpu"],
+                     "direct": direct, "loop_per_held": loop["cpu"] / held["cpu"],
+                     "held_per_direct": held["cpu"] / direct,
+                     "tip_error": float(np.linalg.norm(np.subtract(loop["tip"],
+                                                                   reference["tip"])))})
+    return rows
+
+
 def markdown(result: dict) -> str:
     lines = ["| elements | step (s) | direct CPU (s) | standalone, fmpy (x direct) | "
              "standalone, C host (x direct) | Python FMU (x direct) | ready: first / later, "
@@ -221,6 +249,8 @@ def markdown(result: dict) -> str:
             f"{1e3 * r['ready_first_fmpy_s']:.1f} / {1e3 * r['ready_later_fmpy_s']:.1f} | "
             f"{1e3 * r['ready_first_c_s']:.1f} / {1e3 * r['ready_later_c_s']:.1f} | "
             f"{r['tip_vs_python_fmu_m']:.1e} |")
+    if result.get("loop"):
+        lines += ["", fmu_loop.markdown({"rows": result["loop"]})]
     return "\n".join(lines)
 
 
@@ -229,6 +259,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--elements", type=int, nargs="+", default=[6, 12, 24])
     parser.add_argument("--steps", type=float, nargs="+", default=[1e-3, 1e-2])
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--bathe-step", type=float, default=1e-3, help="s, the loop's Bathe")
     parser.add_argument("--quick", action="store_true", help="6 elements, 1 ms, 2 runs")
     parser.add_argument("--markdown", action="store_true", help="the stored data's table")
     parser.add_argument("--json", default=None,
@@ -245,9 +276,10 @@ def main(argv=None) -> dict:
     try:
         exe = c_host(tmp)
         rows = [r for n in args.elements for r in measure(n, args.steps, args.repeats, tmp, exe)]
+        loop = loop_rows(args.bathe_step, args.repeats, tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    result = {"rows": rows}
+    result = {"rows": rows, "loop": loop}
     path = provenance.output(args.json, DATA, args.quick)
     if path:
         provenance.write_json(path, result, prov)
