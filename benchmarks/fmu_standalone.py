@@ -19,7 +19,8 @@ Modes, each timed in process CPU around the time stepping only, the least of ``-
 
 Instantiation: wall time of fmi2Instantiate, fmi2SetupExperiment and initialisation (where the
 model and the integrator are made), the first in a process with the library's loading
-(``first``), later ones without (the median; fmpy in this process and the C host). The tip's
+(``first``), later ones without (the median; fmpy in this process and the C host, whose runs
+are interleaved with (1) and (2), one process each). The tip's
 largest distance between the standalone and the Python FMU at the communication points is
 printed too.
 
@@ -160,7 +161,9 @@ def c_host(folder: Path) -> Path:
 
 
 def c_host_run(exe: Path, fmu: Unpacked, h: float, repeats: int) -> dict:
-    """(least stepping CPU, first and median later instantiation) of the C host."""
+    """The C host in a process of its own: least stepping CPU (s) of ``repeats`` runs after a
+    first one, the first instance's ready time (s, the library's loading included) and the
+    median of the later ones'."""
     md = fmu.md
     library = Path(fmu.folder) / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
     vrs = ",".join(str(fmu.vr[n]) for n in fmu.outputs)
@@ -196,12 +199,15 @@ def measure(elements: int, steps, repeats: int, tmp: Path, exe: Path) -> list[di
         first.free()
         later = statistics.median(fmpy_ready(standalone) for _ in range(max(repeats, 5)))
         for h in steps:
-            direct, fmpy = [], []
-            for _ in range(repeats + 1):  # interleaved: the machine's load hits both alike
+            direct, fmpy, host = [], [], []
+            for _ in range(repeats + 1):  # interleaved: the machine's load hits all alike
                 direct.append(direct_cpu(scene, model))
                 fmpy.append(fmpy_cpu(standalone, h))
+                host.append(c_host_run(exe, standalone, h, 1))
             d, f = min(direct[1:]), min(fmpy[1:])
-            c = c_host_run(exe, standalone, h, repeats)
+            c = {"cpu": min(r["cpu"] for r in host[1:]),
+                 "first": statistics.median(r["first"] for r in host),
+                 "later": statistics.median(r["later"] for r in host)}
             p = run_fmu(python, 1.0, h, repeats)
             rows.append({"elements": elements, "h": h, "direct_cpu": d, "fmpy_cpu": f,
                          "fmpy_ratio": f / d, "c_host_cpu": c["cpu"], "c_host_ratio": c["cpu"] / d,
