@@ -1,6 +1,7 @@
-"""The standalone FMU with a one-step integrator (``solver.integrator = "bathe"``): an input
-change at every step is made consistent in C (``ancf_onestep_consistent``), and the loop gives
-the Python FMU's tip; a scene a one-step integrator cannot run is refused before anything is
+"""The standalone FMU with a one-step integrator (``solver.integrator = "bathe"``,
+``"generalized_alpha"``): an input change at every step is made consistent in C
+(``ancf_onestep_consistent``), and the loop gives the Python FMU's tip (Bathe) and the engine's
+(generalized-alpha); a scene a one-step integrator cannot run is refused before anything is
 compiled, naming ``solver.integrator``.
 
 ``examples/scenes/pendulum_root_torque.toml`` (6 cable elements) with Bathe at a fixed 0.5 ms
@@ -13,7 +14,10 @@ step, a PD law recomputing the torque at every 1 ms step (fmpy, :mod:`fmu.master
 import numpy as np
 import pytest
 
-from ancf_core.scene import SceneError
+from ancf_core.engine.options import SolverOptions
+from ancf_core.engine.stepper import Stepper
+from ancf_core.model.build import build_model
+from ancf_core.scene import SceneError, load_scene
 from fmu_support import PINNED, SCENES, Unpacked, build
 from fmu.standalone import build_standalone_fmu
 
@@ -60,3 +64,24 @@ def test_a_form_a_one_step_integrator_cannot_run_is_refused_naming_the_key(tmp_p
                                          r"DAE.*solver.method = 'eliminate'"):
         build_standalone_fmu(SCENE, out, overrides=[*BATHE, "solver.method='eliminate'"])
     assert not out.exists() and not list(tmp_path.iterdir())  # no partial file left
+
+
+def test_the_generalized_alpha_loop_equals_the_engines(tmp_path):
+    """generalized-alpha (fixed step, rho_inf 0.6) in the FMU against the engine's Stepper on
+    its compiled library in this process, the same law and steps."""
+    overrides = ["solver.integrator='generalized_alpha'", "solver.step=2.5e-4",
+                 "solver.compiled=true"]
+    path = build_standalone_fmu(SCENE, tmp_path / "alpha.fmu", overrides=[*PINNED, *overrides])
+    ours = _loop(path)
+    scene = load_scene(SCENE, overrides=[*PINNED, *overrides])
+    stepper = Stepper(build_model(scene), SolverOptions.of(scene))
+    names = stepper.model.output_names
+    tips = [stepper.outputs()[[names.index("tip_x"), names.index("tip_y")]]]
+    for _ in range(round(STOP / H)):
+        y = dict(zip(names, stepper.outputs()))
+        stepper.step(H, [law(None, y)["root_torque"]])
+        tips.append(stepper.outputs()[[names.index("tip_x"), names.index("tip_y")]])
+    tips = np.array(tips)
+    assert stepper.compiled
+    assert np.max(np.abs(ours["tip_x"] - tips[:, 0])) < TIP_SAME
+    assert np.max(np.abs(ours["tip_y"] - tips[:, 1])) < TIP_SAME
