@@ -20,6 +20,9 @@ CPU: ``stats["cpu_time"]`` of the compiled run (model built before), least of 2.
     python -m benchmarks.onestep_accuracy [--scenes NAME ...] [--json F]   # ~25 min
     python -m benchmarks.onestep_accuracy --markdown     # the tables of the stored data
 
+``--markdown`` also prints the work-precision fronts of both integrators on the 12- and
+96-element default pendulums (:func:`fronts`).
+
 Writes ``benchmarks/data/onestep_accuracy.json``.
 """
 
@@ -40,6 +43,7 @@ ROOT = Path(__file__).resolve().parents[1]
 JSON_OUT = ROOT / "benchmarks" / "data" / "onestep_accuracy.json"
 CABLE = "examples/scenes/pendulum_cable.toml"
 CABLE_MESHES = (6, 24, 96)
+ROOT_TORQUE = "examples/scenes/pendulum_root_torque.toml"
 RTOLS = [10.0 ** (-k / 2) for k in range(6, 19)]  # 1e-3 .. 1e-9
 ACCURACIES = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
 MAX_STEPS = 100_000  # per output interval: a crawling setting fails, it is never the cheapest
@@ -51,6 +55,8 @@ def scenes(names=None) -> dict:
            for name, (path, opts) in accuracy_calibration.SCENES.items()}
     for n in CABLE_MESHES:
         out[f"cable_{n}el"] = (CABLE, [f"beam.elements={n}"], accuracy_scan.REFERENCE["rtol"])
+    # 3 s, and FMU inputs (Bathe's for that reason); the torque 0 N m in a direct run
+    out["pendulum_root_torque"] = (ROOT_TORQUE, [], accuracy_scan.REFERENCE["rtol"])
     return {k: v for k, v in out.items() if names is None or k in names}
 
 
@@ -95,9 +101,7 @@ def study(name: str, path, overrides, reference_rtol: float, log=print) -> dict:
             out["needed"].append({"accuracy_m": accuracy, "rtol": row and row["rtol"],
                                   "K": row and accuracy / (length * row["rtol"] ** (2 / 3))})
     for accuracy in ACCURACIES:
-        at = accuracy_calibration.scene_at(path, accuracy)
-        if overrides:
-            at = load_scene(path, overrides=[*overrides, f"solver.accuracy={accuracy}"])
+        at = _at(path, overrides, accuracy)
         chosen = integrator_for(at)
         row = {"accuracy_m": accuracy, "chosen": chosen}
         others = ("ida",) if at.solver.method == "eliminate" else ("ida", "bathe")
@@ -113,15 +117,31 @@ def study(name: str, path, overrides, reference_rtol: float, log=print) -> dict:
     return out
 
 
+def chosen_now(name: str, accuracy: float) -> str:
+    """The integrator the current mapping chooses for scene ``name`` at ``accuracy`` (m): the
+    stored runs of both integrators stay valid when the rule moves (it is a function of the
+    scene alone)."""
+    path, overrides, _ = scenes([name])[name]
+    return integrator_for(_at(path, overrides, accuracy))
+
+
+def _at(path, overrides, accuracy: float):
+    """The scene with only ``solver.accuracy`` set among the chosen keys."""
+    if overrides:
+        return load_scene(path, overrides=[*overrides, f"solver.accuracy={accuracy}"])
+    return accuracy_calibration.scene_at(path, accuracy)
+
+
 def markdown(data: list[dict]) -> str:
-    """The choice table: per scene and accuracy, each integrator's error and CPU, the chosen one
-    in bold, and the K adaptive Bathe needed."""
+    """The choice table: per scene and accuracy, each integrator's error and CPU, the one the
+    current mapping chooses in bold, and the K adaptive Bathe needed."""
     lines = ["| scene | accuracy (m) | IDA (its mapping) | Bathe (its mapping) | chosen | "
              "Bathe K needed |", "|---|---|---|---|---|---|"]
     for d in data:
         needed = {n["accuracy_m"]: n["K"] for n in d["needed"]}
         for row in d["choice"]:
             a = row["accuracy_m"]
+            row = {**row, "chosen": chosen_now(d["scene"], a)}
             cells = []
             for k in ("ida", "bathe"):
                 r = row.get(k)
@@ -139,6 +159,31 @@ def markdown(data: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def fronts(data: list[dict], names=("pendulum", "pendulum_96el")) -> str:
+    """Work-precision fronts of both integrators: per scene of ``names`` and accuracy, the least
+    CPU of any scanned setting within it, IDA's from the stored scans of
+    :mod:`benchmarks.accuracy_scan` (``benchmarks/data/accuracy_scan/NAME.json``: every form,
+    BDF order and tolerance of its grid), Bathe's from this study's scan (adaptive, rtol)."""
+    lines = ["| scene | accuracy (m) | IDA: least CPU (setting, steps) | Bathe: least CPU (rtol, "
+             "steps) | Bathe / IDA |", "|---|---|---|---|---|"]
+    by_name = {d["scene"]: d for d in data}
+    for name in names:
+        scan_file = accuracy_calibration.SCANS / f"{name}.json"
+        if name not in by_name or not scan_file.exists():
+            continue
+        ida_rows = json.loads(scan_file.read_text())["rows"]
+        for accuracy in ACCURACIES:
+            ida = accuracy_scan.cheapest(ida_rows, accuracy)
+            bathe_row = accuracy_scan.cheapest(by_name[name]["scan"], accuracy)
+            cells = [f"{ida['cpu_s'] * 1e3:.0f} ms (BDF-{ida['max_order']}, rtol "
+                     f"{ida['rtol']:.1e}, {ida['steps']})" if ida else "-",
+                     f"{bathe_row['cpu_s'] * 1e3:.0f} ms ({bathe_row['rtol']:.1e}, "
+                     f"{bathe_row['steps']})" if bathe_row else "-"]
+            ratio = f"{bathe_row['cpu_s'] / ida['cpu_s']:.2f}" if ida and bathe_row else "-"
+            lines.append(f"| {name} | {accuracy:.0e} | {cells[0]} | {cells[1]} | {ratio} |")
+    return "\n".join(lines)
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scenes", nargs="*", default=None)
@@ -146,13 +191,14 @@ def main(argv=None):
     p.add_argument("--markdown", action="store_true", help="the tables of the stored data")
     args = p.parse_args(argv)
     if args.markdown:
-        print(markdown(json.loads(JSON_OUT.read_text())["scenes"]))
+        data = json.loads(JSON_OUT.read_text())["scenes"]
+        print(markdown(data) + "\n\n" + fronts(data))
         return
     prov = provenance.envelope(provenance.command("benchmarks.onestep_accuracy", argv))
     data = [study(name, *spec) for name, spec in scenes(args.scenes).items()]
     out = provenance.output(args.json, JSON_OUT)
     provenance.write_json(out, {"scenes": data}, prov)
-    print(markdown(data))
+    print(markdown(data) + "\n\n" + fronts(data))
 
 
 if __name__ == "__main__":

@@ -45,15 +45,17 @@ CHOSEN_KEYS = ("max_order", "rtol", "atol", "atol_v")
 """The ``[solver]`` keys :func:`settings_for` chooses when the scene does not set them (and
 ``integrator``, :func:`integrator_for`)."""
 
-ONE_STEP_ABOVE = 5000.0
-"""Bathe's scheme where the fastest mode (rad/s, :func:`fastest_frequency`) is at least this.
-BDF-5 is stable on an undamped mode only for h omega < 0.71: its steps grow with that mode (1.3
-omega per simulated second on the cable pendulum, 2107 to 197604 from 6 to 96 elements), while
-Bathe's L-stable steps follow the motion (about 300-4000 per second for 1e-3 to 1e-5 m on every
-mesh) at 3-4 residuals each against IDA's 1.05. Measured (``python -m
-benchmarks.onestep_accuracy``): IDA cheaper on the default pendulum's 6 (862 rad/s) and 12
-cable elements (2380) and 10-20x cheaper at g = 50 (1700 rad/s, whose motion itself needs short
-steps); Bathe cheaper from 24 cable elements (9520) and on the slender pendulum (6.3e5)."""
+ONE_STEP_ABOVE = 30.0
+"""Bathe's scheme where the fastest mode (rad/s, :func:`fastest_frequency`) times the cube root
+of Bathe's rtol (:func:`bathe_settings`) is at least this (rad/s): omega h_B above a constant,
+h_B Bathe's step. BDF-5 is stable on an undamped mode only for h omega < 0.71, so its steps grow
+with that mode (1.3 omega per simulated second on the cable pendulum, 2107 to 197604 from 6 to
+96 elements), while Bathe's L-stable steps follow the motion: h_B = 0.063 s rtol^(1/3) on the
+pendulums (2500-7000 steps per second at rtol 3.2e-8, the 1e-5 m of the shipped mapping), at
+2-2.5x an IDA step's cost. Bathe is the cheaper when 1.3 omega > 2.5 / h_B, omega rtol^(1/3) >
+30. Measured (``python -m benchmarks.onestep_accuracy``): at 1e-5 m IDA 6x cheaper on 96 shear
+elements (13600 rad/s; 30 rad/s would need 21000), Bathe from 96 cable elements (1.5e5); at
+1e-3 m Bathe 10-20x cheaper on 96 shear elements, IDA on 6 (862 rad/s)."""
 
 SOFT_BELOW = 30.0
 """...and only on a beam that bends within its motion: slowest bending mode (rad/s,
@@ -61,6 +63,14 @@ SOFT_BELOW = 30.0
 Bathe's large steps over its stiff modes bled its energy (28 % lost in 0.3 s at rtol 1e-3; an
 error 100x its error estimate's at rtol 1e-3 to 1e-7, measured): it stays with IDA's BDF-2. The
 soft pendulums, slender one included, bend at 0.63 rad/s."""
+
+GRAVITY_GROUP_BELOW = 600.0
+"""...and a bending group rho g A L^3 / (E I) (-, :func:`gravity_group`) below this. The group
+sets how far gravity bends the pendulum: 251 on the default, slender and cable pendulums, 1281 at
+g = 50 m/s^2, where the motion amplifies adaptive Bathe's local errors ten times more (K = 38
+needed at 1e-2 to 1e-4 m against at most 3.9, :data:`BATHE_ERROR_FACTOR`) and BDF-5, whose error
+falls as h^5, was 10-20x cheaper for the same error. Two measured groups, the threshold between
+them: a heuristic."""
 
 BATHE_ERROR_FACTOR = 4.0
 """K in the largest node error ~ K L rtol^(2/3) (m) of adaptive Bathe runs over 1 s
@@ -147,11 +157,20 @@ def slowest_bending(beam, material) -> float:
     return 3.516 * math.sqrt(material.E * beam.height**2 / (12.0 * material.rho)) / beam.length**2
 
 
+def gravity_group(scene) -> float:
+    """The bending group rho g A L^3 / (E I) (-) of ``scene``'s beam under its gravity: how far
+    its own weight bends it, 12 rho g L^3 / (E h^2) for the rectangular section."""
+    b, m = scene.beam, scene.material
+    return 12.0 * m.rho * abs(scene.gravity.g) * b.length**3 / (m.E * b.height**2)
+
+
 def integrator_for(scene) -> str:
     """The integrator ``solver.accuracy`` chooses for ``scene`` when its ``solver.integrator``
-    is left out: ``"bathe"`` on a soft beam (:data:`SOFT_BELOW`) whose fastest mode is at least
-    :data:`ONE_STEP_ABOVE`, in an implicit DAE form, with every tolerance left to the accuracy;
-    ``"ida"`` else."""
+    is left out: ``"bathe"`` on a soft beam (:data:`SOFT_BELOW`, :data:`GRAVITY_GROUP_BELOW`)
+    whose fastest mode holds BDF-5 to steps far shorter than Bathe's (:data:`ONE_STEP_ABOVE`)
+    or that has FMU inputs (``fmu.inputs``: IDA restarts at every input
+    change, 29x the cost of the held input in a 1 ms loop, docs/fmu.md), in an implicit DAE
+    form, with every tolerance left to the accuracy; ``"ida"`` else."""
     solver = scene.solver
     if solver.integrator is not None:
         return solver.integrator
@@ -161,19 +180,29 @@ def integrator_for(scene) -> str:
         return "ida"  # tolerances (or a BDF order) a scene sets were meant for IDA
     if slowest_bending(scene.beam, scene.material) >= SOFT_BELOW:
         return "ida"
-    return "bathe" if fastest_frequency(scene.beam, scene.material) >= ONE_STEP_ABOVE else "ida"
+    if gravity_group(scene) >= GRAVITY_GROUP_BELOW:
+        return "ida"
+    if scene.fmu.inputs:
+        return "bathe"  # a master sets inputs every communication step: each restarts IDA
+    rtol = bathe_settings(solver.accuracy, scene.beam.length, solver.t_end)["rtol"]
+    omega = fastest_frequency(scene.beam, scene.material)
+    return "bathe" if omega * rtol ** (1.0 / 3.0) >= ONE_STEP_ABOVE else "ida"
 
 
-def bathe_settings(accuracy: float, length: float) -> dict:
+def bathe_settings(accuracy: float, length: float, duration: float = 1.0) -> dict:
     """Tolerances of adaptive Bathe for a largest node error of ``accuracy`` (m) on a beam of
-    ``length`` (m): rtol = (accuracy / (K L))^(3/2), K = :data:`BATHE_ERROR_FACTOR`; atol as
+    ``length`` (m) over a run of ``duration`` (s): rtol = (accuracy / (K L T))^(3/2),
+    K = :data:`BATHE_ERROR_FACTOR`, T = max(1, duration / 1 s) (the local errors add up over the
+    run: the root-torque pendulum's 3 s needed K = 8.4, 2.8 per second); atol as
     :func:`settings_for`'s, the velocities at atol (they enter Newton's test, not the error
     estimate). ``max_order`` is IDA's and unread here; it is 5 so the options stay valid."""
     if not accuracy > 0 or not math.isfinite(accuracy):
         raise ValueError(f"accuracy={accuracy!r} must be a positive number of metres")
     if not length > 0:
         raise ValueError(f"length={length!r} must be > 0")
-    rtol = (accuracy / (BATHE_ERROR_FACTOR * length)) ** 1.5
+    if not duration > 0 or not math.isfinite(duration):
+        raise ValueError(f"duration={duration!r} must be a positive number of seconds")
+    rtol = (accuracy / (BATHE_ERROR_FACTOR * length * max(1.0, duration))) ** 1.5
     atol = rtol if length >= 1.0 else rtol * length
     return {"max_order": 5, "rtol": rtol, "atol": atol, "atol_v": atol}
 
@@ -219,7 +248,7 @@ def chosen_settings(scene, integrator: str | None = None) -> dict:
     if not unset:
         return chosen
     if used == "bathe" and solver.step is None:
-        settings = bathe_settings(solver.accuracy, scene.beam.length)
+        settings = bathe_settings(solver.accuracy, scene.beam.length, solver.t_end)
         if "max_order" not in unset:
             settings["max_order"] = solver.max_order
     else:

@@ -28,8 +28,10 @@ INTEGRATOR_KEYS = {"max_order": ("ida",), "rho_inf": ("generalized_alpha",),
 """The ``[solver]`` keys only some integrators have, and which: the BDF order is IDA's, the
 spectral radius at infinity generalized-alpha's, a fixed step the one-step integrators'."""
 INTEGRATOR_DEFAULT = "ida"
-"""The integrator of a scene that leaves ``solver.integrator`` out (the scene keeps None, so that
-``solver.accuracy`` may choose it once the one-step integrators are calibrated, issue 30)."""
+"""The integrator the key checks take for a scene that leaves ``solver.integrator`` out: such a
+scene may set IDA's keys (``max_order``), not a one-step integrator's. The scene keeps None and
+the engine chooses (:func:`ancf_core.engine.accuracy.integrator_for`): IDA whenever the scene sets
+one of IDA's tolerances or its order, else by the beam, the mesh and the FMU inputs."""
 RHO_INF_DEFAULT = 0.6
 """generalized-alpha's spectral radius at infinity (-) when ``solver.rho_inf`` is left out: the
 value of the peer measured in issue 30 (Exudyn's generalized-alpha)."""

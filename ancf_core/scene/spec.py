@@ -248,8 +248,8 @@ class SolverSpec:
         Maximum number of integrator steps between two output times, >= 1.
     integrator : str or None
         ``"ida"`` (SUNDIALS' variable-order BDF), ``"bathe"`` (Bathe's composite TR-BDF2) or
-        ``"generalized_alpha"`` (:data:`casadi_models.vocabulary.INTEGRATORS`); None: ``"ida"``
-        (:data:`ancf_core.scene.schema.INTEGRATOR_DEFAULT`).
+        ``"generalized_alpha"`` (:data:`casadi_models.vocabulary.INTEGRATORS`); None: chosen
+        from ``accuracy`` (:func:`ancf_core.engine.accuracy.integrator_for`).
     rho_inf : float or None
         Spectral radius at infinity (-) of generalized-alpha, in [0, 1] (1 leaves the highest
         frequencies undamped, 0 damps them out in one step); only with ``integrator =

@@ -10,7 +10,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from ancf_core.engine.accuracy import (CHOSEN_KEYS, DEFAULT_ACCURACY, DAMPED_SECTOR,
+from ancf_core.engine.accuracy import (bathe_settings, CHOSEN_KEYS, DEFAULT_ACCURACY, DAMPED_SECTOR,
                                        LOW_ORDER_ABOVE, bdf_growth, check_settings,
                                        chosen_settings, fastest_frequency, report, settings_for)
 from ancf_core.scene import SceneError, default_scene, dump_scene, load_scene, parse_scene
@@ -118,7 +118,7 @@ def test_keys_the_scene_leaves_out_come_from_the_accuracy():
     scene = load_scene(None, overrides=["solver.accuracy=1e-3"])
     expected = settings_for(1e-3, scene.beam.length, fastest(scene))
     assert {k: getattr(SolverOptions.of(scene), k) for k in CHOSEN_KEYS} == expected
-    assert chosen_settings(scene) == {"integrator": "ida", **expected}  # 4 shear elements
+    assert chosen_settings(scene) == {"integrator": "ida", **expected}  # 12 shear elements
 
 
 def test_the_scene_keeps_what_its_file_says():
@@ -165,8 +165,10 @@ def test_changes_to_the_options_apply_after_the_choice():
 def test_changing_the_accuracy_of_a_scene_chooses_again_only_what_it_leaves_out():
     scene = default_scene()
     loose = replace(scene, solver=replace(scene.solver, accuracy=1e-2))
-    assert SolverOptions.of(loose).rtol == \
+    assert SolverOptions.of(loose, integrator="ida").rtol == \
         settings_for(1e-2, scene.beam.length, fastest(scene))["rtol"]
+    # at 1e-2 m the default pendulum gets Bathe's scheme (test_accuracy_integrator.py)
+    assert SolverOptions.of(loose).rtol == bathe_settings(1e-2, scene.beam.length)["rtol"]
     mine = replace(loose, solver=replace(loose.solver, rtol=1e-9))
     again = SolverOptions.of(replace(mine, solver=replace(mine.solver, accuracy=1e-6)))
     assert again.rtol == 1e-9  # the user's, kept

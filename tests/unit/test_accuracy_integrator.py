@@ -3,6 +3,7 @@ adaptive Bathe's tolerances (``bathe_settings``): the rules as stated in their d
 calibration is ``python -m benchmarks.onestep_accuracy`` (docs/performance.md)."""
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -29,18 +30,26 @@ def test_slowest_bending_is_the_clamped_beams_first_mode():
                                                   rel=1e-12)
 
 
-def test_fine_soft_meshes_get_bathe_and_coarse_ones_ida():
-    # the fastest mode grows as n^2 on the cable: 2380 rad/s at 12 elements, 9520 at 24
-    assert fastest_frequency(cable(12).beam, cable(12).material) < ONE_STEP_ABOVE
-    assert fastest_frequency(cable(24).beam, cable(24).material) >= ONE_STEP_ABOVE
-    assert integrator_for(cable(12)) == "ida" and integrator_for(cable(24)) == "bathe"
+def test_bathe_where_bdf5s_step_would_be_far_shorter_than_bathes():
+    """omega rtol_B^(1/3) >= 30 rad/s, rtol_B^(1/3) proportional to Bathe's step: the fine
+    cable mesh at 1e-5 m; the finer the accuracy, the finer the mesh it takes."""
+    def product(scene):
+        rtol = bathe_settings(scene.solver.accuracy, scene.beam.length)["rtol"]
+        return fastest_frequency(scene.beam, scene.material) * rtol ** (1 / 3)
+
+    for scene, expected in [(cable(24), "ida"), (cable(96), "bathe"),  # 13.7, 219 rad/s
+                            (cable(6, "solver.accuracy=1e-3"), "ida"),  # 10.6
+                            (cable(12, "solver.accuracy=1e-3"), "bathe"),  # 34
+                            (load_scene(None, overrides=["beam.elements=96"]), "ida")]:  # 19.6
+        assert (product(scene) >= ONE_STEP_ABOVE) == (expected == "bathe")
+        assert integrator_for(scene) == expected
     assert SolverOptions.of(cable(96)).integrator == "bathe"
 
 
 def test_a_nearly_rigid_beam_stays_with_ida():
     steel = load_scene(None, overrides=["material.E=2.1e11", "material.rho=7850",
                                         "beam.elements=24"])
-    assert fastest_frequency(steel.beam, steel.material) >= ONE_STEP_ABOVE
+    assert fastest_frequency(steel.beam, steel.material) > 1e5  # 12x the soft 96-element mesh
     assert slowest_bending(steel.beam, steel.material) >= SOFT_BELOW
     assert integrator_for(steel) == "ida"
 
@@ -49,7 +58,8 @@ def test_a_nearly_rigid_beam_stays_with_ida():
                                       "solver.atol=1e-8", "solver.max_order=2"])
 def test_what_a_scene_sets_for_ida_keeps_ida(override):
     """The eliminated form is CVODE's ODE; tolerances or an order a scene sets are IDA's."""
-    assert integrator_for(cable(24, override)) == "ida"
+    assert integrator_for(cable(96)) == "bathe"
+    assert integrator_for(cable(96, override)) == "ida"
 
 
 def test_a_scene_that_names_its_integrator_keeps_it():
@@ -86,3 +96,30 @@ def test_sensitivities_ask_for_ida_and_get_its_tolerances():
     assert ida.integrator == "ida"
     assert ida.rtol == SolverOptions.of(cable(24, "solver.accuracy=1e-3",
                                               "solver.integrator=ida")).rtol
+
+
+def test_fmu_inputs_get_bathe_on_any_mesh():
+    """A master sets FMU inputs every communication step, and each change restarts IDA."""
+    from pathlib import Path
+    scene = load_scene(Path(__file__).parents[2] / "examples/scenes/pendulum_root_torque.toml")
+    assert integrator_for(replace(scene, fmu=replace(scene.fmu, inputs=()))) == "ida"
+    assert scene.fmu.inputs and integrator_for(scene) == "bathe"
+
+
+def test_longer_runs_get_tighter_bathe_tolerances():
+    """The local errors add up over the run: rtol falls as T^(-3/2) beyond 1 s."""
+    one, three = bathe_settings(1e-5, 1.2, 1.0), bathe_settings(1e-5, 1.2, 3.0)
+    assert three["rtol"] == pytest.approx(one["rtol"] / 3.0**1.5)
+    assert bathe_settings(1e-5, 1.2, 0.2) == one  # never looser than a 1 s run's
+    long_run = cable(96, "solver.t_end=3.0")
+    assert SolverOptions.of(long_run).rtol == pytest.approx(three["rtol"])
+
+
+def test_a_beam_bent_far_by_its_weight_stays_with_ida():
+    """g = 50 on a fine mesh: the bending group is 5.1x the default's, where Bathe needed K = 38."""
+    from ancf_core.engine.accuracy import GRAVITY_GROUP_BELOW, gravity_group
+    soft, heavy = cable(48), cable(48, "gravity.g=50")
+    assert gravity_group(soft) == pytest.approx(
+        12 * 5540 * 9.81 * 1.2**3 / (0.7e6 * 0.08**2), rel=1e-12)  # 251
+    assert gravity_group(heavy) >= GRAVITY_GROUP_BELOW > gravity_group(soft)
+    assert (integrator_for(soft), integrator_for(heavy)) == ("bathe", "ida")

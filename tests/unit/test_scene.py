@@ -63,7 +63,7 @@ def test_solver_defaults():
     # left to the engine's defaults or to the accuracy: unset in the scene
     assert (s.integrator, s.rho_inf, s.step) == (None, None, None)
     # the integrator and every tolerance of the default scene come from the accuracy: IDA, on
-    # 4 shear elements whose fastest mode BDF-5 follows
+    # 12 shear elements whose fastest mode BDF-5 follows at 1e-5 m
     scene = default_scene()
     assert chosen_settings(scene) == {"integrator": "ida", **settings_for(
         DEFAULT_ACCURACY, scene.beam.length, fastest_frequency(scene.beam, scene.material))}
