@@ -73,6 +73,11 @@ class OcpModel:
     quasi_static : numpy.ndarray
         Mask of the coordinates q held in equilibrium (no inertia): the cross-section vectors
         with ``quasi_static_section``, else none.
+    polar : PolarCoordinates or None
+        With ``coordinates="polar"``: the positions' polar form, x = [p; w] (p' = G(p) w in
+        ``qdot``), :mod:`ancf_core.control.polar_model`; None for Cartesian states.
+    cartesian : OcpModel or None
+        The Cartesian model under a polar one (the helpers below take it); None otherwise.
     """
 
     x: ca.MX
@@ -96,6 +101,32 @@ class OcpModel:
     force: ca.Function = None
     residual: ca.Function = None
     quasi_static: np.ndarray = None
+    polar: object = None
+    cartesian: "OcpModel" = None
+
+    def state_scale(self, angle: float, duration: float) -> np.ndarray:
+        """Typical magnitudes of x for a slew by ``angle`` (rad) in ``duration`` (s): 1 for the
+        positions (m, or polar lengths over l and angles, rad), the peak rigid rate
+        1.5 angle / T for the rates (m/s): what the library's own transcription divides by."""
+        nq = self.x.numel() // 2
+        return np.concatenate([np.ones(nq), 1.5 * abs(angle) / duration * np.ones(nq)])
+
+    def terminal(self, angle: float, omega_max: float) -> tuple[ca.Function, np.ndarray]:
+        """(Function x -> [eta; eta'], omega): the modal coordinates (-) and modal rates (1/s),
+        about the rest state turned by ``angle`` (rad), of the modes below ``omega_max``
+        (rad/s; the rigid rotation included): zero at rest at the target. The library holds
+        those with omega h < 3 (h the interval, :data:`ancf_core.control.slew_torques.MODE_CUTOFF`)
+        and leaves the faster free. Divided by the rate scale, the rates read like the
+        positions (:meth:`state_scale`)."""
+        cart = self.cartesian or self
+        xf = rigid_rotation(cart, angle)
+        omega, shapes = elastic_modes(cart, xf)
+        held = omega < omega_max
+        P = ca.DM(modal_projection(cart, shapes)[held, :])
+        nq = self.x.numel() // 2
+        q = self.polar.q(self.x[:nq]) if self.polar is not None else self.x[:nq]
+        out = ca.vertcat(ca.mtimes(P, q - xf[:nq]), ca.mtimes(P, self.x[nq:]))
+        return ca.Function("terminal", [self.x], [out], ["x"], ["modes"]), omega[held]
 
     def output_function(self, names) -> ca.Function:
         """Function (x, u) -> the named outputs, one output each."""
@@ -105,6 +136,7 @@ class OcpModel:
         return ca.Function("outputs", args, [self.outputs[n] for n in names], labels, list(names))
 
 
+COORDINATES = ("cartesian", "polar")  # the positions as nodal coordinates, or polar vectors
 FORMS = ("explicit", "implicit")
 """How :func:`ocp_model` writes the dynamics: the explicit ODE x' = f(x, u) (Mr^-1 inside, its
 Jacobian dense), or M w' = F(q, w, u) with the constant reduced mass matrix M (sparse Jacobians,
@@ -112,7 +144,7 @@ for collocation on larger meshes)."""
 
 
 def ocp_model(scene, controls=("root_torque",), parameters=(), form: str = "explicit",
-              quasi_static_section: bool = False) -> OcpModel:
+              quasi_static_section: bool = False, coordinates: str = "cartesian") -> OcpModel:
     """The model of ``scene`` with ``controls`` as inputs, for an optimal-control problem.
 
     The joints must be linear with a constant Jacobian (pins, clamps); they are eliminated, so
@@ -129,13 +161,24 @@ def ocp_model(scene, controls=("root_torque",), parameters=(), form: str = "expl
     vectors r_y carry no inertia (their rows of M are zero, so M w' = F holds them in
     equilibrium at every instant: F_y(q, w, u) = 0). This drops the rotary inertia rho I of the
     cross-sections, relative size (h / L)^2, and with it the section's thickness and shear modes
-    (to 3.5e6 rad/s), which no control grid resolves. Example::
+    (to 3.5e6 rad/s), which no control grid resolves.
+
+    ``coordinates`` (:data:`COORDINATES`): ``"polar"`` writes the positions as the free nodal
+    vectors' lengths and angles (:mod:`ancf_core.control.polar_model`, x = [p; w], p' = G(p) w):
+    the coordinates in which Newton-type solvers converge on a slew. Example::
 
         m = ocp_model(load_scene("arm.toml"), controls=["root_torque"])
         x_next = m.x + h * m.f(m.x, m.u)     # any transcription, with plain casadi symbols
     """
     if form not in FORMS:
         raise ValueError(f"form={form!r}: one of {FORMS}")
+    if coordinates not in COORDINATES:
+        raise ValueError(f"coordinates={coordinates!r}: one of {COORDINATES}")
+    if coordinates == "polar":
+        # imported here: polar_model builds on this module (PolarCoordinates reads an OcpModel)
+        from ancf_core.control.polar_model import polar_form
+
+        return polar_form(ocp_model(scene, controls, parameters, form, quasi_static_section))
     model = build_model(scene, inputs=tuple(controls))
     if model.has_pivot:
         raise ValueError(f"controls {tuple(controls)!r}: pivot inputs are not supported in an OCP")
@@ -246,6 +289,12 @@ def rigid_rotation(ocp: OcpModel, angle: float, rate: float = 0.0) -> np.ndarray
     relative, shift = _about_root(beam)
     e = _rotate_pairs(angle, relative) + shift
     v = rate * _rotate_pairs(angle + np.pi / 2, relative)
+    if ocp.polar is not None:  # the angles turned by the angle, not wrapped into (-pi, pi]
+        from ancf_core.control.polar_model import polar_state
+
+        x = np.array(ocp.cartesian.state(e, v)).ravel()
+        near = ocp.x_rest[: len(x) // 2] + angle * ocp.polar.angles
+        return polar_state(ocp.polar, x, near)
     return np.array(ocp.state(e, v)).ravel()
 
 

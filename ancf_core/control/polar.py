@@ -87,6 +87,50 @@ class PolarCoordinates:
             k += 2
         return ca.vertcat(*q)
 
+    def rates(self, p, qdot):
+        """The rates p' (casadi expression) of the polar variables ``p`` moving with the
+        coordinate rates ``qdot`` (n_q x 1): the inverse of dq = (dq/dp) dp, pair by pair. A
+        chord or vector (rho, a) with d = (cos a, sin a), n = (-sin a, cos a) and its change
+        dr (a chord's relative to its base node) has rho' = d . dr / s and a' = n . dr / (s rho),
+        s = l for a chord, 1 for a vector."""
+        dp, k = [], 0
+        for kind, i, base in self.items:
+            if kind == "cartesian":
+                dp.append(qdot[i])
+                k += 1
+                continue
+            c, s = ca.cos(p[k + 1]), ca.sin(p[k + 1])
+            dr = ca.vertcat(qdot[i], qdot[i + 1])
+            if kind == "chord" and not isinstance(base, tuple):
+                dr = dr - ca.vertcat(qdot[base], qdot[base + 1])
+            scale = self.l if kind == "chord" else 1.0
+            dp.extend([(c * dr[0] + s * dr[1]) / scale,
+                       (-s * dr[0] + c * dr[1]) / (scale * p[k])])
+            k += 2
+        return ca.vertcat(*dp)
+
+    def of_q_symbolic(self, q):
+        """Polar variables (casadi expression) of coordinates ``q``; angles in (-pi, pi]."""
+        p = []
+        for kind, i, base in self.items:
+            if kind == "cartesian":
+                p.append(q[i])
+                continue
+            r = ca.vertcat(q[i], q[i + 1])
+            if kind == "chord":
+                r = r - self._base(q, base)
+            scale = self.l if kind == "chord" else 1.0
+            p.extend([ca.norm_2(r) / scale, ca.atan2(r[1], r[0])])
+        return ca.vertcat(*p)
+
+    @property
+    def angles(self) -> np.ndarray:
+        """Mask of the angle variables."""
+        mask = []
+        for kind, _, _ in self.items:
+            mask.extend([False] if kind == "cartesian" else [False, True])
+        return np.array(mask)
+
     def of_q(self, q) -> np.ndarray:
         """Polar variables of coordinates ``q`` (numpy); angles in (-pi, pi] (unwrap in time)."""
         q = np.asarray(q, float)
