@@ -1,6 +1,7 @@
 """The FMU inside a control loop (issue 31, item 1): a PD law on the tip recomputes the root
-torque at every 1 ms communication step through fmpy, for 1 s, with IDA (the scene's default
-integrator) and with Bathe's scheme at a fixed step.
+torque at every 1 ms communication step through fmpy, for 1 s, with the integrator
+``solver.accuracy`` chooses for this scene (adaptive Bathe: it has FMU inputs), with IDA and with
+Bathe's scheme at a fixed step.
 
 ::
 
@@ -25,7 +26,7 @@ step"::
     python -m benchmarks.fmu_loop [--bathe-step 1e-3] [--repeats 3] [--json FILE]
     python -m benchmarks.fmu_loop --markdown    # the table of the stored data, no runs
 
-About 2 minutes (four FMU builds).
+About 3 minutes (five FMU builds).
 """
 
 from __future__ import annotations
@@ -133,11 +134,16 @@ def run_counts(overrides) -> dict:
 
 def measure(bathe_step: float, repeats: int, tmp: Path) -> dict:
     """Rows of IDA and Bathe: loop, held and direct CPU, their ratios, the loop's tip error."""
-    reference = run_fmu(build_fmu(SCENE, tmp / "reference.fmu", overrides=REFERENCE), "loop", 1)
-    cases = {"ida": [], f"bathe h={bathe_step:g}": ["solver.integrator='bathe'",
-                                                    f"solver.step={bathe_step!r}"]}
+    span = [f"solver.t_end={T_END}"]  # the FMUs' own span, which the accuracy's rtol reads
+    reference = run_fmu(build_fmu(SCENE, tmp / "reference.fmu", overrides=[*REFERENCE, *span]),
+                        "loop", 1)
+    cases = {"accuracy's choice (bathe, adaptive)": [],
+             "ida": ["solver.integrator='ida'"],
+             f"bathe h={bathe_step:g}": ["solver.integrator='bathe'",
+                                         f"solver.step={bathe_step!r}"]}
     rows = []
     for k, (name, overrides) in enumerate(cases.items()):
+        overrides = [*overrides, *span]
         path = build_fmu(SCENE, tmp / f"case{k}.fmu", overrides=overrides)
         loop, held = run_fmu(path, "loop", repeats), run_fmu(path, "held", repeats)
         direct = run_direct(overrides, repeats)

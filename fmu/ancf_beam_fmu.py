@@ -298,7 +298,8 @@ class AncfBeam(Fmi2Slave):
                 raise ValueError(f"with elements = {scene.beam.elements} the outputs would be "
                                  f"{list(model.output_names)[1:]}, not the FMU's "
                                  f"{registered[1:]}: build the FMU from a scene with that mesh")
-            options = mods["ancf_core.engine.options"].SolverOptions.of(scene)
+            options = mods["ancf_core.engine.options"].SolverOptions.of(  # the build's integrator
+                scene, integrator=self._chosen.get("integrator"))  # whatever rtol is set to
             self.stepper = mods["ancf_core.engine.stepper"].Stepper(model, options,
                                                                    shipped=shipped)
             self._built_from = scene
