@@ -1,6 +1,6 @@
 """Hosts that are not fmpy run the standalone FMU: a plain C program (``c_host.c``) with no
 Python anywhere in its environment, and libcosim coupling it to a PD controller FMU as
-``test_libcosim.py`` couples the Python FMU.
+``test_libcosim.py`` couples the Python FMU; ``ancf fmu build --standalone`` builds it.
 
     pin  o=====================================o  tip      released from rest, horizontal
       ^  root_torque = -k (phi - phi_target) - c phi_dot   (libcosim's coupling)
@@ -88,3 +88,15 @@ def test_libcosim_runs_it_coupled_as_the_fmpy_master(beam, tmp_path):
         for n in group:
             assert np.max(np.abs(ours[n] - reference[n][1:])) < MASTERS_AGREE * scale, n
     assert set(OBSERVED) <= set(ours) and ours["tip_y"][-1] < -0.1
+
+
+def test_the_command_line_builds_it(tmp_path, capsys):
+    from ancf_core.cli import main
+
+    out = tmp_path / "cli.fmu"
+    assert main(["fmu", "build", "--standalone", "--set", "beam.elements=2", "--out",
+                 str(out)]) == 0
+    assert f"wrote {out}" in capsys.readouterr().out
+    md = read_model_description(str(out))
+    assert md.coSimulation.needsExecutionTool is False
+    assert {v.name: v.start for v in md.modelVariables}["elements"] == "2"
