@@ -208,9 +208,11 @@ static void driver_free(Beam *b) {
   b->driver = NULL;
 }
 
-/* The tolerances of the parameters now: ancf_core.engine.accuracy.chosen_settings for the keys
-   the scene leaves to solver.accuracy (rtol, atol at their start values count as left), the
-   scene's for the others; tol = rtol, atol, atol_v, max_order. */
+/* The tolerances of the parameters now: ancf_core.engine.accuracy.chosen_settings, for the
+   integrator of the build (the Python FMU keeps it too), for the keys the scene leaves to
+   solver.accuracy (rtol, atol at their start values count as left), the scene's for the
+   others; tol = rtol, atol, atol_v, max_order. Adaptive Bathe takes bathe_settings', the
+   others settings_for's. */
 static void tolerances(Beam *b, double *tol) {
   double rtol = 0, atol = 0, acc = 0, E = 0, damping = 0, fastest, rel, chosen_rtol, chosen_atol;
   int i, unset_rtol = 0, unset_atol = 0, order;
@@ -224,6 +226,16 @@ static void tolerances(Beam *b, double *tol) {
   }
   tol[0] = rtol, tol[1] = atol, tol[2] = FMU_SCENE_ATOL_V, tol[3] = FMU_SCENE_ORDER;
   if (!(unset_rtol || unset_atol || FMU_CHOSEN_ORDER || FMU_CHOSEN_ATOL_V)) return;
+  if (FMU_INTEGRATOR == 1 && FMU_STEP == 0.0) { /* adaptive Bathe: bathe_settings */
+    chosen_rtol = pow(acc / (FMU_BATHE_ERROR_FACTOR * FMU_LENGTH * (FMU_T_END > 1.0 ? FMU_T_END
+                                                                              : 1.0)), 1.5);
+    chosen_atol = FMU_LENGTH >= 1.0 ? chosen_rtol : chosen_rtol * FMU_LENGTH;
+    if (unset_rtol) tol[0] = chosen_rtol;
+    if (unset_atol) tol[1] = chosen_atol;
+    if (FMU_CHOSEN_ATOL_V) tol[2] = unset_atol ? chosen_atol : 0.0;
+    tol[3] = FMU_CHOSEN_ORDER ? 5 : FMU_SCENE_ORDER; /* IDA's, unread */
+    return;
+  }
   fastest = FMU_FASTEST_PER_SQRT_E * sqrt(E);
   if (damping > 0 && FMU_DAMPED_LIMIT / damping < fastest) fastest = FMU_DAMPED_LIMIT / damping;
   rel = acc / FMU_LENGTH;
@@ -471,8 +483,9 @@ static fmi2Status build(Beam *b) {
              "be created: %s", why);
     FAIL(b, fmi2Error, "%s", b->failure);
   }
-  say(b, fmi2OK, "logAll", "integrator: rtol = %.17g, atol = %.17g, atol_v = %.17g, max_order "
-      "= %d", tol[0], tol[1], tol[2], (int)tol[3]);
+  say(b, fmi2OK, "logAll", "integrator %s: rtol = %.17g, atol = %.17g, atol_v = %.17g, "
+      "max_order = %d", FMU_INTEGRATOR == 0 ? "ida" : FMU_INTEGRATOR == 1 ? "bathe"
+      : "generalized_alpha", tol[0], tol[1], tol[2], (int)tol[3]);
   if (stepper_reset(b)) {
     snprintf(b->failure, sizeof b->failure, "initialisation failed: ancf_consistent (the "
              "initial state's KKT system) failed");

@@ -195,7 +195,7 @@ def c_tables(scene, model, dae, settings, root: ET.Element) -> str:
     rule_rows = [f"  {{{_c_doubles([lo])[1:-1]}, {int(lo_open)}, {_c_doubles([hi])[1:-1]}, "
                  f"{int(hi_open)}, {_c_string(msg)}}}," for lo, lo_open, hi, hi_open, msg in rules]
     s = scene.solver
-    chosen = accuracy.chosen_settings(scene)
+    chosen = accuracy.chosen_settings(scene)  # the integrator among them is fixed from here on
     # undamped: the C takes the damped limit itself, for the damping set at the importer
     bound = accuracy.fastest_frequency(scene.beam, dataclasses.replace(scene.material,
                                                                        damping=0.0))
@@ -220,6 +220,7 @@ def c_tables(scene, model, dae, settings, root: ET.Element) -> str:
         f"#define FMU_NPOS {len(settings.positions)}",
         f"#define FMU_JUMP_IN_PLACE {int(settings.integrator != 'ida' and dae.form == 'index1')}",
         f"#define FMU_T_END {repr(float(s.t_end))}",
+        f"#define FMU_BATHE_ERROR_FACTOR {repr(accuracy.BATHE_ERROR_FACTOR)}",
         f"#define FMU_LENGTH {repr(float(scene.beam.length))}",
         f"#define FMU_FASTEST_PER_SQRT_E {repr(bound / math.sqrt(scene.material.E))}",
         f"#define FMU_DAMPED_LIMIT {repr(2.0 * math.cos(accuracy.DAMPED_SECTOR))}",

@@ -23,8 +23,10 @@ from fmu.standalone import build_standalone_fmu
 pytestmark = pytest.mark.fmu
 
 INPUTS = ["fmu.inputs=['root_torque', 'tip_force_y']"]  # tolerances left to solver.accuracy
+IDA = ["solver.integrator='ida'"]  # the main FMU's; the small one's is the accuracy's choice
+SMALL = [*INPUTS, "beam.elements=2", "solver.max_steps=50"]
 H = 1e-3  # s
-INTEGRATOR = re.compile(r"integrator: rtol = (\S+), atol = (\S+), atol_v = (\S+), "
+INTEGRATOR = re.compile(r"integrator (\w+): rtol = (\S+), atol = (\S+), atol_v = (\S+), "
                         r"max_order = (\d+)")
 
 
@@ -38,7 +40,7 @@ def law(t, y):
 @pytest.fixture(scope="module")
 def fmu(tmp_path_factory):
     path = build_standalone_fmu(PENDULUM_6EL, tmp_path_factory.mktemp("c") / "beam.fmu",
-                                overrides=INPUTS)
+                                overrides=[*INPUTS, *IDA])
     unpacked = Unpacked(path)
     yield unpacked
     unpacked.close()
@@ -87,21 +89,26 @@ def test_sets_the_fmi_standard_forbids_are_errors_and_nothing_is_set(fmu):
     beam.free()
 
 
+@pytest.mark.parametrize("which", ["fmu", "small"])
 @pytest.mark.parametrize("start", [{}, {"accuracy": 1e-3}, {"accuracy": 1e-3, "E": 3e7},
                                    {"accuracy": 1e-6, "rtol": 1e-6}, {"atol": 1e-9}])
-def test_the_tolerances_are_those_the_engine_chooses_for_the_parameters(fmu, start):
-    beam = fmu.instance("tolerances")
+def test_the_tolerances_are_those_the_engine_chooses_for_the_parameters(which, start, request):
+    """IDA's mapping (the main FMU) and the accuracy's own choice of integrator (the small one,
+    with inputs: adaptive Bathe's mapping), the integrator kept from the build as the Python
+    FMU keeps it, whatever the parameters would choose."""
+    beam = request.getfixturevalue(which).instance("tolerances")
     beam.initialize(**start)
     logged = [INTEGRATOR.search(m) for _, m in beam.messages]
-    rtol, atol, atol_v, order = [m for m in logged if m][-1].groups()
+    integrator, rtol, atol, atol_v, order = [m for m in logged if m][-1].groups()
     beam.free()
-    scene = load_scene(PENDULUM_6EL, overrides=INPUTS)
-    solver = dataclasses.replace(scene.solver, **{k: v for k, v in start.items()
+    built = load_scene(PENDULUM_6EL, overrides=[*INPUTS, *IDA] if which == "fmu" else SMALL)
+    solver = dataclasses.replace(built.solver, **{k: v for k, v in start.items()
                                                   if k in ("accuracy", "rtol", "atol")})
-    material = dataclasses.replace(scene.material, E=start.get("E", scene.material.E))
-    expected = SolverOptions.of(dataclasses.replace(scene, solver=solver, material=material))
-    assert (float(rtol), float(atol), float(atol_v), int(order)) == (
-        expected.rtol, expected.atol, expected.atol_v, expected.max_order)
+    material = dataclasses.replace(built.material, E=start.get("E", built.material.E))
+    expected = SolverOptions.of(dataclasses.replace(built, solver=solver, material=material),
+                                integrator=SolverOptions.of(built).integrator)
+    assert (integrator, float(rtol), float(atol), float(atol_v), int(order)) == (
+        expected.integrator, expected.rtol, expected.atol, expected.atol_v, expected.max_order)
 
 
 def test_rollback_through_states_and_serialised_states_is_exact(fmu):
@@ -152,9 +159,10 @@ def test_reset_and_interleaved_instances_reproduce_a_lone_run(fmu):
 
 @pytest.fixture(scope="module")
 def small(tmp_path_factory):
-    """Another standalone FMU (2 elements) whose integrator may take 50 steps per doStep."""
+    """Another standalone FMU (2 elements) whose integrator (the accuracy's choice) may take 50
+    steps per doStep."""
     path = build_standalone_fmu(PENDULUM_6EL, tmp_path_factory.mktemp("small") / "small.fmu",
-                                overrides=[*INPUTS, "beam.elements=2", "solver.max_steps=50"])
+                                overrides=SMALL)
     unpacked = Unpacked(path)
     yield unpacked
     unpacked.close()
@@ -163,11 +171,13 @@ def small(tmp_path_factory):
 def test_a_failed_step_is_discard_naming_the_call_and_a_shorter_one_goes_on(small):
     beam = small.instance("discard", logging=False)
     beam.initialize()
-    with pytest.raises(FMICallException) as failure:  # 0.5 s: more than 50 of IDA's steps
+    with pytest.raises(FMICallException) as failure:  # 0.5 s: more than 50 steps
         beam.slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.5)
     assert failure.value.status == fmi2Discard
-    assert any(status == fmi2Discard and "IDA_TOO_MUCH_WORK" in m and "ancf_ida_solve" in m
-               for status, m in beam.messages), beam.messages
+    driver = "ida" if SolverOptions.of(load_scene(PENDULUM_6EL, overrides=SMALL)).integrator \
+        == "ida" else "onestep"
+    assert any(status == fmi2Discard and "IDA_TOO_MUCH_WORK (flag -1 of ancf_"
+               f"{driver}_solve)" in m for status, m in beam.messages), beam.messages
     out = beam.run(0.01, H)  # from t = 0, where it stayed
     assert out["tip_y"][-1] < 0.0
     beam.free()
