@@ -27,8 +27,8 @@ printed too.
 A second table: issue 31's control loop (:mod:`benchmarks.fmu_loop`: a PD law recomputing the
 root torque at every 1 ms step through fmpy in a fresh process, ``loop``; the torque held,
 ``held``; ``simulate()``, ``direct``) on standalone FMUs of
-``examples/scenes/pendulum_root_torque.toml`` with IDA and with Bathe at a fixed step, the
-loop's tip at 1 s against the same loop on a standalone FMU at rtol 1e-10.
+``examples/scenes/pendulum_root_torque.toml`` with the accuracy's integrator, IDA and Bathe at a
+fixed step, the loop's tip at 1 s against the same loop on a standalone FMU at rtol 1e-10.
 
 Prints Markdown tables and writes ``benchmarks/data/fmu_standalone.json``; the tables are in
 ``docs/fmu.md``, "Standalone FMU"::
@@ -221,15 +221,19 @@ def measure(elements: int, steps, repeats: int, tmp: Path, exe: Path) -> list[di
 
 
 def loop_rows(bathe_step: float, repeats: int, tmp: Path) -> list[dict]:
-    """Issue 31's loop on standalone FMUs (IDA; Bathe at ``bathe_step`` s): loop, held and
-    direct CPU (s), their ratios, the loop's tip distance (m) at 1 s from the rtol 1e-10 loop."""
+    """Issue 31's loop on standalone FMUs (:mod:`benchmarks.fmu_loop`'s cases: the accuracy's
+    choice, IDA, Bathe at ``bathe_step`` s): loop, held and direct CPU (s), their ratios, the
+    loop's tip distance (m) at 1 s from the rtol 1e-10 loop."""
     scene = fmu_loop.SCENE
+    span = [f"solver.t_end={fmu_loop.T_END}"]  # the FMUs' own span, which the accuracy reads
     reference = fmu_loop.run_fmu(build_standalone_fmu(scene, tmp / "loop_reference.fmu",
-                                                      fmu_loop.REFERENCE), "loop", 1)
-    cases = {"ida": [], f"bathe h={bathe_step:g}": ["solver.integrator='bathe'",
-                                                    f"solver.step={bathe_step!r}"]}
+                                                      [*fmu_loop.REFERENCE, *span]), "loop", 1)
+    cases = {"accuracy's choice (bathe, adaptive)": [], "ida": ["solver.integrator='ida'"],
+             f"bathe h={bathe_step:g}": ["solver.integrator='bathe'",
+                                         f"solver.step={bathe_step!r}"]}
     rows = []
     for k, (name, overrides) in enumerate(cases.items()):
+        overrides = [*overrides, *span]
         path = build_standalone_fmu(scene, tmp / f"loop{k}.fmu", overrides)
         loop = fmu_loop.run_fmu(path, "loop", repeats)
         held = fmu_loop.run_fmu(path, "held", repeats)
