@@ -334,6 +334,8 @@ static int advance(Beam *b, double t_target, int land) {
     flag = solve(b, t_target, land);
   }
   if (flag < 0) {
+    /* IDA's memory is spoilt: the next step restarts at t. The step's own flag is the one
+       reported; should this restart fail too, that next step reports it. */
     restart_here(b);
     return flag;
   }
@@ -827,7 +829,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_pr
          "= %g s failed: %s (flag %d of %s)", t, h, b->t, h, flag_text(flag), flag, b->failed);
   b->steps++;
   b->inputs_changed = 0;
-  if (evaluate_outputs(b)) FAIL(b, fmi2Error, "doStep: ancf_outputs failed at t = %.17g", b->t);
+  if (evaluate_outputs(b))
+    FAIL(b, fmi2Error, "doStep: ancf_coordinates or ancf_outputs failed at t = %.17g", b->t);
   if (b->restarts != restarts)
     say(b, fmi2OK, "logRestarts", "integrator (re)started at t = %.17g", t);
   return fmi2OK;
