@@ -68,7 +68,8 @@ def test_rockit_converges_on_the_polar_form(polar, scene):
     polar ODE with the model's state scales, terminal modes and a CVODES-simulated guess: the
     issue's task converges. Measured: 23 iterations, 6 s CPU, int tau^2 1.020 of the rigid
     optimum, residual 4.0e-3 m against 7.3e-2 m re-simulated by the project (18x; 40 intervals
-    of degree 5: 65 iterations, 43x). In Cartesian coordinates the same script failed."""
+    of degree 5: 65 iterations, 43x). With coordinates="cartesian" the same script did not
+    finish in 10 minutes."""
     rockit = pytest.importorskip("rockit")
     N = 20
     h = T / N
