@@ -16,8 +16,10 @@ Per mesh and per method, the tip error is the largest tip distance (m) over the 
   the fixed steps (``solver.step``) of the ladder ``LADDER`` (0.01 s over 1, 2, 3, 4, 6, ...),
   walked down from 1e-2 s until the error is below the finest of ``TARGETS``; per target the
   largest step that meets it;
-* ours, IDA at its defaults (``solver.accuracy`` 1e-5 m, nothing else set) and with only
-  ``solver.accuracy`` set to each target;
+* ours at the defaults (``solver.accuracy`` 1e-5 m, nothing else set) and with only
+  ``solver.accuracy`` set to each target: the integrator and its tolerances are the accuracy's
+  choice (``ancf_core.engine.accuracy.integrator_for``: Bathe where BDF-5's step would be held
+  by the fastest mode);
 * Exudyn's ObjectANCFCable2D with generalized-alpha (:func:`benchmarks.exudyn_model.run_exudyn`:
   modified Newton, EigenSparse, index-3 pin) at spectral radius ``RHO_INF``, issue 30's setting,
   on the same ladder.
@@ -67,7 +69,8 @@ LADDER = tuple(1e-2 / m for m in (1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 
 EXUDYN_REF_K = 10
 RHO_INF = 0.6  # generalized-alpha's spectral radius at infinity, ours and Exudyn's (issue 30)
 ONE_STEP = ("bathe", "generalized_alpha")
-IDA_DEFAULTS, IDA_ACCURACY, EXUDYN = "ida defaults", "ida accuracy", "exudyn"
+# ours with nothing set / with only solver.accuracy set: the integrator is the accuracy's choice
+IDA_DEFAULTS, IDA_ACCURACY, EXUDYN = "defaults", "accuracy only", "exudyn"
 METHODS = (*ONE_STEP, IDA_ACCURACY, IDA_DEFAULTS, EXUDYN)
 
 
@@ -215,8 +218,8 @@ def markdown(meshes: list[dict], targets, exps: dict) -> str:
     lines = []
     for t in targets:
         lines += [f"\nAt {t:g} m (tip error over 1 s against each code's converged run):\n",
-                  "| elements | Bathe | gen.-alpha | IDA, accuracy only | Exudyn gen.-alpha | "
-                  "best ours / Exudyn | IDA defaults |", "|---|---|---|---|---|---|---|"]
+                  "| elements | Bathe | gen.-alpha | accuracy only | Exudyn gen.-alpha | "
+                  "best ours / Exudyn | accuracy only / Exudyn | defaults |", "|---|---|---|---|---|---|---|---|"]
         for mesh in meshes:
             cells = [_cell(pick(mesh, m, t)) for m in (*ONE_STEP, IDA_ACCURACY, EXUDYN,)]
             ours = [r for m in (*ONE_STEP, IDA_ACCURACY)
@@ -225,8 +228,12 @@ def markdown(meshes: list[dict], targets, exps: dict) -> str:
             ratio = (f"{min(r['cpu_s'] for r in ours) / peer['cpu_s']:.2f}"
                      f" ({_name(min(ours, key=lambda r: r['cpu_s'])['method'])})"
                      if ours and peer else "-")
+            alone = pick(mesh, IDA_ACCURACY, t)
+            alone_ratio = (f"{alone['cpu_s'] / peer['cpu_s']:.2f}" + (
+                "" if alone["error_m"] is not None and alone["error_m"] <= t else " (missed)")
+                if alone and peer else "-")
             lines.append(f"| {mesh['elements']} | " + " | ".join(cells) + f" | {ratio} | "
-                         f"{_cell(pick(mesh, IDA_DEFAULTS, None))} |")
+                         f"{alone_ratio} | {_cell(pick(mesh, IDA_DEFAULTS, None))} |")
     lines += ["\nGrowth exponents of CPU with n (least squares of log CPU on log n):\n",
               "| method | exponent |", "|---|---|"]
     lines += [f"| {_name(k)} | {v:.2f} |" for k, v in exps.items()]
@@ -235,7 +242,7 @@ def markdown(meshes: list[dict], targets, exps: dict) -> str:
 
 def _name(key: str) -> str:
     names = {"bathe": "Bathe", "generalized_alpha": "gen.-alpha", EXUDYN: "Exudyn",
-             IDA_ACCURACY: "IDA accuracy", IDA_DEFAULTS: "IDA defaults"}
+             IDA_ACCURACY: "accuracy only", IDA_DEFAULTS: "defaults"}
     head, _, tail = key.partition(", ")
     return names.get(head, head) + (f", {tail}" if tail else "")
 
@@ -244,6 +251,8 @@ def _cell(r: dict | None) -> str:
     if r is None:
         return "not reached"
     h = f"h {r['step_s']:.3g} s, " if "step_s" in r else ""
+    if "step_s" not in r and r.get("options"):  # the accuracy's integrator
+        h = f"{_name(r['options']['integrator'])}, "
     err = "failed" if r["error_m"] is None else f"{r['error_m']:.1e} m"
     return (f"{_ms(r['cpu_s'])} ({h}{r['steps']} steps, {r['newton_per_step']:.1f} N/step, "
             f"{err})")
