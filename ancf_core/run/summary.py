@@ -35,10 +35,12 @@ def model_summary(model) -> str:
 def settings_line(scene) -> str:
     """What a run of ``scene`` integrates with, and which of it ``solver.accuracy`` chose."""
     options, chosen = SolverOptions.of(scene), chosen_settings(scene)
-    names = ("max_order", "rtol", "atol", "atol_v")
+    # the BDF order is IDA's alone
+    names = ("max_order", "rtol", "atol", "atol_v") if options.integrator == "ida" else (
+        "rtol", "atol", "atol_v")
     keys = ", ".join(f"{k} {getattr(options, k):g}" for k in names)
-    own = [k for k in names if k not in chosen]
-    return (f"solver.accuracy {scene.solver.accuracy:g} m: {keys}"
+    own = [k for k in ("integrator", *names) if k not in chosen]
+    return (f"solver.accuracy {scene.solver.accuracy:g} m: {options.integrator}, {keys}"
             + (f" ({', '.join(own)} set by the scene)" if own else ""))
 
 
