@@ -33,7 +33,6 @@ from pathlib import Path
 from typing import Callable, Iterable
 
 import casadi as ca
-import numpy as np
 
 from ancf_core.engine.trust import digest_path, distrust, folder_problem, sha256, trusted
 from ancf_core.model.parameters import structure  # noqa: F401 - studies/sweep.py, until it
@@ -156,8 +155,11 @@ def library_key(structure_key: str, role: str, *extra) -> str:
     # the solver's tolerances and output grid do not enter the code (nor the model's key); what
     # of it does (the form, the Baumgarte rate) comes in through role and extra
     h = hashlib.sha256()
-    # NumPy's version too: constants such as the reduced mass matrix's inverse are computed with it
-    for part in (FORMAT, ca.__version__, np.__version__, " ".join(FLAGS), sources_digest(), role,
+    # Not NumPy's version: it computes some constants of the code (the reduced mass matrix's
+    # inverse), which another NumPy build changes by round-off at most, and keying on it made
+    # an FMU compile its shipped libraries again (14 s at the first exitInitializationMode with
+    # NumPy 2.3.5 at the importer, 2.4.6 at the build; issue 31)
+    for part in (FORMAT, ca.__version__, " ".join(FLAGS), sources_digest(), role,
                  structure_key, *map(repr, extra)):
         h.update(part.encode())
         h.update(b"\0")
@@ -189,7 +191,7 @@ def ensure(*requests: Request, shipped: Iterable[Path] = ()) -> list[Path]:
 
     ``shipped``: read-only folders searched first, in order, e.g. an FMU's resources/lib
     (libraries compiled when the FMU was built, used when their key matches: model, sources,
-    CasADi, NumPy, SUNDIALS build); the cache holds the others. Raises :class:`CompileError`
+    CasADi, SUNDIALS build); the cache holds the others. Raises :class:`CompileError`
     (:class:`CacheFolderError` for an unusable ``$ANCF_CACHE_DIR``)."""
     folder = cache_dir()
     problem = folder_problem(folder)

@@ -347,3 +347,15 @@ def test_shipped_folders_are_an_argument_searched_first_and_not_remembered(tmp_p
     assert not list(cache.glob("ancf_*.so"))
     assert codecache.ensure(request) == [cache / built.name]
     assert codecache.load(request, shipped=[ship])[0].keys() == set(request.names)
+
+
+def test_the_key_does_not_follow_numpys_version(monkeypatch):
+    """An FMU's shipped libraries stay usable at an importer with another NumPy build (issue
+    31: the key once held NumPy's version, and 2.3.5 against 2.4.6 recompiled for 14 s); CasADi's
+    version, which writes the code, stays in it."""
+    import casadi as ca
+    before = codecache.library_key("structure", "role")
+    monkeypatch.setattr(np, "__version__", "0.0.1")
+    assert codecache.library_key("structure", "role") == before
+    monkeypatch.setattr(ca, "__version__", "0.0.1")
+    assert codecache.library_key("structure", "role") != before
