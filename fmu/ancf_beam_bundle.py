@@ -20,6 +20,7 @@ from __future__ import annotations
 import atexit
 import contextlib
 import importlib
+import logging
 from dataclasses import dataclass, replace
 import sys
 import weakref
@@ -271,3 +272,36 @@ def release(user) -> None:
             if getattr(value, "__module__", None) == module.__name__ \
                     and callable(getattr(value, "cache_clear", None)):
                 value.cache_clear()
+
+
+class _ToMaster(logging.Handler):
+    """A log record of the engine as an FMI warning to the master (``slave.log``)."""
+
+    def __init__(self, slave):
+        from pythonfmu.enums import Fmi2Status  # the slave's own dependency, not the host's
+
+        super().__init__(logging.INFO)
+        self._slave, self._status = slave, Fmi2Status.warning
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self._slave.log(f"{record.name}: {record.getMessage()}", self._status)
+
+
+@contextlib.contextmanager
+def engine_messages_to(slave):
+    """The engine's log records (``ancf_core``'s loggers, INFO up: a compile of the model's C
+    code, a library passed over, an interpreted fallback) to the master at the FMI warning
+    status while the model is built: the master otherwise never hears why a first
+    instantiation took seconds or why the steps cost 5x (issue 31). Bundled modules log under
+    the same names as the host's, so one handler on ``ancf_core`` hears both."""
+    logger = logging.getLogger("ancf_core")
+    handler, level = _ToMaster(slave), logger.level
+    logger.addHandler(handler)
+    if logger.getEffectiveLevel() > logging.INFO:
+        logger.setLevel(logging.INFO)  # the compile's message is at INFO
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(level)
+

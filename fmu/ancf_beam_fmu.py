@@ -288,7 +288,7 @@ class AncfBeam(Fmi2Slave):
         self._built_from = None
         self._failure = None
         mods = self._mods
-        with self._bundle.bundle_in_use():
+        with self._bundle.bundle_in_use(), self._bundle.engine_messages_to(self):
             lib = Path(self.resources or ".") / "lib"  # compiled at `ancf fmu build`
             shipped = (lib,) if lib.is_dir() else ()  # this instance's, searched before the cache
             model = mods["ancf_core.model.build"].build_model(scene)

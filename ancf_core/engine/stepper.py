@@ -312,6 +312,8 @@ def _integrator(model: SceneModel, dae: ImplicitDae, baumgarte: float, settings:
                     raise
                 raise codecache.CompileError(f"compiled model code unavailable: {err}") from err
             log.warning("compiled model code unavailable, running interpreted: %s", err)
+    elif compiled == "auto" and codecache.compiler() is None:  # "auto" asked for compiled code
+        log.warning("no C compiler (gcc, cc or $CC) found: running interpreted, ~5x slower")
     if settings.integrator in ONE_STEP:
         return PythonOneStep(dae.residual, dae.newton_matrix, settings), False
     backend = PythonCvode if dae.explicit else PythonIda

@@ -55,3 +55,30 @@ def test_fmu_built_with_a_compiler_ships_its_libraries(tmp_path_factory, monkeyp
     out = simulate_fmu(fmu, stop_time=0.1, output_interval=0.01)
     assert abs(out["tip_y"][-1]) > 1e-3
     assert not list(fresh.glob("*.so"))  # nothing compiled: resources/lib served
+
+
+def test_a_compile_at_the_importer_is_a_warning_to_the_master(tmp_path_factory):
+    """An FMU without its libraries compiles them at its first instantiation (seconds), and an
+    importer without a compiler runs it interpreted (5x): both reach the master's logger at the
+    warning status, not only Python's logging (issue 31). In a fresh importer process, as users
+    run it (this one has its libraries loaded already)."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    fmu = build(tmp_path_factory, "unshipped", PENDULUM_6EL, OVERRIDES)
+    host = ("import json, sys\nfrom fmu.master import Unpacked\n"
+            "u = Unpacked(sys.argv[1]); b = u.instance('beam'); b.initialize(); b.free()\n"
+            "u.close(); print(json.dumps(b.messages))")
+    for path, expected in ((os.environ["PATH"], "compiling the model's C code"),
+                           ("/nonexistent", "no C compiler")):  # no gcc, cc or $CC: interpreted
+        env = {k: v for k, v in os.environ.items() if k != "CC"}
+        env.update(ANCF_DISABLE_COMPILE="0", PATH=path,
+                   ANCF_CACHE_DIR=str(tmp_path_factory.mktemp("importer_cache")))
+        done = subprocess.run([sys.executable, "-c", host, str(fmu)], env=env, text=True,
+                              capture_output=True, timeout=600)
+        assert done.returncode == 0, done.stderr[-2000:]
+        messages = json.loads(done.stdout.strip().splitlines()[-1])
+        warnings = [m for status, m in messages if status == 1]  # fmi2Warning
+        assert any(expected in m for m in warnings), messages
