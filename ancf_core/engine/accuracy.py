@@ -189,17 +189,23 @@ def integrator_for(scene) -> str:
     return "bathe" if omega * rtol ** (1.0 / 3.0) >= ONE_STEP_ABOVE else "ida"
 
 
-def bathe_settings(accuracy: float, length: float, duration: float = 1.0) -> dict:
-    """Tolerances of adaptive Bathe for a largest node error of ``accuracy`` (m) on a beam of
-    ``length`` (m) over a run of ``duration`` (s): rtol = (accuracy / (K L T))^(3/2),
-    K = :data:`BATHE_ERROR_FACTOR`, T = max(1, duration / 1 s) (the local errors add up over the
-    run: the root-torque pendulum's 3 s needed K = 8.4, 2.8 per second); atol as
-    :func:`settings_for`'s, the velocities at atol (they enter Newton's test, not the error
-    estimate). ``max_order`` is IDA's and unread here; it is 5 so the options stay valid."""
+def _check(accuracy: float, length: float) -> None:
+    """ValueError unless ``accuracy`` (m) and ``length`` (m) are positive and finite."""
     if not accuracy > 0 or not math.isfinite(accuracy):
         raise ValueError(f"accuracy={accuracy!r} must be a positive number of metres")
     if not length > 0:
         raise ValueError(f"length={length!r} must be > 0")
+
+
+def bathe_settings(accuracy: float, length: float, duration: float = 1.0) -> dict:
+    """Tolerances of adaptive Bathe for a largest node error of ``accuracy`` (m) on a beam of
+    ``length`` (m) over a run of ``duration`` (s): rtol = (accuracy / (K L T))^(3/2),
+    K = :data:`BATHE_ERROR_FACTOR`, T = max(1, duration / 1 s) (the local errors add up over the
+    run; the root-torque pendulum's 3 s needed K = 8.3-18 at 1e-2 to 1e-4 m, more than the 12
+    this gives: Bathe misses 1e-3 m there by 1.1x, docs/performance.md); atol as
+    :func:`settings_for`'s, the velocities at atol (they enter Newton's test, not the error
+    estimate). ``max_order`` is IDA's and unread here; it is 5 so the options stay valid."""
+    _check(accuracy, length)
     if not duration > 0 or not math.isfinite(duration):
         raise ValueError(f"duration={duration!r} must be a positive number of seconds")
     rtol = (accuracy / (BATHE_ERROR_FACTOR * length * max(1.0, duration))) ** 1.5
@@ -213,10 +219,7 @@ def settings_for(accuracy: float, length: float, fastest: float, order: int | No
     :func:`fastest_frequency`): ``{"max_order", "rtol" (-), "atol" (m, -), "atol_v" (m/s)}``.
     ``order``: a BDF order the scene fixed; the tolerances are then those of that order (up to 2:
     order 2's)."""
-    if not accuracy > 0 or not math.isfinite(accuracy):
-        raise ValueError(f"accuracy={accuracy!r} must be a positive number of metres")
-    if not length > 0:
-        raise ValueError(f"length={length!r} must be > 0")
+    _check(accuracy, length)
     if not fastest > 0 or not math.isfinite(fastest):
         raise ValueError(f"fastest={fastest!r} must be a positive frequency in rad/s")
     relative = accuracy / length
