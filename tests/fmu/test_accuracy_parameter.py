@@ -1,5 +1,7 @@
 """The FMU's ``accuracy`` parameter chooses the integrator's settings as ``solver.accuracy``
-does in a direct run (docs/fmu.md, parameters)."""
+does in a direct run, for the integrator chosen when the FMU was built (docs/fmu.md,
+parameters): the 6-element pendulum at the default 1e-5 m gets IDA, which it keeps at 1e-2 m
+where a direct run of that scene would get Bathe's scheme."""
 
 import numpy as np
 import pytest
@@ -17,7 +19,8 @@ BASE = ["outputs.ry_norm_at=[]", f"solver.t_end={STOP}"]
 
 
 def _direct(accuracy):
-    scene = load_scene(PENDULUM_6EL, overrides=[*BASE, f"solver.accuracy={accuracy}"])
+    scene = load_scene(PENDULUM_6EL, overrides=[*BASE, f"solver.accuracy={accuracy}",
+                                                "solver.integrator='ida'"])  # the FMU's
     return simulate(scene, progress=False)
 
 
