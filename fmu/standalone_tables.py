@@ -221,6 +221,7 @@ def c_tables(scene, model, dae, settings, root: ET.Element) -> str:
         f"#define FMU_JUMP_IN_PLACE {int(settings.integrator != 'ida' and dae.form == 'index1')}",
         f"#define FMU_T_END {repr(float(s.t_end))}",
         f"#define FMU_BATHE_ERROR_FACTOR {repr(accuracy.BATHE_ERROR_FACTOR)}",
+        f"#define FMU_BATHE_VELOCITY_RATIO {repr(accuracy.BATHE_VELOCITY_RATIO)}",
         f"#define FMU_LENGTH {repr(float(scene.beam.length))}",
         f"#define FMU_FASTEST_PER_SQRT_E {repr(bound / math.sqrt(scene.material.E))}",
         f"#define FMU_DAMPED_LIMIT {repr(2.0 * math.cos(accuracy.DAMPED_SECTOR))}",

@@ -157,6 +157,16 @@ def slowest_bending(beam, material) -> float:
     return 3.516 * math.sqrt(material.E * beam.height**2 / (12.0 * material.rho)) / beam.length**2
 
 
+BATHE_VELOCITY_RATIO = 1000.0
+"""atol_v / atol (1/s) of adaptive Bathe. The velocities enter only Newton's test (the error
+estimate is the positions'), and a velocity error dv moves a stage's positions by about h dv:
+1000/s keeps that within atol for steps up to 1 ms. Held at atol instead, the velocities of the
+fast modes set Newton's work: 4.9 iterations a step on 96 cable elements at 1e-5 m against 2.1
+here, 3.0 s against 1.5 s, the same error (5.8e-7 / 5.7e-7 m); the slender pendulum at 1e-4 m
+8.3e-5 against 9.1e-5 m (``python -m benchmarks.onestep_accuracy``; the side-by-side runs of
+both ratios were scratch runs of ``benchmarks.accuracy_scan.Runner``)."""
+
+
 def gravity_group(scene) -> float:
     """The bending group rho g A L^3 / (E I) (-) of ``scene``'s beam under its gravity: how far
     its own weight bends it, 12 rho g L^3 / (E h^2) for the rectangular section."""
@@ -203,14 +213,15 @@ def bathe_settings(accuracy: float, length: float, duration: float = 1.0) -> dic
     K = :data:`BATHE_ERROR_FACTOR`, T = max(1, duration / 1 s) (the local errors add up over the
     run; the root-torque pendulum's 3 s needed K = 8.3-18 at 1e-2 to 1e-4 m, more than the 12
     this gives: Bathe misses 1e-3 m there by 1.1x, docs/performance.md); atol as
-    :func:`settings_for`'s, the velocities at atol (they enter Newton's test, not the error
-    estimate). ``max_order`` is IDA's and unread here; it is 5 so the options stay valid."""
+    :func:`settings_for`'s, the velocities' at :data:`BATHE_VELOCITY_RATIO` atol (they enter
+    Newton's test, not the error estimate). ``max_order`` is IDA's and unread here; it is 5 so
+    the options stay valid."""
     _check(accuracy, length)
     if not duration > 0 or not math.isfinite(duration):
         raise ValueError(f"duration={duration!r} must be a positive number of seconds")
     rtol = (accuracy / (BATHE_ERROR_FACTOR * length * max(1.0, duration))) ** 1.5
     atol = rtol if length >= 1.0 else rtol * length
-    return {"max_order": 5, "rtol": rtol, "atol": atol, "atol_v": atol}
+    return {"max_order": 5, "rtol": rtol, "atol": atol, "atol_v": BATHE_VELOCITY_RATIO * atol}
 
 
 def settings_for(accuracy: float, length: float, fastest: float, order: int | None = None) -> dict:
@@ -282,8 +293,8 @@ def report(scene, options) -> dict:
 def check_settings(scene, options, factor: float):
     """The options of an a-posteriori check run ``factor`` times more accurate than ``options``
     (a run of ``scene``): the mapping at ``solver.accuracy / factor`` for the keys chosen from
-    the accuracy (so the order can rise with it; the integrator stays the run's), the run's tolerances divided by ``factor``
-    for the keys the scene set, and a fixed step (s, a one-step integrator's) divided by
+    the accuracy (so the order can rise with it; the integrator stays the run's), the run's
+    tolerances divided by ``factor`` for the keys the scene set, and a fixed step (s, a one-step integrator's) divided by
     sqrt(``factor``): both one-step integrators are of second order, so their error falls by
     about ``factor`` (left as it was, the check would rerun the same steps and find no error)."""
     chosen = chosen_settings(scene)
