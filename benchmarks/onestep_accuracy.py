@@ -19,6 +19,7 @@ CPU: ``stats["cpu_time"]`` of the compiled run (model built before), least of 2.
 
     python -m benchmarks.onestep_accuracy [--scenes NAME ...] [--json F]   # ~25 min
     python -m benchmarks.onestep_accuracy --markdown     # the tables of the stored data
+    python -m benchmarks.onestep_accuracy --scenes NAME ... --merge  # rerun some scenes
 
 ``--markdown`` also prints the work-precision fronts of both integrators on the 12- and
 96-element default pendulums (:func:`fronts`).
@@ -189,14 +190,23 @@ def main(argv=None):
     p.add_argument("--scenes", nargs="*", default=None)
     p.add_argument("--json", default=None)
     p.add_argument("--markdown", action="store_true", help="the tables of the stored data")
+    p.add_argument("--merge", action="store_true",
+                   help="replace only the scenes run in the stored data, keep the others")
     args = p.parse_args(argv)
     if args.markdown:
         data = json.loads(JSON_OUT.read_text())["scenes"]
         print(markdown(data) + "\n\n" + fronts(data))
         return
     prov = provenance.envelope(provenance.command("benchmarks.onestep_accuracy", argv))
-    data = [study(name, *spec) for name, spec in scenes(args.scenes).items()]
+    data = [{**study(name, *spec), "commit": prov["commit"]}
+            for name, spec in scenes(args.scenes).items()]
     out = provenance.output(args.json, JSON_OUT)
+    if args.merge and out.exists():  # each scene keeps the commit it was measured at
+        stored = json.loads(out.read_text())
+        run = {d["scene"] for d in data}
+        kept = [{"commit": stored["provenance"]["commit"], **d} for d in stored["scenes"]
+                if d["scene"] not in run]
+        data = [d for name in scenes() for d in (*data, *kept) if d["scene"] == name]
     provenance.write_json(out, {"scenes": data}, prov)
     print(markdown(data) + "\n\n" + fronts(data))
 

@@ -232,7 +232,10 @@ static void tolerances(Beam *b, double *tol) {
     chosen_atol = FMU_LENGTH >= 1.0 ? chosen_rtol : chosen_rtol * FMU_LENGTH;
     if (unset_rtol) tol[0] = chosen_rtol;
     if (unset_atol) tol[1] = chosen_atol;
-    if (FMU_CHOSEN_ATOL_V) tol[2] = unset_atol ? FMU_BATHE_VELOCITY_RATIO * chosen_atol : 0.0;
+    if (FMU_CHOSEN_ATOL_V) /* atol / (10 h_B), h_B = 0.063 s rtol^(1/3): bathe_settings */
+      tol[2] = unset_atol ? chosen_atol / (FMU_BATHE_VELOCITY_STEPS * (FMU_BATHE_STEP_PER_CBRT_RTOL
+                                           * pow(chosen_rtol, 1.0 / 3.0)))
+                          : 0.0;
     tol[3] = FMU_CHOSEN_ORDER ? 5 : FMU_SCENE_ORDER; /* IDA's, unread */
     return;
   }

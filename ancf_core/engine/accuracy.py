@@ -157,14 +157,21 @@ def slowest_bending(beam, material) -> float:
     return 3.516 * math.sqrt(material.E * beam.height**2 / (12.0 * material.rho)) / beam.length**2
 
 
-BATHE_VELOCITY_RATIO = 1000.0
-"""atol_v / atol (1/s) of adaptive Bathe. The velocities enter only Newton's test (the error
-estimate is the positions'), and a velocity error dv moves a stage's positions by about h dv:
-1000/s keeps that within atol for steps up to 1 ms. Held at atol instead, the velocities of the
-fast modes set Newton's work: 4.9 iterations a step on 96 cable elements at 1e-5 m against 2.1
-here, 3.0 s against 1.5 s, the same error (5.8e-7 / 5.7e-7 m); the slender pendulum at 1e-4 m
-8.3e-5 against 9.1e-5 m (``python -m benchmarks.onestep_accuracy``; the side-by-side runs of
-both ratios were scratch runs of ``benchmarks.accuracy_scan.Runner``)."""
+BATHE_STEP_PER_CBRT_RTOL = 0.063
+"""Bathe's adaptive step h_B (s) per rtol^(1/3) on the pendulums: 2500-7000 steps a second at
+rtol 3.2e-8 (``benchmarks.onestep_accuracy``'s scan), h ~ rtol^(1/3) for a second-order
+local error. :data:`ONE_STEP_ABOVE` and :func:`bathe_settings` read it."""
+
+BATHE_VELOCITY_STEPS = 10.0
+"""atol_v of adaptive Bathe is atol / (this x h_B) (1/s). The velocities enter only Newton's
+test (the error estimate is the positions'), and a velocity error dv moves a stage's positions
+by about h dv: held to atol / (10 h_B) that is a tenth of atol. Held at atol instead, the
+velocities of the fast modes set Newton's work: 4.9 iterations a step on 96 cable elements at
+1e-5 m against 2.1 at 1000 atol (this rule's 1100 there), 3.0 s against 1.5 s, the same error;
+1000 atol at 1e-2 m, where steps are 30x longer, put the slender pendulum at 1.75e-2 m (this
+rule gives 35 atol there). Measured side by side with scratch runs of
+``benchmarks.accuracy_scan.Runner``; the shipped rule in ``python -m
+benchmarks.onestep_accuracy``."""
 
 
 def gravity_group(scene) -> float:
@@ -213,15 +220,17 @@ def bathe_settings(accuracy: float, length: float, duration: float = 1.0) -> dic
     K = :data:`BATHE_ERROR_FACTOR`, T = max(1, duration / 1 s) (the local errors add up over the
     run; the root-torque pendulum's 3 s needed K = 8.3-18 at 1e-2 to 1e-4 m, more than the 12
     this gives: Bathe misses 1e-3 m there by 1.1x, docs/performance.md); atol as
-    :func:`settings_for`'s, the velocities' at :data:`BATHE_VELOCITY_RATIO` atol (they enter
-    Newton's test, not the error estimate). ``max_order`` is IDA's and unread here; it is 5 so
+    :func:`settings_for`'s, the velocities' at atol / (10 h_B) (:data:`BATHE_VELOCITY_STEPS`;
+    they enter Newton's test, not the error estimate). ``max_order`` is IDA's and unread here; it is 5 so
     the options stay valid."""
     _check(accuracy, length)
     if not duration > 0 or not math.isfinite(duration):
         raise ValueError(f"duration={duration!r} must be a positive number of seconds")
     rtol = (accuracy / (BATHE_ERROR_FACTOR * length * max(1.0, duration))) ** 1.5
     atol = rtol if length >= 1.0 else rtol * length
-    return {"max_order": 5, "rtol": rtol, "atol": atol, "atol_v": BATHE_VELOCITY_RATIO * atol}
+    step = BATHE_STEP_PER_CBRT_RTOL * rtol ** (1.0 / 3.0)  # s, Bathe's step to expect
+    return {"max_order": 5, "rtol": rtol, "atol": atol,
+            "atol_v": atol / (BATHE_VELOCITY_STEPS * step)}
 
 
 def settings_for(accuracy: float, length: float, fastest: float, order: int | None = None) -> dict:

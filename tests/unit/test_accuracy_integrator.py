@@ -7,8 +7,8 @@ from dataclasses import replace
 
 import pytest
 
-from ancf_core.engine.accuracy import (BATHE_ERROR_FACTOR, BATHE_VELOCITY_RATIO, ONE_STEP_ABOVE,
-                                       SOFT_BELOW,
+from ancf_core.engine.accuracy import (BATHE_ERROR_FACTOR, BATHE_STEP_PER_CBRT_RTOL,
+                                       BATHE_VELOCITY_STEPS, ONE_STEP_ABOVE, SOFT_BELOW,
                                        bathe_settings, chosen_settings, fastest_frequency,
                                        integrator_for, report, slowest_bending)
 from ancf_core.engine.options import SolverOptions
@@ -74,7 +74,9 @@ def test_bathe_tolerances_follow_the_error_law():
     for accuracy in (1e-2, 1e-3, 1e-5):
         s = bathe_settings(accuracy, 1.2)
         assert BATHE_ERROR_FACTOR * 1.2 * s["rtol"] ** (2 / 3) == pytest.approx(accuracy)
-        assert s["atol"] == s["rtol"] and s["atol_v"] == BATHE_VELOCITY_RATIO * s["atol"]
+        h_b = BATHE_STEP_PER_CBRT_RTOL * s["rtol"] ** (1 / 3)  # s
+        assert s["atol"] == s["rtol"]
+        assert s["atol_v"] == pytest.approx(s["atol"] / (BATHE_VELOCITY_STEPS * h_b))
     short = bathe_settings(1e-3, 0.5)
     assert short["atol"] == pytest.approx(short["rtol"] * 0.5)
     with pytest.raises(ValueError, match="accuracy"):
