@@ -53,3 +53,18 @@ def unit_scales(results, names) -> dict[str, float]:
         unit = results.units[name]
         scales[unit] = max(scales.get(unit, 0.0), float(np.max(np.abs(results[name]))))
     return scales
+
+
+def refused(call, text: str, instance) -> None:
+    """``call()`` fails with fmi2Error and ``instance`` (a :class:`fmu.master.Instance`) logged a
+    message at fmi2Error holding ``text``: a refusal reaches the master with its reason."""
+    import pytest
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import fmi2Error
+
+    with pytest.raises(FMICallException) as failure:
+        call()
+    assert failure.value.status == fmi2Error, failure.value
+    assert any(status == fmi2Error and text in message for status, message in instance.messages), \
+        instance.messages
+

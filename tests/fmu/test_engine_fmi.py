@@ -11,14 +11,12 @@ import json
 
 import numpy as np
 import pytest
-from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import fmi2Error
 
 from ancf_core.engine.options import SolverOptions
 from ancf_core.model.build import build_model
 from ancf_core.run.simulation import simulate
 from ancf_core.engine.stepper import Stepper
-from fmu_support import PENDULUM_6EL, Unpacked, build, scene_of
+from fmu_support import PENDULUM_6EL, Unpacked, build, refused as _refused, scene_of
 
 pytestmark = pytest.mark.fmu
 
@@ -44,14 +42,6 @@ def quiet(fmu):
     instance.initialize()
     yield instance
     instance.free()
-
-
-def _refused(call, text: str, instance) -> None:
-    with pytest.raises(FMICallException) as failure:
-        call()
-    assert failure.value.status == fmi2Error, failure.value
-    assert any(status == fmi2Error and text in message for status, message in instance.messages), \
-        instance.messages
 
 
 def test_set_on_an_output_is_an_error_and_the_instance_goes_on(quiet):

@@ -16,7 +16,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Discard, fmi2Error
 
 from ancf_core.engine.options import SolverOptions
-from fmu_support import PENDULUM_6EL, Unpacked
+from fmu_support import PENDULUM_6EL, Unpacked, refused as _refused
 from ancf_core.scene import load_scene
 from fmu.standalone import build_standalone_fmu
 
@@ -44,14 +44,6 @@ def fmu(tmp_path_factory):
     unpacked = Unpacked(path)
     yield unpacked
     unpacked.close()
-
-
-def _refused(call, text: str, instance) -> None:
-    with pytest.raises(FMICallException) as failure:
-        call()
-    assert failure.value.status == fmi2Error, failure.value
-    assert any(status == fmi2Error and text in message for status, message in instance.messages), \
-        instance.messages
 
 
 def test_a_bad_parameter_is_fmi2error_with_the_python_fmus_reason(fmu):
