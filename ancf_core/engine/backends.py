@@ -82,10 +82,16 @@ class Settings:
     velocities: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
 
     @classmethod
-    def of(cls, solver, dae: ImplicitDae) -> "Settings":
-        """From :class:`ancf_core.engine.options.SolverOptions` (docs/scenes.md, ``[solver]``)."""
+    def of(cls, solver, dae: ImplicitDae, lengths: np.ndarray | None = None) -> "Settings":
+        """From :class:`ancf_core.engine.options.SolverOptions` (docs/scenes.md, ``[solver]``).
+        ``lengths`` (m per unit, one per nodal coordinate;
+        :func:`ancf_core.engine.accuracy.error_lengths`): a one-step integrator holds each
+        coordinate to atol / its length, so that slopes count as the distance they move the
+        beam (IDA's mapping was calibrated on atol for every coordinate, and keeps it)."""
         atol_v = solver.atol_v if solver.atol_v > 0 else solver.atol
         atol = np.where(dae.kinds == VELOCITY, atol_v, solver.atol)
+        if lengths is not None and solver.integrator != "ida" and dae.rows is not None:
+            atol[dae.rows[0]] = atol[dae.rows[0]] / np.asarray(lengths, float)
         atol[dae.kinds == MULTIPLIER] = MULTIPLIER_ATOL
         atol[dae.kinds == CORRECTION] = CORRECTION_ATOL_FACTOR * solver.atol
         lower, upper = dae.band

@@ -32,7 +32,7 @@ def test_slowest_bending_is_the_clamped_beams_first_mode():
 
 
 def test_bathe_where_bdf5s_step_would_be_far_shorter_than_bathes():
-    """omega rtol_B^(1/3) >= 30 rad/s, rtol_B^(1/3) proportional to Bathe's step: the fine
+    """omega rtol_B^(1/3) >= 20 rad/s, rtol_B^(1/3) proportional to Bathe's step: the fine
     cable mesh at 1e-5 m; the finer the accuracy, the finer the mesh it takes."""
     def product(scene):
         rtol = bathe_settings(scene.solver.accuracy, scene.beam.length)["rtol"]
