@@ -262,7 +262,7 @@ static void *make_driver(const double *tol, char *why, int len) {
   for (i = 0; i < FMU_N; ++i) {
     atol[i] = fmu_kind[i] == 1 ? atol_v : fmu_kind[i] == 2 ? FMU_MULTIPLIER_ATOL
             : fmu_kind[i] == 3 ? FMU_CORRECTION_ATOL_FACTOR * tol[1] : tol[1];
-    if (FMU_INTEGRATOR != 0 && fmu_kind[i] == 0) atol[i] /= fmu_length[i]; /* error_lengths */
+    if (FMU_INTEGRATOR == 1 && fmu_kind[i] == 0) atol[i] /= fmu_length[i]; /* Bathe: Settings.of */
     id[i] = 1.0;
   }
   for (i = 0; i < FMU_NALG; ++i) id[fmu_alg[i]] = 0.0;

@@ -160,8 +160,8 @@ def parameter_facts(scene, model) -> dict[str, dict]:
 
 
 def _lengths(scene, dae) -> list[float]:
-    """Per unknown of ``dae``, the length (m per unit) its atol is divided by under a one-step
-    integrator (:func:`ancf_core.engine.accuracy.error_lengths`; 1 off the positions)."""
+    """Per unknown of ``dae``, the length (m per unit) its atol is divided by under Bathe's
+    scheme (:func:`ancf_core.engine.accuracy.error_lengths`; 1 off the positions)."""
     lengths = [1.0] * dae.size
     if dae.rows is not None:
         for row, length in zip(dae.rows[0], accuracy.error_lengths(scene.beam)):

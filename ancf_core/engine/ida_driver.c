@@ -98,6 +98,17 @@ int ancf_implicit_newton_work(casadi_int *sz_arg, casadi_int *sz_res, casadi_int
 const casadi_int *ancf_implicit_newton_sparsity_out(casadi_int i);
 const casadi_int *ancf_implicit_residual_sparsity_in(casadi_int i);
 
+/* The generated functions' argument and work buffers, sized for the larger of RESIDUAL's and
+   NEWTON's needs: both are called through the same buffers. Shared with onestep_driver.c,
+   which is appended after this file, as are work_alloc, lu_alloc, scatter, pattern_problem
+   and the create functions' NEED, MADE and CALL. */
+typedef struct {
+  const casadi_real **arg;
+  casadi_real **res;
+  casadi_int *iw;
+  casadi_real *work;
+} Work;
+
 void ancf_ida_free(void *h);
 
 typedef struct {
@@ -109,44 +120,43 @@ typedef struct {
   int n, np, banded, explicit;
   double t, cj;  /* argument buffers of the generated functions */
   double *p, *J;
-  const casadi_real **arg;
-  casadi_real **res;
-  casadi_int *iw;
-  casadi_real *w;
+  Work g; /* the generated functions' buffers */
   const casadi_int *colind, *row;
 } Driver;
 
 static int residual(sunrealtype t, N_Vector yy, N_Vector yp, N_Vector rr, void *data) {
   Driver *d = (Driver *)data;
   d->t = t;
-  d->arg[0] = &d->t;
-  d->arg[1] = N_VGetArrayPointer(yy);
-  d->arg[2] = N_VGetArrayPointer(yp);
-  d->arg[3] = d->p;
-  d->res[0] = N_VGetArrayPointer(rr);
-  return ancf_implicit_residual(d->arg, d->res, d->iw, d->w, 0) ? -1 : 0;
+  d->g.arg[0] = &d->t;
+  d->g.arg[1] = N_VGetArrayPointer(yy);
+  d->g.arg[2] = N_VGetArrayPointer(yp);
+  d->g.arg[3] = d->p;
+  d->g.res[0] = N_VGetArrayPointer(rr);
+  return ancf_implicit_residual(d->g.arg, d->g.res, d->g.iw, d->g.work, 0) ? -1 : 0;
 }
 
 /* explicit ODE: the generated functions are (t, x, p) -> x' and (t, x, p) -> dx'/dx */
 static int rhs(sunrealtype t, N_Vector x, N_Vector xdot, void *data) {
   Driver *d = (Driver *)data;
   d->t = t;
-  d->arg[0] = &d->t;
-  d->arg[1] = N_VGetArrayPointer(x);
-  d->arg[2] = d->p;
-  d->res[0] = N_VGetArrayPointer(xdot);
-  return ancf_implicit_residual(d->arg, d->res, d->iw, d->w, 0) ? -1 : 0;
+  d->g.arg[0] = &d->t;
+  d->g.arg[1] = N_VGetArrayPointer(x);
+  d->g.arg[2] = d->p;
+  d->g.res[0] = N_VGetArrayPointer(xdot);
+  return ancf_implicit_residual(d->g.arg, d->g.res, d->g.iw, d->g.work, 0) ? -1 : 0;
 }
 
-/* The compiled Newton matrix into SUNDIALS' matrix. Every entry's row lies in the band (or the
-   matrix): ancf_ida_create refused the driver otherwise (pattern_problem), and the pattern is a
+/* The compiled Newton matrix's entries J (pattern colind, row of an n x n matrix) into
+   SUNDIALS' band or dense matrix A. Every entry's row lies in the band (or the matrix): the
+   create functions refused the driver otherwise (pattern_problem), and the pattern is a
    constant of the library, so the bounds are checked once there rather than at every call. */
-static void scatter(Driver *d, SUNMatrix A) {
-  int j, k;
-  for (j = 0; j < d->n; ++j) {
-    sunrealtype *col = d->banded ? SUNBandMatrix_Column(A, j) : SUNDenseMatrix_Column(A, j);
-    for (k = d->colind[j]; k < d->colind[j + 1]; ++k)
-      col[d->banded ? d->row[k] - j : d->row[k]] = d->J[k];
+static void scatter(SUNMatrix A, int n, int banded, const casadi_int *colind,
+                    const casadi_int *row, const double *J) {
+  int j;
+  casadi_int k;
+  for (j = 0; j < n; ++j) {
+    sunrealtype *col = banded ? SUNBandMatrix_Column(A, j) : SUNDenseMatrix_Column(A, j);
+    for (k = colind[j]; k < colind[j + 1]; ++k) col[banded ? row[k] - j : row[k]] = J[k];
   }
 }
 
@@ -155,12 +165,12 @@ static int ode_jacobian(sunrealtype t, N_Vector x, N_Vector fx, SUNMatrix A, voi
   Driver *d = (Driver *)data;
   (void)fx, (void)t1, (void)t2, (void)t3; /* CVODE's work vectors: not needed */
   d->t = t;
-  d->arg[0] = &d->t;
-  d->arg[1] = N_VGetArrayPointer(x);
-  d->arg[2] = d->p;
-  d->res[0] = d->J;
-  if (ancf_implicit_newton(d->arg, d->res, d->iw, d->w, 0)) return -1;
-  scatter(d, A);  /* CVODE zeroes A before this call */
+  d->g.arg[0] = &d->t;
+  d->g.arg[1] = N_VGetArrayPointer(x);
+  d->g.arg[2] = d->p;
+  d->g.res[0] = d->J;
+  if (ancf_implicit_newton(d->g.arg, d->g.res, d->g.iw, d->g.work, 0)) return -1;
+  scatter(A, d->n, d->banded, d->colind, d->row, d->J); /* CVODE zeroed A */
   return 0;
 }
 
@@ -170,14 +180,14 @@ static int newton(sunrealtype t, sunrealtype cj, N_Vector yy, N_Vector yp, N_Vec
   (void)rr, (void)t1, (void)t2, (void)t3; /* IDA's work vectors: not needed */
   d->t = t;
   d->cj = cj;
-  d->arg[0] = &d->t;
-  d->arg[1] = N_VGetArrayPointer(yy);
-  d->arg[2] = N_VGetArrayPointer(yp);
-  d->arg[3] = d->p;
-  d->arg[4] = &d->cj;
-  d->res[0] = d->J;
-  if (ancf_implicit_newton(d->arg, d->res, d->iw, d->w, 0)) return -1;
-  scatter(d, A);  /* IDA zeroes A before this call */
+  d->g.arg[0] = &d->t;
+  d->g.arg[1] = N_VGetArrayPointer(yy);
+  d->g.arg[2] = N_VGetArrayPointer(yp);
+  d->g.arg[3] = d->p;
+  d->g.arg[4] = &d->cj;
+  d->g.res[0] = d->J;
+  if (ancf_implicit_newton(d->g.arg, d->g.res, d->g.iw, d->g.work, 0)) return -1;
+  scatter(A, d->n, d->banded, d->colind, d->row, d->J); /* IDA zeroed A */
   return 0;
 }
 
@@ -192,7 +202,8 @@ static long nnz_of(const casadi_int *sp) {
 
 /* Nonzero, with the reason in why, when the Newton matrix's pattern cannot be scattered into an
    n x n matrix (banded: rows j - uband ... j + lband of column j, what SUNBandMatrix_Column
-   addresses). Checked once here, not in scatter: the pattern is a constant of the code. */
+   addresses). Checked once by each create function, not in scatter: the pattern is a constant
+   of the code. */
 static int pattern_problem(const casadi_int *sp, int n, int banded, int lband, int uband,
                            char *why, int len) {
   const casadi_int *colind = sp + 2, *row = sp + 2 + n + 1;
@@ -232,12 +243,49 @@ static int pattern_problem(const casadi_int *sp, int n, int banded, int lband, i
   return 0;
 }
 
-/* Every failure of ancf_ida_create: what failed into why, everything made so far freed. */
+/* The buffers of w; NULL, or the allocation that failed (work_free releases what was made). */
+static const char *work_alloc(Work *w) {
+  casadi_int sz[2][4];
+  int i;
+  ancf_implicit_residual_work(&sz[0][0], &sz[0][1], &sz[0][2], &sz[0][3]);
+  ancf_implicit_newton_work(&sz[1][0], &sz[1][1], &sz[1][2], &sz[1][3]);
+  for (i = 0; i < 4; ++i) sz[0][i] = sz[0][i] > sz[1][i] ? sz[0][i] : sz[1][i];
+  if (!(w->arg = (const casadi_real **)calloc(sz[0][0] + 1, sizeof(casadi_real *))))
+    return "calloc of the argument pointers";
+  if (!(w->res = (casadi_real **)calloc(sz[0][1] + 1, sizeof(casadi_real *))))
+    return "calloc of the result pointers";
+  if (!(w->iw = (casadi_int *)calloc(sz[0][2] + 1, sizeof(casadi_int))))
+    return "calloc of the integer work";
+  if (!(w->work = (casadi_real *)calloc(sz[0][3] + 1, sizeof(casadi_real))))
+    return "calloc of the real work";
+  return NULL;
+}
+
+static void work_free(Work *w) {
+  free(w->arg);
+  free(w->res);
+  free(w->iw);
+  free(w->work);
+}
+
+/* An n x n band (banded: lband lower, uband upper diagonals) or dense matrix *A and its LU
+   solver *LS on the template vector x; NULL, or the call that gave NULL. */
+static const char *lu_alloc(SUNContext ctx, N_Vector x, int n, int banded, int lband, int uband,
+                            SUNMatrix *A, SUNLinearSolver *LS) {
+  *A = banded ? SUNBandMatrix(n, uband, lband, ctx) : SUNDenseMatrix(n, n, ctx);
+  if (!*A) return banded ? "SUNBandMatrix" : "SUNDenseMatrix";
+  *LS = banded ? SUNLinSol_Band(x, *A, ctx) : SUNLinSol_Dense(x, *A, ctx);
+  if (!*LS) return banded ? "SUNLinSol_Band" : "SUNLinSol_Dense";
+  return NULL;
+}
+
+/* Every failure of a create function: what failed into why, everything made so far freed by
+   DRIVER_FREE(d), which each create function defines for its handle. */
 #define NEED(ok, ...)                                \
   do {                                               \
     if (!(ok)) {                                     \
       snprintf(why, (size_t)len, __VA_ARGS__);       \
-      ancf_ida_free(d);                              \
+      DRIVER_FREE(d);                                \
       return NULL;                                   \
     }                                                \
   } while (0)
@@ -248,18 +296,23 @@ static int pattern_problem(const casadi_int *sp, int n, int banded, int lband, i
     int flag_ = (call);                                               \
     NEED(flag_ == 0, "%s returned SUNDIALS flag %d", #call, flag_);   \
   } while (0)
+/* a helper that returns NULL or the name of the call that failed (work_alloc, lu_alloc) */
+#define HELPED(call)                                                  \
+  do {                                                                \
+    const char *failed_ = (call);                                     \
+    NEED(failed_ == NULL, "%s gave NULL (out of memory)", failed_);   \
+  } while (0)
 
+#define DRIVER_FREE ancf_ida_free
 /* A driver for n unknowns; lband < 0: dense Newton matrix; explicit: CVODE on x' = f(x) (id
    unused); np: entries of the parameter vector. NULL on failure, with the failed call or the
    refused argument in why (len bytes, always terminated). */
 void *ancf_ida_create(int n, int lband, int uband, double rtol, const double *atol,
                       const double *id, int maxord, long maxsteps, int np, int explicit,
                       char *why, int len) {
-  casadi_int sz[2][4];
   const casadi_int *sp = ancf_implicit_newton_sparsity_out(0);
   long np_model = nnz_of(ancf_implicit_residual_sparsity_in(explicit ? 2 : 3));
   Driver *d = NULL;
-  int i;
   if (!why || len < 0) len = 0; /* snprintf writes nothing into a 0-byte buffer */
   if (len > 0) why[0] = 0;
   NEED(n > 0 && atol && id, "n = %d unknowns, atol %s, id %s: expected n > 0 and both arrays", n,
@@ -276,13 +329,7 @@ void *ancf_ida_create(int n, int lband, int uband, double rtol, const double *at
   d->row = sp + 2 + n + 1;
   CALL(SUNContext_Create(0, &d->ctx));
   CALL(SUNContext_ClearErrHandlers(d->ctx)); /* failures come back as flags, not stderr text */
-  ancf_implicit_residual_work(&sz[0][0], &sz[0][1], &sz[0][2], &sz[0][3]);
-  ancf_implicit_newton_work(&sz[1][0], &sz[1][1], &sz[1][2], &sz[1][3]);
-  for (i = 0; i < 4; ++i) sz[0][i] = sz[0][i] > sz[1][i] ? sz[0][i] : sz[1][i];
-  MADE(d->arg, (const casadi_real **)calloc(sz[0][0] + 1, sizeof(casadi_real *)));
-  MADE(d->res, (casadi_real **)calloc(sz[0][1] + 1, sizeof(casadi_real *)));
-  MADE(d->iw, (casadi_int *)calloc(sz[0][2] + 1, sizeof(casadi_int)));
-  MADE(d->w, (casadi_real *)calloc(sz[0][3] + 1, sizeof(casadi_real)));
+  HELPED(work_alloc(&d->g));
   MADE(d->p, (double *)calloc(np + 1, sizeof(double)));
   MADE(d->J, (double *)calloc(d->colind[n] + 1, sizeof(double)));
   MADE(d->y, N_VNew_Serial(n, d->ctx));
@@ -291,13 +338,7 @@ void *ancf_ida_create(int n, int lband, int uband, double rtol, const double *at
   MADE(d->id, N_VNew_Serial(n, d->ctx));
   memcpy(N_VGetArrayPointer(d->atol), atol, n * sizeof(double));
   memcpy(N_VGetArrayPointer(d->id), id, n * sizeof(double));
-  if (d->banded) {
-    MADE(d->A, SUNBandMatrix(n, uband, lband, d->ctx));
-    MADE(d->LS, SUNLinSol_Band(d->y, d->A, d->ctx));
-  } else {
-    MADE(d->A, SUNDenseMatrix(n, n, d->ctx));
-    MADE(d->LS, SUNLinSol_Dense(d->y, d->A, d->ctx));
-  }
+  HELPED(lu_alloc(d->ctx, d->y, n, d->banded, lband, uband, &d->A, &d->LS));
   if (explicit) {
     MADE(d->mem, CVodeCreate(CV_BDF, d->ctx));
     CALL(CVodeInit(d->mem, rhs, 0.0, d->y));
@@ -320,9 +361,7 @@ void *ancf_ida_create(int n, int lband, int uband, double rtol, const double *at
   CALL(IDASetMaxNumSteps(d->mem, maxsteps));
   return d;
 }
-#undef CALL
-#undef MADE
-#undef NEED
+#undef DRIVER_FREE
 
 /* The inputs p (all entries of the model's parameter vector) from now on; -1 (nothing copied)
    when np is not the driver's count. */
@@ -394,10 +433,7 @@ void ancf_ida_free(void *h) {
   if (d->atol) N_VDestroy(d->atol);
   if (d->id) N_VDestroy(d->id);
   if (d->ctx) SUNContext_Free(&d->ctx);
-  free(d->arg);
-  free(d->res);
-  free(d->iw);
-  free(d->w);
+  work_free(&d->g);
   free(d->p);
   free(d->J);
   free(d);

@@ -5,7 +5,8 @@
 
    Appended after ida_driver.c to the C that CasADi generates for the engine's RESIDUAL and
    NEWTON (ancf_core/engine/stepper.py): it uses that file's SUNDIALS declarations, the
-   generated functions' prototypes and its pattern check (pattern_problem). The Newton matrix
+   generated functions' prototypes, its pattern check (pattern_problem), buffers (Work,
+   work_alloc), LU set-up (lu_alloc), scatter and create-failure macros. The Newton matrix
    is factored by SUNDIALS' band (or dense) LU; a step is residuals, back-substitutions and,
    when Newton slows or cj moves, one factorisation. ancf_onestep_create returns NULL and says
    why; the other functions return 0 or a SUNDIALS-like flag (< 0, IDA's meanings). */
@@ -48,10 +49,7 @@ typedef struct {
   int *alg, *pos, *vel, *isalg;
   double *atol, *p, *J, *J0, *yn, *ypn, *y, *yp, *yg, *ypg, *w, *a, *bb, *y0, *ev, *evp, *F;
   double *yg_prev;
-  const casadi_real **arg;
-  casadi_real **res;
-  casadi_int *iw;
-  casadi_real *work;
+  Work g; /* the generated functions' buffers (ida_driver.c) */
   const casadi_int *colind, *row;
 } OneStep;
 
@@ -71,13 +69,13 @@ static double wrms(const double *x, const double *w, const int *idx, int m) {
 static int os_residual(OneStep *d, double t, const double *y, const double *yp) {
   int i;
   d->targ = t;
-  d->arg[0] = &d->targ;
-  d->arg[1] = y;
-  d->arg[2] = yp;
-  d->arg[3] = d->p;
-  d->res[0] = d->F;
+  d->g.arg[0] = &d->targ;
+  d->g.arg[1] = y;
+  d->g.arg[2] = yp;
+  d->g.arg[3] = d->p;
+  d->g.res[0] = d->F;
   d->counts[1]++;
-  if (ancf_implicit_residual(d->arg, d->res, d->iw, d->work, 0)) return 1;
+  if (ancf_implicit_residual(d->g.arg, d->g.res, d->g.iw, d->g.work, 0)) return 1;
   for (i = 0; i < d->n; ++i)
     if (!isfinite(d->F[i])) return 1;
   return 0;
@@ -85,26 +83,22 @@ static int os_residual(OneStep *d, double t, const double *y, const double *yp) 
 
 /* J(cj) at (t, y, yp) factored in place; 0 or OS_LSETUP_FAIL */
 static int os_factor(OneStep *d, double t, const double *y, const double *yp, double cj) {
-  int j, k;
+  long k;
   long nnz = d->colind[d->n];
   d->targ = t;
   d->cjarg = cj;
-  d->arg[0] = &d->targ;
-  d->arg[1] = y;
-  d->arg[2] = yp;
-  d->arg[3] = d->p;
-  d->arg[4] = &d->cjarg;
-  d->res[0] = d->J;
+  d->g.arg[0] = &d->targ;
+  d->g.arg[1] = y;
+  d->g.arg[2] = yp;
+  d->g.arg[3] = d->p;
+  d->g.arg[4] = &d->cjarg;
+  d->g.res[0] = d->J;
   d->counts[2]++;
-  if (ancf_implicit_newton(d->arg, d->res, d->iw, d->work, 0)) return OS_LSETUP_FAIL;
+  if (ancf_implicit_newton(d->g.arg, d->g.res, d->g.iw, d->g.work, 0)) return OS_LSETUP_FAIL;
   for (k = 0; k < nnz; ++k)
     if (!isfinite(d->J[k])) return OS_LSETUP_FAIL;
   SUNMatZero(d->A); /* the LU overwrote it */
-  for (j = 0; j < d->n; ++j) {
-    sunrealtype *col = d->banded ? SUNBandMatrix_Column(d->A, j) : SUNDenseMatrix_Column(d->A, j);
-    for (k = d->colind[j]; k < d->colind[j + 1]; ++k)
-      col[d->banded ? d->row[k] - j : d->row[k]] = d->J[k];
-  }
+  scatter(d->A, d->n, d->banded, d->colind, d->row, d->J);
   if (SUNLinSolSetup(d->LS, d->A) != 0) return OS_LSETUP_FAIL; /* > 0: a zero pivot */
   d->cj_f = cj;
   d->rate_known = 0;
@@ -295,21 +289,7 @@ static int os_one_step(OneStep *d, double tout) {
   return 0;
 }
 
-#define NEED(ok, ...)                          \
-  do {                                         \
-    if (!(ok)) {                               \
-      snprintf(why, (size_t)len, __VA_ARGS__); \
-      ancf_onestep_free(d);                    \
-      return NULL;                             \
-    }                                          \
-  } while (0)
-#define MADE(pointer, call) \
-  NEED(((pointer) = (call)) != NULL, "%s gave NULL (out of memory)", #call)
-#define CALL(call)                                                  \
-  do {                                                              \
-    int flag_ = (call);                                             \
-    NEED(flag_ == 0, "%s returned SUNDIALS flag %d", #call, flag_); \
-  } while (0)
+#define DRIVER_FREE ancf_onestep_free /* for ida_driver.c's NEED, MADE, CALL, HELPED */
 
 /* A one-step integrator for n unknowns. lband < 0: dense LU; method 0 Bathe (coef: gamma),
    1 generalized-alpha (coef: alpha_m, alpha_f, gamma); step > 0 fixed step (s), else adaptive;
@@ -319,7 +299,6 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
                           const int *alg, int nalg, const int *pos, const int *vel, int npos,
                           int method, const double *coef, double step, long maxsteps, int np,
                           char *why, int len) {
-  casadi_int sz[2][4];
   const casadi_int *sp = ancf_implicit_newton_sparsity_out(0);
   long np_model = nnz_of(ancf_implicit_residual_sparsity_in(3));
   OneStep *d = NULL;
@@ -359,13 +338,7 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
   d->row = sp + 2 + n + 1;
   CALL(SUNContext_Create(0, &d->ctx));
   CALL(SUNContext_ClearErrHandlers(d->ctx));
-  ancf_implicit_residual_work(&sz[0][0], &sz[0][1], &sz[0][2], &sz[0][3]);
-  ancf_implicit_newton_work(&sz[1][0], &sz[1][1], &sz[1][2], &sz[1][3]);
-  for (i = 0; i < 4; ++i) sz[0][i] = sz[0][i] > sz[1][i] ? sz[0][i] : sz[1][i];
-  MADE(d->arg, (const casadi_real **)calloc(sz[0][0] + 1, sizeof(casadi_real *)));
-  MADE(d->res, (casadi_real **)calloc(sz[0][1] + 1, sizeof(casadi_real *)));
-  MADE(d->iw, (casadi_int *)calloc(sz[0][2] + 1, sizeof(casadi_int)));
-  MADE(d->work, (casadi_real *)calloc(sz[0][3] + 1, sizeof(casadi_real)));
+  HELPED(work_alloc(&d->g));
   MADE(d->p, (double *)calloc(np + 1, sizeof(double)));
   MADE(d->J, (double *)calloc(d->colind[n] + 1, sizeof(double)));
   MADE(d->J0, (double *)calloc(d->colind[n] + 1, sizeof(double)));
@@ -385,21 +358,14 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
 #undef VEC
   MADE(d->x, N_VNew_Serial(n, d->ctx));
   MADE(d->b, N_VNew_Serial(n, d->ctx));
-  if (d->banded) {
-    MADE(d->A, SUNBandMatrix(n, uband, lband, d->ctx));
-    MADE(d->LS, SUNLinSol_Band(d->x, d->A, d->ctx));
-    MADE(d->Az, SUNBandMatrix(n, uband, lband, d->ctx));
-    MADE(d->LSz, SUNLinSol_Band(d->x, d->Az, d->ctx));
-  } else {
-    MADE(d->A, SUNDenseMatrix(n, n, d->ctx));
-    MADE(d->LS, SUNLinSol_Dense(d->x, d->A, d->ctx));
-    MADE(d->Az, SUNDenseMatrix(n, n, d->ctx));
-    MADE(d->LSz, SUNLinSol_Dense(d->x, d->Az, d->ctx));
-  }
+  HELPED(lu_alloc(d->ctx, d->x, n, d->banded, lband, uband, &d->A, &d->LS));
+  HELPED(lu_alloc(d->ctx, d->x, n, d->banded, lband, uband, &d->Az, &d->LSz));
   CALL(SUNLinSolInitialize(d->LS));
   CALL(SUNLinSolInitialize(d->LSz));
   return d;
 }
+#undef DRIVER_FREE
+#undef HELPED
 #undef CALL
 #undef MADE
 #undef NEED
@@ -452,27 +418,25 @@ static int os_factor_z(OneStep *d, double t, const double *y, const double *yp) 
   long k;
   int j;
   d->targ = t;
-  d->arg[0] = &d->targ;
-  d->arg[1] = y;
-  d->arg[2] = yp;
-  d->arg[3] = d->p;
-  d->arg[4] = &d->cjarg;
+  d->g.arg[0] = &d->targ;
+  d->g.arg[1] = y;
+  d->g.arg[2] = yp;
+  d->g.arg[3] = d->p;
+  d->g.arg[4] = &d->cjarg;
   d->cjarg = 0.0;
-  d->res[0] = d->J0;
-  if (ancf_implicit_newton(d->arg, d->res, d->iw, d->work, 0)) return OS_LSETUP_FAIL;
+  d->g.res[0] = d->J0;
+  if (ancf_implicit_newton(d->g.arg, d->g.res, d->g.iw, d->g.work, 0)) return OS_LSETUP_FAIL;
   d->cjarg = 1.0;
-  d->res[0] = d->J; /* J's values are only the scratch of os_factor: its LU is in A */
-  if (ancf_implicit_newton(d->arg, d->res, d->iw, d->work, 0)) return OS_LSETUP_FAIL;
+  d->g.res[0] = d->J; /* J's values are only the scratch of os_factor: its LU is in A */
+  if (ancf_implicit_newton(d->g.arg, d->g.res, d->g.iw, d->g.work, 0)) return OS_LSETUP_FAIL;
   d->counts[6]++;
-  SUNMatZero(d->Az);
-  for (j = 0; j < d->n; ++j) {
-    sunrealtype *col = d->banded ? SUNBandMatrix_Column(d->Az, j) : SUNDenseMatrix_Column(d->Az, j);
+  for (j = 0; j < d->n; ++j) /* dF/dy' = J(1) - J(0) in the differential columns, J(0) else */
     for (k = d->colind[j]; k < d->colind[j + 1]; ++k) {
-      double v = d->isalg[j] ? d->J0[k] : d->J[k] - d->J0[k];
-      if (!isfinite(v)) return OS_LSETUP_FAIL;
-      col[d->banded ? d->row[k] - j : d->row[k]] = v;
+      d->J[k] = d->isalg[j] ? d->J0[k] : d->J[k] - d->J0[k];
+      if (!isfinite(d->J[k])) return OS_LSETUP_FAIL;
     }
-  }
+  SUNMatZero(d->Az);
+  scatter(d->Az, d->n, d->banded, d->colind, d->row, d->J);
   if (SUNLinSolSetup(d->LSz, d->Az) != 0) return OS_LSETUP_FAIL;
   d->z_ready = 1;
   return 0;
@@ -554,7 +518,8 @@ void ancf_onestep_free(void *h) {
   if (d->x) N_VDestroy(d->x);
   if (d->b) N_VDestroy(d->b);
   if (d->ctx) SUNContext_Free(&d->ctx);
-  free(d->arg); free(d->res); free(d->iw); free(d->work); free(d->p); free(d->J);
+  work_free(&d->g);
+  free(d->p); free(d->J);
   free(d->J0); free(d->isalg); free(d->alg); free(d->pos); free(d->vel); free(d->atol);
   free(d->yn); free(d->ypn); free(d->y); free(d->yp); free(d->yg); free(d->ypg); free(d->w);
   free(d->a); free(d->bb); free(d->y0); free(d->ev); free(d->evp); free(d->F); free(d->yg_prev);

@@ -143,7 +143,8 @@ def test_error_lengths_measure_every_coordinate_in_metres():
 
 def test_one_step_tolerances_divide_atol_by_the_lengths_and_ida_keeps_it():
     """Settings.of: the positions' atol / length under Bathe; the velocities, multipliers and
-    every unknown under IDA (whose mapping was calibrated on atol) untouched."""
+    every unknown under IDA (whose mapping was calibrated on atol) and generalized-alpha (whose
+    Newton it loosens) untouched."""
     import numpy as np
     from types import SimpleNamespace
     from ancf_core.engine.backends import MULTIPLIER_ATOL, Settings
@@ -151,7 +152,8 @@ def test_one_step_tolerances_divide_atol_by_the_lengths_and_ida_keeps_it():
     dae = SimpleNamespace(kinds=kinds, band=(4, 4), size=5, algebraic=np.array([4]),
                           explicit=False, rows=(np.array([1, 0]), np.array([3, 2])))
     lengths = np.array([1.0, 0.25])  # e = y[[1, 0]]: y[0] is the coordinate of length 0.25 m
-    for integrator, expected in (("bathe", [4e-6, 1e-6]), ("ida", [1e-6, 1e-6])):
+    for integrator, expected in (("bathe", [4e-6, 1e-6]), ("ida", [1e-6, 1e-6]),
+                                 ("generalized_alpha", [1e-6, 1e-6])):
         options = SolverOptions.of(cable(3, f"solver.integrator={integrator}", "solver.rtol=1e-6",
                                          "solver.atol=1e-6", "solver.atol_v=1e-5"))
         atol = Settings.of(options, dae, lengths).atol
