@@ -57,6 +57,8 @@ IDA_FLAGS = {-1: "IDA_TOO_MUCH_WORK", -2: "IDA_TOO_MUCH_ACC", -3: "IDA_ERR_FAIL"
              -7: "IDA_LSOLVE_FAIL", -8: "IDA_RES_FAIL", -9: "IDA_REP_RES_ERR",
              -12: "IDA_FIRST_RES_FAIL", -14: "IDA_NO_RECOVERY", -22: "IDA_ILL_INPUT",
              -24: "IDA_BAD_EWT", -26: "IDA_BAD_T"}
+STAT_NAMES = ("nsteps", "nfevals", "nlinsetups", "netfails", "nncfails")
+"""IDA's counters, as every IDA backend's ``stats`` names them."""
 # What each flag asks the user to change in the scene is the run room's (ancf_core.run.advice,
 # keyed by these names): the engine reports what failed, the run says what to do about it.
 
@@ -107,10 +109,56 @@ class Settings:
 
 class CompiledDriver:
     """What the C drivers' wrappers share (:class:`CompiledIda`,
-    :class:`ancf_core.engine.onestep_compiled.CompiledOneStep`): the handle's check at creation,
-    its release, and the parameter vector's length check."""
+    :class:`ancf_core.engine.onestep_compiled.CompiledOneStep`): loading and checking the
+    library, the calls every driver has (``PREFIX_create``, ``_init``, ``_solve``, ``_set_p``,
+    ``_stats``, ``_free``), the state buffers, the handle's check at creation and its release,
+    and the size checks of what is passed in."""
 
     _h = None
+    PREFIX = ""
+    """The driver's C functions are ``PREFIX_create``, ``PREFIX_init``, ..."""
+    STAT_NAMES: tuple[str, ...] = ()
+    """Names of the counters ``PREFIX_stats`` writes, in its order."""
+
+    def _open(self, library: str, n: int, n_p: int) -> ctypes.CDLL:
+        """Load ``library`` for ``n`` unknowns and ``n_p`` parameters and declare the calls
+        every driver has; CompileError when the library's model has another size."""
+        load_sundials()
+        check_abi()  # the driver's prototypes hold for this SUNDIALS only
+        self._lib = lib = ctypes.CDLL(library)
+        if lib.ancf_ida_size() != n:  # a foreign library under this key: never integrate it
+            raise codecache.CompileError(f"library {library} does not match the model: "
+                                         f"{lib.ancf_ida_size()} unknowns against {n}")
+        dbl, ptr, i32 = ctypes.c_double, ctypes.c_void_p, ctypes.c_int
+        self._create = self._call("create", None, ptr)
+        self._init = self._call("init", [ptr, dbl, ptr, ptr])
+        self._solve = self._call("solve", [ptr, dbl, i32, ptr, ptr, ptr])
+        self._set_p = self._call("set_p", [ptr, ptr, i32], i32)
+        self._stats = self._call("stats", [ptr, ptr], None)
+        self._free = self._call("free", [ptr], None)
+        self._n, self._np = n, n_p
+        self._y, self._yp, self._t = np.zeros(n), np.zeros(n), ctypes.c_double()
+        # addresses taken once: numpy's .ctypes costs ~5 us a call, a step at 1 ms ~75 us
+        self._y_ptr, self._yp_ptr = self._y.ctypes.data, self._yp.ctypes.data
+        self._t_ref = ctypes.byref(self._t)
+        self._counts = np.zeros(len(self.STAT_NAMES), dtype=np.int_)
+        return lib
+
+    def _call(self, name: str, argtypes, restype=ctypes.c_int):
+        """The library's ``PREFIX_name`` with these ctypes argument and result types (a C int,
+        ctypes' default, unless given; None: void)."""
+        f = getattr(self._lib, f"{self.PREFIX}_{name}")
+        if argtypes is not None:
+            f.argtypes = argtypes
+        f.restype = restype
+        return f
+
+    def _atol(self, settings) -> np.ndarray:
+        """``settings.atol`` as the contiguous vector of n tolerances the C side reads."""
+        atol = np.ascontiguousarray(settings.atol, float)
+        if atol.shape != (self._n,):
+            raise ValueError(f"settings.atol: {atol.size} tolerances for {self._n} unknowns")
+        return atol
 
     def _created(self, handle, why, what: str, library: str) -> None:
         """Keep ``handle``, or raise RuntimeError with the driver's reason (``why``, a buffer
@@ -133,69 +181,51 @@ class CompiledDriver:
                              f"{self._np}")
         return u
 
+    def set_p(self, u: np.ndarray) -> None:
+        """The model's parameter vector u (units of ``model.u_names``) from now on."""
+        u = self._parameters(u)
+        self._set_p(self._h, u.ctypes.data, self._np)
+
+    def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:
+        """(Re)start at t (s) from consistent (y, y')."""
+        y, yp = np.ascontiguousarray(y, float).ravel(), np.ascontiguousarray(yp, float).ravel()
+        if y.size != self._n or yp.size != self._n:
+            raise ValueError(f"initial state: y has {y.size} and yp {yp.size} values, the "
+                             f"compiled model expects {self._n}")
+        return self._init(self._h, t, y.ctypes.data, yp.ctypes.data)
+
+    def solve(self, tout: float, land: bool = True):
+        """(flag, t, y, yp) at ``tout`` (s); landed on exactly when ``land``."""
+        flag = self._solve(self._h, tout, int(land), self._t_ref, self._y_ptr, self._yp_ptr)
+        return flag, self._t.value, self._y.copy(), self._yp.copy()
+
+    def stats(self) -> dict:
+        """The driver's counters by name (:attr:`STAT_NAMES`)."""
+        self._stats(self._h, self._counts.ctypes.data)
+        return dict(zip(self.STAT_NAMES, map(int, self._counts)))
+
 
 class CompiledIda(CompiledDriver):
     """IDA in C on the compiled residual (ancf_core/engine/ida_driver.c): no Python inside a
     step."""
 
+    PREFIX = "ancf_ida"
+    STAT_NAMES = STAT_NAMES
+
     def __init__(self, library: str, settings: Settings, n: int, n_p: int):
-        load_sundials()
-        check_abi()  # the driver's prototypes hold for this SUNDIALS only
-        self._lib = lib = ctypes.CDLL(library)
-        if lib.ancf_ida_size() != n:  # a foreign library under this key: never integrate it
-            raise codecache.CompileError(f"library {library} does not match the model: "
-                                         f"{lib.ancf_ida_size()} unknowns against {n}")
-        dbl, ptr = ctypes.c_double, ctypes.c_void_p
-        lib.ancf_ida_create.restype = ptr
-        lib.ancf_ida_create.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int, dbl, ptr, ptr,
-                                        ctypes.c_int, ctypes.c_long, ctypes.c_int, ctypes.c_int,
-                                        ctypes.c_char_p, ctypes.c_int]
-        lib.ancf_ida_init.argtypes = [ptr, dbl, ptr, ptr]
-        lib.ancf_ida_solve.argtypes = [ptr, dbl, ctypes.c_int, ptr, ptr, ptr]
-        lib.ancf_ida_set_p.argtypes = [ptr, ptr, ctypes.c_int]
-        lib.ancf_ida_set_p.restype = ctypes.c_int
-        lib.ancf_ida_stats.argtypes = [ptr, ptr]
-        lib.ancf_ida_free.argtypes = [ptr]
-        self._n, self._np = n, n_p
-        self._y, self._yp, self._t = np.zeros(n), np.zeros(n), ctypes.c_double()
-        # addresses taken once: numpy's .ctypes costs ~5 us a call, a step at 1 ms ~75 us
-        self._y_ptr, self._yp_ptr = self._y.ctypes.data, self._yp.ctypes.data
-        self._t_ref = ctypes.byref(self._t)
-        self._solve = lib.ancf_ida_solve
-        self._counts = np.zeros(5, dtype=np.int_)
+        self._open(library, n, n_p)
+        dbl, ptr, i32 = ctypes.c_double, ctypes.c_void_p, ctypes.c_int
+        self._create.argtypes = [i32, i32, i32, dbl, ptr, ptr, i32, ctypes.c_long, i32, i32,
+                                 ctypes.c_char_p, i32]
         ident = np.ones(n)
         ident[settings.algebraic] = 0.0
-        atol = np.ascontiguousarray(settings.atol, float)
-        if atol.shape != (n,):
-            raise ValueError(f"settings.atol: {atol.size} tolerances for {n} unknowns")
+        atol = self._atol(settings)
         lower, upper = settings.band or (-1, -1)
         why = ctypes.create_string_buffer(512)
-        self._free = lib.ancf_ida_free
-        self._created(lib.ancf_ida_create(n, lower, upper, settings.rtol, atol.ctypes.data,
-                                          ident.ctypes.data, settings.max_order,
-                                          settings.max_steps, n_p, int(settings.explicit), why,
-                                          len(why)), why, "IDA", library)
-
-    def set_p(self, u: np.ndarray) -> None:
-        """The model's parameter vector u (units of ``model.u_names``) from now on."""
-        u = self._parameters(u)
-        self._lib.ancf_ida_set_p(self._h, u.ctypes.data, self._np)
-
-    def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:
-        y, yp = np.ascontiguousarray(y, float).ravel(), np.ascontiguousarray(yp, float).ravel()
-        if y.size != self._n or yp.size != self._n:
-            raise ValueError(f"initial state: y has {y.size} and yp {yp.size} values, the "
-                             f"compiled model expects {self._n}")
-        return self._lib.ancf_ida_init(self._h, t, y.ctypes.data, yp.ctypes.data)
-
-    def solve(self, tout: float, land: bool):
-        """(flag, t, y, yp) at ``tout``."""
-        flag = self._solve(self._h, tout, int(land), self._t_ref, self._y_ptr, self._yp_ptr)
-        return flag, self._t.value, self._y.copy(), self._yp.copy()
-
-    def stats(self) -> dict:
-        self._lib.ancf_ida_stats(self._h, self._counts.ctypes.data)
-        return dict(zip(STAT_NAMES, map(int, self._counts)))
+        self._created(self._create(n, lower, upper, settings.rtol, atol.ctypes.data,
+                                   ident.ctypes.data, settings.max_order, settings.max_steps,
+                                   n_p, int(settings.explicit), why, len(why)),
+                      why, "IDA", library)
 
 
 class PythonIda:
@@ -329,9 +359,6 @@ class _TooMuchWork:
     def __init__(self, last):
         self.t, self.y, self.yp = last.t, last.y, last.yp
         self.nfev, self.njev = last.nfev, last.njev
-
-
-STAT_NAMES = ("nsteps", "nfevals", "nlinsetups", "netfails", "nncfails")
 
 
 def flag_text(flag: int) -> str:
