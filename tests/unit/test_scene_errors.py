@@ -1,5 +1,6 @@
 """Scene validation: bad input is refused before any model is built, each message naming the
-offending key and value (crank and slider joints included), and the errors pickle."""
+offending key and value (the crank and slider joints', scene files' and the errors' pickling:
+test_scene_joint_file_errors.py)."""
 
 from __future__ import annotations
 
@@ -10,8 +11,6 @@ import pytest
 from ancf_core.scene import SceneError, load_scene_mapping, parse_scene
 
 from .scene_problems import assert_reported, deleter, problems_of, setter, solver_setter
-
-
 
 # --- bad input: each message names the key and the value -----------------------------------------
 
