@@ -232,7 +232,7 @@ static void tolerances(Beam *b, double *tol) {
     chosen_atol = FMU_LENGTH >= 1.0 ? chosen_rtol : chosen_rtol * FMU_LENGTH;
     if (unset_rtol) tol[0] = chosen_rtol;
     if (unset_atol) tol[1] = chosen_atol;
-    if (FMU_CHOSEN_ATOL_V) /* atol / (6.3 h_B), h_B = 0.1 s rtol^(1/3): bathe_settings */
+    if (FMU_CHOSEN_ATOL_V) /* atol / (10 h_B), h_B = 0.063 s rtol^(1/3): bathe_settings */
       tol[2] = unset_atol ? chosen_atol / (FMU_BATHE_VELOCITY_STEPS * (FMU_BATHE_STEP_PER_CBRT_RTOL
                                            * pow(chosen_rtol, 1.0 / 3.0)))
                           : 0.0;
@@ -262,7 +262,6 @@ static void *make_driver(const double *tol, char *why, int len) {
   for (i = 0; i < FMU_N; ++i) {
     atol[i] = fmu_kind[i] == 1 ? atol_v : fmu_kind[i] == 2 ? FMU_MULTIPLIER_ATOL
             : fmu_kind[i] == 3 ? FMU_CORRECTION_ATOL_FACTOR * tol[1] : tol[1];
-    if (FMU_INTEGRATOR == 1 && fmu_kind[i] == 0) atol[i] /= fmu_length[i]; /* Bathe: Settings.of */
     id[i] = 1.0;
   }
   for (i = 0; i < FMU_NALG; ++i) id[fmu_alg[i]] = 0.0;

@@ -19,7 +19,6 @@ import zipfile
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from ancf_core.engine.accuracy import error_lengths
 from ancf_core.engine.backends import Settings
 from ancf_core.engine.options import SolverOptions
 from ancf_core.engine.stepper import _one_step_problem
@@ -121,7 +120,7 @@ def _build(scene, options: SolverOptions, dest: Path) -> None:
     check_abi()  # the drivers' prototypes hold for this SUNDIALS build only
     model = build_model(scene)
     dae = implicit_dae(model.system, options.method, options.index1_baumgarte)
-    settings = Settings.of(options, dae, error_lengths(scene.beam))
+    settings = Settings.of(options, dae)
     problem = _one_step_problem(settings, dae.form)
     if problem:
         raise SceneError([problem])  # it names solver.integrator

@@ -159,16 +159,6 @@ def parameter_facts(scene, model) -> dict[str, dict]:
     return facts
 
 
-def _lengths(scene, dae) -> list[float]:
-    """Per unknown of ``dae``, the length (m per unit) its atol is divided by under Bathe's
-    scheme (:func:`ancf_core.engine.accuracy.error_lengths`; 1 off the positions)."""
-    lengths = [1.0] * dae.size
-    if dae.rows is not None:
-        for row, length in zip(dae.rows[0], accuracy.error_lengths(scene.beam)):
-            lengths[int(row)] = float(length)
-    return lengths
-
-
 def c_tables(scene, model, dae, settings, root: ET.Element) -> str:
     """The C definitions ``fmu/fmi2_cosim.c`` reads (its ``FMU_*`` and ``fmu_*`` names) for
     ``scene``, its built ``model``, implicit ``dae``, the integrator's
@@ -254,7 +244,6 @@ def c_tables(scene, model, dae, settings, root: ET.Element) -> str:
         f"#define FMU_PIVOT {int(pivot is not None)}",
         "static const double fmu_coef[3] = " + _c_doubles(coef) + ";",
         "static const int fmu_kind[FMU_N] = " + _c_ints(dae.kinds) + ";",
-        "static const double fmu_length[FMU_N] = " + _c_doubles(_lengths(scene, dae)) + ";",
         "static const int fmu_alg[] = " + _c_ints(settings.algebraic) + ";",
         "static const int fmu_pos[] = " + _c_ints(settings.positions) + ";",
         "static const int fmu_vel[] = " + _c_ints(settings.velocities) + ";",

@@ -45,17 +45,17 @@ CHOSEN_KEYS = ("max_order", "rtol", "atol", "atol_v")
 """The ``[solver]`` keys :func:`settings_for` chooses when the scene does not set them (and
 ``integrator``, :func:`integrator_for`)."""
 
-ONE_STEP_ABOVE = 20.0
+ONE_STEP_ABOVE = 30.0
 """Bathe's scheme where the fastest mode (rad/s, :func:`fastest_frequency`) times the cube root
 of Bathe's rtol (:func:`bathe_settings`) is at least this (rad/s): omega h_B above a constant,
 h_B Bathe's step. BDF-5 is stable on an undamped mode only for h omega < 0.71, so its steps grow
 with that mode (1.3 omega per simulated second on the cable pendulum, 2107 to 197604 from 6 to
-96 elements), while Bathe's L-stable steps follow the motion: h_B = 0.1 s rtol^(1/3)
-(:data:`BATHE_STEP_PER_CBRT_RTOL`), at 2-2.5x an IDA step's cost. Bathe is the cheaper when
-1.3 omega > 2.5 / h_B, omega rtol^(1/3) > 19; 20 keeps IDA on the 96-element default pendulum
-at 1e-5 m (19.6), where IDA measured 4-6x cheaper: its fastest modes are shear modes BDF damps
-as it steps (``python -m benchmarks.onestep_accuracy``). The default pendulum takes Bathe from
-1e-3 m (24.5), the 6-element cable pendulum not at 1e-3 m (10.6)."""
+96 elements), while Bathe's L-stable steps follow the motion: h_B = 0.063 s rtol^(1/3) on the
+pendulums (2500-7000 steps per second at rtol 3.2e-8, the 1e-5 m of the shipped mapping), at
+2-2.5x an IDA step's cost. Bathe is the cheaper when 1.3 omega > 2.5 / h_B, omega rtol^(1/3) >
+30. Measured (``python -m benchmarks.onestep_accuracy``): at 1e-5 m IDA 6x cheaper on 96 shear
+elements (13600 rad/s; 30 rad/s would need 21000), Bathe from 96 cable elements (1.5e5); at
+1e-3 m Bathe 10-20x cheaper on 96 shear elements, IDA on 6 (862 rad/s)."""
 
 SOFT_BELOW = 30.0
 """...and only on a beam that bends within its motion: slowest bending mode (rad/s,
@@ -76,7 +76,12 @@ BATHE_ERROR_FACTOR = 4.0
 """K in the largest node error ~ K L rtol^(2/3) (m) of adaptive Bathe runs over 1 s
 (:mod:`ancf_core.engine.onestep`: local errors of steps h ~ rtol^(1/3) add up): the largest K
 that the scans of the scenes it is chosen on needed at 1e-2 to 1e-6 m, rounded up (slender
-pendulum 3.9, the 24- and 96-element cable pendulums 1.8, the 96-element default 1.6)."""
+pendulum 3.9, the 24- and 96-element cable pendulums 1.8, the 96-element default 1.6). The
+error test holds every coordinate to atol, gradients included. Held to atol / (L / 2 pi)
+instead (a gradient error counted as the distance it moves the points of a deformation of
+wavelength L), 96 cable elements took 6216 steps at 1e-5 m instead of 14186, but the slender
+pendulum's tip then missed 1e-3 to 1e-5 m by 1.8-2.2x, and at the K = 9 that repairs it the
+96 elements took 12435 steps again (scratch runs against fixed-step Bathe at 2.5e-5 s)."""
 
 LOW_ORDER_ABOVE = 5.0
 """BDF order 2 when accuracy / L times :func:`fastest_frequency` (rad/s) is at least this (rad/s).
@@ -150,32 +155,6 @@ def fastest_frequency(beam, material) -> float:
     return bound
 
 
-SLOPE_ERROR_LENGTH = 1.0 / (2.0 * math.pi)
-"""A slope r_x's error counts in Bathe's error test as the distance it moves the beam's points:
-its error times this share of the beam's length L (a deformation of wavelength L, the longest a
-beam carries, moves its points by L / (2 pi) per unit of slope). Held to atol as if slopes were
-metres, the slopes set the steps of fine meshes: 14186 steps on 96 cable elements at 1e-5 m,
-0.05 of the accuracy, 6216 held to atol / (L / 2 pi), 0.21 of it; on 6-96 elements at 1e-3 to
-1e-5 m the tip error stayed at 0.12-0.78 of the accuracy (1.14 at 10x looser slopes). Measured
-against fixed-step Bathe at 2.5e-5 s, :func:`error_lengths`."""
-
-
-def error_lengths(beam) -> "np.ndarray":
-    """Per nodal coordinate of ``beam`` (a :class:`ancf_core.scene.BeamSpec`), node after node,
-    the distance (m) a unit error of it moves the beam's points: 1 for a position r (m per m),
-    L :data:`SLOPE_ERROR_LENGTH` for a slope r_x, h / 2 for a transverse gradient r_y (it turns
-    the section: the fibres at its faces move by h / 2 per unit). The one-step integrators'
-    absolute tolerance of a coordinate is atol divided by it (:meth:`ancf_core.engine.backends.
-    Settings.of`), so the error test measures every coordinate in metres."""
-    import numpy as np
-
-    from casadi_models.vocabulary import COORD_NAMES
-
-    per_coordinate = {"": 1.0, "_x": beam.length * SLOPE_ERROR_LENGTH, "_y": beam.height / 2.0}
-    node = [per_coordinate[name[2:]] for name in COORD_NAMES[beam.element]]
-    return np.tile(node, beam.elements + 1)
-
-
 def slowest_bending(beam, material) -> float:
     """The slowest bending frequency (rad/s) of ``beam`` (a :class:`ancf_core.scene.BeamSpec`) of
     ``material``, clamped at one end: 3.516 sqrt(E I / (rho A L^4)) (Euler-Bernoulli), I / A =
@@ -183,23 +162,21 @@ def slowest_bending(beam, material) -> float:
     return 3.516 * math.sqrt(material.E * beam.height**2 / (12.0 * material.rho)) / beam.length**2
 
 
-BATHE_STEP_PER_CBRT_RTOL = 0.1
-"""Bathe's adaptive step h_B (s) per rtol^(1/3) on the pendulums, h ~ rtol^(1/3) for a
-second-order local error: 0.08-0.22 on the default and cable pendulums of 6-96 elements at
-1e-3 to 1e-5 m with the slopes in metres (:func:`error_lengths`; 3338 steps a second on 6 cable
-elements at rtol 3e-9, 6216 on 96), the lower end of it. :data:`ONE_STEP_ABOVE` and
-:func:`bathe_settings` read it."""
+BATHE_STEP_PER_CBRT_RTOL = 0.063
+"""Bathe's adaptive step h_B (s) per rtol^(1/3) on the pendulums: 2500-7000 steps a second at
+rtol 3.2e-8 (``benchmarks.onestep_accuracy``'s scan), h ~ rtol^(1/3) for a second-order
+local error. :data:`ONE_STEP_ABOVE` and :func:`bathe_settings` read it."""
 
-BATHE_VELOCITY_STEPS = 6.3
+BATHE_VELOCITY_STEPS = 10.0
 """atol_v of adaptive Bathe is atol / (this x h_B) (1/s). The velocities enter only Newton's
 test (the error estimate is the positions'), and a velocity error dv moves a stage's positions
-by about h dv: held to atol / (6.3 h_B) that is a sixth of atol at the step h_B. Held at atol
-instead, the velocities of the fast modes set Newton's work: 4.9 iterations a step on 96 cable
-elements at 1e-5 m against 2.1 at 1000 atol, 3.0 s against 1.5 s, the same error; 1000 atol at
-1e-2 m, where steps are 30x longer, put the slender pendulum at 1.75e-2 m (this rule gives 35
-atol there). Measured side by side with scratch runs of ``benchmarks.accuracy_scan.Runner``
-when h_B was 0.063 s rtol^(1/3) and this 10: the product, which sets atol_v, is kept; the
-shipped rule in ``python -m benchmarks.onestep_accuracy``."""
+by about h dv: held to atol / (10 h_B) that is a tenth of atol. Held at atol instead, the
+velocities of the fast modes set Newton's work: 4.9 iterations a step on 96 cable elements at
+1e-5 m against 2.1 at 1000 atol (this rule's 1100 there), 3.0 s against 1.5 s, the same error;
+1000 atol at 1e-2 m, where steps are 30x longer, put the slender pendulum at 1.75e-2 m (this
+rule gives 35 atol there). Measured side by side with scratch runs of
+``benchmarks.accuracy_scan.Runner``; the shipped rule in ``python -m
+benchmarks.onestep_accuracy``."""
 
 
 def gravity_group(scene) -> float:
@@ -248,7 +225,7 @@ def bathe_settings(accuracy: float, length: float, duration: float = 1.0) -> dic
     K = :data:`BATHE_ERROR_FACTOR`, T = max(1, duration / 1 s) (the local errors add up over the
     run; the root-torque pendulum's 3 s needed K = 8.3-18 at 1e-2 to 1e-4 m, more than the 12
     this gives: Bathe misses 1e-3 m there by 1.1x, docs/performance.md); atol as
-    :func:`settings_for`'s, the velocities' at atol / (6.3 h_B) (:data:`BATHE_VELOCITY_STEPS`;
+    :func:`settings_for`'s, the velocities' at atol / (10 h_B) (:data:`BATHE_VELOCITY_STEPS`;
     they enter Newton's test, not the error estimate). ``max_order`` is IDA's and unread here; it is 5 so
     the options stay valid."""
     _check(accuracy, length)

@@ -84,19 +84,10 @@ class Settings:
     velocities: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
 
     @classmethod
-    def of(cls, solver, dae: ImplicitDae, lengths: np.ndarray | None = None) -> "Settings":
-        """From :class:`ancf_core.engine.options.SolverOptions` (docs/scenes.md, ``[solver]``).
-        ``lengths`` (m per unit, one per nodal coordinate;
-        :func:`ancf_core.engine.accuracy.error_lengths`): Bathe's scheme holds each coordinate
-        to atol / its length, so that slopes count as the distance they move the beam. IDA's
-        mapping was calibrated on atol for every coordinate, and keeps it; so does
-        generalized-alpha, whose tolerances enter only Newton's test: with the slopes at
-        atol / (L / 2 pi) the undamped 4-element pendulum lost 1.9 J of 73 J in 20 s at
-        rho_inf = 1, 0.017 J at atol (tests/integration/test_onestep_hard_cases.py)."""
+    def of(cls, solver, dae: ImplicitDae) -> "Settings":
+        """From :class:`ancf_core.engine.options.SolverOptions` (docs/scenes.md, ``[solver]``)."""
         atol_v = solver.atol_v if solver.atol_v > 0 else solver.atol
         atol = np.where(dae.kinds == VELOCITY, atol_v, solver.atol)
-        if lengths is not None and solver.integrator == "bathe" and dae.rows is not None:
-            atol[dae.rows[0]] = atol[dae.rows[0]] / np.asarray(lengths, float)
         atol[dae.kinds == MULTIPLIER] = MULTIPLIER_ATOL
         atol[dae.kinds == CORRECTION] = CORRECTION_ATOL_FACTOR * solver.atol
         lower, upper = dae.band

@@ -44,7 +44,6 @@ import numpy as np
 
 from casadi_models.implicit import ImplicitDae, implicit_dae
 from ancf_core.engine import codecache
-from ancf_core.engine.accuracy import error_lengths
 from ancf_core.engine.backends import (Settings, Call, CompiledIda, PythonCvode, PythonIda,
                                        flag_text)
 from ancf_core.engine.compiled import outputs_function
@@ -113,7 +112,7 @@ class Stepper:
         baumgarte = options.index1_baumgarte
         self.dae = implicit_dae(model.system, self.form, baumgarte)
         compiled = options.compiled
-        settings = Settings.of(options, self.dae, error_lengths(model.scene.beam))
+        settings = Settings.of(options, self.dae)
         problem = _one_step_problem(settings, self.form)
         if problem:
             raise ValueError(problem)

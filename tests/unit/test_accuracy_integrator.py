@@ -32,7 +32,7 @@ def test_slowest_bending_is_the_clamped_beams_first_mode():
 
 
 def test_bathe_where_bdf5s_step_would_be_far_shorter_than_bathes():
-    """omega rtol_B^(1/3) >= 20 rad/s, rtol_B^(1/3) proportional to Bathe's step: the fine
+    """omega rtol_B^(1/3) >= 30 rad/s, rtol_B^(1/3) proportional to Bathe's step: the fine
     cable mesh at 1e-5 m; the finer the accuracy, the finer the mesh it takes."""
     def product(scene):
         rtol = bathe_settings(scene.solver.accuracy, scene.beam.length)["rtol"]
@@ -126,36 +126,3 @@ def test_a_beam_bent_far_by_its_weight_stays_with_ida():
         12 * 5540 * 9.81 * 1.2**3 / (0.7e6 * 0.08**2), rel=1e-12)  # 251
     assert gravity_group(heavy) >= GRAVITY_GROUP_BELOW > gravity_group(soft)
     assert (integrator_for(soft), integrator_for(heavy)) == ("bathe", "ida")
-
-
-def test_error_lengths_measure_every_coordinate_in_metres():
-    """A position counts as itself, a slope r_x as L / (2 pi) of it, r_y as h / 2, node by node."""
-    from ancf_core.engine.accuracy import error_lengths
-    c = cable(3)
-    L = c.beam.length
-    assert error_lengths(c.beam).tolist() == pytest.approx([1, 1, L / (2 * math.pi),
-                                                             L / (2 * math.pi)] * 4, rel=1e-15)
-    shear = load_scene(None, overrides=["beam.elements=2"]).beam
-    node = [1, 1, shear.length / (2 * math.pi), shear.length / (2 * math.pi),
-            shear.height / 2, shear.height / 2]
-    assert error_lengths(shear).tolist() == pytest.approx(node * 3, rel=1e-15)
-
-
-def test_one_step_tolerances_divide_atol_by_the_lengths_and_ida_keeps_it():
-    """Settings.of: the positions' atol / length under Bathe; the velocities, multipliers and
-    every unknown under IDA (whose mapping was calibrated on atol) and generalized-alpha (whose
-    Newton it loosens) untouched."""
-    import numpy as np
-    from types import SimpleNamespace
-    from ancf_core.engine.backends import MULTIPLIER_ATOL, Settings
-    kinds = np.array([0, 0, 1, 1, 2])  # two positions, their velocities, one multiplier
-    dae = SimpleNamespace(kinds=kinds, band=(4, 4), size=5, algebraic=np.array([4]),
-                          explicit=False, rows=(np.array([1, 0]), np.array([3, 2])))
-    lengths = np.array([1.0, 0.25])  # e = y[[1, 0]]: y[0] is the coordinate of length 0.25 m
-    for integrator, expected in (("bathe", [4e-6, 1e-6]), ("ida", [1e-6, 1e-6]),
-                                 ("generalized_alpha", [1e-6, 1e-6])):
-        options = SolverOptions.of(cable(3, f"solver.integrator={integrator}", "solver.rtol=1e-6",
-                                         "solver.atol=1e-6", "solver.atol_v=1e-5"))
-        atol = Settings.of(options, dae, lengths).atol
-        assert atol[:2] == pytest.approx(expected, rel=1e-15)
-        assert atol[2:].tolist() == [1e-5, 1e-5, MULTIPLIER_ATOL]
