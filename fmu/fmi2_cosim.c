@@ -227,8 +227,8 @@ static void tolerances(Beam *b, double *tol) {
   tol[0] = rtol, tol[1] = atol, tol[2] = FMU_SCENE_ATOL_V, tol[3] = FMU_SCENE_ORDER;
   if (!(unset_rtol || unset_atol || FMU_CHOSEN_ORDER || FMU_CHOSEN_ATOL_V)) return;
   if (FMU_INTEGRATOR == 1 && FMU_STEP == 0.0) { /* adaptive Bathe: bathe_settings */
-    chosen_rtol = pow(acc / (FMU_BATHE_ERROR_FACTOR * FMU_LENGTH * (FMU_T_END > 1.0 ? FMU_T_END
-                                                                              : 1.0)), 1.5);
+    double growth = pow(FMU_T_END > 1.0 ? FMU_T_END : 1.0, FMU_BATHE_DURATION_EXPONENT);
+    chosen_rtol = pow(acc / (FMU_BATHE_ERROR_FACTOR * FMU_LENGTH * growth), 1.5);
     chosen_atol = FMU_LENGTH >= 1.0 ? chosen_rtol : chosen_rtol * FMU_LENGTH;
     if (unset_rtol) tol[0] = chosen_rtol;
     if (unset_atol) tol[1] = chosen_atol;

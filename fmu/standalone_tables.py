@@ -223,6 +223,7 @@ def c_tables(scene, model, dae, settings, root: ET.Element) -> str:
         f"#define FMU_BATHE_ERROR_FACTOR {repr(accuracy.BATHE_ERROR_FACTOR)}",
         f"#define FMU_BATHE_STEP_PER_CBRT_RTOL {repr(accuracy.BATHE_STEP_PER_CBRT_RTOL)}",
         f"#define FMU_BATHE_VELOCITY_STEPS {repr(accuracy.BATHE_VELOCITY_STEPS)}",
+        f"#define FMU_BATHE_DURATION_EXPONENT {repr(accuracy.BATHE_DURATION_EXPONENT)}",
         f"#define FMU_LENGTH {repr(float(scene.beam.length))}",
         f"#define FMU_FASTEST_PER_SQRT_E {repr(bound / math.sqrt(scene.material.E))}",
         f"#define FMU_DAMPED_LIMIT {repr(2.0 * math.cos(accuracy.DAMPED_SECTOR))}",

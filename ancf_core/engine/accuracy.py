@@ -219,19 +219,28 @@ def _check(accuracy: float, length: float) -> None:
         raise ValueError(f"length={length!r} must be > 0")
 
 
+BATHE_DURATION_EXPONENT = 1.5
+"""Beyond 1 s Bathe's error factor grows as T^this, T = duration / 1 s. The local errors add up
+over the run (T^1), and on a swinging beam the scheme's phase error, a frequency error of order
+h^2, moves the nodes by a further amplitude x frequency error x T (T^2): the 3 s root-torque
+pendulum needed K = 8.3-18 at 1e-2 to 1e-4 m (2.1-4.5 times :data:`BATHE_ERROR_FACTOR`,
+T^0.7-T^1.4); with T^1 (12) Bathe missed 1e-3 m there by 1.1x (docs/performance.md). The only
+shipped scene longer than 1 s: the exponent is that scene's, between the two mechanisms."""
+
+
 def bathe_settings(accuracy: float, length: float, duration: float = 1.0) -> dict:
     """Tolerances of adaptive Bathe for a largest node error of ``accuracy`` (m) on a beam of
-    ``length`` (m) over a run of ``duration`` (s): rtol = (accuracy / (K L T))^(3/2),
-    K = :data:`BATHE_ERROR_FACTOR`, T = max(1, duration / 1 s) (the local errors add up over the
-    run; the root-torque pendulum's 3 s needed K = 8.3-18 at 1e-2 to 1e-4 m, more than the 12
-    this gives: Bathe misses 1e-3 m there by 1.1x, docs/performance.md); atol as
+    ``length`` (m) over a run of ``duration`` (s): rtol = (accuracy / (K L T^p))^(3/2),
+    K = :data:`BATHE_ERROR_FACTOR`, T = max(1, duration / 1 s), p =
+    :data:`BATHE_DURATION_EXPONENT` (the local and phase errors add up over the run); atol as
     :func:`settings_for`'s, the velocities' at atol / (10 h_B) (:data:`BATHE_VELOCITY_STEPS`;
     they enter Newton's test, not the error estimate). ``max_order`` is IDA's and unread here; it is 5 so
     the options stay valid."""
     _check(accuracy, length)
     if not duration > 0 or not math.isfinite(duration):
         raise ValueError(f"duration={duration!r} must be a positive number of seconds")
-    rtol = (accuracy / (BATHE_ERROR_FACTOR * length * max(1.0, duration))) ** 1.5
+    growth = max(1.0, duration) ** BATHE_DURATION_EXPONENT
+    rtol = (accuracy / (BATHE_ERROR_FACTOR * length * growth)) ** 1.5
     atol = rtol if length >= 1.0 else rtol * length
     step = BATHE_STEP_PER_CBRT_RTOL * rtol ** (1.0 / 3.0)  # s, Bathe's step to expect
     return {"max_order": 5, "rtol": rtol, "atol": atol,

@@ -110,9 +110,11 @@ def test_fmu_inputs_get_bathe_on_any_mesh():
 
 
 def test_longer_runs_get_tighter_bathe_tolerances():
-    """The local errors add up over the run: rtol falls as T^(-3/2) beyond 1 s."""
+    """The local and phase errors add up over the run: the error factor grows as T^p beyond
+    1 s (p = BATHE_DURATION_EXPONENT), rtol falls as T^(-3 p / 2)."""
+    from ancf_core.engine.accuracy import BATHE_DURATION_EXPONENT
     one, three = bathe_settings(1e-5, 1.2, 1.0), bathe_settings(1e-5, 1.2, 3.0)
-    assert three["rtol"] == pytest.approx(one["rtol"] / 3.0**1.5)
+    assert three["rtol"] == pytest.approx(one["rtol"] / 3.0 ** (1.5 * BATHE_DURATION_EXPONENT))
     assert bathe_settings(1e-5, 1.2, 0.2) == one  # never looser than a 1 s run's
     long_run = cable(96, "solver.t_end=3.0")
     assert SolverOptions.of(long_run).rtol == pytest.approx(three["rtol"])
