@@ -33,6 +33,12 @@ The growth exponent of a method is the slope of log CPU against log n over the m
 
     python -m benchmarks.onestep_peer [--elements 6 12 24 48 96] [--repeats 3] [--json FILE]
     python -m benchmarks.onestep_peer --quick     # 6 elements, 1e-3 m only, one round, no file
+    python -m benchmarks.onestep_peer --element shear   # the shear element against the cable
+
+With ``--element shear`` or ``shear_locking_free`` the same beam with that element (no peer:
+issue 30 asks them measured against the cable's cost and their own references), each mesh's
+runs timed in the same rounds as the cable's with only ``solver.accuracy`` set; writes
+``benchmarks/data/onestep_peer_<element>.json``.
 
 Exudyn is the optional extra ``bench``. Writes ``benchmarks/data/onestep_peer.json``.
 """
@@ -71,6 +77,7 @@ RHO_INF = 0.6  # generalized-alpha's spectral radius at infinity, ours and Exudy
 ONE_STEP = ("bathe", "generalized_alpha")
 # ours with nothing set / with only solver.accuracy set: the integrator is the accuracy's choice
 IDA_DEFAULTS, IDA_ACCURACY, EXUDYN = "defaults", "accuracy only", "exudyn"
+CABLE_ACCURACY = "cable, accuracy only"  # a shear element's study: the cable on the same mesh
 METHODS = (*ONE_STEP, IDA_ACCURACY, IDA_DEFAULTS, EXUDYN)
 
 
@@ -139,24 +146,33 @@ def largest_step(rows: list[dict], target: float) -> float | None:
 
 
 # ------------------------------------------------------------------------------------ one mesh
-def study_mesh(n: int, targets, repeats: int) -> dict:
-    """Ladders, references and timed choices of one mesh of ``n`` elements."""
+def study_mesh(n: int, targets, repeats: int, element: str = "cable") -> dict:
+    """Ladders, references and timed choices of one mesh of ``n`` elements of ``element``:
+    against Exudyn for the cable; for a shear element (no peer) against the cable's own run
+    with only ``solver.accuracy`` set on the same mesh (:data:`CABLE_ACCURACY`)."""
     scene = cable_scene(n)
+    if element != "cable":
+        cable, cable_model = scene, build_model(scene)
+        scene = load_scene(CABLE_SCENE, overrides=[f"beam.elements={n}",
+                                                   f"beam.element={element}"])
     model = build_model(scene)
     rtol, atol = REF_TOL
     ref = run_ours(scene, model, rtol=rtol, atol=atol)
-    peer_ref = run_peer(scene, LADDER[0] / 2**EXUDYN_REF_K)
-    peer_check = run_peer(scene, LADDER[0] / 2 ** (EXUDYN_REF_K - 1))
-    out = {"elements": n, "references": {
-        "ours": {"setting": f"IDA rtol={rtol:g}, atol={atol:g}", "steps": ref["steps"]},
-        "exudyn": {"step_s": LADDER[0] / 2**EXUDYN_REF_K,
-                   "check_difference_m": max_distance(peer_ref["tip"], peer_check["tip"])}}}
+    out = {"elements": n, "element": element, "references": {
+        "ours": {"setting": f"IDA rtol={rtol:g}, atol={atol:g}", "steps": ref["steps"]}}}
     finest = min(targets)
     runners = {m: (lambda h, m=m: run_ours(scene, model, integrator=m, step=h,
                                            **({"rho_inf": RHO_INF} if m != "bathe" else {})))
                for m in ONE_STEP}
-    runners[EXUDYN] = lambda h: run_peer(scene, h)
-    refs = {m: ref["tip"] for m in ONE_STEP} | {EXUDYN: peer_ref["tip"]}
+    refs = {m: ref["tip"] for m in ONE_STEP}
+    if element == "cable":
+        peer_ref = run_peer(scene, LADDER[0] / 2**EXUDYN_REF_K)
+        peer_check = run_peer(scene, LADDER[0] / 2 ** (EXUDYN_REF_K - 1))
+        out["references"]["exudyn"] = {
+            "step_s": LADDER[0] / 2**EXUDYN_REF_K,
+            "check_difference_m": max_distance(peer_ref["tip"], peer_check["tip"])}
+        runners[EXUDYN] = lambda h: run_peer(scene, h)
+        refs[EXUDYN] = peer_ref["tip"]
     out["ladders"] = {m: ladder(run, refs[m], finest) for m, run in runners.items()}
     jobs = {}  # (method, target) -> (callable, reference)
     for m, run in runners.items():
@@ -168,6 +184,11 @@ def study_mesh(n: int, targets, repeats: int) -> dict:
         jobs[(IDA_ACCURACY, t)] = (lambda t=t: run_ours(scene, model, accuracy=t), ref["tip"],
                                    {"accuracy_m": t})
     jobs[(IDA_DEFAULTS, None)] = (lambda: run_ours(scene, model), ref["tip"], {})
+    if element != "cable":
+        cable_ref = run_ours(cable, cable_model, rtol=rtol, atol=atol)["tip"]
+        for t in targets:
+            jobs[(CABLE_ACCURACY, t)] = (lambda t=t: run_ours(cable, cable_model, accuracy=t),
+                                         cable_ref, {"accuracy_m": t})
     out["timed"] = _timed(jobs, repeats)
     return out
 
@@ -203,7 +224,7 @@ def exponents(meshes: list[dict], targets) -> dict:
     """Slope of log CPU against log n per method and target (None with fewer than 2 meshes)."""
     out = {}
     for t in targets:
-        for m in METHODS:
+        for m in (*METHODS, CABLE_ACCURACY):
             pts = [(mesh["elements"], r["cpu_s"]) for mesh in meshes
                    if (r := pick(mesh, m, t)) is not None]
             key = m if m == IDA_DEFAULTS else f"{m}, {t:g} m"
@@ -211,6 +232,26 @@ def exponents(meshes: list[dict], targets) -> dict:
                 n, c = np.log(np.array(pts, float)).T
                 out[key] = float(np.polyfit(n, c, 1)[0])
     return out
+
+
+def markdown_element(meshes: list[dict], targets, exps: dict) -> str:
+    """A shear element's tables, one per target: CPU (h, steps, Newton/step), and with only
+    ``solver.accuracy`` set its CPU over the cable's on the same mesh."""
+    lines = []
+    for t in targets:
+        lines += [f"\nAt {t:g} m (tip error over 1 s against the element's converged run):\n",
+                  "| elements | Bathe | gen.-alpha | accuracy only | cable, accuracy only | "
+                  "accuracy only / cable | defaults |", "|---|---|---|---|---|---|---|"]
+        for mesh in meshes:
+            cells = [_cell(pick(mesh, m, t)) for m in (*ONE_STEP, IDA_ACCURACY, CABLE_ACCURACY)]
+            alone, cable = pick(mesh, IDA_ACCURACY, t), pick(mesh, CABLE_ACCURACY, t)
+            ratio = f"{alone['cpu_s'] / cable['cpu_s']:.2f}" if alone and cable else "-"
+            lines.append(f"| {mesh['elements']} | " + " | ".join(cells) + f" | {ratio} | "
+                         f"{_cell(pick(mesh, IDA_DEFAULTS, None))} |")
+    lines += ["\nGrowth exponents of CPU with n (least squares of log CPU on log n):\n",
+              "| method | exponent |", "|---|---|"]
+    lines += [f"| {_name(k)} | {v:.2f} |" for k, v in exps.items()]
+    return "\n".join(lines)
 
 
 def markdown(meshes: list[dict], targets, exps: dict) -> str:
@@ -270,6 +311,9 @@ def main(argv=None) -> dict:
     p.add_argument("--repeats", type=int, default=None, help="timing rounds (default 3, quick 1)")
     p.add_argument("--quick", action="store_true",
                    help="6 elements, 1e-3 m only, one round; writes nothing unless --json")
+    p.add_argument("--element", default="cable", choices=("cable", "shear", "shear_locking_free"),
+                   help="the element (default cable, against Exudyn; the shear elements against "
+                        "the cable's own cost; writes data/onestep_peer_<element>.json)")
     p.add_argument("--json", default=None, help=f"default {JSON_OUT.relative_to(ROOT)}")
     args = p.parse_args(argv)
     prov = provenance.envelope(provenance.command("benchmarks.onestep_peer", argv),
@@ -280,17 +324,19 @@ def main(argv=None) -> dict:
     meshes = []
     for n in elements:
         w0 = time.perf_counter()
-        meshes.append(study_mesh(n, targets, repeats))
+        meshes.append(study_mesh(n, targets, repeats, args.element))
         meshes[-1]["wall_s"] = round(time.perf_counter() - w0, 1)
         print(f"{n} elements: {meshes[-1]['wall_s']} s", flush=True)
     exps = exponents(meshes, targets)
     info = {"settings": {"targets_m": list(targets), "ladder_s": list(LADDER), "rho_inf": RHO_INF,
-                         "repeats": repeats, "ours": "compiled, index1",
+                         "repeats": repeats, "ours": "compiled, index1", "element": args.element,
                          "exudyn": "GeneralizedAlpha, modified Newton, EigenSparse, index 3"},
             "meshes": meshes, "exponents": exps}
-    text = markdown(meshes, targets, exps)
+    text = (markdown if args.element == "cable" else markdown_element)(meshes, targets, exps)
     print(text)
-    path = provenance.output(args.json, JSON_OUT, args.quick)
+    default = JSON_OUT if args.element == "cable" else JSON_OUT.with_name(
+        f"onestep_peer_{args.element}.json")
+    path = provenance.output(args.json, default, args.quick)
     if path:
         info["markdown"] = text
         provenance.write_json(path, info, prov)
