@@ -341,15 +341,15 @@ def test_the_linear_optimum_brings_the_modal_model_to_rest_at_the_target():
     assert np.max(np.abs(slopes)) < 1e-6 * np.linalg.norm(tau) * np.sqrt(T)
 
 
-def test_a_failed_start_is_restarted_from_the_linear_optimum_and_reported():
+def test_a_failed_start_is_restarted_from_the_other_guess_and_reported():
     """With 3 IPOPT iterations allowed neither start can converge: the call says so, reports
-    both starts in order, counts the iterations of both, and still returns a re-simulated
-    result."""
+    both starts in order (the cable's: the linear modal optimum, then the sine), counts the
+    iterations of both, and still returns a re-simulated result."""
     from ancf_core.control.rest_to_rest import rest_to_rest
 
     r = rest_to_rest(arm.arm_scene("cable", 2), np.pi / 2, 0.22, intervals=10, degree=3,
                      ipopt={"ipopt.max_iter": 3})
     assert not r.converged and r.status == "Maximum_Iterations_Exceeded"
-    assert [s[0] for s in r.starts] == ["sine", "linear"]
+    assert [s[0] for s in r.starts] == ["linear", "sine"]
     assert r.iterations == sum(s[1] for s in r.starts) == 6
     assert np.isfinite(r.residual_vibration)

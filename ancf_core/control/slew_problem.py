@@ -78,20 +78,19 @@ class SlewProblem:
 
     def solve(self) -> RestToRest:
         """Solve ``opti`` as it is now (IPOPT, the options set on the problem), from its
-        initial guess, once more from the linear modal optimum if that fails, and check the
-        result by re-simulation (:class:`RestToRest`)."""
+        initial guess, once more from the other start (:func:`first_start`) if that fails,
+        and check the result by re-simulation (:class:`RestToRest`)."""
         s = self._setup
         start, cpu = time.perf_counter(), time.process_time()
         solver, bounds = _solver(self)
         x0 = np.array(self.opti.value(self.opti.x, self.opti.initial())).ravel()
         tr: Transcription = s["transcription"]
         starts = []
-        for name in ("sine", "linear"):
-            if name == "linear":
-                guess = linear_optimum(tr.ocp, s["angle"], tr.T, tr.N)
-                if s["bound"] is not None:
-                    guess = np.clip(guess, -s["bound"], s["bound"])
-                x0[: tr.n_vars] = initial_guess(tr, s["stepper"], guess)
+        order = (s["first"], "sine" if s["first"] == "linear" else "linear")
+        for name in order:
+            if name != s["first"]:
+                x0[: tr.n_vars] = initial_guess(tr, s["stepper"],
+                                                _guess(name, tr, self.t, s["angle"], s["bound"]))
             sol = solver(x0=x0, **bounds)
             stats = solver.stats()
             starts.append((name, int(stats["iter_count"]), stats["return_status"]))
@@ -134,17 +133,42 @@ def slew_problem(scene, angle: float, duration: float, *, torque_bound: float | 
         options = SolverOptions.of(scene, compiled=compiler() is not None)
     stepper = Stepper(ocp.model, options)
     t = np.linspace(0.0, duration, N + 1)
-    guess = sine_torque(t, duration, I_pin, angle)
-    if torque_bound is not None:
-        guess = np.clip(guess, -torque_bound, torque_bound)
-    opti.set_initial(ca.vertcat(tr.V, tr.U), initial_guess(tr, stepper, guess))
+    first = first_start(scene.beam.element)
+    opti.set_initial(ca.vertcat(tr.V, tr.U),
+                     initial_guess(tr, stepper, _guess(first, tr, t, angle, torque_bound)))
     opti.solver("ipopt", {**IPOPT, **(ipopt or {})})
     setup = {"transcription": tr, "stepper": stepper, "rigid": rigid, "scene": scene,
              "angle": angle, "bound": torque_bound, "ipopt": {**IPOPT, **(ipopt or {})},
+             "first": first,
              "build_wall": time.perf_counter() - build_wall,
              "build_cpu": time.process_time() - build_cpu}
     return SlewProblem(opti=opti, t=t, torque=tr.torque, tip=tr.tip, states=tr.states,
                        held_modes=tr.modes, cost_scale=rigid.cost, _setup=setup)
+
+
+def first_start(element: str) -> str:
+    """The torque IPOPT starts from for a beam of ``element``: ``"linear"``, the optimum of the
+    linear modal model (:func:`ancf_core.control.slew_torques.linear_optimum`), for the cable, whose
+    bending that model is; ``"sine"``, the rigid slew's sine torque, for the shear elements,
+    whose sections it holds quasi-static. On the cable arm (90 degrees in 0.22 s) the linear
+    start reached the same optimum in 7 iterations and 136 s CPU on 16 elements against 51 and
+    2979 s from the sine (from its 1.6x the optimal cost the filter cut the Newton steps to
+    1/128-1/64, and the watchdog's full step landed at infeasibility 5e2, the Hessian then
+    regularised to 1e13-1e15), 25 s against 51 s on 8 elements; on the 2-element shear arm
+    the linear guess costs less than the optimum (1.064 against 1.169) and took 137 iterations
+    and 79 s against 28 and 17 s (``python -m benchmarks.ocp_scaling``; scratch runs of the
+    same call with either start first)."""
+    return "sine" if element_type(element).deformable_section else "linear"
+
+
+def _guess(name: str, tr: Transcription, t: np.ndarray, angle: float, bound) -> np.ndarray:
+    """The torque (N m) at the grid times ``t`` (s) of the start ``name`` ("sine" or
+    "linear"), clipped to ``bound`` (N m) when there is one."""
+    if name == "sine":
+        guess = sine_torque(t, tr.T, pin_inertia(tr.ocp), angle)
+    else:
+        guess = linear_optimum(tr.ocp, angle, tr.T, tr.N)
+    return guess if bound is None else np.clip(guess, -bound, bound)
 
 
 def _solver(prob: SlewProblem):

@@ -46,8 +46,10 @@ def cable(elements: int):
 
 def test_the_problem_is_an_opti_with_the_transcription_set():
     """Built, not solved: the grid, the torque zero at both ends, the tip at the rest start, the
-    initial guess dynamically feasible (the polished sine) and the objective scaled by the rigid
-    optimum (the sine costs 2 pi^2 / 12 = 1.645 of it: int sin^2 against the ramp's)."""
+    initial guess dynamically feasible (the cable's first start: the linear modal optimum,
+    polished) and the objective scaled by the rigid optimum (the linear optimum costs more than
+    the rigid arm's, which ignores the modes it holds, and less than the sine's 2 pi^2 / 12 =
+    1.645)."""
     prob = slew_problem(cable(2), np.pi / 2, 0.22, intervals=10, degree=3)
     opti = prob.opti
     assert isinstance(opti, ca.Opti) and isinstance(prob.torque, ca.MX)
@@ -57,16 +59,17 @@ def test_the_problem_is_an_opti_with_the_transcription_set():
     guess = opti.initial()
     tau = np.array(opti.value(prob.torque, guess)).ravel()
     assert tau[0] == tau[-1] == 0.0
-    # the tip at t = 0 is the scene's (L, 0) exactly; at T the sine guess has turned it near
-    # the target (1e-2 m: the first mode's ring), not at it
+    # the tip at t = 0 is the scene's (L, 0) exactly; at T the linear guess has turned it near
+    # the target (5.1e-2 m measured: the linear model's error on a 90 degree slew), not at it
     tip = np.array(opti.value(prob.tip, guess))
     np.testing.assert_allclose(tip[:, 0], [1.0, 0.0], atol=1e-12)
     assert np.hypot(tip[0, -1], tip[1, -1] - 1.0) < 0.1
     # 1e-6: the Newton polish's tolerance (1e-8 on scaled rows) and the terminal rows' share
     g = np.array(opti.value(opti.g, guess)).ravel()
     assert np.abs(g[: len(g) - 2 * len(prob.held_modes)]).max() < 1e-6
-    # the sine through 10 intervals, linear in between: measured 1.540, below the sine's own
-    assert 1.4 < float(opti.value(opti.f, guess)) < 1.645
+    # the linear optimum through 10 intervals: measured 1.234; above the rigid optimum (1),
+    # below the sine's 1.645
+    assert 1.0 < float(opti.value(opti.f, guess)) < 1.645
 
 
 def test_rest_to_rest_is_the_problem_solved():
