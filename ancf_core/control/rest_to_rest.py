@@ -64,8 +64,9 @@ def rest_to_rest(scene, angle: float, duration: float, *, torque_bound: float | 
     until the grid holds every mode the torque excites; a forced grid that leaves such a mode
     free gives a warning naming it and its expected residual) of Radau IIA of ``degree``
     (default :data:`DEGREE`); ``ipopt`` adds or overrides options of :data:`IPOPT` (for both
-    starts: if IPOPT fails from the first guess, :func:`ancf_core.control.slew_problem.first_start`'s,
-    it starts once more from the other; ``RestToRest.starts`` says which ran).
+    starts: if IPOPT fails from the first guess
+    (:func:`ancf_core.control.slew_problem.first_start`), it starts once more from the other;
+    ``RestToRest.starts`` says which ran).
     ``options``: tolerances and order of the re-simulations that check the result (default
     the scene's ``[solver]``, compiled when a C compiler is found).
     Raises ValueError for a task the rigid arm cannot do within the bound.
