@@ -248,10 +248,7 @@ def markdown_element(meshes: list[dict], targets, exps: dict) -> str:
             ratio = f"{alone['cpu_s'] / cable['cpu_s']:.2f}" if alone and cable else "-"
             lines.append(f"| {mesh['elements']} | " + " | ".join(cells) + f" | {ratio} | "
                          f"{_cell(pick(mesh, IDA_DEFAULTS, None))} |")
-    lines += ["\nGrowth exponents of CPU with n (least squares of log CPU on log n):\n",
-              "| method | exponent |", "|---|---|"]
-    lines += [f"| {_name(k)} | {v:.2f} |" for k, v in exps.items()]
-    return "\n".join(lines)
+    return "\n".join(lines + _exponent_lines(exps))
 
 
 def markdown(meshes: list[dict], targets, exps: dict) -> str:
@@ -275,10 +272,14 @@ def markdown(meshes: list[dict], targets, exps: dict) -> str:
                 if alone and peer else "-")
             lines.append(f"| {mesh['elements']} | " + " | ".join(cells) + f" | {ratio} | "
                          f"{alone_ratio} | {_cell(pick(mesh, IDA_DEFAULTS, None))} |")
-    lines += ["\nGrowth exponents of CPU with n (least squares of log CPU on log n):\n",
-              "| method | exponent |", "|---|---|"]
-    lines += [f"| {_name(k)} | {v:.2f} |" for k, v in exps.items()]
-    return "\n".join(lines)
+    return "\n".join(lines + _exponent_lines(exps))
+
+
+def _exponent_lines(exps: dict) -> list[str]:
+    """The growth exponents' table (:func:`exponents`) as Markdown lines."""
+    return ["\nGrowth exponents of CPU with n (least squares of log CPU on log n):\n",
+            "| method | exponent |", "|---|---|",
+            *(f"| {_name(k)} | {v:.2f} |" for k, v in exps.items())]
 
 
 def _name(key: str) -> str:

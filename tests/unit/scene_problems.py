@@ -8,9 +8,10 @@ import pytest
 from ancf_core.scene import SceneError, load_scene_mapping, parse_scene
 
 
-def problems_of(edit) -> list[str]:
-    """The problems of the default scene mapping after ``edit(mapping)`` changed it."""
-    mapping = load_scene_mapping(None)
+def problems_of(edit, path=None) -> list[str]:
+    """The problems of the scene mapping of ``path`` (default: the embedded scene) after
+    ``edit(mapping)`` changed it."""
+    mapping = load_scene_mapping(path)
     edit(mapping)
     with pytest.raises(SceneError) as info:
         parse_scene(mapping)

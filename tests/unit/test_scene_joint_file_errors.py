@@ -16,7 +16,7 @@ from ancf_core.scene import (
     load_scene_mapping, parse_scene,
 )
 
-from .scene_problems import assert_reported
+from .scene_problems import assert_reported, problems_of
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -31,11 +31,7 @@ SLIDER_CRANK = ROOT / "examples" / "scenes" / "slider_crank.toml"
 
 def crank_problems(edit) -> list[str]:
     """The problems of the slider-crank scene mapping after ``edit(mapping)``."""
-    mapping = load_scene_mapping(SLIDER_CRANK)
-    edit(mapping)
-    with pytest.raises(SceneError) as info:
-        parse_scene(mapping)
-    return info.value.problems
+    return problems_of(edit, SLIDER_CRANK)
 
 
 def joint_setter(i: int, **values):
