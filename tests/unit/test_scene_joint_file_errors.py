@@ -12,8 +12,7 @@ from pathlib import Path
 import pytest
 
 from ancf_core.scene import (
-    BeamSpec, JointSpec, Scene, SceneError, default_scene, dump_scene, load_scene,
-    load_scene_mapping, parse_scene,
+    BeamSpec, JointSpec, Scene, SceneError, default_scene, dump_scene, load_scene, parse_scene,
 )
 
 from .scene_problems import assert_reported, problems_of
