@@ -73,7 +73,10 @@ def bundle_in_use():
     Scanning all of ``sys.modules`` cost 0.25 ms a call, twice a step: 1 ms steps then cost 8x
     the stepping in a fresh host. The host's modules of our packages are looked up again only
     when the host imported something since the last callback, and the modules a callback
-    imported are looked for only when ``sys.modules`` grew during it.
+    imported are looked for only when ``sys.modules`` grew during it. Even so the swap of ~50
+    modules cost 33 of the 70 us of a held 1 ms step in fmpy, so the stepping callbacks
+    (``do_step``, the outputs' refresh), which import nothing, go without it
+    (tests/fmu/test_stepping_imports.py holds them to that).
     """
     if not _ISOLATED or _SCAN["depth"]:  # not a bundle, or already in use (nested callbacks)
         yield

@@ -314,11 +314,12 @@ class AncfBeam(Fmi2Slave):
             self.log(f"doStep refused: {refusal}", Fmi2Status.error)
             return True
         try:
-            with self._bundle.bundle_in_use():
-                restarts = self.stepper.restarts
-                self.stepper.step(step_size, self._inputs() if self._inputs_changed else None)
-                self._inputs_changed = False
-                self._publish()
+            # without bundle_in_use: stepping imports nothing (tests/fmu/test_stepping_imports.py)
+            # and the swap of ~50 modules cost a third of a held 1 ms step (docs/fmu.md)
+            restarts = self.stepper.restarts
+            self.stepper.step(step_size, self._inputs() if self._inputs_changed else None)
+            self._inputs_changed = False
+            self._publish()
             if self.stepper.restarts != restarts:
                 self.log(f"integrator (re)started at t = {current_time}", Fmi2Status.ok,
                          "logRestarts")
@@ -346,11 +347,11 @@ class AncfBeam(Fmi2Slave):
         return [float(self.values[d.name]) for d in self.stepper.model.inputs]
 
     def _publish(self) -> None:
-        """Outputs at the current state with the inputs set now."""
-        with self._bundle.bundle_in_use():
-            if self._inputs_changed:
-                self.stepper.set_inputs(self._inputs())
-            y = self.stepper.outputs()
+        """Outputs at the current state with the inputs set now (imports nothing: no
+        bundle_in_use, as in :meth:`do_step`)."""
+        if self._inputs_changed:
+            self.stepper.set_inputs(self._inputs())
+        y = self.stepper.outputs()
         for name, value in zip(self.stepper.model.output_names[1:], y[1:]):
             self.values[name] = float(value)
         self._inputs_changed = False
