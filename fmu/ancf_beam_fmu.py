@@ -302,6 +302,7 @@ class AncfBeam(Fmi2Slave):
                 scene, integrator=self._chosen.get("integrator"))  # whatever rtol is set to
             self.stepper = mods["ancf_core.engine.stepper"].Stepper(model, options,
                                                                    shipped=shipped)
+            self._published = model.output_names[1:]  # _publish's, every step
             self._built_from = scene
             self._publish()
 
@@ -352,8 +353,8 @@ class AncfBeam(Fmi2Slave):
         if self._inputs_changed:
             self.stepper.set_inputs(self._inputs())
         y = self.stepper.outputs()
-        for name, value in zip(self.stepper.model.output_names[1:], y[1:]):
-            self.values[name] = float(value)
+        for name, value in zip(self._published, y[1:].tolist()):
+            self.values[name] = value
         self._inputs_changed = False
 
     def terminate(self):
