@@ -133,6 +133,8 @@ class CompiledDriver:
         self._y_ptr, self._yp_ptr = self._y.ctypes.data, self._yp.ctypes.data
         self._t_ref = ctypes.byref(self._t)
         self._counts = np.zeros(len(self.STAT_NAMES), dtype=np.int_)
+        self._u = np.zeros(n_p)  # set_p's, its address taken once too (an input change a step)
+        self._u_ptr = self._u.ctypes.data
         return lib
 
     def _call(self, name: str, argtypes, restype=ctypes.c_int):
@@ -164,18 +166,14 @@ class CompiledDriver:
             self._free(self._h)
             self._h = None
 
-    def _parameters(self, u: np.ndarray) -> np.ndarray:
-        """u as the contiguous vector of ``self._np`` values the C side reads."""
-        u = np.ascontiguousarray(u, float).ravel()
+    def set_p(self, u: np.ndarray) -> None:
+        """The model's parameter vector u (units of ``model.u_names``) from now on."""
+        u = np.asarray(u, float).ravel()
         if u.size != self._np:  # the C side would read or write past the vector
             raise ValueError(f"parameter vector u: {u.size} values, the compiled model expects "
                              f"{self._np}")
-        return u
-
-    def set_p(self, u: np.ndarray) -> None:
-        """The model's parameter vector u (units of ``model.u_names``) from now on."""
-        u = self._parameters(u)
-        self._set_p(self._h, u.ctypes.data, self._np)
+        self._u[:] = u
+        self._set_p(self._h, self._u_ptr, self._np)
 
     def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:
         """(Re)start at t (s) from consistent (y, y')."""

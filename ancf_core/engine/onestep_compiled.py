@@ -27,12 +27,11 @@ class CompiledOneStep(CompiledDriver):
     STAT_NAMES = STAT_NAMES
 
     def __init__(self, library: str, settings, n: int, n_p: int):
-        lib = self._open(library, n, n_p)
+        self._open(library, n, n_p)
         dbl, ptr, i32 = ctypes.c_double, ctypes.c_void_p, ctypes.c_int
         self._create.argtypes = [i32, i32, i32, dbl, ptr, ptr, i32, ptr, ptr, i32, i32, ptr,
                                  dbl, ctypes.c_long, i32, ctypes.c_char_p, i32]
-        lib.ancf_onestep_consistent.argtypes = [ptr, dbl, ptr, ptr]
-        lib.ancf_onestep_consistent.restype = i32
+        self._consistent = self._call("consistent", [ptr, dbl, ptr, ptr])
         atol = self._atol(settings)
         alg, pos, vel = (_int_array(settings.algebraic), _int_array(settings.positions),
                          _int_array(settings.velocities))
@@ -49,10 +48,10 @@ class CompiledOneStep(CompiledDriver):
         """(flag, y, yp): y' (differential unknowns) and the multipliers consistent at t (s)
         with the parameters set last, positions and velocities kept; the integrator goes on
         from them (:meth:`PythonOneStep.consistent`)."""
-        y = np.array(y, float).ravel()
-        yp = np.array(yp, float).ravel()
+        y, yp = np.asarray(y, float).ravel(), np.asarray(yp, float).ravel()
         if y.size != self._n or yp.size != self._n:
             raise ValueError(f"state: y has {y.size} and yp {yp.size} values, the compiled "
                              f"model expects {self._n}")
-        flag = self._lib.ancf_onestep_consistent(self._h, t, y.ctypes.data, yp.ctypes.data)
-        return flag, y, yp
+        self._y[:], self._yp[:] = y, yp  # solve's buffers: their addresses are taken once
+        flag = self._consistent(self._h, t, self._y_ptr, self._yp_ptr)
+        return flag, self._y.copy(), self._yp.copy()

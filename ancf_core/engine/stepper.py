@@ -174,8 +174,9 @@ class Stepper:
         if not np.array_equal(inputs, self._u[: self._n_in]):
             if self._jump_in_place and not self._fresh:
                 self._u[: self._n_in] = inputs
-                self._consistent_in_place()
-            elif self.restart_on_input_change and not self._fresh:
+                self._consistent_in_place()  # the integrator has u now: not dirty
+                return
+            if self.restart_on_input_change and not self._fresh:
                 e, v = self.coordinates()
                 self._u[: self._n_in] = inputs
                 self._set_coordinates(e, v)
