@@ -33,11 +33,10 @@ import casadi as ca
 import numpy as np
 
 from ancf_core.control.resimulation import residual_vibration, resimulate
-from ancf_core.control.shooting import SHOOTING_IPOPT, shooting_integrator
 from ancf_core.control.slew_torques import MODE_CUTOFF, rigid_optimum, sine_torque
 from ancf_core.engine.options import SolverOptions
 from ancf_core.engine.stepper import Stepper
-from ancf_core.ocp import ocp_model, pin_inertia
+from ancf_core.ocp import SHOOTING_IPOPT, ocp_model, pin_inertia, shooting_integrator
 from ancf_core.scene import load_scene
 
 from benchmarks import provenance
