@@ -49,7 +49,7 @@ SUBSTEPS = 10  # the re-simulation's steps an interval
 
 def solve(intervals: int) -> dict:
     """The shooting NLP on ``intervals`` intervals: IPOPT's status, iterations, CPU (s), the
-    final constraint violation (scaled), int tau^2 over the rigid optimum's, the residual
+    final constraint violation (IPOPT's inf_pr, of the scaled rows), int tau^2 over the rigid optimum's, the residual
     vibrations (m) of the optimum and of the rigid optimum re-simulated."""
     scene = load_scene(SCENE, overrides=["beam.elements=2"])
     m = ocp_model(scene, coordinates="polar")
@@ -93,7 +93,7 @@ def solve(intervals: int) -> dict:
     rigid_residual = residual_vibration(resimulate(stepper, rigid, h / SUBSTEPS), target)
     return {"intervals": N, "status": stats["return_status"], "iterations": stats["iter_count"],
             "cpu_s": cpu, "wall_s": wall, "held_modes": len(omega),
-            "constraint_violation": float(np.max(np.abs(sol.value(opti.g)))),
+            "constraint_violation": float(stats["iterations"]["inf_pr"][-1]),
             "objective": float(h * np.sum(torque**2) / cost), "residual_m": optimal,
             "rigid_residual_m": rigid_residual, "ratio": rigid_residual / optimal}
 
