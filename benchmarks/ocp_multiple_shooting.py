@@ -16,11 +16,12 @@ simulated by the same integrator as the guess, IPOPT with ``SHOOTING_IPOPT``
 (:mod:`ancf_core.control.shooting`). The optimum is re-simulated by the project's integrator
 (10 substeps an interval) for its residual vibration, against the rigid optimum's.
 
-    python -m benchmarks.ocp_multiple_shooting [--intervals 10] [--json FILE]
+    python -m benchmarks.ocp_multiple_shooting [--intervals 10] [--strict] [--json FILE]
     python -m benchmarks.ocp_multiple_shooting --markdown   # the table of the stored data
 
 About 5 minutes (31 IPOPT iterations of ~10 s: ten interval Jacobians of ~0.5 s each).
-Writes ``benchmarks/data/ocp_multiple_shooting.json``.
+Writes ``benchmarks/data/ocp_multiple_shooting.json`` (``--strict``: IPOPT's tol 1e-6 without
+its acceptable level, at most 40 iterations, ``ocp_multiple_shooting_strict.json``).
 """
 
 from __future__ import annotations
@@ -43,11 +44,15 @@ from benchmarks import provenance
 
 SCENE = provenance.ROOT / "examples" / "scenes" / "flexible_arm_cable.toml"
 DATA = provenance.DATA / "ocp_multiple_shooting.json"
+DATA_STRICT = provenance.DATA / "ocp_multiple_shooting_strict.json"
 ANGLE, T = np.radians(60.0), 0.2  # rad, s: the issue's task
 SUBSTEPS = 10  # the re-simulation's steps an interval
 
 
-def solve(intervals: int) -> dict:
+STRICT = {"acceptable_iter": 0, "max_iter": 40}  # --strict: IPOPT's tol only, 40 iterations
+
+
+def solve(intervals: int, strict: bool = False) -> dict:
     """The shooting NLP on ``intervals`` intervals: IPOPT's status, iterations, CPU (s), the
     final constraint violation (IPOPT's inf_pr, of the scaled rows), int tau^2 over the rigid optimum's, the residual
     vibrations (m) of the optimum and of the rigid optimum re-simulated."""
@@ -74,8 +79,8 @@ def solve(intervals: int) -> dict:
     opti.minimize(h * ca.sumsqr(u) / cost)
     opti.set_initial(xs, np.array(guess).T / scale[:, None])
     opti.set_initial(us, tau / u_scale)
-    opti.solver("ipopt", {"print_time": False}, {**SHOOTING_IPOPT, "print_level": 0,
-                                                 "sb": "yes"})
+    opti.solver("ipopt", {"print_time": False}, {**SHOOTING_IPOPT, **(STRICT if strict else {}),
+                                                 "print_level": 0, "sb": "yes"})
     cpu, wall = time.process_time(), time.time()
     try:
         sol = opti.solve()
@@ -91,7 +96,7 @@ def solve(intervals: int) -> dict:
     rigid = rigid_optimum(inertia, ANGLE, T).torque(
         (np.arange(N * SUBSTEPS) + 0.5) * h / SUBSTEPS)
     rigid_residual = residual_vibration(resimulate(stepper, rigid, h / SUBSTEPS), target)
-    return {"intervals": N, "status": stats["return_status"], "iterations": stats["iter_count"],
+    return {"intervals": N, "strict": strict, "status": stats["return_status"], "iterations": stats["iter_count"],
             "cpu_s": cpu, "wall_s": wall, "held_modes": len(omega),
             "constraint_violation": float(stats["iterations"]["inf_pr"][-1]),
             "objective": float(h * np.sum(torque**2) / cost), "residual_m": optimal,
@@ -116,19 +121,21 @@ def main(argv=None) -> list:
     p.add_argument("--intervals", type=int, nargs="*", default=[10])
     p.add_argument("--json", default=None, help="default benchmarks/data/ocp_multiple_shooting.json")
     p.add_argument("--markdown", action="store_true", help="the table of the stored data")
+    p.add_argument("--strict", action="store_true",
+                   help="IPOPT's tol without the acceptable level, 40 iterations at most")
     args = p.parse_args(argv)
     if args.markdown:
-        rows = json.loads(DATA.read_text())["rows"]
+        rows = json.loads((DATA_STRICT if args.strict else DATA).read_text())["rows"]
         print(markdown(rows))
         return rows
     bad = [n for n in args.intervals if n < 2]
     if bad:
         p.error(f"--intervals {bad[0]}: at least 2")
     prov = provenance.envelope(provenance.command("benchmarks.ocp_multiple_shooting", argv))
-    path = provenance.output(args.json, DATA)
+    path = provenance.output(args.json, DATA_STRICT if args.strict else DATA)
     rows = []
     for n in args.intervals:
-        rows.append(solve(n))
+        rows.append(solve(n, args.strict))
         r = rows[-1]
         print(f"{n} intervals: {r['status']}, {r['iterations']} iterations, CPU {r['cpu_s']:.0f} s,"
               f" {r['ratio']:.0f}x less vibration than the rigid optimum", flush=True)
