@@ -315,8 +315,7 @@ class AncfBeam(Fmi2Slave):
             self.log(f"doStep refused: {refusal}", Fmi2Status.error)
             return True
         try:
-            # without bundle_in_use: stepping imports nothing (tests/fmu/test_stepping_imports.py)
-            # and the swap of ~50 modules cost a third of a held 1 ms step (docs/fmu.md)
+            # no bundle_in_use (a third of a held 1 ms step): tests/fmu/test_stepping_imports.py
             restarts = self.stepper.restarts
             self.stepper.step(step_size, self._inputs() if self._inputs_changed else None)
             self._inputs_changed = False
@@ -348,8 +347,7 @@ class AncfBeam(Fmi2Slave):
         return [float(self.values[d.name]) for d in self.stepper.model.inputs]
 
     def _publish(self) -> None:
-        """Outputs at the current state with the inputs set now (imports nothing: no
-        bundle_in_use, as in :meth:`do_step`)."""
+        """Outputs at the current state with the inputs set now; no bundle_in_use (do_step)."""
         if self._inputs_changed:
             self.stepper.set_inputs(self._inputs())
         y = self.stepper.outputs()
