@@ -95,3 +95,25 @@ def project_warnings_are_errors(request, caplog):
     if ours:
         pytest.fail("the project warned: " + " | ".join(r.getMessage()[:300] for r in ours),
                     pytrace=False)
+
+
+# The 2-element cable arm of issue 32's task (examples/scenes/flexible_arm_cable.toml), shared by
+# the OCP tests of several folders; imports inside, so that collecting other tests stays light.
+import pytest  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def cable_arm():
+    """The scene: the cable arm with 2 elements."""
+    from ancf_core.scene import load_scene
+
+    return load_scene(CHECKOUT / "examples" / "scenes" / "flexible_arm_cable.toml",
+                      overrides=["beam.elements=2"])
+
+
+@pytest.fixture(scope="session")
+def cable_arm_polar(cable_arm):
+    """Its OCP model in polar coordinates (explicit form)."""
+    from ancf_core.ocp import ocp_model
+
+    return ocp_model(cable_arm, coordinates="polar")

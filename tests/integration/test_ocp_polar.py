@@ -12,8 +12,6 @@ is the Cartesian one in other coordinates, and another tool (rockit) converges o
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import casadi as ca
 import numpy as np
 import pytest
@@ -23,20 +21,18 @@ from ancf_core.control.slew_torques import MODE_CUTOFF, rigid_optimum, sine_torq
 from ancf_core.engine.options import SolverOptions
 from ancf_core.engine.stepper import Stepper
 from ancf_core.ocp import ocp_model, pin_inertia, rigid_rotation
-from ancf_core.scene import load_scene
 
-SCENE = Path(__file__).resolve().parents[2] / "examples" / "scenes" / "flexible_arm_cable.toml"
 ANGLE, T = np.radians(60.0), 0.2
 
 
 @pytest.fixture(scope="module")
-def scene():
-    return load_scene(SCENE, overrides=["beam.elements=2"])
+def scene(cable_arm):  # tests/conftest.py's, shared with tests/unit/test_shooting.py
+    return cable_arm
 
 
 @pytest.fixture(scope="module")
-def polar(scene):
-    return ocp_model(scene, coordinates="polar")
+def polar(cable_arm_polar):
+    return cable_arm_polar
 
 
 def test_the_polar_ode_is_the_cartesian_one_in_other_coordinates(polar, scene):

@@ -13,8 +13,6 @@ in u against central differences of the map, and its refusals.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -22,31 +20,19 @@ from ancf_core.control.shooting import shooting_integrator
 from ancf_core.engine.options import SolverOptions
 from ancf_core.engine.stepper import Stepper
 from ancf_core.ocp import ocp_model
-from ancf_core.scene import load_scene
 
-SCENE = Path(__file__).resolve().parents[2] / "examples" / "scenes" / "flexible_arm_cable.toml"
 H, TAU = 0.02, 2.0  # s, N m
 
 
-@pytest.fixture(scope="module")
-def scene():
-    return load_scene(SCENE, overrides=["beam.elements=2"])
-
-
-@pytest.fixture(scope="module")
-def polar(scene):
-    return ocp_model(scene, coordinates="polar")
-
-
-def test_one_interval_is_the_projects_integration_in_polar_coordinates(polar, scene):
+def test_one_interval_is_the_projects_integration_in_polar_coordinates(cable_arm_polar, cable_arm):
     """Positions (lengths over l, angles) and rates after h from rest under a held torque."""
-    phi = shooting_integrator(polar, H)
-    x0 = np.asarray(polar.x_rest, float).ravel()
+    phi = shooting_integrator(cable_arm_polar, H)
+    x0 = np.asarray(cable_arm_polar.x_rest, float).ravel()
     xf = np.array(phi(x0=x0, u=TAU)["xf"]).ravel()
-    stepper = Stepper(polar.model, SolverOptions.of(scene, integrator="ida"))
+    stepper = Stepper(cable_arm_polar.model, SolverOptions.of(cable_arm, integrator="ida"))
     stepper.step(H, [TAU])
     e, v = stepper.coordinates()
-    x_ref = np.array(polar.state(e, v)).ravel()
+    x_ref = np.array(cable_arm_polar.state(e, v)).ravel()
     nq = len(x0) // 2
     # both integrators at about 1e-6 of the state: the arm turns by 0.2 rad and its rates
     # reach ~20 m/s, so 1e-5 rad and 1e-4 m/s are ten times their tolerances
@@ -55,15 +41,15 @@ def test_one_interval_is_the_projects_integration_in_polar_coordinates(polar, sc
     assert np.abs(xf[nq:]).max() > 0.1  # it moved
 
 
-def test_the_torque_sensitivity_is_the_maps_derivative(polar):
+def test_the_torque_sensitivity_is_the_maps_derivative(cable_arm_polar):
     """d xf / d u by CVODES' staggered sensitivities at the default tolerances against a
     central difference of the map at reltol 1e-10 (step 1e-3 N m: truncation ~1e-6 of the
     derivative, integration noise ~1e-10 x 20 m/s / 2e-3 N m = 1e-6; at the default reltol
     1e-6 the noise alone would be 1e-2, measured 1.8 % off)."""
-    x0 = np.asarray(polar.x_rest, float).ravel()
-    jac = shooting_integrator(polar, H).factory("dxf_du", ["x0", "u"], ["jac:xf:u"])
+    x0 = np.asarray(cable_arm_polar.x_rest, float).ravel()
+    jac = shooting_integrator(cable_arm_polar, H).factory("dxf_du", ["x0", "u"], ["jac:xf:u"])
     d = np.array(jac(x0, TAU)).ravel()
-    tight = shooting_integrator(polar, H, reltol=1e-10, abstol=1e-12)
+    tight = shooting_integrator(cable_arm_polar, H, reltol=1e-10, abstol=1e-12)
     du = 1e-3
     fd = (np.array(tight(x0=x0, u=TAU + du)["xf"]).ravel()
           - np.array(tight(x0=x0, u=TAU - du)["xf"]).ravel()) / (2 * du)
@@ -73,9 +59,9 @@ def test_the_torque_sensitivity_is_the_maps_derivative(polar):
     np.testing.assert_allclose(d, fd, rtol=1e-3, atol=1e-3 * np.abs(fd).max())
 
 
-def test_refusals_name_what_is_wrong(scene, polar):
-    implicit = ocp_model(scene, coordinates="polar", form="implicit")
+def test_refusals_name_what_is_wrong(cable_arm, cable_arm_polar):
+    implicit = ocp_model(cable_arm, coordinates="polar", form="implicit")
     with pytest.raises(ValueError, match="explicit"):
         shooting_integrator(implicit, H)
     with pytest.raises(ValueError, match="h=0.0"):
-        shooting_integrator(polar, 0.0)
+        shooting_integrator(cable_arm_polar, 0.0)
