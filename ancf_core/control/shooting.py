@@ -8,7 +8,7 @@ interval map and the IPOPT options with which a user's shooting NLP converges on
     min h sum u_k^2    terminal modes of x_N = 0
 
 The stiff axial and stretch modes (8e3-1e5 rad/s) rule out explicit integrators; CVODES (BDF,
-variable step) takes them, at 100-270 steps per 10 ms interval. What the NLP then sees is the
+variable step) takes them, at about 170 steps per 10 ms interval. What the NLP then sees is the
 integrator's tolerance: its continuity rows cannot be met better than about the integration
 error (the constraint violation stalled at 1.4e-5, scaled, with reltol 1e-6), so IPOPT stops at
 its acceptable level (:data:`SHOOTING_IPOPT`), which the re-simulation by the project's own
@@ -21,9 +21,10 @@ import casadi as ca
 
 SHOOTING_RELTOL = 1e-6
 """CVODES' relative tolerance of :func:`shooting_integrator`. Measured on the 2-element cable
-arm (60 degrees in 0.2 s, 10 intervals): one interval's Jacobian (21 states, 1 control) by
-forward sensitivities costs 0.46 s at this tolerance and abstol 1e-8 with staggered
-sensitivities, 0.67 s simultaneous at abstol 1e-10, 0.21 s at reltol 1e-4, abstol 1e-6."""
+arm (60 degrees in 0.2 s): the Jacobian (21 states, 1 control) of a 10 ms interval by forward
+sensitivities costs 0.31 s at this tolerance and abstol 1e-8 (0.43 s for 20 ms), staggered or
+simultaneous alike; 0.46-0.67 s at abstol 1e-10; about 0.2 s at reltol 1e-4, abstol 1e-6 (least
+of 3 CPU timings beside another job; benchmarks.ocp_multiple_shooting times the whole solve)."""
 
 SHOOTING_ABSTOL = 1e-8
 """CVODES' absolute tolerance (units of the state: m and rad for the positions, m/s for the
@@ -36,9 +37,10 @@ SHOOTING_IPOPT = {"hessian_approximation": "limited-memory", "tol": 1e-6,
 needs the integrator's second-order sensitivities), the acceptable level at 1e-4 because the
 continuity rows carry the integration error, and the filter and pivot settings the library's
 collocation needs as well (``ancf_core.control.transcription``). Measured on the issue's task:
-Solve_Succeeded was never reached at tol 1e-6 (the line search backtracked 10 times at a
-constraint violation of 1.4e-5 from iteration 33 on); with these options "Solved To
-Acceptable Level" after 31 iterations (``python -m benchmarks.ocp_multiple_shooting``)."""
+without the acceptable level IPOPT stopped at its 40-iteration cap at a constraint violation
+of 1.4e-5 (the line search backtracking up to 10 times; ``--strict``); with these options
+"Solved To Acceptable Level" after 31 iterations, the same optimum to 4 digits
+(``python -m benchmarks.ocp_multiple_shooting``)."""
 
 
 def shooting_integrator(m, h: float, *, reltol: float = SHOOTING_RELTOL,
@@ -47,9 +49,10 @@ def shooting_integrator(m, h: float, *, reltol: float = SHOOTING_RELTOL,
     form, Cartesian or polar; u held over the interval): a Function (x0, u) -> xf whose
     Jacobian is CasADi's forward sensitivity, as ``casadi.integrator`` gives it.
 
-    The ODE is expanded to SX first (through MX the sensitivities cost about 3x) and the
-    sensitivities are staggered (corrected after the state, 0.46 s against 0.61 s an interval
-    on the 2-element arm). Raises ValueError for the implicit form (no ODE) or h <= 0.
+    The ODE is expanded to SX first (through MX the sensitivities cost about 3x); the
+    sensitivities are staggered (corrected after the state; as fast as simultaneous at these
+    tolerances, :data:`SHOOTING_RELTOL`). Raises ValueError for the implicit form (no ODE), a
+    model with symbolic parameters or h <= 0.
     """
     if m.ode is None:
         raise ValueError("shooting_integrator needs the explicit form: ocp_model(..., "
