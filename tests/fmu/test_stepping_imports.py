@@ -28,7 +28,9 @@ from fmu_support import SCENES, build
 pytestmark = pytest.mark.fmu
 
 SCENE = SCENES / "pendulum_root_torque.toml"
-OVERRIDES = ["beam.elements=2", "solver.t_end=0.05"]
+# max_steps: the step with 1e9 N m then fails within 500 steps, in 0.1 s; uncapped it shrinks
+# its steps for 30 s before giving up
+OVERRIDES = ["beam.elements=2", "solver.t_end=0.05", "solver.max_steps=500"]
 
 HOST = r"""
 import json, sys
