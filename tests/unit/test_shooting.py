@@ -65,3 +65,5 @@ def test_refusals_name_what_is_wrong(cable_arm, cable_arm_polar):
         shooting_integrator(implicit, H)
     with pytest.raises(ValueError, match="h=0.0"):
         shooting_integrator(cable_arm_polar, 0.0)
+    with pytest.raises(ValueError, match="material.E"):
+        shooting_integrator(ocp_model(cable_arm, parameters=("material.E",)), H)
