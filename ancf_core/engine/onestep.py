@@ -63,32 +63,10 @@ import numpy as np
 from ancf_core.engine.backends import Call
 
 from ancf_core.engine.onestep_method import (  # noqa: F401 (public names of the methods)
-    BATHE,
-    BATHE_GAMMA,
-    CJ_REUSE,
-    CONV_FAIL,
-    ERR_FAIL,
-    GENERALIZED_ALPHA,
-    H_FIRST,
-    LANDING_SLACK,
-    LSETUP_FAIL,
-    MAX_FAILS,
-    MAX_ITERS,
-    NEWTON_TOL,
-    NEWTON_TOL_ALPHA,
-    ONE_STEP,
-    RATE_MAX,
-    RATE_REFACTOR,
-    REMEASURE_STEPS,
-    SAFETY,
-    SHRINK,
-    SS_FRESH,
-    TOO_MUCH_WORK,
-    _BandLu,
-    _step_ratio,
-    coefficients,
-    error_constant,
-)
+    BATHE, BATHE_GAMMA, CJ_REUSE, CONV_FAIL, ERR_FAIL, GENERALIZED_ALPHA, H_FIRST, LANDING_SLACK,
+    LSETUP_FAIL, MAX_FAILS, MAX_ITERS, NEWTON_TOL, NEWTON_TOL_ALPHA, ONE_STEP, RATE_MAX,
+    RATE_REFACTOR, REMEASURE_STEPS, SAFETY, SHRINK, SS_FRESH, TOO_MUCH_WORK, _BandLu, _step_ratio,
+    coefficients, error_constant)
 
 
 class PythonOneStep:
@@ -115,12 +93,15 @@ class PythonOneStep:
         self._fixed, self._max_steps = settings.step, settings.max_steps
         self._h = settings.step or H_FIRST
         self._cj_f, self._refactor = 0.0, True
+        # the last evaluated Newton matrix: its values at cj_f and its arguments; its two parts
+        # dF/dy, dF/dy' once split (_reform): a new cj then costs a factorisation only
+        self._j_values, self._j_args, self._j_parts = None, None, None
         # the contraction of the factored matrix itself, cj apart (None: not measured since it
         # was factored), and the last step's size and first stage for the predictors
         self._rate_j, self._h_prev, self._yg_prev = None, 0.0, np.zeros(n)
         self._yg = self._yg_prev
         self._counts = dict(nsteps=0, nfevals=0, nlinsetups=0, netfails=0, nncfails=0,
-                            nniters=0, ncsetups=0)
+                            nniters=0, ncsetups=0, njevals=0)
         self.t, self.y, self.yp = 0.0, np.zeros(n), np.zeros(n)
 
     def set_p(self, u: np.ndarray) -> None:
@@ -250,10 +231,10 @@ class PythonOneStep:
             if flag > 0:
                 self._counts["nncfails"] += 1
                 h *= 0.25
-            else:
+                self._refactor = True
+            else:  # the Jacobian at t_n still holds; the new cj re-forms the matrix
                 self._counts["netfails"] += 1
                 h *= max(SHRINK, SAFETY * err ** (-1.0 / 3.0))
-            self._refactor = True
             if fails == MAX_FAILS or h < 1e-12 * max(1.0, abs(self.t)):
                 return CONV_FAIL if flag > 0 else ERR_FAIL
         self.t = tout if landing else self.t + h
@@ -325,11 +306,15 @@ class PythonOneStep:
         """Solve F(t, a + s y, b + s cj y) = 0 for y by modified Newton from ``y0``: (flag, y),
         flag 0, 1 (not converged with a fresh matrix) or < 0 (residual or matrix failed)."""
         for _ in range(2):
-            fresh = self._refactor or abs(cj / self._cj_f - 1.0) > CJ_REUSE
+            fresh = self._refactor
             if fresh:
                 flag = self._factor(t, a + s * y0, b + s * cj * y0, cj)
-                if flag:
-                    return flag, None
+            elif abs(cj / self._cj_f - 1.0) > CJ_REUSE:
+                flag = self._reform(cj)
+            else:
+                flag = 0
+            if flag:
+                return flag, None
             flag, y = self._newton(t, a, b, s, cj, y0.copy(), w)
             if flag <= 0:
                 return flag, y
@@ -339,15 +324,34 @@ class PythonOneStep:
         return 1, None
 
     def _factor(self, t, y, yp, cj) -> int:
+        """Evaluate J(cj) at (t, y, yp) and factor it: 0 or LSETUP_FAIL."""
         j = self._jac.args
         j[0][0], j[1][:], j[2][:], j[4][0] = t, y, yp, cj
-        values = self._jac()
+        values = np.array(self._jac())
+        self._counts["njevals"] += 1
+        self._j_values, self._j_args, self._j_parts = values, (t, y.copy(), yp.copy()), None
+        self._refactor = False
+        return self._factor_values(values, cj)
+
+    def _reform(self, cj) -> int:
+        """Factor J(cj) = dF/dy + cj dF/dy' of the last evaluated state, without evaluating
+        it there again: the parts are split once (one evaluation at cj = 0) and kept until
+        the next evaluation. Modified Newton reuses that state's matrix anyway; only cj
+        moved (a step changed size, or was retried smaller). 0 or LSETUP_FAIL."""
+        if self._j_parts is None:
+            j = self._jac.args
+            (j[0][0], j[1][:], j[2][:]), j[4][0] = self._j_args, 0.0
+            dy = np.array(self._jac())
+            self._counts["njevals"] += 1
+            self._j_parts = dy, (self._j_values - dy) / self._cj_f
+        dy, dyp = self._j_parts
+        return self._factor_values(dy + cj * dyp, cj)
+
+    def _factor_values(self, values, cj) -> int:
         self._counts["nlinsetups"] += 1
-        if not np.all(np.isfinite(values)):
+        if not np.all(np.isfinite(values)) or not self._lu.factor(values):
             return LSETUP_FAIL
-        if not self._lu.factor(values):
-            return LSETUP_FAIL
-        self._cj_f, self._rate_j, self._refactor = cj, None, False
+        self._cj_f, self._rate_j = cj, None
         return 0
 
     def _newton(self, t, a, b, s, cj, y, w):

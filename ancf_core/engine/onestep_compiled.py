@@ -12,7 +12,7 @@ from ancf_core.engine.backends import CompiledDriver
 from ancf_core.engine.onestep import BATHE, coefficients
 
 STAT_NAMES = ("nsteps", "nfevals", "nlinsetups", "netfails", "nncfails", "nniters",
-              "ncsetups")
+              "ncsetups", "njevals")
 
 
 def _int_array(values) -> np.ndarray:

@@ -42,13 +42,17 @@ typedef struct {
   N_Vector x, b;
   SUNMatrix A, Az; /* the Newton matrix; the consistency matrix (ancf_onestep_consistent) */
   SUNLinearSolver LS, LSz;
-  int n, np, banded, method, nalg, npos, refactor, rate_known, z_ready;
-  double c[3], rtol, step, h, cj_f, rate_j, h_prev, t, targ, cjarg;
+  int n, np, banded, method, nalg, npos, refactor, rate_known, z_ready, split;
+  double c[3], rtol, step, h, cj_f, rate_j, h_prev, t, targ, cjarg, tj;
   long maxsteps;
-  long counts[7]; /* nsteps, nfevals, nlinsetups, netfails, nncfails, nniters, ncsetups */
+  /* nsteps, nfevals, nlinsetups, netfails, nncfails, nniters, ncsetups, njevals */
+  long counts[8];
   int *alg, *pos, *vel, *isalg;
   double *atol, *p, *J, *J0, *yn, *ypn, *y, *yp, *yg, *ypg, *w, *a, *bb, *y0, *ev, *evp, *F;
   double *yg_prev;
+  /* the last evaluated Newton matrix: values at cj_f, its state (tj, yj, ypj), its parts
+     dF/dy, dF/dy' once split (os_reform) */
+  double *Jv, *Jy, *Jyp, *yj, *ypj;
   Work g; /* the generated functions' buffers (ida_driver.c) */
   const casadi_int *colind, *row;
 } OneStep;
@@ -81,10 +85,9 @@ static int os_residual(OneStep *d, double t, const double *y, const double *yp) 
   return 0;
 }
 
-/* J(cj) at (t, y, yp) factored in place; 0 or OS_LSETUP_FAIL */
-static int os_factor(OneStep *d, double t, const double *y, const double *yp, double cj) {
-  long k;
-  long nnz = d->colind[d->n];
+/* J(cj) at (t, y, yp) into out; 0 or OS_LSETUP_FAIL */
+static int os_jacobian(OneStep *d, double t, const double *y, const double *yp, double cj,
+                       double *out) {
   d->targ = t;
   d->cjarg = cj;
   d->g.arg[0] = &d->targ;
@@ -92,18 +95,47 @@ static int os_factor(OneStep *d, double t, const double *y, const double *yp, do
   d->g.arg[2] = yp;
   d->g.arg[3] = d->p;
   d->g.arg[4] = &d->cjarg;
-  d->g.res[0] = d->J;
+  d->g.res[0] = out;
+  d->counts[7]++;
+  return ancf_implicit_newton(d->g.arg, d->g.res, d->g.iw, d->g.work, 0) ? OS_LSETUP_FAIL : 0;
+}
+
+/* the nonzeros J in the Newton matrix, factored for cj; 0 or OS_LSETUP_FAIL */
+static int os_setup(OneStep *d, const double *J, double cj) {
+  long k, nnz = d->colind[d->n];
   d->counts[2]++;
-  if (ancf_implicit_newton(d->g.arg, d->g.res, d->g.iw, d->g.work, 0)) return OS_LSETUP_FAIL;
   for (k = 0; k < nnz; ++k)
-    if (!isfinite(d->J[k])) return OS_LSETUP_FAIL;
+    if (!isfinite(J[k])) return OS_LSETUP_FAIL;
   SUNMatZero(d->A); /* the LU overwrote it */
-  scatter(d->A, d->n, d->banded, d->colind, d->row, d->J);
+  scatter(d->A, d->n, d->banded, d->colind, d->row, J);
   if (SUNLinSolSetup(d->LS, d->A) != 0) return OS_LSETUP_FAIL; /* > 0: a zero pivot */
   d->cj_f = cj;
   d->rate_known = 0;
-  d->refactor = 0;
   return 0;
+}
+
+/* J(cj) evaluated at (t, y, yp) and factored; 0 or OS_LSETUP_FAIL (PythonOneStep._factor) */
+static int os_factor(OneStep *d, double t, const double *y, const double *yp, double cj) {
+  if (os_jacobian(d, t, y, yp, cj, d->Jv)) return OS_LSETUP_FAIL;
+  d->tj = t;
+  memcpy(d->yj, y, d->n * sizeof(double));
+  memcpy(d->ypj, yp, d->n * sizeof(double));
+  d->split = 0;
+  d->refactor = 0;
+  return os_setup(d, d->Jv, cj);
+}
+
+/* J(cj) of the last evaluated state factored without evaluating it again: its parts split
+   once (an evaluation at cj = 0), kept until the next evaluation (PythonOneStep._reform) */
+static int os_reform(OneStep *d, double cj) {
+  long k, nnz = d->colind[d->n];
+  if (!d->split) {
+    if (os_jacobian(d, d->tj, d->yj, d->ypj, 0.0, d->Jy)) return OS_LSETUP_FAIL;
+    for (k = 0; k < nnz; ++k) d->Jyp[k] = (d->Jv[k] - d->Jy[k]) / d->cj_f;
+    d->split = 1;
+  }
+  for (k = 0; k < nnz; ++k) d->J[k] = d->Jy[k] + cj * d->Jyp[k];
+  return os_setup(d, d->J, cj);
 }
 
 /* x = LU^-1 rhs (rhs may be d->F) */
@@ -166,15 +198,18 @@ static int os_newton(OneStep *d, double t, const double *a, double s, double cj,
 static int os_stage(OneStep *d, double t, const double *a, double s, double cj, double *y) {
   int attempt, i, flag;
   for (attempt = 0; attempt < 2; ++attempt) {
-    int fresh = d->refactor || fabs(cj / d->cj_f - 1.0) > OS_CJ_REUSE;
+    int fresh = d->refactor;
+    flag = 0;
     if (fresh) {
       for (i = 0; i < d->n; ++i) {
         d->ev[i] = (a ? a[i] : 0.0) + s * d->y0[i];
         d->evp[i] = d->bb[i] + s * cj * d->y0[i];
       }
       flag = os_factor(d, t, d->ev, d->evp, cj);
-      if (flag) return flag;
+    } else if (fabs(cj / d->cj_f - 1.0) > OS_CJ_REUSE) {
+      flag = os_reform(d, cj);
     }
+    if (flag) return flag;
     memcpy(y, d->y0, d->n * sizeof(double));
     if (!os_newton(d, t, a, s, cj, y)) return 0;
     if (fresh) return 1;
@@ -263,12 +298,12 @@ static int os_one_step(OneStep *d, double tout) {
     if (flag > 0) {
       d->counts[4]++;
       h *= 0.25;
-    } else {
+      d->refactor = 1;
+    } else { /* the Jacobian at t_n still holds; the new cj re-forms the matrix */
       double f = OS_SAFETY * pow(err, -1.0 / 3.0);
       d->counts[3]++;
       h *= f > OS_SHRINK ? f : OS_SHRINK;
     }
-    d->refactor = 1;
     if (fails == OS_MAX_FAILS || h < 1e-12 * (fabs(d->t) > 1.0 ? fabs(d->t) : 1.0))
       return flag > 0 ? OS_CONV_FAIL : OS_ERR_FAIL;
   }
@@ -342,6 +377,9 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
   MADE(d->p, (double *)calloc(np + 1, sizeof(double)));
   MADE(d->J, (double *)calloc(d->colind[n] + 1, sizeof(double)));
   MADE(d->J0, (double *)calloc(d->colind[n] + 1, sizeof(double)));
+  MADE(d->Jv, (double *)calloc(d->colind[n] + 1, sizeof(double)));
+  MADE(d->Jy, (double *)calloc(d->colind[n] + 1, sizeof(double)));
+  MADE(d->Jyp, (double *)calloc(d->colind[n] + 1, sizeof(double)));
   MADE(d->isalg, (int *)calloc(n, sizeof(int)));
   MADE(d->alg, (int *)calloc(nalg + 1, sizeof(int)));
   MADE(d->pos, (int *)calloc(npos + 1, sizeof(int)));
@@ -354,7 +392,7 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
   memcpy(d->atol, atol, n * sizeof(double));
 #define VEC(name) MADE(d->name, (double *)calloc(n, sizeof(double)))
   VEC(yn); VEC(ypn); VEC(y); VEC(yp); VEC(yg); VEC(ypg); VEC(w); VEC(a); VEC(bb); VEC(y0);
-  VEC(ev); VEC(evp); VEC(F); VEC(yg_prev);
+  VEC(ev); VEC(evp); VEC(F); VEC(yg_prev); VEC(yj); VEC(ypj);
 #undef VEC
   MADE(d->x, N_VNew_Serial(n, d->ctx));
   MADE(d->b, N_VNew_Serial(n, d->ctx));
@@ -501,8 +539,8 @@ int ancf_onestep_consistent(void *h, double t, double *y, double *yp) {
   return 0;
 }
 
-/* nsteps, nfevals, nlinsetups, netfails, nncfails, nniters, ncsetups since the driver was
-   made */
+/* nsteps, nfevals, nlinsetups (factorisations), netfails, nncfails, nniters, ncsetups,
+   njevals (Newton matrix evaluations) since the driver was made */
 void ancf_onestep_stats(void *h, long *out) {
   OneStep *d = (OneStep *)h;
   memcpy(out, d->counts, sizeof(d->counts));
@@ -523,5 +561,6 @@ void ancf_onestep_free(void *h) {
   free(d->J0); free(d->isalg); free(d->alg); free(d->pos); free(d->vel); free(d->atol);
   free(d->yn); free(d->ypn); free(d->y); free(d->yp); free(d->yg); free(d->ypg); free(d->w);
   free(d->a); free(d->bb); free(d->y0); free(d->ev); free(d->evp); free(d->F); free(d->yg_prev);
+  free(d->Jv); free(d->Jy); free(d->Jyp); free(d->yj); free(d->ypj);
   free(d);
 }
