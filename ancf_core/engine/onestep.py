@@ -93,8 +93,7 @@ class PythonOneStep:
         self._fixed, self._max_steps = settings.step, settings.max_steps
         self._h = settings.step or H_FIRST
         self._cj_f, self._refactor = 0.0, True
-        # the last evaluated Newton matrix: its values at cj_f and its arguments; its two parts
-        # dF/dy, dF/dy' once split (_reform): a new cj then costs a factorisation only
+        # the last evaluated Newton matrix at cj_f, its arguments, its parts once split (_reform)
         self._j_values, self._j_args, self._j_parts = None, None, None
         # the contraction of the factored matrix itself, cj apart (None: not measured since it
         # was factored), and the last step's size and first stage for the predictors
@@ -330,14 +329,15 @@ class PythonOneStep:
         values = np.array(self._jac())
         self._counts["njevals"] += 1
         self._j_values, self._j_args, self._j_parts = values, (t, y.copy(), yp.copy()), None
-        self._refactor = False
+        self._refactor, self._rate_j = False, None
         return self._factor_values(values, cj)
 
     def _reform(self, cj) -> int:
         """Factor J(cj) = dF/dy + cj dF/dy' of the last evaluated state, without evaluating
         it there again: the parts are split once (one evaluation at cj = 0) and kept until
         the next evaluation. Modified Newton reuses that state's matrix anyway; only cj
-        moved (a step changed size, or was retried smaller). 0 or LSETUP_FAIL."""
+        moved (a step changed size, or was retried smaller), so the Newton rate measured
+        without the stale cj's share (:meth:`_newton`) still holds. 0 or LSETUP_FAIL."""
         if self._j_parts is None:
             j = self._jac.args
             (j[0][0], j[1][:], j[2][:]), j[4][0] = self._j_args, 0.0
@@ -351,7 +351,7 @@ class PythonOneStep:
         self._counts["nlinsetups"] += 1
         if not np.all(np.isfinite(values)) or not self._lu.factor(values):
             return LSETUP_FAIL
-        self._cj_f, self._rate_j = cj, None
+        self._cj_f = cj
         return 0
 
     def _newton(self, t, a, b, s, cj, y, w):

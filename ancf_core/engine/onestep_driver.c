@@ -110,7 +110,6 @@ static int os_setup(OneStep *d, const double *J, double cj) {
   scatter(d->A, d->n, d->banded, d->colind, d->row, J);
   if (SUNLinSolSetup(d->LS, d->A) != 0) return OS_LSETUP_FAIL; /* > 0: a zero pivot */
   d->cj_f = cj;
-  d->rate_known = 0;
   return 0;
 }
 
@@ -122,11 +121,13 @@ static int os_factor(OneStep *d, double t, const double *y, const double *yp, do
   memcpy(d->ypj, yp, d->n * sizeof(double));
   d->split = 0;
   d->refactor = 0;
+  d->rate_known = 0;
   return os_setup(d, d->Jv, cj);
 }
 
 /* J(cj) of the last evaluated state factored without evaluating it again: its parts split
-   once (an evaluation at cj = 0), kept until the next evaluation (PythonOneStep._reform) */
+   once (an evaluation at cj = 0), kept until the next evaluation; the Newton rate measured
+   without the stale cj's share still holds (PythonOneStep._reform) */
 static int os_reform(OneStep *d, double cj) {
   long k, nnz = d->colind[d->n];
   if (!d->split) {
