@@ -93,8 +93,8 @@ class PythonOneStep:
         self._fixed, self._max_steps = settings.step, settings.max_steps
         self._h = settings.step or H_FIRST
         self._cj_f, self._refactor = 0.0, True
-        # the last evaluated Newton matrix at cj_f, its arguments, its parts once split (_reform)
-        self._j_values, self._j_args, self._j_parts = None, None, None
+        # the last Newton matrix evaluated (at cj_f), its arguments and parts; _jump: see _stage
+        self._j_values, self._j_args, self._j_parts, self._jump = None, None, None, 0
         # the contraction of the factored matrix itself, cj apart (None: not measured since it
         # was factored), and the last step's size and first stage for the predictors
         self._rate_j, self._h_prev, self._yg_prev = None, 0.0, np.zeros(n)
@@ -141,7 +141,7 @@ class PythonOneStep:
             flag, y1, yp1 = self._z_newton(t, y, yp)
             if flag == 0:
                 self.t, self.y, self.yp = float(t), y1.copy(), yp1.copy()
-                self._rate_j = None  # measured again: see the docstring
+                self._rate_j, self._jump = None, 1  # measured again: see the docstring
                 return 0, y1, yp1
             if fresh:
                 return CONV_FAIL, y, yp
@@ -201,15 +201,12 @@ class PythonOneStep:
     def solve(self, tout: float, land: bool = True):
         """(flag, t, y, yp) at ``tout`` (s), always landed on exactly (``land`` is IDA's
         choice; a one-step method loses nothing by shortening its last step)."""
-        taken = 0
-        while self.t < tout:
-            if taken == self._max_steps:
-                return TOO_MUCH_WORK, self.t, self.y.copy(), self.yp.copy()
-            flag = self._one_step(tout)
-            if flag < 0:
-                return flag, self.t, self.y.copy(), self.yp.copy()
+        taken, flag = 0, 0
+        while self.t < tout and flag >= 0:
+            flag = TOO_MUCH_WORK if taken == self._max_steps else self._one_step(tout)
             taken += 1
-        return 0, self.t, self.y.copy(), self.yp.copy()
+        self._jump = 0  # an input change's transient ends with the call (_stage)
+        return min(flag, 0), self.t, self.y.copy(), self.yp.copy()
 
     def _one_step(self, tout: float) -> int:
         """One accepted step towards ``tout``, retried smaller on failure; a flag."""
@@ -303,12 +300,17 @@ class PythonOneStep:
 
     def _stage(self, t: float, a, b, s: float, cj: float, y0: np.ndarray, w: np.ndarray):
         """Solve F(t, a + s y, b + s cj y) = 0 for y by modified Newton from ``y0``: (flag, y),
-        flag 0, 1 (not converged with a fresh matrix) or < 0 (residual or matrix failed)."""
+        flag 0, 1 (not converged with a fresh matrix) or < 0 (residual or matrix failed). A cj
+        moved beyond CJ_REUSE re-forms the matrix evaluated since an input change (_jump 2; its
+        transient shrinks and regrows the steps within one solve call), else evaluates a new
+        one: the error estimate is filtered through it, and a stale one (the beam turned since)
+        lets the stiff modes' error through (96 cable elements at 1e-3 m: 222 rejections)."""
         for _ in range(2):
-            fresh = self._refactor
+            moved = not self._refactor and abs(cj / self._cj_f - 1.0) > CJ_REUSE
+            fresh = self._refactor or (moved and self._jump != 2)
             if fresh:
                 flag = self._factor(t, a + s * y0, b + s * cj * y0, cj)
-            elif abs(cj / self._cj_f - 1.0) > CJ_REUSE:
+            elif moved:
                 flag = self._reform(cj)
             else:
                 flag = 0
@@ -329,15 +331,13 @@ class PythonOneStep:
         values = np.array(self._jac())
         self._counts["njevals"] += 1
         self._j_values, self._j_args, self._j_parts = values, (t, y.copy(), yp.copy()), None
-        self._refactor, self._rate_j = False, None
+        self._refactor, self._rate_j, self._jump = False, None, 2 if self._jump else 0
         return self._factor_values(values, cj)
 
     def _reform(self, cj) -> int:
-        """Factor J(cj) = dF/dy + cj dF/dy' of the last evaluated state, without evaluating
-        it there again: the parts are split once (one evaluation at cj = 0) and kept until
-        the next evaluation. Modified Newton reuses that state's matrix anyway; only cj
-        moved (a step changed size, or was retried smaller), so the Newton rate measured
-        without the stale cj's share (:meth:`_newton`) still holds. 0 or LSETUP_FAIL."""
+        """Factor J(cj) = dF/dy + cj dF/dy' of the last evaluated state without evaluating it
+        again (its parts split once, by an evaluation at cj = 0): only cj moved, so the Newton
+        rate measured without the stale cj's share (:meth:`_newton`) holds. 0 or LSETUP_FAIL."""
         if self._j_parts is None:
             j = self._jac.args
             (j[0][0], j[1][:], j[2][:]), j[4][0] = self._j_args, 0.0

@@ -42,7 +42,7 @@ typedef struct {
   N_Vector x, b;
   SUNMatrix A, Az; /* the Newton matrix; the consistency matrix (ancf_onestep_consistent) */
   SUNLinearSolver LS, LSz;
-  int n, np, banded, method, nalg, npos, refactor, rate_known, z_ready, split;
+  int n, np, banded, method, nalg, npos, refactor, rate_known, z_ready, split, jump;
   double c[3], rtol, step, h, cj_f, rate_j, h_prev, t, targ, cjarg, tj;
   long maxsteps;
   /* nsteps, nfevals, nlinsetups, netfails, nncfails, nniters, ncsetups, njevals */
@@ -51,7 +51,8 @@ typedef struct {
   double *atol, *p, *J, *J0, *yn, *ypn, *y, *yp, *yg, *ypg, *w, *a, *bb, *y0, *ev, *evp, *F;
   double *yg_prev;
   /* the last evaluated Newton matrix: values at cj_f, its state (tj, yj, ypj), its parts
-     dF/dy, dF/dy' once split (os_reform) */
+     dF/dy, dF/dy' once split (os_reform); jump: 1 after an input change until the solve
+     call ends, 2 once a Newton matrix was evaluated since (os_stage re-forms it) */
   double *Jv, *Jy, *Jyp, *yj, *ypj;
   Work g; /* the generated functions' buffers (ida_driver.c) */
   const casadi_int *colind, *row;
@@ -122,6 +123,7 @@ static int os_factor(OneStep *d, double t, const double *y, const double *yp, do
   d->split = 0;
   d->refactor = 0;
   d->rate_known = 0;
+  if (d->jump) d->jump = 2;
   return os_setup(d, d->Jv, cj);
 }
 
@@ -195,11 +197,16 @@ static int os_newton(OneStep *d, double t, const double *a, double s, double cj,
 }
 
 /* One stage: y solves F(t, a + s y, b + s cj y) = 0 (b in d->bb), from the predictor y0
-   (d->y0); 0, 1 (not converged on a fresh matrix) or a flag < 0 */
+   (d->y0); 0, 1 (not converged on a fresh matrix) or a flag < 0. A cj moved beyond
+   OS_CJ_REUSE re-forms the Jacobian evaluated since an input change (the change's transient
+   shrinks and regrows the steps within one solve call), and evaluates a new one elsewhere:
+   the error estimate is filtered through this matrix, and a stale one lets the stiff modes'
+   error through (PythonOneStep._stage) */
 static int os_stage(OneStep *d, double t, const double *a, double s, double cj, double *y) {
   int attempt, i, flag;
   for (attempt = 0; attempt < 2; ++attempt) {
-    int fresh = d->refactor;
+    int moved = !d->refactor && fabs(cj / d->cj_f - 1.0) > OS_CJ_REUSE;
+    int fresh = d->refactor || (moved && d->jump != 2);
     flag = 0;
     if (fresh) {
       for (i = 0; i < d->n; ++i) {
@@ -207,7 +214,7 @@ static int os_stage(OneStep *d, double t, const double *a, double s, double cj, 
         d->evp[i] = d->bb[i] + s * cj * d->y0[i];
       }
       flag = os_factor(d, t, d->ev, d->evp, cj);
-    } else if (fabs(cj / d->cj_f - 1.0) > OS_CJ_REUSE) {
+    } else if (moved) {
       flag = os_reform(d, cj);
     }
     if (flag) return flag;
@@ -445,6 +452,7 @@ int ancf_onestep_solve(void *h, double tout, int land, double *tret, double *y, 
     if (flag < 0) break;
     taken++;
   }
+  d->jump = 0;
   *tret = d->t;
   memcpy(y, d->yn, d->n * sizeof(double));
   memcpy(yp, d->ypn, d->n * sizeof(double));
@@ -534,6 +542,7 @@ int ancf_onestep_consistent(void *h, double t, double *y, double *yp) {
   }
   if (attempt == 2) return OS_CONV_FAIL;
   d->rate_known = 0; /* the jump's error is not the one the Newton rate was measured on */
+  d->jump = 1;
   d->t = t;
   memcpy(d->yn, y, d->n * sizeof(double));
   memcpy(d->ypn, yp, d->n * sizeof(double));
