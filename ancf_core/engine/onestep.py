@@ -65,8 +65,8 @@ from ancf_core.engine.backends import Call
 from ancf_core.engine.onestep_method import (  # noqa: F401 (public names of the methods)
     BATHE, BATHE_GAMMA, CJ_REUSE, CONV_FAIL, ERR_FAIL, GENERALIZED_ALPHA, H_FIRST, LANDING_SLACK,
     LSETUP_FAIL, MAX_FAILS, MAX_ITERS, NEWTON_TOL, NEWTON_TOL_ALPHA, ONE_STEP, RATE_MAX,
-    RATE_REFACTOR, REMEASURE_STEPS, SAFETY, SHRINK, SS_FRESH, TOO_MUCH_WORK, _BandLu, _step_ratio,
-    coefficients, error_constant)
+    RATE_REFACTOR, RATE_REFACTOR_JUMP, REMEASURE_STEPS, SAFETY, SHRINK, SS_FRESH, TOO_MUCH_WORK,
+    _BandLu, _step_ratio, coefficients, error_constant)
 
 
 class PythonOneStep:
@@ -394,7 +394,7 @@ class PythonOneStep:
                 ss = rate / (1.0 - rate)
                 self._rate_j = max(rate - q, 0.0)
             if ss * norm <= tol:
-                if rate > RATE_REFACTOR:
+                if rate > (RATE_REFACTOR_JUMP if self._jump else RATE_REFACTOR):
                     self._refactor = True
                 return 0, y
         return 1, None

@@ -22,6 +22,7 @@ int SUNMatZero(SUNMatrix A);
 #define OS_MAX_ITERS 4
 #define OS_RATE_MAX 0.9
 #define OS_RATE_REFACTOR 0.05
+#define OS_RATE_REFACTOR_JUMP 0.3
 #define OS_CJ_REUSE 0.25
 #define OS_SS_FRESH 20.0
 #define OS_REMEASURE_STEPS 20
@@ -189,7 +190,7 @@ static int os_newton(OneStep *d, double t, const double *a, double s, double cj,
       d->rate_known = 1;
     }
     if (ss * norm <= tol) {
-      if (rate > OS_RATE_REFACTOR) d->refactor = 1;
+      if (rate > (d->jump ? OS_RATE_REFACTOR_JUMP : OS_RATE_REFACTOR)) d->refactor = 1;
       return 0;
     }
   }

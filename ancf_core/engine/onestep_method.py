@@ -25,6 +25,10 @@ RATE_MAX = 0.9  # a contraction slower than this is a convergence failure (IDA's
 # converges in one iteration from a predictor up to 6 tolerances away (0.33 / (0.05 / 0.95));
 # IDA's 0.3 left 2-3 iterations per stage on the 4-element pendulum (measured)
 RATE_REFACTOR = 0.05
+# ... but within an input change's transient (until the solve call returns) only above this:
+# there the rate measures the jump's stiff corrections, which a new Jacobian does not speed up
+# (PD loop of benchmarks.fmu_loop: 1923 evaluations against 2808 at 0.05, the same residuals)
+RATE_REFACTOR_JUMP = 0.3
 CJ_REUSE = 0.25  # reuse a factorisation while |cj / cj_factored - 1| <= this (IDA's XRATE)
 SS_FRESH = 20.0  # rate / (1 - rate) assumed right after a factorisation (IDA's value)
 # A stage accepted after one iteration trusts the rate measured before; every this many steps
