@@ -270,7 +270,8 @@ static void *make_driver(const double *tol, char *why, int len) {
                            FMU_MAX_STEPS, FMU_NU, FMU_EXPLICIT, why, len);
   return ancf_onestep_create(FMU_N, FMU_LBAND, FMU_UBAND, tol[0], atol, fmu_alg, FMU_NALG,
                              fmu_pos, fmu_vel, FMU_NPOS, FMU_INTEGRATOR == 1 ? 0 : 1, fmu_coef,
-                             FMU_STEP, FMU_MAX_STEPS, FMU_NU, why, len);
+                             FMU_STEP, FMU_MAX_STEPS, FMU_NU, FMU_DAMPING_SLOT, FMU_T_END, why,
+                             len);
 }
 
 /* ---- the stepper (ancf_core.engine.stepper.Stepper) ------------------------------------------ */

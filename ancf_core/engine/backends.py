@@ -82,6 +82,8 @@ class Settings:
     step: float | None = None
     positions: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
     velocities: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    damping_slot: int = -1  # the damping time's entry of p (adaptive Bathe's weights), -1: none
+    horizon: float = 1.0  # s, the run's duration those weights assume
 
     @classmethod
     def of(cls, solver, dae: ImplicitDae) -> "Settings":

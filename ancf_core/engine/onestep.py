@@ -61,6 +61,8 @@ import casadi as ca
 import numpy as np
 
 from ancf_core.engine.backends import Call
+from ancf_core.engine.onestep_consistent import consistent
+from ancf_core.engine.onestep_damping import DampedModes
 
 from ancf_core.engine.onestep_method import (  # noqa: F401 (public names of the methods)
     BATHE, BATHE_GAMMA, CJ_REUSE, CONV_FAIL, ERR_FAIL, GENERALIZED_ALPHA, H_FIRST, LANDING_SLACK,
@@ -80,6 +82,11 @@ class PythonOneStep:
         rows, cols = newton.sparsity_out(0).get_triplet()
         self._lu = _BandLu(n, rows, cols, settings.band)
         self._lu_z = _BandLu(n, rows, cols, settings.band)  # the consistency matrix's own
+        self._damped = None  # the error estimate's weights of the damped modes, if any
+        if (settings.integrator == BATHE and settings.step is None
+                and settings.damping_slot >= 0 and len(settings.velocities)):
+            self._damped = DampedModes(rows, cols, settings.velocities, settings.damping_slot,
+                                       settings.horizon)
         self._is_alg_nz = np.isin(cols, settings.algebraic)  # nonzeros in algebraic columns
         self._alg_mask = np.zeros(n, bool)
         self._alg_mask[settings.algebraic] = True
@@ -117,81 +124,9 @@ class PythonOneStep:
 
     def consistent(self, t: float, y: np.ndarray, yp: np.ndarray):
         """(flag, y, yp) after an input change at t (s): y' of the differential unknowns and
-        y of the algebraic ones (multipliers) consistent with F for the parameters set last,
-        the positions and velocities kept (they do not jump); the integrator goes on from
-        them with its Newton matrix and predictors, but measures the Newton rate again: the
-        rate measured on the smooth motion's predictor errors (down to 1e-7) let stages
-        after a jump stop after one iteration 1e5 tolerances short (the PD loop of
-        benchmarks.fmu_loop at h = 1e-3 s ended 4e-4 m off; remeasured 3.5e-7 m, as restarted).
-
-        Newton on z = (y' differential, y algebraic) with the consistency matrix, whose
-        differential columns are dF/dy' = J(1) - J(0) and algebraic ones dF/dy = J(0),
-        factored apart from the Newton matrix and reused from an earlier change while Newton
-        contracts with it (two Newton matrices cost as much as ~27 residuals on the 6-element
-        torque pendulum, measured). F is linear in z in the index-1 form: a fresh matrix
-        converges in one iteration, which a second confirms. In the GGL form the constraint
-        rows hold no z and the matrix is singular: LSETUP_FAIL (the caller then solves the
-        KKT system)."""
-        y, yp = np.array(y, float).ravel(), np.array(yp, float).ravel()
-        yp[self._alg] = 0.0
-        for _ in range(2):
-            fresh = not self._z_ready
-            if fresh and not self._factor_z(t, y, yp):
-                return LSETUP_FAIL, y, yp
-            flag, y1, yp1 = self._z_newton(t, y, yp)
-            if flag == 0:
-                self.t, self.y, self.yp = float(t), y1.copy(), yp1.copy()
-                self._rate_j, self._jump = None, 1  # measured again: see the docstring
-                return 0, y1, yp1
-            if fresh:
-                return CONV_FAIL, y, yp
-            self._z_ready = False
-        return CONV_FAIL, y, yp
-
-    def _factor_z(self, t, y, yp) -> bool:
-        """Factor the consistency matrix at (t, y, yp); False when it is singular."""
-        j = self._jac.args
-        j[0][0], j[1][:], j[2][:] = t, y, yp
-        j[4][0] = 0.0
-        j0 = self._jac().copy()
-        j[4][0] = 1.0
-        values = np.where(self._is_alg_nz, j0, self._jac() - j0)
-        self._counts["ncsetups"] += 1
-        self._z_ready = bool(np.all(np.isfinite(values))) and self._lu_z.factor(values)
-        return self._z_ready
-
-    def _z_newton(self, t, y, yp):
-        """(flag, y, yp): Newton on z with the factored consistency matrix, IDA's test at
-        NEWTON_TOL (an error in y'_n of that size moves the step's stages by h times it);
-        flag 0 converged, 1 not."""
-        r = self._res.args
-        alg = self._alg_mask
-        old = 0.0
-        for k in range(MAX_ITERS):
-            r[0][0], r[1][:], r[2][:] = t, y, yp
-            F = self._res()
-            self._counts["nfevals"] += 1
-            if not np.all(np.isfinite(F)):
-                return 1, y, yp
-            delta = self._lu_z.solve(F)
-            z = np.where(alg, y, yp)
-            w = 1.0 / (self._rtol * np.abs(z) + self._atol)
-            z = z - delta
-            y, yp = np.where(alg, z, y), np.where(alg, yp, z)
-            norm = float(np.sqrt(np.mean((delta * w) ** 2)))
-            if k == 0:
-                old = norm
-                if norm <= 1e-4 * NEWTON_TOL:
-                    return 0, y, yp
-                continue
-            rate = (norm / old) ** (1.0 / k)
-            if rate > RATE_MAX:
-                return 1, y, yp
-            if rate / (1.0 - rate) * norm <= NEWTON_TOL:
-                if rate > RATE_REFACTOR:
-                    self._z_ready = False
-                return 0, y, yp
-        return 1, y, yp
+        y of the algebraic ones consistent with F for the parameters set last
+        (:func:`ancf_core.engine.onestep_consistent.consistent`)."""
+        return consistent(self, t, y, yp)
 
     def stats(self) -> dict:
         """Steps, residuals, factorisations, error-test and Newton failures, Newton iterations,
@@ -283,6 +218,8 @@ class PythonOneStep:
         r[p] = 2.0 * error_constant(g) * h * self._cj_f * ((y[v] - yg[v]) / (1.0 - g)
                                                              - (yg[v] - yn[v]) / g)
         est = self._lu.solve(r)[p]
+        if self._damped is not None:
+            est = self._damped.weigh(est, self._res.args[3])
         return 0, y, yp, float(np.sqrt(np.mean((est * w[p]) ** 2)))
 
     def _predict_first(self, h: float) -> np.ndarray:
@@ -332,6 +269,10 @@ class PythonOneStep:
         self._counts["njevals"] += 1
         self._j_values, self._j_args, self._j_parts = values, (t, y.copy(), yp.copy()), None
         self._refactor, self._rate_j, self._jump = False, None, 2 if self._jump else 0
+        if self._damped is not None:
+            if self._damped.needs_mass:
+                self._reform_parts(cj)
+            self._damped.update(values, cj, self._j_parts[0] if self._j_parts else None)
         return self._factor_values(values, cj)
 
     def _reform(self, cj) -> int:
@@ -339,13 +280,18 @@ class PythonOneStep:
         again (its parts split once, by an evaluation at cj = 0): only cj moved, so the Newton
         rate measured without the stale cj's share (:meth:`_newton`) holds. 0 or LSETUP_FAIL."""
         if self._j_parts is None:
-            j = self._jac.args
-            (j[0][0], j[1][:], j[2][:]), j[4][0] = self._j_args, 0.0
-            dy = np.array(self._jac())
-            self._counts["njevals"] += 1
-            self._j_parts = dy, (self._j_values - dy) / self._cj_f
+            self._reform_parts(self._cj_f)
         dy, dyp = self._j_parts
         return self._factor_values(dy + cj * dyp, cj)
+
+    def _reform_parts(self, cj: float) -> None:
+        """Split the last evaluated matrix (at cj) into dF/dy, by an evaluation at cj = 0,
+        and dF/dy'."""
+        j = self._jac.args
+        (j[0][0], j[1][:], j[2][:]), j[4][0] = self._j_args, 0.0
+        dy = np.array(self._jac())
+        self._counts["njevals"] += 1
+        self._j_parts = dy, (self._j_values - dy) / cj
 
     def _factor_values(self, values, cj) -> int:
         self._counts["nlinsetups"] += 1

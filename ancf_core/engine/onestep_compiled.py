@@ -30,7 +30,7 @@ class CompiledOneStep(CompiledDriver):
         self._open(library, n, n_p)
         dbl, ptr, i32 = ctypes.c_double, ctypes.c_void_p, ctypes.c_int
         self._create.argtypes = [i32, i32, i32, dbl, ptr, ptr, i32, ptr, ptr, i32, i32, ptr,
-                                 dbl, ctypes.c_long, i32, ctypes.c_char_p, i32]
+                                 dbl, ctypes.c_long, i32, i32, dbl, ctypes.c_char_p, i32]
         self._consistent = self._call("consistent", [ptr, dbl, ptr, ptr])
         atol = self._atol(settings)
         alg, pos, vel = (_int_array(settings.algebraic), _int_array(settings.positions),
@@ -41,7 +41,8 @@ class CompiledOneStep(CompiledDriver):
         self._created(self._create(
             n, lower, upper, settings.rtol, atol.ctypes.data, alg.ctypes.data, alg.size,
             pos.ctypes.data, vel.ctypes.data, pos.size, 0 if settings.integrator == BATHE else 1,
-            coef.ctypes.data, settings.step or 0.0, settings.max_steps, n_p, why, len(why)),
+            coef.ctypes.data, settings.step or 0.0, settings.max_steps, n_p,
+            settings.damping_slot, settings.horizon, why, len(why)),
             why, "one-step", library)
 
     def consistent(self, t: float, y: np.ndarray, yp: np.ndarray):

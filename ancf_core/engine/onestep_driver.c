@@ -23,6 +23,7 @@ int SUNMatZero(SUNMatrix A);
 #define OS_RATE_MAX 0.9
 #define OS_RATE_REFACTOR 0.05
 #define OS_RATE_REFACTOR_JUMP 0.3
+#define OS_DAMPED_SHAPE 4.0 /* onestep_damping.SHAPE */
 #define OS_CJ_REUSE 0.25
 #define OS_SS_FRESH 20.0
 #define OS_REMEASURE_STEPS 20
@@ -55,6 +56,15 @@ typedef struct {
      dF/dy, dF/dy' once split (os_reform); jump: 1 after an input change until the solve
      call ends, 2 once a Newton matrix was evaluated since (os_stage re-forms it) */
   double *Jv, *Jy, *Jyp, *yj, *ypj;
+  /* adaptive Bathe's weights of the damped modes (onestep_damping.py): the velocity block's
+     nd nonzeros (dk among J's, at di, dj), M and D there, W's matrix and LU on xf, bf;
+     dslot the damping time's entry of p, mknown: M taken, dfact: factored for eta_f */
+  int damped, dslot, nd, mknown, dfact, *di, *dj;
+  long *dk;
+  double horizon, eta_f, *Md, *Dd;
+  N_Vector xf, bf;
+  SUNMatrix Af;
+  SUNLinearSolver LSf;
   Work g; /* the generated functions' buffers (ida_driver.c) */
   const casadi_int *colind, *row;
 } OneStep;
@@ -125,6 +135,18 @@ static int os_factor(OneStep *d, double t, const double *y, const double *yp, do
   d->refactor = 0;
   d->rate_known = 0;
   if (d->jump) d->jump = 2;
+  if (d->damped) {
+    long k, nnz = d->colind[d->n];
+    if (!d->mknown) { /* M once (constant), from J(0) at the same point: the parts too */
+      if (os_jacobian(d, t, y, yp, 0.0, d->Jy)) return OS_LSETUP_FAIL;
+      for (k = 0; k < nnz; ++k) d->Jyp[k] = (d->Jv[k] - d->Jy[k]) / cj;
+      d->split = 1;
+      for (k = 0; k < d->nd; ++k) d->Md[k] = d->Jyp[d->dk[k]];
+      d->mknown = 1;
+    }
+    for (k = 0; k < d->nd; ++k) d->Dd[k] = d->Jv[d->dk[k]] - cj * d->Md[k];
+    d->dfact = 0;
+  }
   return os_setup(d, d->Jv, cj);
 }
 
@@ -140,6 +162,32 @@ static int os_reform(OneStep *d, double cj) {
   }
   for (k = 0; k < nnz; ++k) d->J[k] = d->Jy[k] + cj * d->Jyp[k];
   return os_setup(d, d->J, cj);
+}
+
+/* est (n entries, the positions' estimate at pos) weighted by W of onestep_damping.py for
+   eta = p[dslot]: est_pos = (4 M + eta D)^-1 (4 M + (eta^2 / T) D) est_pos; 0, 1 if the LU
+   failed (DampedModes.weigh) */
+static int os_damped(OneStep *d, double *est) {
+  double eta = d->p[d->dslot], c2, *b = N_VGetArrayPointer(d->bf), *x;
+  int i, k;
+  if (!(eta > 0)) return 0;
+  if (!d->dfact || eta != d->eta_f) {
+    SUNMatZero(d->Af);
+    for (k = 0; k < d->nd; ++k)
+      SUNBandMatrix_Column(d->Af, d->dj[k])[d->di[k] - d->dj[k]] =
+          OS_DAMPED_SHAPE * d->Md[k] + eta * d->Dd[k];
+    if (SUNLinSolSetup(d->LSf, d->Af) != 0) return 1;
+    d->dfact = 1;
+    d->eta_f = eta;
+  }
+  c2 = eta * eta / d->horizon;
+  memset(b, 0, d->npos * sizeof(double));
+  for (k = 0; k < d->nd; ++k)
+    b[d->di[k]] += (OS_DAMPED_SHAPE * d->Md[k] + c2 * d->Dd[k]) * est[d->pos[d->dj[k]]];
+  if (SUNLinSolSolve(d->LSf, d->Af, d->xf, d->bf, 0.0) != 0) return 1;
+  x = N_VGetArrayPointer(d->xf);
+  for (i = 0; i < d->npos; ++i) est[d->pos[i]] = x[i];
+  return 0;
 }
 
 /* x = LU^-1 rhs (rhs may be d->F) */
@@ -284,6 +332,7 @@ static int os_attempt(OneStep *d, double h, double *err) {
       r[d->pos[i]] = 2.0 * C * h * d->cj_f * ((y[v] - yg[v]) / (1.0 - g) - (yg[v] - yn[v]) / g);
     }
     if (os_backsolve(d, r, est)) return OS_LSETUP_FAIL;
+    if (d->damped && os_damped(d, est)) return OS_LSETUP_FAIL;
     *err = wrms(est, d->w, d->pos, d->npos);
     return 0;
   }
@@ -333,16 +382,69 @@ static int os_one_step(OneStep *d, double tout) {
   return 0;
 }
 
+/* The velocity block of the Newton matrix's pattern and W's matrix (os_damped); NULL or the
+   call that failed */
+static const char *damped_alloc(OneStep *d, int dslot, double horizon) {
+  int *where, i, c, lb = 0, ub = 0;
+  long k, m = 0;
+  if (!(where = (int *)malloc(d->n * sizeof(int)))) return "malloc (the velocity map)";
+  for (i = 0; i < d->n; ++i) where[i] = -1;
+  for (i = 0; i < d->npos; ++i) where[d->vel[i]] = i;
+  for (c = 0; c < 2; ++c) { /* count, then fill */
+    long nd = 0;
+    int j;
+    for (j = 0; j < d->n; ++j) {
+      if (where[j] < 0) continue;
+      for (k = d->colind[j]; k < d->colind[j + 1]; ++k) {
+        int r = where[d->row[k]];
+        if (r < 0) continue;
+        if (c == 1) {
+          d->dk[nd] = k, d->di[nd] = r, d->dj[nd] = where[j];
+          if (r - where[j] > lb) lb = r - where[j];
+          if (where[j] - r > ub) ub = where[j] - r;
+        }
+        nd++;
+      }
+    }
+    if (c == 0) {
+      m = nd;
+      d->dk = (long *)calloc(m + 1, sizeof(long));
+      d->di = (int *)calloc(m + 1, sizeof(int));
+      d->dj = (int *)calloc(m + 1, sizeof(int));
+      d->Md = (double *)calloc(m + 1, sizeof(double));
+      d->Dd = (double *)calloc(m + 1, sizeof(double));
+      if (!d->dk || !d->di || !d->dj || !d->Md || !d->Dd) {
+        free(where);
+        return "calloc (the velocity block)";
+      }
+    }
+  }
+  free(where);
+  d->nd = (int)m;
+  if (!(d->xf = N_VNew_Serial(d->npos, d->ctx))) return "N_VNew_Serial (W's solution)";
+  if (!(d->bf = N_VNew_Serial(d->npos, d->ctx))) return "N_VNew_Serial (W's right side)";
+  {
+    const char *failed = lu_alloc(d->ctx, d->xf, d->npos, 1, lb, ub, &d->Af, &d->LSf);
+    if (failed) return failed;
+  }
+  d->damped = 1;
+  d->dslot = dslot;
+  d->horizon = horizon > 1.0 ? horizon : 1.0;
+  return NULL;
+}
+
 #define DRIVER_FREE ancf_onestep_free /* for ida_driver.c's NEED, MADE, CALL, HELPED */
 
 /* A one-step integrator for n unknowns. lband < 0: dense LU; method 0 Bathe (coef: gamma),
    1 generalized-alpha (coef: alpha_m, alpha_f, gamma); step > 0 fixed step (s), else adaptive;
    alg: the nalg algebraic unknowns; pos, vel: the npos positions and their velocities in y;
-   np: entries of the parameter vector. NULL on failure, the reason in why (len bytes). */
+   np: entries of the parameter vector; dslot: the damping time's entry of it (adaptive
+   Bathe weighs the error of the damped modes, os_damped; -1: none) and horizon the run's
+   duration (s) it assumes. NULL on failure, the reason in why (len bytes). */
 void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double *atol,
                           const int *alg, int nalg, const int *pos, const int *vel, int npos,
                           int method, const double *coef, double step, long maxsteps, int np,
-                          char *why, int len) {
+                          int dslot, double horizon, char *why, int len) {
   const casadi_int *sp = ancf_implicit_newton_sparsity_out(0);
   long np_model = nnz_of(ancf_implicit_residual_sparsity_in(3));
   OneStep *d = NULL;
@@ -359,6 +461,8 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
        "(npos = %d)", npos);
   NEED(np == np_model, "the library's model has %ld parameters, the driver was given %d",
        np_model, np);
+  NEED(dslot >= -1 && dslot < np, "damping slot %d outside -1 ... %d", dslot, np - 1);
+  NEED(horizon > 0 && isfinite(horizon), "horizon %g s: expected a positive duration", horizon);
   for (i = 0; i < nalg; ++i)
     NEED(alg[i] >= 0 && alg[i] < n, "algebraic unknown %d outside 0 ... %d", alg[i], n - 1);
   for (i = 0; i < npos; ++i)
@@ -409,6 +513,10 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
   HELPED(lu_alloc(d->ctx, d->x, n, d->banded, lband, uband, &d->Az, &d->LSz));
   CALL(SUNLinSolInitialize(d->LS));
   CALL(SUNLinSolInitialize(d->LSz));
+  if (method == OS_BATHE && !(step > 0) && dslot >= 0 && npos > 0) {
+    HELPED(damped_alloc(d, dslot, horizon));
+    CALL(SUNLinSolInitialize(d->LSf));
+  }
   return d;
 }
 #undef DRIVER_FREE
@@ -573,5 +681,10 @@ void ancf_onestep_free(void *h) {
   free(d->yn); free(d->ypn); free(d->y); free(d->yp); free(d->yg); free(d->ypg); free(d->w);
   free(d->a); free(d->bb); free(d->y0); free(d->ev); free(d->evp); free(d->F); free(d->yg_prev);
   free(d->Jv); free(d->Jy); free(d->Jyp); free(d->yj); free(d->ypj);
+  if (d->LSf) SUNLinSolFree(d->LSf);
+  if (d->Af) SUNMatDestroy(d->Af);
+  if (d->xf) N_VDestroy(d->xf);
+  if (d->bf) N_VDestroy(d->bf);
+  free(d->dk); free(d->di); free(d->dj); free(d->Md); free(d->Dd);
   free(d);
 }

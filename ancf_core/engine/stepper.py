@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import copy
 import logging
+from dataclasses import replace
 from pathlib import Path
 from typing import Callable, Iterable
 
@@ -49,6 +50,7 @@ from ancf_core.engine.backends import (Settings, Call, CompiledIda, PythonCvode,
 from ancf_core.engine.compiled import outputs_function
 from ancf_core.engine.onestep import GENERALIZED_ALPHA, ONE_STEP, PythonOneStep
 from ancf_core.engine.onestep_compiled import CompiledOneStep
+from ancf_core.engine.onestep_damping import damped_modes
 from ancf_core.engine.options import SolverOptions
 from ancf_core.engine.sundials import check_abi, sundials_libraries
 from ancf_core.model.build import SceneModel
@@ -112,7 +114,7 @@ class Stepper:
         baumgarte = options.index1_baumgarte
         self.dae = implicit_dae(model.system, self.form, baumgarte)
         compiled = options.compiled
-        settings = Settings.of(options, self.dae)
+        settings = replace(Settings.of(options, self.dae), **damped_modes(model))
         problem = _one_step_problem(settings, self.form)
         if problem:
             raise ValueError(problem)
