@@ -5,6 +5,8 @@ driver (onestep_driver.c) against the Python reference (ancf_core/engine/onestep
     pin  o=====o=====o=====o=====o  tip      the default pendulum (shear), 4 elements, 1 s
 """
 
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -97,3 +99,31 @@ def test_the_adaptive_bathe_tip_error_falls_with_rtol(four, reference):
                              - reference) for rtol in (1e-6, 1e-7, 1e-8)]
     gains = np.divide(errors[:-1], errors[1:])
     assert np.all((gains > 2) & (gains < 12)), (errors, gains)
+
+
+ROOT_TORQUE = Path(__file__).resolve().parents[2] / "examples" / "scenes" / "pendulum_root_torque.toml"
+
+
+def _torque_loop(compiled: bool, n: int = 50):
+    """The root-torque arm (6 cable elements, Kelvin-Voigt damping 0.01 s) with its torque
+    changed at every 1 ms step for n steps: (stepper, last state)."""
+    scene = load_scene(ROOT_TORQUE, overrides=["solver.t_end=1.0"])
+    model = build_model(scene)
+    stepper = Stepper(model, SolverOptions.of(scene).but(compiled=compiled))
+    for k in range(n):
+        stepper.step(1e-3, [2.0 * np.sin(40.0 * k * 1e-3)])  # N m
+    return stepper, stepper.coordinates()[0]
+
+
+@pytest.mark.skipif(codecache.compiler() is None, reason="no C compiler")
+def test_the_c_driver_takes_the_python_reference_s_steps_with_a_changing_torque():
+    # adaptive Bathe (the accuracy's choice with inputs) re-forms its Newton matrix within each
+    # change's transient and weighs the damped modes' error (onestep_damping): both backends
+    # make the same decisions, the states equal to round-off (as above)
+    (c, ec), (py, epy) = _torque_loop(True), _torque_loop(False)
+    assert c.compiled and not py.compiled
+    np.testing.assert_allclose(ec, epy, rtol=0, atol=1e-11 * np.abs(epy).max())
+    assert c.stats() == py.stats()
+    stats = py.stats()
+    # re-formed for new step sizes without evaluating: fewer evaluations than factorisations
+    assert stats["njevals"] < stats["nlinsetups"], stats
