@@ -14,7 +14,10 @@ against 64 substeps of the scheme (a converged local reference: its own error is
 smaller). Also the Hosea-Shampine estimate on the whole differential state, velocities
 included (``full``): y''' of every unknown from the second divided difference of y',
 filtered by the Newton matrix as the positions' estimate is, at the cost of two residuals a
-step. The order is log(error ratio) / log(h ratio) between neighbouring h.
+step. The engine's estimate weighs the error of the modes the Kelvin-Voigt damping makes
+aperiodic (:mod:`ancf_core.engine.onestep_damping`): ``weighted`` is that estimate, and the true
+error weighted the same way beside it; ``estimate`` and ``true`` are unweighted. The order is
+log(error ratio) / log(h ratio) of the true errors between neighbouring h.
 
     python -m benchmarks.jump_step_error [--at 0.9] [--json FILE]
 
@@ -69,19 +72,28 @@ def attempts(solver) -> list[dict]:
     t0, y0, yp0 = solver.t, solver.y.copy(), solver.yp.copy()
     w = 1.0 / (solver._rtol * np.abs(y0) + solver._atol)
     p = solver._pos
-    rows = []
+    rows, damped = [], solver._damped
     for h in STEPS:
         solver.init(t0, y0, yp0)
-        flag, y, yp, err = solver._attempt(h)
+        flag, y, yp, weighted = solver._attempt(h)
         if flag:
             raise RuntimeError(f"the step of {h} s from t = {t0} s failed (flag {flag})")
+        solver.init(t0, y0, yp0)
+        solver._damped = None  # the same step, its estimate unweighted
+        _, _, _, err = solver._attempt(h)
+        solver._damped = damped
         full = full_state_estimate(solver, h, y, yp)
         solver.init(t0, y0, yp0)
         for _ in range(SUBSTEPS):
             flag, ys, yps, _ = solver._attempt(h / SUBSTEPS)
             solver.t, solver.y, solver.yp, solver._h_prev = solver.t + h / SUBSTEPS, ys, yps, 0.0
-        true = float(np.sqrt(np.mean(((y - solver.y)[p] * w[p]) ** 2)))
-        rows.append({"h": h, "estimate": err, "full_state_estimate": full, "true": true})
+        error = (y - solver.y)[p]
+        true = float(np.sqrt(np.mean((error * w[p]) ** 2)))
+        if damped is not None:
+            error = damped.weigh(error, solver._res.args[3])
+        true_weighted = float(np.sqrt(np.mean((error * w[p]) ** 2)))
+        rows.append({"h": h, "estimate": err, "weighted": weighted,
+                     "full_state_estimate": full, "true": true, "true_weighted": true_weighted})
     solver.init(t0, y0, yp0)
     for a, b in zip(rows, rows[1:]):
         b["order"] = math.log(a["true"] / b["true"]) / math.log(a["h"] / b["h"])
@@ -106,13 +118,15 @@ def measure(at: float) -> dict:
 
 
 def markdown(result: dict) -> str:
-    lines = ["| at t | h (s) | estimate | full-state estimate | true local error | order |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| at t | h (s) | estimate | full-state estimate | true local error | order | "
+             "estimate, weighted (the engine's) | true, weighted |",
+             "|---|---|---|---|---|---|---|---|"]
     for key in ("before", "after"):
         for r in result[key]:
             order = f"{r['order']:.2f}" if "order" in r else "-"
             lines.append(f"| {key} the change | {r['h']:.2g} | {r['estimate']:.3g} | "
-                         f"{r['full_state_estimate']:.3g} | {r['true']:.3g} | {order} |")
+                         f"{r['full_state_estimate']:.3g} | {r['true']:.3g} | {order} | "
+                         f"{r['weighted']:.3g} | {r['true_weighted']:.3g} |")
     return "\n".join(lines)
 
 
