@@ -67,8 +67,8 @@ from ancf_core.engine.onestep_damping import DampedModes
 from ancf_core.engine.onestep_method import (  # noqa: F401 (public names of the methods)
     BATHE, BATHE_GAMMA, CJ_REUSE, CONV_FAIL, ERR_FAIL, GENERALIZED_ALPHA, H_FIRST, LANDING_SLACK,
     LSETUP_FAIL, MAX_FAILS, MAX_ITERS, NEWTON_TOL, NEWTON_TOL_ALPHA, ONE_STEP, RATE_MAX,
-    RATE_REFACTOR, RATE_REFACTOR_JUMP, REMEASURE_STEPS, SAFETY, SHRINK, SS_FRESH, TOO_MUCH_WORK,
-    _BandLu, _step_ratio, coefficients, error_constant)
+    RATE_REFACTOR, RATE_REFACTOR_JUMP, REFORM_CALLS, REMEASURE_STEPS, SAFETY, SHRINK, SS_FRESH,
+    TOO_MUCH_WORK, _BandLu, _step_ratio, coefficients, error_constant)
 
 
 class PythonOneStep:
@@ -100,8 +100,10 @@ class PythonOneStep:
         self._fixed, self._max_steps = settings.step, settings.max_steps
         self._h = settings.step or H_FIRST
         self._cj_f, self._refactor = 0.0, True
-        # the last Newton matrix evaluated (at cj_f), its arguments and parts; _jump: see _stage
+        # the last Newton matrix evaluated (at cj_f), its arguments and parts, the solve calls
+        # ended then (_j_call) and now; _jump: an input change in this call (_stage)
         self._j_values, self._j_args, self._j_parts, self._jump = None, None, None, 0
+        self._calls, self._j_call = 0, -10
         # the contraction of the factored matrix itself, cj apart (None: not measured since it
         # was factored), and the last step's size and first stage for the predictors
         self._rate_j, self._h_prev, self._yg_prev = None, 0.0, np.zeros(n)
@@ -141,6 +143,7 @@ class PythonOneStep:
             flag = TOO_MUCH_WORK if taken == self._max_steps else self._one_step(tout)
             taken += 1
         self._jump = 0  # an input change's transient ends with the call (_stage)
+        self._calls += 1
         return min(flag, 0), self.t, self.y.copy(), self.yp.copy()
 
     def _one_step(self, tout: float) -> int:
@@ -238,13 +241,14 @@ class PythonOneStep:
     def _stage(self, t: float, a, b, s: float, cj: float, y0: np.ndarray, w: np.ndarray):
         """Solve F(t, a + s y, b + s cj y) = 0 for y by modified Newton from ``y0``: (flag, y),
         flag 0, 1 (not converged with a fresh matrix) or < 0 (residual or matrix failed). A cj
-        moved beyond CJ_REUSE re-forms the matrix evaluated since an input change (_jump 2; its
-        transient shrinks and regrows the steps within one solve call), else evaluates a new
-        one: the error estimate is filtered through it, and a stale one (the beam turned since)
+        moved beyond CJ_REUSE re-forms the matrix after an input change, while the solve call
+        lasts, if it was evaluated in it or the REFORM_CALLS before; else evaluates a new one:
+        the error estimate is filtered through it, and a stale one (the beam turned since)
         lets the stiff modes' error through (96 cable elements at 1e-3 m: 222 rejections)."""
         for _ in range(2):
             moved = not self._refactor and abs(cj / self._cj_f - 1.0) > CJ_REUSE
-            fresh = self._refactor or (moved and self._jump != 2)
+            fresh = self._refactor or (moved and not (
+                self._jump and self._calls - self._j_call <= REFORM_CALLS))
             if fresh:
                 flag = self._factor(t, a + s * y0, b + s * cj * y0, cj)
             elif moved:
@@ -268,7 +272,7 @@ class PythonOneStep:
         values = np.array(self._jac())
         self._counts["njevals"] += 1
         self._j_values, self._j_args, self._j_parts = values, (t, y.copy(), yp.copy()), None
-        self._refactor, self._rate_j, self._jump = False, None, 2 if self._jump else 0
+        self._refactor, self._rate_j, self._j_call = False, None, self._calls
         if self._damped is not None:
             if self._damped.needs_mass:
                 self._reform_parts(cj)

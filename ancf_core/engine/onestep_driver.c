@@ -23,6 +23,7 @@ int SUNMatZero(SUNMatrix A);
 #define OS_RATE_MAX 0.9
 #define OS_RATE_REFACTOR 0.05
 #define OS_RATE_REFACTOR_JUMP 0.3
+#define OS_REFORM_CALLS 1
 #define OS_DAMPED_SHAPE 4.0 /* onestep_damping.SHAPE */
 #define OS_CJ_REUSE 0.25
 #define OS_SS_FRESH 20.0
@@ -45,6 +46,7 @@ typedef struct {
   SUNMatrix A, Az; /* the Newton matrix; the consistency matrix (ancf_onestep_consistent) */
   SUNLinearSolver LS, LSz;
   int n, np, banded, method, nalg, npos, refactor, rate_known, z_ready, split, jump;
+  long calls, jcall;
   double c[3], rtol, step, h, cj_f, rate_j, h_prev, t, targ, cjarg, tj;
   long maxsteps;
   /* nsteps, nfevals, nlinsetups, netfails, nncfails, nniters, ncsetups, njevals */
@@ -54,7 +56,7 @@ typedef struct {
   double *yg_prev;
   /* the last evaluated Newton matrix: values at cj_f, its state (tj, yj, ypj), its parts
      dF/dy, dF/dy' once split (os_reform); jump: 1 after an input change until the solve
-     call ends, 2 once a Newton matrix was evaluated since (os_stage re-forms it) */
+     call ends; calls: solve calls ended, jcall: their count when the matrix was evaluated */
   double *Jv, *Jy, *Jyp, *yj, *ypj;
   /* adaptive Bathe's weights of the damped modes (onestep_damping.py): the velocity block's
      nd nonzeros (dk among J's, at di, dj), M and D there, W's matrix and LU on xf, bf;
@@ -134,7 +136,7 @@ static int os_factor(OneStep *d, double t, const double *y, const double *yp, do
   d->split = 0;
   d->refactor = 0;
   d->rate_known = 0;
-  if (d->jump) d->jump = 2;
+  d->jcall = d->calls;
   if (d->damped) {
     long k, nnz = d->colind[d->n];
     if (!d->mknown) { /* M once (constant), from J(0) at the same point: the parts too */
@@ -247,15 +249,16 @@ static int os_newton(OneStep *d, double t, const double *a, double s, double cj,
 
 /* One stage: y solves F(t, a + s y, b + s cj y) = 0 (b in d->bb), from the predictor y0
    (d->y0); 0, 1 (not converged on a fresh matrix) or a flag < 0. A cj moved beyond
-   OS_CJ_REUSE re-forms the Jacobian evaluated since an input change (the change's transient
-   shrinks and regrows the steps within one solve call), and evaluates a new one elsewhere:
-   the error estimate is filtered through this matrix, and a stale one lets the stiff modes'
-   error through (PythonOneStep._stage) */
+   OS_CJ_REUSE re-forms the Jacobian after an input change, while the solve call lasts (the
+   change's transient shrinks and regrows the steps), if it was evaluated in this call or the
+   OS_REFORM_CALLS before; elsewhere it evaluates a new one: the error estimate is filtered
+   through this matrix, and a stale one lets the stiff modes' error through
+   (PythonOneStep._stage) */
 static int os_stage(OneStep *d, double t, const double *a, double s, double cj, double *y) {
   int attempt, i, flag;
   for (attempt = 0; attempt < 2; ++attempt) {
     int moved = !d->refactor && fabs(cj / d->cj_f - 1.0) > OS_CJ_REUSE;
-    int fresh = d->refactor || (moved && d->jump != 2);
+    int fresh = d->refactor || (moved && !(d->jump && d->calls - d->jcall <= OS_REFORM_CALLS));
     flag = 0;
     if (fresh) {
       for (i = 0; i < d->n; ++i) {
@@ -479,6 +482,7 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
   d->rtol = rtol;
   d->step = step > 0 ? step : 0.0;
   d->h = step > 0 ? step : OS_H_FIRST;
+  d->jcall = -10; /* no Newton matrix evaluated yet */
   d->refactor = 1;
   d->maxsteps = maxsteps;
   for (i = 0; i < 3; ++i) d->c[i] = coef[i];
@@ -562,6 +566,7 @@ int ancf_onestep_solve(void *h, double tout, int land, double *tret, double *y, 
     taken++;
   }
   d->jump = 0;
+  d->calls++;
   *tret = d->t;
   memcpy(y, d->yn, d->n * sizeof(double));
   memcpy(yp, d->ypn, d->n * sizeof(double));
@@ -631,8 +636,9 @@ static int os_z_newton(OneStep *d, double t, double *y, double *yp) {
 /* y' of the differential unknowns and y of the algebraic ones consistent with F at (t, y, yp)
    for the parameters set last, the other entries of y kept (an input change: positions and
    velocities do not jump); y, yp in place, and the driver goes on from them at t with its
-   Newton matrix and predictors, its Newton rate measured again (PythonOneStep.consistent). The consistency matrix is reused
-   from an earlier change while Newton contracts with it, refactored when it does not.
+   Newton matrix and predictors, its Newton rate measured again (onestep_consistent.py). The
+   consistency matrix is reused from an earlier change while Newton contracts with it,
+   refactored when it does not.
    0, OS_LSETUP_FAIL (singular: the GGL form's constraint rows hold no z) or OS_CONV_FAIL. */
 int ancf_onestep_consistent(void *h, double t, double *y, double *yp) {
   OneStep *d = (OneStep *)h;

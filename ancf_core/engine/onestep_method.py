@@ -29,6 +29,11 @@ RATE_REFACTOR = 0.05
 # there the rate measures the jump's stiff corrections, which a new Jacobian does not speed up
 # (PD loop of benchmarks.fmu_loop: 1923 evaluations against 2808 at 0.05, the same residuals)
 RATE_REFACTOR_JUMP = 0.3
+# After an input change a new step size re-forms the Newton matrix (no evaluation) if it was
+# evaluated in this solve call or this many before (PythonOneStep._stage): PD loop of
+# benchmarks.fmu_loop 1615 evaluations at 0, 849 at 1 (583 at 2), 3369 steps either way; on 24
+# elements 2521 at 0, 1733 at 1, 20 % less CPU
+REFORM_CALLS = 1
 CJ_REUSE = 0.25  # reuse a factorisation while |cj / cj_factored - 1| <= this (IDA's XRATE)
 SS_FRESH = 20.0  # rate / (1 - rate) assumed right after a factorisation (IDA's value)
 # A stage accepted after one iteration trusts the rate measured before; every this many steps

@@ -101,7 +101,7 @@ def test_the_adaptive_bathe_tip_error_falls_with_rtol(four, reference):
     assert np.all((gains > 2) & (gains < 12)), (errors, gains)
 
 
-ROOT_TORQUE = Path(__file__).resolve().parents[2] / "examples" / "scenes" / "pendulum_root_torque.toml"
+ROOT_TORQUE = Path(__file__).resolve().parents[2] / "examples/scenes/pendulum_root_torque.toml"
 
 
 def _torque_loop(compiled: bool, n: int = 50):
