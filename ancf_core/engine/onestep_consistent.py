@@ -36,7 +36,7 @@ def consistent(s, t: float, y: np.ndarray, yp: np.ndarray):
         flag, y1, yp1 = z_newton(s, t, y, yp)
         if flag == 0:
             s.t, s.y, s.yp = float(t), y1.copy(), yp1.copy()
-            s._rate_j, s._jump = None, 1  # measured again: see the docstring
+            s._rate_j, s._jump, s._after_change = None, 1, True  # see the docstring
             return 0, y1, yp1
         if fresh:
             return CONV_FAIL, y, yp

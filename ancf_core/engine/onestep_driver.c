@@ -47,6 +47,8 @@ typedef struct {
   SUNLinearSolver LS, LSz;
   int n, np, banded, method, nalg, npos, refactor, rate_known, z_ready, split, jump;
   long calls, jcall;
+  int after; /* an input change's first step not taken yet (os_one_step) */
+  double hchange; /* the step the previous change's first step proposed, 0: none yet */
   double c[3], rtol, step, h, cj_f, rate_j, h_prev, t, targ, cjarg, tj;
   long maxsteps;
   /* nsteps, nfevals, nlinsetups, netfails, nncfails, nniters, ncsetups, njevals */
@@ -343,8 +345,12 @@ static int os_attempt(OneStep *d, double h, double *err) {
 
 /* One accepted step towards tout, retried smaller on failure; 0 or a flag */
 static int os_one_step(OneStep *d, double tout) {
-  double planned = d->step > 0 ? d->step : d->h, h = planned, err = 0.0;
+  double planned, h, err = 0.0;
   int fails = 0, landing, flag;
+  /* the first step after an input change: at most what the last change's first proposed */
+  if (d->after && d->hchange > 0.0 && d->hchange < d->h) d->h = d->hchange;
+  planned = d->step > 0 ? d->step : d->h;
+  h = planned;
   if (d->step <= 0) { /* equal steps to tout */
     double m = ceil((tout - d->t) / planned - OS_LANDING_SLACK);
     h = (tout - d->t) / (m > 1.0 ? m : 1.0);
@@ -381,6 +387,10 @@ static int os_one_step(OneStep *d, double tout) {
     f = f > OS_SHRINK ? f : OS_SHRINK;
     grown = h * (f < OS_GROW ? f : OS_GROW);
     d->h = landing && fails == 0 && planned > grown ? planned : grown;
+  }
+  if (d->after) {
+    d->after = 0;
+    d->hchange = d->h;
   }
   return 0;
 }
@@ -658,6 +668,7 @@ int ancf_onestep_consistent(void *h, double t, double *y, double *yp) {
   if (attempt == 2) return OS_CONV_FAIL;
   d->rate_known = 0; /* the jump's error is not the one the Newton rate was measured on */
   d->jump = 1;
+  d->after = 1;
   d->t = t;
   memcpy(d->yn, y, d->n * sizeof(double));
   memcpy(d->ypn, yp, d->n * sizeof(double));
