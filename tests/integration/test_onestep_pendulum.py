@@ -127,3 +127,7 @@ def test_the_c_driver_takes_the_python_reference_s_steps_with_a_changing_torque(
     stats = py.stats()
     # re-formed for new step sizes without evaluating: fewer evaluations than factorisations
     assert stats["njevals"] < stats["nlinsetups"], stats
+    # the first step after a change starts from what the last change's first step proposed:
+    # measured 0 rejected attempts in these 50 changes (1 in 1000 on benchmarks.fmu_loop's PD
+    # loop); tried at the planned step instead, 1.2 per change
+    assert stats["netfails"] <= 5, stats
