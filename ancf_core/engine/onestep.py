@@ -33,9 +33,13 @@ each stage (the formulas would give meaningless values that only spoil the predi
 Error control measures the positions only (what users ask for is the tip), WRMS with
 rtol |y_n| + atol; h_new = h min(2, max(0.2, 0.9 err^(-1/3))), held at h while that ratio is in
 [1, 1.5) (cj, hence the factored matrix, stays exact), steps equal up to each output time; a step
-with err > 1 is repeated. The estimate is the local error: per step it is 0.95-1.06 (10th-90th
-percentile) of the position error of the same step against 32 substeps on the 4-element
-pendulum at rtol 1e-6 and 1e-7, 1.000 on the linear oscillator (tests/unit/test_onestep.py).
+with err > 1 is repeated; after an input change the first step starts from what the previous
+change's first step proposed (:meth:`PythonOneStep._one_step`). With Kelvin-Voigt damping the
+error of the modes it makes aperiodic is weighted by how briefly it lasts
+(:mod:`ancf_core.engine.onestep_damping`). The estimate is the local error: per step it is
+0.95-1.06 (10th-90th percentile) of the position error of the same step against 32 substeps
+on the 4-element pendulum at rtol 1e-6 and 1e-7, 1.000 on the linear oscillator
+(tests/unit/test_onestep.py).
 The tip error after a run follows about k rtol^(2/3) (local errors of a step h ~ rtol^(1/3)
 add up), with atol = rtol, against IDA at rtol 1e-11 (the arm: CVODE, solver.method =
 'eliminate'): k = 0.52 / 0.70 / 0.75 m at rtol 1e-6 / 1e-7 / 1e-8 on the 4-element default

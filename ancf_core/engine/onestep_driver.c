@@ -8,8 +8,10 @@
    generated functions' prototypes, its pattern check (pattern_problem), buffers (Work,
    work_alloc), LU set-up (lu_alloc), scatter and create-failure macros. The Newton matrix
    is factored by SUNDIALS' band (or dense) LU; a step is residuals, back-substitutions and,
-   when Newton slows or cj moves, one factorisation. ancf_onestep_create returns NULL and says
-   why; the other functions return 0 or a SUNDIALS-like flag (< 0, IDA's meanings). */
+   when Newton slows or cj moves, one factorisation (after an input change from the saved
+   parts of the last evaluated matrix, os_reform). With Kelvin-Voigt damping adaptive Bathe
+   weighs its error estimate (os_damped, onestep_damping.py). ancf_onestep_create returns NULL
+   and says why; the other functions return 0 or a SUNDIALS-like flag (< 0, IDA's meanings). */
 
 int SUNLinSolInitialize(SUNLinearSolver S);
 int SUNLinSolSetup(SUNLinearSolver S, SUNMatrix A);
