@@ -238,6 +238,8 @@ class PythonOneStep:
         est = self._lu.solve(r)[p]
         if self._damped is not None:
             est = self._damped.weigh(est, self._res.args[3])
+            if est is None:
+                return LSETUP_FAIL, None, None, 0.0
         return 0, y, yp, float(np.sqrt(np.mean((est * w[p]) ** 2)))
 
     def _predict_first(self, h: float) -> np.ndarray:

@@ -68,13 +68,15 @@ class DampedModes:
         self._d = values[self._k] - cj * self._m
         self._factored = None
 
-    def weigh(self, est: np.ndarray, p: np.ndarray) -> np.ndarray:
-        """W est for the positions' estimate ``est`` (coordinate order), eta = p[slot]."""
+    def weigh(self, est: np.ndarray, p: np.ndarray) -> np.ndarray | None:
+        """W est for the positions' estimate ``est`` (coordinate order), eta = p[slot]; None
+        when 4 M + eta D is singular (the driver's LSETUP_FAIL, as ``os_damped``'s)."""
         eta = float(p[self._slot])
         if not eta > 0:
             return est
         if self._factored != eta:
-            self._lu.factor(SHAPE * self._m + eta * self._d)
+            if not self._lu.factor(SHAPE * self._m + eta * self._d):
+                return None
             self._factored = eta
         b = SHAPE * self._m + eta**2 / self._horizon * self._d
         rhs = np.zeros_like(est)

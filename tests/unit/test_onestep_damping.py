@@ -73,3 +73,13 @@ def test_only_the_velocity_block_is_read():
     x2 = eta**2 * 4e4  # the second mode: omega^2 = 4e4, x = 4
     got = w.weigh(np.array([1.0, 1.0]), np.array([eta]))
     np.testing.assert_allclose(got, [1.0, (SHAPE + eta * x2) / (SHAPE + x2)], rtol=1e-12)
+
+
+def test_a_singular_weight_matrix_is_reported_not_used():
+    # 4 M + eta D singular (M = 0 here, impossible for a beam): None, which the integrator
+    # turns into LSETUP_FAIL as the C driver does
+    n, cj = 2, 10.0
+    rows, cols, values = _block(n, np.arange(n), np.zeros((n, n)))
+    w = DampedModes(rows, cols, np.arange(n), slot=0, horizon=1.0)
+    w.update(values, cj, values)
+    assert w.weigh(np.ones(n), np.array([0.01])) is None
