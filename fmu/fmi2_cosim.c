@@ -9,7 +9,9 @@
    ancf_core.engine.stepper.Stepper (t, y, y', u, whether the next step restarts), which this
    file mirrors call for call: restarts from exactly consistent values (ancf_consistent, the KKT
    system), an input change restarts IDA (the one-step integrators of the index-1 form make y'
-   and the multipliers consistent in place, ancf_onestep_consistent), a state capture is a
+   and the multipliers consistent in place, ancf_onestep_consistent), Bathe lands on a
+   communication point only after an input change and is taken back onto its own path
+   (ancf_onestep_rewind) before a change at a point it stepped past, a state capture is a
    restart point, a failed step going on from memory is retried once from a restart. The
    parameters are checked as the Python FMU checks them (the scene schema's ranges, its
    messages); every failed call and allocation is logged, naming it. No globals: several
@@ -50,6 +52,9 @@ typedef struct {
   fmi2CallbackFunctions cb;
   char name[256];
   int logging, stage, has_stepper, inputs_changed, fresh, u_dirty;
+  /* Bathe stepped past t, y interpolated (Stepper._past); an input changed since the last
+     step (Stepper._changed): only then does Bathe land on the next communication point */
+  int past, changed;
   char failure[MESSAGE_MAX]; /* why initialisation failed ("" when it did not) */
   double real[FMU_NV];
   int integer[FMU_NV];
@@ -289,6 +294,7 @@ static int stepper_reset(Beam *b) {
 }
 
 #define DRIVER_CALL(name) (FMU_INTEGRATOR == 0 ? "ancf_ida_" name : "ancf_onestep_" name)
+#define LAZY (FMU_INTEGRATOR == 1) /* Bathe steps past held communication points */
 #define RESTART_CALL "ancf_consistent (the restart's KKT system)"
 
 /* (Re)start if due, then one driver call to t_target into ynew (Stepper._solve); a negative
@@ -345,6 +351,7 @@ static int advance(Beam *b, double t_target, int land) {
   }
   memcpy(b->y, b->ynew, sizeof b->y);
   memcpy(b->yp, b->ypnew, sizeof b->yp);
+  b->past = LAZY && !land;
 #if FMU_PIVOT
   advance_pivot(b, t_target - b->t);
 #endif
@@ -360,6 +367,17 @@ static int set_inputs(Beam *b) {
     if (fmu_variables[i].role == ROLE_INPUT && b->u[fmu_variables[i].slot] != b->real[i])
       changed = 1;
   if (!changed) return 0;
+  b->changed = 1;
+  if (LAZY && b->past && !b->fresh) { /* Stepper._on_path */
+    b->past = 0;
+    b->failed = DRIVER_CALL("rewind");
+    if (ancf_onestep_rewind(b->driver, b->t, b->ynew, b->ypnew) >= 0) {
+      memcpy(b->y, b->ynew, sizeof b->y);
+      memcpy(b->yp, b->ypnew, sizeof b->yp);
+    } else if (restart_here(b)) {
+      return 1;
+    }
+  }
   if (FMU_JUMP_IN_PLACE && !b->fresh) {
     for (i = 0; i < FMU_NV; ++i)
       if (fmu_variables[i].role == ROLE_INPUT) b->u[fmu_variables[i].slot] = b->real[i];
@@ -827,12 +845,13 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_pr
   if (b->inputs_changed && set_inputs(b))
     FAIL(b, fmi2Discard, "doStep from t = %.17g by %.17g s failed: the values consistent with "
          "the new inputs could not be computed (%s)", t, h, b->failed);
-  flag = advance(b, b->t + h, FMU_NIN > 0);
+  flag = advance(b, b->t + h, FMU_NIN > 0 && (b->changed || !LAZY));
   if (flag < 0)
     FAIL(b, fmi2Discard, "doStep from t = %.17g by %.17g s failed: step from t = %.9g s by h "
          "= %g s failed: %s (flag %d of %s)", t, h, b->t, h, flag_text(flag), flag, b->failed);
   b->steps++;
   b->inputs_changed = 0;
+  b->changed = 0;
   if (evaluate_outputs(b))
     FAIL(b, fmi2Error, "doStep: ancf_coordinates or ancf_outputs failed at t = %.17g", b->t);
   if (b->restarts != restarts)

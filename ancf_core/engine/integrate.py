@@ -4,7 +4,8 @@
 restarting (IDA steps past an output time and interpolates there, as with any output grid), so
 a run and an FMU's communication steps share one integrator and one set of options. A one-step
 integrator (``solver.integrator`` "bathe", "generalized_alpha") lands on each output time
-instead, shortening its last step there. Each output
+instead, shortening its last step there (its outputs are its own steps' values; an FMU's Bathe
+steps past held communication points). Each output
 is one progress tick; a failure keeps every output computed before it.
 """
 
@@ -109,7 +110,7 @@ def integrate(model: SceneModel, options: SolverOptions, times, u=None,
     bar = tqdm(total=len(times) - 1, unit="out", disable=None if progress is None else not progress)
     for t_out in times[1:]:
         try:
-            stepper.advance(float(t_out))
+            stepper.advance(float(t_out), land=stepper.one_step)
         except IntegrationError as err:
             failure = err.reason
             break

@@ -67,10 +67,11 @@ import numpy as np
 from ancf_core.engine.backends import Call
 from ancf_core.engine.onestep_consistent import consistent
 from ancf_core.engine.onestep_damping import DampedModes
+from ancf_core.engine.onestep_dense import dense
 
 from ancf_core.engine.onestep_method import (  # noqa: F401 (public names of the methods)
     BATHE, BATHE_GAMMA, CJ_REUSE, CONV_FAIL, ERR_FAIL, GENERALIZED_ALPHA, H_FIRST, LANDING_SLACK,
-    LSETUP_FAIL, MAX_FAILS, MAX_ITERS, NEWTON_TOL, NEWTON_TOL_ALPHA, ONE_STEP, RATE_MAX,
+    ILL_INPUT, LSETUP_FAIL, MAX_FAILS, MAX_ITERS, NEWTON_TOL, NEWTON_TOL_ALPHA, ONE_STEP, RATE_MAX,
     RATE_REFACTOR, RATE_REFACTOR_JUMP, REFORM_CALLS, REMEASURE_STEPS, SAFETY, SHRINK, SS_FRESH,
     TOO_MUCH_WORK, _BandLu, _step_ratio, coefficients, error_constant)
 
@@ -118,6 +119,9 @@ class PythonOneStep:
         self._counts = dict(nsteps=0, nfevals=0, nlinsetups=0, netfails=0, nncfails=0,
                             nniters=0, ncsetups=0, njevals=0)
         self.t, self.y, self.yp = 0.0, np.zeros(n), np.zeros(n)
+        # the last accepted step's start (t, y, y') and the predictor's (h_prev, yg_prev)
+        # then: what rewind goes back to, and dense interpolates from
+        self._start = (0.0, self.y, self.yp, 0.0, self._yg_prev)
 
     def set_p(self, u: np.ndarray) -> None:
         """The model's parameter vector u from now on."""
@@ -129,6 +133,7 @@ class PythonOneStep:
         self.t, self.y, self.yp = float(t), np.array(y, float), np.array(yp, float)
         self.yp[self._alg] = 0.0
         self._refactor, self._h_prev = True, 0.0
+        self._start = (self.t, self.y, self.yp, 0.0, self._yg_prev)
         return 0
 
     def consistent(self, t: float, y: np.ndarray, yp: np.ndarray):
@@ -143,15 +148,41 @@ class PythonOneStep:
         return dict(self._counts)
 
     def solve(self, tout: float, land: bool = True):
-        """(flag, t, y, yp) at ``tout`` (s), always landed on exactly (``land`` is IDA's
-        choice; a one-step method loses nothing by shortening its last step)."""
-        taken, flag = 0, 0
-        while self.t < tout and flag >= 0:
-            flag = TOO_MUCH_WORK if taken == self._max_steps else self._one_step(tout)
-            taken += 1
+        """(flag, tout, y, yp) at ``tout`` (s). With ``land`` (always for generalized-alpha,
+        whose y' is a pseudo-derivative no interpolant can use) the last step ends on
+        ``tout``; else Bathe steps past it and interpolates (:mod:`.onestep_dense`)."""
+        flag = 0
+        lands = land or self._integrator != BATHE
+        if self.t > tout and (lands or tout < self._start[0]):
+            flag = self.rewind(tout)[0]
+        flag = flag if flag < 0 else self._steps_to(tout, lands)
         self._jump = 0  # an input change's transient ends with the call (_stage)
         self._calls += 1
-        return min(flag, 0), self.t, self.y.copy(), self.yp.copy()
+        if flag == 0 and self.t > tout:
+            ts, ys, yps = self._start[:3]
+            return (0, tout, *dense(tout, ts, ys, yps, self.t, self.y, self.yp,
+                                    self._yg_prev, self._c[0], self._alg_mask))
+        return flag, self.t, self.y.copy(), self.yp.copy()
+
+    def rewind(self, tout: float):
+        """(flag, y, yp) at ``tout`` (s) on the integrator's own path after a solve stepped
+        past it (for an input change there): from the last step's start to ``tout`` exactly
+        with the parameters set now; flag ILL_INPUT for a ``tout`` outside that step."""
+        flag = 0
+        if self.t > tout:
+            if tout < self._start[0]:
+                return ILL_INPUT, self.y.copy(), self.yp.copy()
+            self.t, self.y, self.yp, self._h_prev, self._yg_prev = self._start
+            flag = self._steps_to(tout, True)
+        return flag, self.y.copy(), self.yp.copy()
+
+    def _steps_to(self, tout: float, lands: bool) -> int:
+        taken, flag = 0, 0
+        while self.t < tout and flag >= 0:
+            flag = (TOO_MUCH_WORK if taken == self._max_steps
+                    else self._one_step(tout if lands else math.inf))
+            taken += 1
+        return min(flag, 0)
 
     def _one_step(self, tout: float) -> int:
         """One accepted step towards ``tout``, retried smaller on failure; a flag. The first
@@ -163,7 +194,7 @@ class PythonOneStep:
             self._h = min(self._h, self._h_change)
         planned = self._fixed or self._h
         h, fails = planned, 0
-        if self._fixed is None:  # equal steps to tout: no short last step to move cj twice
+        if self._fixed is None and math.isfinite(tout):  # equal steps: no short last one
             h = (tout - self.t) / max(1.0, math.ceil((tout - self.t) / planned - LANDING_SLACK))
         while True:
             landing = tout - self.t <= h * (1.0 + LANDING_SLACK)
@@ -184,6 +215,7 @@ class PythonOneStep:
                 h *= max(SHRINK, SAFETY * err ** (-1.0 / 3.0))
             if fails == MAX_FAILS or h < 1e-12 * max(1.0, abs(self.t)):
                 return CONV_FAIL if flag > 0 else ERR_FAIL
+        self._start = (self.t, self.y, self.yp, self._h_prev, self._yg_prev)
         self.t = tout if landing else self.t + h
         self.y, self.yp = y, yp
         self._h_prev, self._yg_prev = h, self._yg

@@ -32,6 +32,7 @@ class CompiledOneStep(CompiledDriver):
         self._create.argtypes = [i32, i32, i32, dbl, ptr, ptr, i32, ptr, ptr, i32, i32, ptr,
                                  dbl, ctypes.c_long, i32, i32, dbl, ctypes.c_char_p, i32]
         self._consistent = self._call("consistent", [ptr, dbl, ptr, ptr])
+        self._rewind = self._call("rewind", [ptr, dbl, ptr, ptr])
         atol = self._atol(settings)
         alg, pos, vel = (_int_array(settings.algebraic), _int_array(settings.positions),
                          _int_array(settings.velocities))
@@ -55,4 +56,10 @@ class CompiledOneStep(CompiledDriver):
                              f"model expects {self._n}")
         self._y[:], self._yp[:] = y, yp  # solve's buffers: their addresses are taken once
         flag = self._consistent(self._h, t, self._y_ptr, self._yp_ptr)
+        return flag, self._y.copy(), self._yp.copy()
+
+    def rewind(self, tout: float):
+        """(flag, y, yp) at ``tout`` (s) on the integrator's own path after a solve that
+        stepped past it (:meth:`PythonOneStep.rewind`)."""
+        flag = self._rewind(self._h, tout, self._y_ptr, self._yp_ptr)
         return flag, self._y.copy(), self._yp.copy()

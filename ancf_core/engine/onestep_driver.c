@@ -37,7 +37,8 @@ int SUNMatZero(SUNMatrix A);
 #define OS_HOLD 1.5
 #define OS_H_FIRST 1e-5
 #define OS_LANDING_SLACK 1e-6
-enum { OS_TOO_MUCH_WORK = -1, OS_ERR_FAIL = -3, OS_CONV_FAIL = -4, OS_LSETUP_FAIL = -6 };
+enum { OS_TOO_MUCH_WORK = -1, OS_ERR_FAIL = -3, OS_CONV_FAIL = -4, OS_LSETUP_FAIL = -6,
+       OS_ILL_INPUT = -22 };
 enum { OS_BATHE = 0, OS_ALPHA = 1 };
 
 void ancf_onestep_free(void *h);
@@ -58,6 +59,9 @@ typedef struct {
   int *alg, *pos, *vel, *isalg;
   double *atol, *p, *J, *J0, *yn, *ypn, *y, *yp, *yg, *ypg, *w, *a, *bb, *y0, *ev, *evp, *F;
   double *yg_prev;
+  /* the last accepted step's start: its t, y, y', and the predictor's h_prev, yg_prev then
+     (ancf_onestep_rewind); a non-landing solve interpolates inside that step (os_dense) */
+  double ts, hps, *ys, *yps, *ygs;
   /* the last evaluated Newton matrix: values at cj_f, its state (tj, yj, ypj), its parts
      dF/dy, dF/dy' once split (os_reform); jump: 1 after an input change until the solve
      call ends; calls: solve calls ended, jcall: their count when the matrix was evaluated */
@@ -353,7 +357,7 @@ static int os_one_step(OneStep *d, double tout) {
   if (d->after && d->hchange > 0.0 && d->hchange < d->h) d->h = d->hchange;
   planned = d->step > 0 ? d->step : d->h;
   h = planned;
-  if (d->step <= 0) { /* equal steps to tout */
+  if (d->step <= 0 && isfinite(tout)) { /* equal steps to tout */
     double m = ceil((tout - d->t) / planned - OS_LANDING_SLACK);
     h = (tout - d->t) / (m > 1.0 ? m : 1.0);
   }
@@ -376,6 +380,11 @@ static int os_one_step(OneStep *d, double tout) {
     if (fails == OS_MAX_FAILS || h < 1e-12 * (fabs(d->t) > 1.0 ? fabs(d->t) : 1.0))
       return flag > 0 ? OS_CONV_FAIL : OS_ERR_FAIL;
   }
+  d->ts = d->t;
+  d->hps = d->h_prev;
+  memcpy(d->ys, d->yn, d->n * sizeof(double));
+  memcpy(d->yps, d->ypn, d->n * sizeof(double));
+  if (d->method == OS_BATHE) memcpy(d->ygs, d->yg_prev, d->n * sizeof(double));
   d->t = landing ? tout : d->t + h;
   memcpy(d->yn, d->y, d->n * sizeof(double));
   memcpy(d->ypn, d->yp, d->n * sizeof(double));
@@ -521,7 +530,7 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
   memcpy(d->atol, atol, n * sizeof(double));
 #define VEC(name) MADE(d->name, (double *)calloc(n, sizeof(double)))
   VEC(yn); VEC(ypn); VEC(y); VEC(yp); VEC(yg); VEC(ypg); VEC(w); VEC(a); VEC(bb); VEC(y0);
-  VEC(ev); VEC(evp); VEC(F); VEC(yg_prev); VEC(yj); VEC(ypj);
+  VEC(ev); VEC(evp); VEC(F); VEC(yg_prev); VEC(yj); VEC(ypj); VEC(ys); VEC(yps); VEC(ygs);
 #undef VEC
   MADE(d->x, N_VNew_Serial(n, d->ctx));
   MADE(d->b, N_VNew_Serial(n, d->ctx));
@@ -558,31 +567,90 @@ int ancf_onestep_init(void *h, double t0, const double *y0, const double *yp0) {
   for (i = 0; i < d->nalg; ++i) d->ypn[d->alg[i]] = 0.0;
   d->refactor = 1;
   d->h_prev = 0.0;
+  d->ts = t0;
   return 0;
 }
 
-/* Step to tout and land on it exactly (land is IDA's choice, ignored: a one-step method loses
-   nothing by shortening its last step); y, yp receive the solution at *tret */
+/* (y, yp) at t inside the last accepted step [ts, t_n] (onestep_dense.py): the cubic Hermite
+   of y, y' at its ends for the differential unknowns, the quadratic through y_s, y_g, y_n for
+   the algebraic ones (their y' 0) */
+static void os_dense(const OneStep *d, double t, double *y, double *yp) {
+  double H = d->t - d->ts, s = (t - d->ts) / H, g = d->c[0];
+  double h00 = (1.0 + 2.0 * s) * (1.0 - s) * (1.0 - s), h10 = s * (1.0 - s) * (1.0 - s);
+  double h01 = s * s * (3.0 - 2.0 * s), h11 = s * s * (s - 1.0);
+  double d00 = 6.0 * s * (s - 1.0), d10 = (1.0 - s) * (1.0 - 3.0 * s), d11 = s * (3.0 * s - 2.0);
+  double l0 = (s - g) * (s - 1.0) / g, lg = s * (s - 1.0) / (g * (g - 1.0));
+  double l1 = s * (s - g) / (1.0 - g);
+  int i;
+  for (i = 0; i < d->n; ++i) {
+    if (d->isalg[i]) {
+      y[i] = l0 * d->ys[i] + lg * d->yg_prev[i] + l1 * d->yn[i];
+      yp[i] = 0.0;
+    } else {
+      y[i] = h00 * d->ys[i] + h10 * H * d->yps[i] + h01 * d->yn[i] + h11 * H * d->ypn[i];
+      yp[i] = (d00 * (d->ys[i] - d->yn[i])) / H + d10 * d->yps[i] + d11 * d->ypn[i];
+    }
+  }
+}
+
+/* Back to the last step's start and on to tout exactly, with the parameters set now: the
+   state at tout a non-landing solve interpolated, now on the integrator's own path (before an
+   input change there). 0 or a flag; OS_ILL_INPUT for a tout outside the last step. */
+static int os_rewind(OneStep *d, double tout) {
+  long taken = 0;
+  int flag;
+  if (d->t <= tout) return 0;
+  if (tout < d->ts) return OS_ILL_INPUT;
+  d->t = d->ts;
+  d->h_prev = d->hps;
+  memcpy(d->yn, d->ys, d->n * sizeof(double));
+  memcpy(d->ypn, d->yps, d->n * sizeof(double));
+  if (d->method == OS_BATHE) memcpy(d->yg_prev, d->ygs, d->n * sizeof(double));
+  while (d->t < tout) {
+    if (taken++ == d->maxsteps) return OS_TOO_MUCH_WORK;
+    if ((flag = os_one_step(d, tout)) < 0) return flag;
+  }
+  return 0;
+}
+
+/* Step to tout. land (or generalized-alpha, whose y' is a pseudo-derivative no interpolant
+   can use): the last step is shortened to end on tout exactly; else Bathe steps past it at
+   its own step and y, yp are interpolated (os_dense). *tret = tout. */
 int ancf_onestep_solve(void *h, double tout, int land, double *tret, double *y, double *yp) {
   OneStep *d = (OneStep *)h;
   long taken = 0;
-  int flag = 0;
-  (void)land;
-  while (d->t < tout) {
+  int flag = 0, lands = land || d->method != OS_BATHE;
+  if (d->t > tout && (lands || tout < d->ts)) flag = os_rewind(d, tout);
+  while (flag >= 0 && d->t < tout) {
     if (taken == d->maxsteps) {
       flag = OS_TOO_MUCH_WORK;
       break;
     }
-    flag = os_one_step(d, tout);
+    flag = os_one_step(d, lands ? tout : INFINITY);
     if (flag < 0) break;
     taken++;
   }
   d->jump = 0;
   d->calls++;
   *tret = d->t;
+  if (flag >= 0 && d->t > tout) {
+    os_dense(d, tout, y, yp);
+    *tret = tout;
+  } else {
+    memcpy(y, d->yn, d->n * sizeof(double));
+    memcpy(yp, d->ypn, d->n * sizeof(double));
+  }
+  return flag < 0 ? flag : 0;
+}
+
+/* ancf_onestep_solve's state at tout on the integrator's path (os_rewind) into y, yp, for an
+   input change at tout after a solve that stepped past it; 0 or a flag */
+int ancf_onestep_rewind(void *h, double tout, double *y, double *yp) {
+  OneStep *d = (OneStep *)h;
+  int flag = os_rewind(d, tout);
   memcpy(y, d->yn, d->n * sizeof(double));
   memcpy(yp, d->ypn, d->n * sizeof(double));
-  return flag < 0 ? flag : 0;
+  return flag;
 }
 
 /* The consistency matrix at (t, y, yp) factored into Az/LSz: its differential columns
@@ -700,6 +768,7 @@ void ancf_onestep_free(void *h) {
   free(d->yn); free(d->ypn); free(d->y); free(d->yp); free(d->yg); free(d->ypg); free(d->w);
   free(d->a); free(d->bb); free(d->y0); free(d->ev); free(d->evp); free(d->F); free(d->yg_prev);
   free(d->Jv); free(d->Jy); free(d->Jyp); free(d->yj); free(d->ypj);
+  free(d->ys); free(d->yps); free(d->ygs);
   if (d->LSf) SUNLinSolFree(d->LSf);
   if (d->Af) SUNMatDestroy(d->Af);
   if (d->xf) N_VDestroy(d->xf);

@@ -49,6 +49,7 @@ H_FIRST = 1e-5  # s, first step of an adaptive run; the controller doubles it pe
 LANDING_SLACK = 1e-6  # a last step this much longer than planned lands instead of a sliver
 # SUNDIALS' flags for the same failures (ancf_core.engine.backends.IDA_FLAGS and the advice)
 TOO_MUCH_WORK, ERR_FAIL, CONV_FAIL, LSETUP_FAIL, RES_FAIL = -1, -3, -4, -6, -8
+ILL_INPUT = -22  # a time outside the last step (PythonOneStep._rewind)
 
 
 def coefficients(integrator: str, rho_inf: float) -> tuple[float, float, float]:

@@ -22,10 +22,15 @@ What the engine does between two steps:
 
 With ``solver.integrator`` "bathe" or "generalized_alpha" a one-step integrator
 (:mod:`ancf_core.engine.onestep`, in C through ``onestep_driver.c``) takes IDA's place on the
-same residual and Newton matrix: it keeps only (y, y') between steps and lands on every
-communication point. At an input change nothing is restarted: in the index-1 form the driver
-makes y' and the multipliers consistent with the new inputs (one linear solve, in C when
-compiled) and goes on with its Newton matrix; the GGL form restarts from the KKT system.
+same residual and Newton matrix: it keeps only (y, y') between steps. Bathe lands on a
+communication point only after an input changed at the step's start (a master that changes
+them will likely do so again); while they are held it steps past and interpolates
+(:mod:`ancf_core.engine.onestep_dense`), and a change at a point it stepped past first takes it
+back there on its own path (``rewind``: the last step's start, one step to the point), not from
+the interpolant. Generalized-alpha lands on every point. At an input change nothing is
+restarted: in the index-1 form the driver makes y' and the multipliers consistent with the new
+inputs (one linear solve, in C when compiled) and goes on with its Newton matrix; the GGL form
+restarts from the KKT system.
 
 A state capture is a restart point: :meth:`Stepper.get_state` re-initialises the integrator at
 the captured state both when stepping goes on and when the state is restored later, so a
@@ -48,7 +53,7 @@ from ancf_core.engine import codecache
 from ancf_core.engine.backends import (Settings, Call, CompiledIda, PythonCvode, PythonIda,
                                        flag_text)
 from ancf_core.engine.compiled import outputs_function
-from ancf_core.engine.onestep import GENERALIZED_ALPHA, ONE_STEP, PythonOneStep
+from ancf_core.engine.onestep import BATHE, GENERALIZED_ALPHA, ONE_STEP, PythonOneStep
 from ancf_core.engine.onestep_compiled import CompiledOneStep
 from ancf_core.engine.onestep_damping import damped_modes
 from ancf_core.engine.options import SolverOptions
@@ -131,6 +136,10 @@ class Stepper:
                                and self.form == "index1")
         self._n_in = len(model.inputs)
         self._land = self._n_in > 0
+        self.one_step = settings.integrator in ONE_STEP
+        # Bathe steps past a communication point while the inputs are held (_past: self._y is
+        # interpolated) and lands only after a change (_changed since the last step)
+        self._lazy, self._past, self._changed = settings.integrator == BATHE, False, False
         self.restarts = 0
         self.retries = 0  # steps that failed going on from IDA's memory and passed restarted
         self.reset()
@@ -174,6 +183,9 @@ class Stepper:
             raise ValueError(f"inputs: {inputs.size} values for {self._n_in} inputs "
                              f"{[d.name for d in self.model.inputs]}")
         if not np.array_equal(inputs, self._u[: self._n_in]):
+            self._changed = True
+            if self._past and not self._fresh:
+                self._on_path()
             if self._jump_in_place and not self._fresh:
                 self._u[: self._n_in] = inputs
                 self._consistent_in_place()  # the integrator has u now: not dirty
@@ -184,6 +196,16 @@ class Stepper:
                 self._set_coordinates(e, v)
             self._u[: self._n_in] = inputs
             self._u_dirty = True
+
+    def _on_path(self) -> None:
+        """y, y' at ``t`` on the integrator's path, not its interpolant (``rewind``, with the
+        inputs held before); should that fail, a restart from the interpolant follows."""
+        flag, y, yp = self._ida.rewind(self.t)
+        self._past = False
+        if flag < 0:
+            self._set_coordinates(*self.coordinates())
+        else:
+            self._y, self._yp = y, yp
 
     def _consistent_in_place(self) -> None:
         """y', multipliers consistent with the new u at ``t`` from the one-step backend, in C
@@ -208,7 +230,8 @@ class Stepper:
             raise ValueError(f"step size h={h!r} must be > 0")
         if inputs is not None:
             self.set_inputs(inputs)
-        self.advance(self.t + h, land=self._land)
+        self.advance(self.t + h, land=self._land and (self._changed or not self._lazy))
+        self._changed = False
         self.steps += 1
 
     def advance(self, t_target: float, land: bool = False) -> None:
@@ -233,6 +256,7 @@ class Stepper:
             raise IntegrationError(f"step from t = {self.t:.9g} s by h = {h:g} s failed: "
                                    f"{reason}", self.t, reason)
         self._y, self._yp = y, yp
+        self._past = self._lazy and not land
         if self.model.has_pivot:
             self._advance_pivot(h)
         self.t = t_target
