@@ -6,7 +6,7 @@ other versions are installed or imported by the host; :func:`bundle_in_use` puts
 ``sys.modules`` while a callback runs them, so imports inside their functions get the bundled
 modules too and the host's own ``import ancf_core`` is not disturbed. Also here: the workaround
 for pythonfmu 0.7's crash at exit, the message for a package the host lacks, and the slave's scene
-parameters (:func:`scene_parameters`).
+and load parameters (:func:`scene_parameters`, :func:`load_parameters`).
 
 The slave imports this file once per FMU folder, as a module of its own
 (``ancf_beam_fmu.bundle_of``): the state below (:data:`_MODS` and the rest) belongs to one
@@ -197,6 +197,19 @@ def scene_parameters(scene, parameters=None, schema=None) -> tuple[SceneParamete
         out.append(SceneParameter(table, key, fmi_unit(schema.SCHEMA[table][key].unit),
                                   described.get(name) or DESCRIPTIONS[name]))
     return tuple(out)
+
+
+def load_parameters(scene, parameters=None):
+    """The parameter table's entries (:mod:`ancf_core.model.parameters`) that set the scene's
+    constant loads: ``load<k>_fx``, ``load<k>_fy`` (N) for a force, ``load<k>_m`` (N m) for a
+    moment. They are runtime numbers of the compiled code: a new value compiles nothing.
+
+    ``parameters`` is the bundle's ``ancf_core.model.parameters`` module; None (the builder, the
+    tests) imports the ordinary one.
+    """
+    if parameters is None:
+        parameters = importlib.import_module("ancf_core.model.parameters")
+    return [p for p in parameters.parameter_table(scene, ()) if p.load is not None]
 
 
 def refused_alone(schema, table: str, key: str, value) -> bool:

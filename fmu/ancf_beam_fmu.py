@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import importlib
 import importlib.util
 import json
 import sys
@@ -66,19 +65,6 @@ def bundle_of(folder: Path):
     return loader
 
 
-def load_parameters(scene, parameters=None):
-    """The parameter table's entries (:mod:`ancf_core.model.parameters`) that set the scene's
-    constant loads: ``load<k>_fx``, ``load<k>_fy`` (N) for a force, ``load<k>_m`` (N m) for a
-    moment. They are runtime numbers of the compiled code: a new value compiles nothing.
-
-    ``parameters`` is the bundle's ``ancf_core.model.parameters`` module; None (the builder, the
-    tests) imports the ordinary one.
-    """
-    if parameters is None:
-        parameters = importlib.import_module("ancf_core.model.parameters")
-    return [p for p in parameters.parameter_table(scene, ()) if p.load is not None]
-
-
 class AncfBeam(Fmi2Slave):
     """A flexible planar ANCF beam (Omar & Shabana 2001), the scene bundled in the FMU."""
 
@@ -118,6 +104,19 @@ class AncfBeam(Fmi2Slave):
             if d.name != "time":
                 self._add(Real, d.name, 0.0, d.unit, d.description,
                           Fmi2Causality.output, Fmi2Variability.continuous)
+        self._reals = {v.value_reference: v.name for v in self.vars.values()
+                       if isinstance(v, Real)}
+
+    def get_real(self, vrs):
+        """The Real variables ``vrs`` (SI units): while stepping the values published after
+        the step, read at once (pythonfmu's per-variable getters cost ~4 us of a held 1 ms
+        step); otherwise, or for a reference that is not a Real, pythonfmu's own."""
+        if self._initializing or self._inputs_changed:
+            return super().get_real(vrs)
+        try:
+            return [float(self.values[self._reals[vr]]) for vr in vrs]
+        except KeyError:
+            return super().get_real(vrs)
 
     def _add(self, kind, name, start, unit, description, causality, variability, settable=False):
         self.values[name] = start
@@ -221,7 +220,7 @@ class AncfBeam(Fmi2Slave):
             return self._configured_scene()
 
     def _load_parameters(self, scene):
-        return load_parameters(scene, self._mods["ancf_core.model.parameters"])
+        return self._bundle.load_parameters(scene, self._mods["ancf_core.model.parameters"])
 
     def _configured_scene(self):
         s = self.scene

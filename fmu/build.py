@@ -157,7 +157,7 @@ def _dependencies(scene) -> dict[str, list[str]]:
 def _units(scene) -> dict[str, str]:
     from ancf_core.model.outputs import INPUTS, output_table
     from fmu.ancf_beam_bundle import scene_parameters
-    from fmu.ancf_beam_fmu import load_parameters
+    from fmu.ancf_beam_bundle import load_parameters
 
     units = {d.name: d.unit for d in (*output_table(scene), *INPUTS)}
     units.update({p.key: p.unit for p in scene_parameters(scene)})

@@ -32,7 +32,7 @@ from ancf_core.scene import dump_scene
 from ancf_core.scene import schema as scene_schema
 from fmu import build as python_fmu
 from fmu.ancf_beam_bundle import scene_parameters
-from fmu.ancf_beam_fmu import load_parameters
+from fmu.ancf_beam_bundle import load_parameters
 
 ROLES = {"u": 0, "rtol": 1, "atol": 2, "accuracy": 3, "fixed": 4, "input": 5, "output": 6}
 TYPES = {"Real": 0, "Integer": 1, "String": 2}

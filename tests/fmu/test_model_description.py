@@ -13,7 +13,7 @@ from fmpy.validation import validate_fmu
 from ancf_core.cli import main as ancf_main
 from ancf_core.model.outputs import INPUTS, output_table
 from fmu.ancf_beam_bundle import scene_parameters
-from fmu.ancf_beam_fmu import load_parameters
+from fmu.ancf_beam_bundle import load_parameters
 from fmu_support import CANTILEVER, PENDULUM_6EL, build, scene_of
 
 pytestmark = pytest.mark.fmu
