@@ -349,9 +349,7 @@ class AncfBeam(Fmi2Slave):
         """Outputs at the current state with the inputs set now; no bundle_in_use (do_step)."""
         if self._inputs_changed:
             self.stepper.set_inputs(self._inputs())
-        y = self.stepper.outputs()
-        for name, value in zip(self._published, y[1:].tolist()):
-            self.values[name] = value
+        self.values.update(zip(self._published, self.stepper.outputs()[1:].tolist()))
         self._inputs_changed = False
 
     def terminate(self):

@@ -90,14 +90,11 @@ class Stepper:
         from the code cache (else through scikit-sundae with Python callbacks); a scene's
         ``[solver]`` table gives them: ``SolverOptions.of(scene)``.
     restart_on_input_change : bool
-        Re-initialise the integrator when an input changes (default), or integrate through the
-        jump from its memory (False): measured on the flexible arm with a torque changing at
-        every 1 ms step, integrating through failed the error test at 485 of 500 jumps (then
-        retried from a restart) and, where it passed, left the tip 6.6e-7 m off against 1.3e-9
-        m restarted (rtol 1e-8; ``python -m benchmarks.fmu_overhead``): a BDF error estimate
-        assumes a smooth solution, and a jump in the forces breaks that. A one-step integrator
-        (index-1 form) is not restarted: its driver makes y' and the multipliers consistent
-        with the new inputs and goes on (``consistent``), positions and velocities kept.
+        Re-initialise IDA when an input changes (default), or integrate through the jump from
+        its memory (False: on the flexible arm with a torque changed every 1 ms it failed the
+        error test at 485 of 500 jumps, and left the tip 6.6e-7 m off against 1.3e-9 m
+        restarted, rtol 1e-8; a BDF estimate assumes a smooth solution). A one-step integrator
+        (index-1 form) goes on: y', multipliers made consistent (``consistent``).
     shipped : iterable of Path
         Read-only folders of libraries compiled ahead (an FMU's resources/lib), searched before
         the code cache (:func:`ancf_core.engine.codecache.ensure`).
@@ -110,6 +107,8 @@ class Stepper:
         Communication steps taken since the last reset.
     restarts : int
         Integrator (re-)initialisations since the stepper was made.
+    one_step : bool
+        A one-step integrator (a run lands it on its output times).
     """
 
     def __init__(self, model: SceneModel, options: SolverOptions,
@@ -118,20 +117,18 @@ class Stepper:
         self.form = options.method
         baumgarte = options.index1_baumgarte
         self.dae = implicit_dae(model.system, self.form, baumgarte)
-        compiled = options.compiled
         settings = replace(Settings.of(options, self.dae), **damped_modes(model))
         problem = _one_step_problem(settings, self.form)
         if problem:
             raise ValueError(problem)
         shipped = tuple(shipped)
-        self._ida, self.compiled = _integrator(model, self.dae, baumgarte, settings, compiled,
-                                               shipped)
-        self._outputs = Call(outputs_function(model, compiled if self.compiled else False,
+        self._ida, self.compiled = _integrator(model, self.dae, baumgarte, settings,
+                                               options.compiled, shipped)
+        self._outputs = Call(outputs_function(model, options.compiled if self.compiled else False,
                                               shipped=shipped))
         self.restart_on_input_change = restart_on_input_change
-        # a one-step integrator keeps nothing an input change spoils: only y' and the
-        # multipliers are made consistent (in the driver); the GGL form's constraint rows hold
-        # none of them (its matrix for that is singular), so it restarts from the KKT system
+        # a one-step integrator keeps nothing an input change spoils (y', multipliers made
+        # consistent in the driver); the GGL form's matrix for that is singular: it restarts
         self._jump_in_place = (restart_on_input_change and settings.integrator in ONE_STEP
                                and self.form == "index1")
         self._n_in = len(model.inputs)
@@ -154,8 +151,7 @@ class Stepper:
         self.steps = 0
 
     def _set_coordinates(self, e, v) -> None:
-        """y, y' exactly consistent at (e, v, t) with the current u; a restart follows, which
-        makes them consistent again with the inputs it starts with."""
+        """y, y' exactly consistent at (e, v, t) with the current u; a restart follows."""
         y, yp = self.dae.consistent(e, v, self.t, self._u)
         self._y, self._yp = np.array(y).ravel(), np.array(yp).ravel()
         self._fresh = True
@@ -235,11 +231,10 @@ class Stepper:
         self.steps += 1
 
     def advance(self, t_target: float, land: bool = False) -> None:
-        """Integrate to ``t_target`` (s) with the current inputs; IDA may step past it and
-        interpolate unless ``land`` (then it stops exactly there, as it must before an input
-        may change). A step that fails while IDA goes on from its memory (typically at a large
-        input jump, whose kink its history cannot absorb) is retried once from a restart at
-        ``t``. Raises :class:`IntegrationError` as :meth:`step`."""
+        """Integrate to ``t_target`` (s) with the current inputs; IDA (Bathe) may step past it
+        and interpolate unless ``land`` (then it stops there, as before an input changes). A
+        step that fails going on from memory (a large input jump) is retried once from a
+        restart at ``t``. Raises :class:`IntegrationError` as :meth:`step`."""
         h = t_target - self.t
         if self._u_dirty:  # inputs or the pivot's start moved since the integrator got u
             self._ida.set_p(self._u)
@@ -295,9 +290,10 @@ class Stepper:
         """Current values of ``model.outputs`` (time first), SI units, with the inputs set now."""
         a = self._outputs.args
         a[0][:], a[1][:] = self.coordinates()
-        a[2][0] = self.t
-        a[3][:] = self._u
-        return np.concatenate([[self.t], self._outputs()])
+        a[2][0], a[3][:] = self.t, self._u
+        out = np.empty(self._outputs.out.size + 1)  # not concatenate: 0.5 us of an FMU step
+        out[0], out[1:] = self.t, self._outputs()
+        return out
 
     def get_state(self) -> dict:
         """A copy of the complete integration state (for FMU get/set state): a restart point."""
