@@ -63,9 +63,11 @@ class SundialsAbi:
                 f"(ancf_core/engine/ida_driver.c) is written for {expected}")
 
 
+@functools.lru_cache(maxsize=None)
 def sundials_libraries() -> tuple[Path, tuple[str, ...]]:
     """(folder, file names) of the SUNDIALS libraries scikit-sundae ships that the driver calls,
-    in load order (core first, then the serial vector)."""
+    in load order (core first, then the serial vector). Found once per process (three globs a
+    run: ~3 ms of a 37 ms run of the default pendulum); a failure is not kept."""
     spec = importlib.util.find_spec("sksundae")
     if spec is None or not spec.origin:
         raise SundialsError("scikit-sundae is not installed: pip install 'scikit-sundae>=1.2'")

@@ -199,10 +199,11 @@ def tell_locking(scene) -> None:
 def require_same_model(model: SceneModel, scene) -> None:
     """Raise ValueError naming the tables in which ``scene`` and the scene ``model`` was built
     from differ, unless only in their solver tables (and name, description)."""
-    same = {"solver": scene.solver, "name": scene.name, "description": scene.description}
-    if dataclasses.replace(model.scene, **same) != scene:
-        differing = [f.name for f in dataclasses.fields(scene)
-                     if getattr(scene, f.name) != getattr(model.scene, f.name)]
+    # field by field: a replaced scene would be validated again (1.6 ms of a 35 ms run)
+    differing = [f.name for f in dataclasses.fields(scene)
+                 if f.name not in ("solver", "name", "description")
+                 and getattr(scene, f.name) != getattr(model.scene, f.name)]
+    if differing:
         raise ValueError(f"model: built from a scene that differs from 'scene' in {differing}; "
                          "pass the scene it was built from, or build_model(scene)")
 
