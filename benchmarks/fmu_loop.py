@@ -25,7 +25,8 @@ the issue's "at most 2x its held-input cost"; written to
 Prints the ratios the issue targets (loop / held <= 2, held / direct <= 1.3), the loop's tip
 at 1 s against the same loop on an FMU built with IDA at rtol 1e-10, and the engine's counters
 (steps, residuals, factorisations) of the loop and the held torque on the Stepper in this
-process (the same law and steps, no timing). Writes
+process (the same law and steps, no timing), and of the loop's own inputs replayed with each
+value held over 10 and 50 steps (what the motion the loop drives costs with fewer changes). Writes
 ``benchmarks/data/fmu_loop.json``; the table is in docs/fmu.md, "Inputs that change every
 step"::
 
@@ -63,6 +64,7 @@ DATA_ALL = DATA.with_name("fmu_loop_all_inputs.json")
 SCENE = Path(__file__).resolve().parents[1] / "examples" / "scenes" / "pendulum_root_torque.toml"
 ALL_INPUTS = ["fmu.inputs=['root_torque', 'pivot_ax', 'pivot_ay']"]  # on the default scene
 T_END, H = 1.0, 1e-3  # s
+REPLAY_HOLDS = (10, 50)  # communication steps over which run_counts' replays hold the inputs
 REFERENCE = ["solver.integrator='ida'", "solver.rtol=1e-10", "solver.atol=1e-12",
              "solver.max_steps=1000000"]
 
@@ -158,11 +160,13 @@ def pivot_law(t: float) -> tuple[float, float]:
 
 def run_counts(overrides, scene_path=SCENE) -> dict:
     """The engine's counters (``Stepper.stats()``) over T_END of the loop and of the held
-    inputs, the same laws and steps as the FMU in this process: where a change's cost goes."""
+    inputs, the same laws and steps as the FMU in this process: where a change's cost goes.
+    Also ``replay_<k>``: the loop's own inputs replayed, each held over k steps (k in
+    :data:`REPLAY_HOLDS`): the motion the loop drives, with 1/k of its input changes."""
     scene = load_scene(scene_path, overrides=list(overrides))
     model = build_model(scene)
     names = [d.name for d in model.inputs]
-    counts = {}
+    counts, history = {}, []
     for mode in ("loop", "held"):
         stepper = Stepper(model, SolverOptions.of(scene))
         stepper.set_inputs([0.0] * len(names))
@@ -171,8 +175,16 @@ def run_counts(overrides, scene_path=SCENE) -> dict:
             ax, ay = pivot_law(k * H)
             torque = pd_law(y) if len(names) == 1 else open_loop_torque(k * H)
             u = {"root_torque": torque, "pivot_ax": ax, "pivot_ay": ay}
-            stepper.step(H, [u[n] for n in names] if mode == "loop" else None)
+            if mode == "loop":
+                history.append([u[n] for n in names])
+            stepper.step(H, history[-1] if mode == "loop" else None)
         counts[mode] = stepper.stats()
+    for hold in REPLAY_HOLDS:
+        stepper = Stepper(model, SolverOptions.of(scene))
+        stepper.set_inputs([0.0] * len(names))
+        for k, u in enumerate(history):
+            stepper.step(H, history[k - k % hold])
+        counts[f"replay_{hold}"] = stepper.stats()
     return counts
 
 
@@ -198,6 +210,7 @@ def measure(bathe_step: float, repeats: int, tmp: Path, all_inputs: bool = False
         counts = run_counts(overrides, scene_path)
         rows.append({"integrator": name, "loop": loop["cpu"], "held": held["cpu"],
                      "counts_loop": counts["loop"], "counts_held": counts["held"],
+                     "counts_replay": {k: v for k, v in counts.items() if k.startswith("replay")},
                      "direct": direct, "loop_per_held": loop["cpu"] / held["cpu"],
                      "held_per_direct": held["cpu"] / direct,
                      "tip_error": float(np.linalg.norm(np.subtract(loop["tip"],
@@ -245,7 +258,7 @@ def main(argv=None) -> dict:
     print(markdown(result))
     for r in result["rows"]:
         print(f"{r['integrator']}: engine counters loop {r['counts_loop']}, held "
-              f"{r['counts_held']}")
+              f"{r['counts_held']}, the loop's inputs replayed {r['counts_replay']}")
     print(f"\n{result['provenance']}")
     return result
 
