@@ -45,17 +45,20 @@ CHOSEN_KEYS = ("max_order", "rtol", "atol", "atol_v")
 """The ``[solver]`` keys :func:`settings_for` chooses when the scene does not set them (and
 ``integrator``, :func:`integrator_for`)."""
 
-ONE_STEP_ABOVE = 30.0
+ONE_STEP_ABOVE = 22.0
 """Bathe's scheme where the fastest mode (rad/s, :func:`fastest_frequency`) times the cube root
 of Bathe's rtol (:func:`bathe_settings`) is at least this (rad/s): omega h_B above a constant,
 h_B Bathe's step. BDF-5 is stable on an undamped mode only for h omega < 0.71, so its steps grow
 with that mode (1.3 omega per simulated second on the cable pendulum, 2107 to 197604 from 6 to
-96 elements), while Bathe's L-stable steps follow the motion: h_B = 0.063 s rtol^(1/3) on the
-pendulums (2500-7000 steps per second at rtol 3.2e-8, the 1e-5 m of the shipped mapping), at
-2-2.5x an IDA step's cost. Bathe is the cheaper when 1.3 omega > 2.5 / h_B, omega rtol^(1/3) >
-30. Measured (``python -m benchmarks.onestep_accuracy``): at 1e-5 m IDA 6x cheaper on 96 shear
-elements (13600 rad/s; 30 rad/s would need 21000), Bathe from 96 cable elements (1.5e5); at
-1e-3 m Bathe 10-20x cheaper on 96 shear elements, IDA on 6 (862 rad/s)."""
+96 elements), while Bathe's L-stable steps follow the motion: h_B ~ 0.063 s rtol^(1/3) on the
+pendulums (2500-7000 steps per second at rtol 3.2e-8, the 1e-5 m of the shipped mapping; at
+loose tolerances longer: 1.6e-3 s at rtol 3e-6 on the default pendulum, against 9e-4), at
+2-2.5x an IDA step's cost: Bathe is the cheaper above a constant of omega rtol^(1/3) near
+30 rad/s. The constant is the boundary in the measured table (``python -m
+benchmarks.onestep_accuracy``, docs/performance.md "Accuracy chooses the integrator"): on every
+soft scene and accuracy there, IDA was the cheaper up to 19.6 (96 shear elements at 1e-5 m, 2.2x)
+and Bathe from 24.6 (the default and printed-inertia pendulums at 1e-3 m, 1.5x and 1.4x; 30
+chose IDA there); 22 is between them."""
 
 SOFT_BELOW = 30.0
 """...and only on a beam that bends within its motion: slowest bending mode (rad/s,

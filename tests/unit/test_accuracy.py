@@ -115,10 +115,11 @@ def test_scene_refuses_a_bad_accuracy_naming_the_key():
 
 
 def test_keys_the_scene_leaves_out_come_from_the_accuracy():
-    scene = load_scene(None, overrides=["solver.accuracy=1e-3"])
-    expected = settings_for(1e-3, scene.beam.length, fastest(scene))
+    # 1e-4 m: IDA's mapping on 12 shear elements (at 1e-3 m the accuracy chooses Bathe there)
+    scene = load_scene(None, overrides=["solver.accuracy=1e-4"])
+    expected = settings_for(1e-4, scene.beam.length, fastest(scene))
     assert {k: getattr(SolverOptions.of(scene), k) for k in CHOSEN_KEYS} == expected
-    assert chosen_settings(scene) == {"integrator": "ida", **expected}  # 12 shear elements
+    assert chosen_settings(scene) == {"integrator": "ida", **expected}
 
 
 def test_the_scene_keeps_what_its_file_says():
@@ -198,10 +199,10 @@ def test_the_written_scene_keeps_the_chosen_keys_chosen():
 
 
 def test_the_check_run_is_the_mapping_at_a_hundredth_of_the_accuracy():
-    scene = load_scene(None, overrides=["solver.accuracy=1e-3"])
+    scene = load_scene(None, overrides=["solver.accuracy=1e-4"])  # IDA's mapping (above)
     options = SolverOptions.of(scene)
     tight = check_settings(scene, options, 100.0)
-    expected = settings_for(1e-5, scene.beam.length, fastest(scene))
+    expected = settings_for(1e-6, scene.beam.length, fastest(scene))
     assert {k: getattr(tight, k) for k in CHOSEN_KEYS} == expected
 
 

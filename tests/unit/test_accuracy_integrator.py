@@ -32,7 +32,7 @@ def test_slowest_bending_is_the_clamped_beams_first_mode():
 
 
 def test_bathe_where_bdf5s_step_would_be_far_shorter_than_bathes():
-    """omega rtol_B^(1/3) >= 30 rad/s, rtol_B^(1/3) proportional to Bathe's step: the fine
+    """omega rtol_B^(1/3) >= 22 rad/s, rtol_B^(1/3) proportional to Bathe's step: the fine
     cable mesh at 1e-5 m; the finer the accuracy, the finer the mesh it takes."""
     def product(scene):
         rtol = bathe_settings(scene.solver.accuracy, scene.beam.length)["rtol"]
@@ -41,7 +41,8 @@ def test_bathe_where_bdf5s_step_would_be_far_shorter_than_bathes():
     for scene, expected in [(cable(24), "ida"), (cable(96), "bathe"),  # 13.7, 219 rad/s
                             (cable(6, "solver.accuracy=1e-3"), "ida"),  # 10.6
                             (cable(12, "solver.accuracy=1e-3"), "bathe"),  # 34
-                            (load_scene(None, overrides=["beam.elements=96"]), "ida")]:  # 19.6
+                            (load_scene(None, overrides=["beam.elements=96"]), "ida"),  # 19.6
+                            (load_scene(None, overrides=["solver.accuracy=1e-3"]), "bathe")]:  # 24.6
         assert (product(scene) >= ONE_STEP_ABOVE) == (expected == "bathe")
         assert integrator_for(scene) == expected
     assert SolverOptions.of(cable(96)).integrator == "bathe"
