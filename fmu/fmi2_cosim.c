@@ -45,6 +45,7 @@ typedef struct {
   char text[FMU_NV][TEXT_MAX];
   int stage, has_stepper, inputs_changed;
   double t, u[FMU_NU], e[FMU_NE], v[FMU_NE];
+  double h; /* a one-step integrator's planned step, what a restart keeps (Stepper.get_state) */
   long steps;
 } State;
 
@@ -956,6 +957,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *out) {
     memcpy(s->u, b->u, sizeof s->u);
     s->t = b->t;
     s->steps = b->steps;
+    s->h = FMU_INTEGRATOR != 0 ? ancf_onestep_get_h(b->driver) : 0.0;
     if (set_coordinates(b, s->e, s->v)) {
       if (!*out) free(s);
       FAIL(b, fmi2Error, "fmi2GetFMUstate: ancf_consistent failed at the captured state");
@@ -984,6 +986,9 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
     memcpy(b->u, s->u, sizeof b->u);
     b->steps = s->steps;
     b->u_dirty = 1;
+    if (FMU_INTEGRATOR != 0 && ancf_onestep_set_h(b->driver, s->h) < 0)
+      FAIL(b, fmi2Error, "setFMUstate failed: ancf_onestep_set_h refused the state's step %g s",
+           s->h);
     if (set_coordinates(b, s->e, s->v) || evaluate_outputs(b))
       FAIL(b, fmi2Error, "setFMUstate failed: ancf_consistent or ancf_outputs failed");
   }

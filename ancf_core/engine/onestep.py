@@ -47,14 +47,7 @@ pendulum (1 s; tip 5.2e-5 / 1.5e-5 / 3.5e-6 m), 0.55 / 0.34 / 0.33 m on 12 eleme
 7.2e-6 / 1.5e-6 m), 0.92 / 0.51 / 0.46 / 0.51 m on examples/scenes/flexible_arm.toml as
 solver.method = 'index1' with a torque of 0.5, -0.5, 0 N m over 0.1 s each (0.5 s; rtol 1e-6 ...
 1e-9: 9.2e-5 / 1.1e-5 / 2.2e-6 / 5.1e-7 m).
-
-Newton stops at 0.33 of the error test's WRMS tolerance (IDA's share; 0.033 for
-generalized-alpha, which has no error test). Its convergence test needs the contraction rate
-before a second iteration can measure it: the factored matrix's own, measured at an earlier
-stage, plus what a cj that moved since the factorisation adds (:meth:`PythonOneStep._newton`).
-Trusting a rate measured at the factorisation's own cj (the first version) stopped Newton up
-to 1e3 times short of its tolerance after h had moved, and the tip error did not follow rtol
-(1.4e-5 / 2.2e-4 / 1.4e-5 m at rtol 1e-6 / 1e-7 / 1e-8 on the 4-element pendulum).
+Newton's stopping test and its reasons: :mod:`ancf_core.engine.onestep_method`.
 """
 
 from __future__ import annotations
@@ -73,7 +66,7 @@ from ancf_core.engine.onestep_method import (  # noqa: F401 (public names of the
     BATHE, BATHE_GAMMA, CJ_REUSE, CONV_FAIL, ERR_FAIL, GENERALIZED_ALPHA, H_FIRST, LANDING_SLACK,
     ILL_INPUT, LSETUP_FAIL, MAX_FAILS, MAX_ITERS, NEWTON_TOL, NEWTON_TOL_ALPHA, ONE_STEP, RATE_MAX,
     RATE_REFACTOR, RATE_REFACTOR_JUMP, REFORM_CALLS, REMEASURE_STEPS, SAFETY, SHRINK, SS_FRESH,
-    TOO_MUCH_WORK, _BandLu, _step_ratio, coefficients, error_constant)
+    TOO_MUCH_WORK, _BandLu, _positive_step, _step_ratio, coefficients, error_constant)
 
 
 class PythonOneStep:
@@ -114,7 +107,7 @@ class PythonOneStep:
         self._after_change, self._h_change = False, 0.0
         # the contraction of the factored matrix itself, cj apart (None: not measured since it
         # was factored), and the last step's size and first stage for the predictors
-        self._rate_j, self._h_prev, self._yg_prev = None, 0.0, np.zeros(n)
+        self._rate_j, self._h_prev, self._yg_prev, self._taken = None, 0.0, np.zeros(n), 0
         self._yg = self._yg_prev
         self._counts = dict(nsteps=0, nfevals=0, nlinsetups=0, netfails=0, nncfails=0,
                             nniters=0, ncsetups=0, njevals=0)
@@ -129,12 +122,23 @@ class PythonOneStep:
         self._jac.args[3][:] = u
 
     def init(self, t: float, y: np.ndarray, yp: np.ndarray) -> int:
-        """(Re)start at t (s) from consistent (y, y'): nothing else is kept but the step size."""
+        """(Re)start at t (s) from consistent (y, y'): nothing else is kept but the step size
+        (:attr:`step_size`, which a state capture carries), so a restart repeats a run."""
         self.t, self.y, self.yp = float(t), np.array(y, float), np.array(yp, float)
         self.yp[self._alg] = 0.0
-        self._refactor, self._h_prev = True, 0.0
+        self._refactor, self._h_prev, self._z_ready, self._jump = True, 0.0, False, 0
+        self._after_change, self._h_change, self._rate_j, self._taken = False, 0.0, None, 0
         self._start = (self.t, self.y, self.yp, 0.0, self._yg_prev)
         return 0
+
+    @property
+    def step_size(self) -> float:
+        """The step (s) the controller plans next; settable (> 0)."""
+        return self._h
+
+    @step_size.setter
+    def step_size(self, value: float) -> None:
+        self._h = _positive_step(value)
 
     def consistent(self, t: float, y: np.ndarray, yp: np.ndarray):
         """(flag, y, yp) after an input change at t (s): y' of the differential unknowns and
@@ -151,11 +155,9 @@ class PythonOneStep:
         """(flag, tout, y, yp) at ``tout`` (s). With ``land`` (always for generalized-alpha,
         whose y' is a pseudo-derivative no interpolant can use) the last step ends on
         ``tout``; else Bathe steps past it and interpolates (:mod:`.onestep_dense`)."""
-        flag = 0
         lands = land or self._integrator != BATHE
-        if self.t > tout and (lands or tout < self._start[0]):
-            flag = self.rewind(tout)[0]
-        flag = flag if flag < 0 else self._steps_to(tout, lands)
+        rewound = self.t > tout and (lands or tout < self._start[0])
+        flag = self.rewind(tout)[0] if rewound else self._steps_to(tout, lands)
         self._jump = 0  # an input change's transient ends with the call (_stage)
         self._calls += 1
         if flag == 0 and self.t > tout:
@@ -168,10 +170,8 @@ class PythonOneStep:
         """(flag, y, yp) at ``tout`` (s) on the integrator's own path after a solve stepped
         past it (for an input change there): from the last step's start to ``tout`` exactly
         with the parameters set now; flag ILL_INPUT for a ``tout`` outside that step."""
-        flag = 0
-        if self.t > tout:
-            if tout < self._start[0]:
-                return ILL_INPUT, self.y.copy(), self.yp.copy()
+        flag = 0 if self.t <= tout else ILL_INPUT if tout < self._start[0] else None
+        if flag is None:
             self.t, self.y, self.yp, self._h_prev, self._yg_prev = self._start
             flag = self._steps_to(tout, True)
         return flag, self.y.copy(), self.yp.copy()
@@ -220,7 +220,8 @@ class PythonOneStep:
         self.y, self.yp = y, yp
         self._h_prev, self._yg_prev = h, self._yg
         self._counts["nsteps"] += 1
-        if self._counts["nsteps"] % REMEASURE_STEPS == 0:
+        self._taken += 1  # since the (re)start: a restart from a state repeats the run
+        if self._taken % REMEASURE_STEPS == 0:
             self._rate_j = None
         if self._fixed is None:
             grown = h * _step_ratio(err)

@@ -10,6 +10,7 @@ import numpy as np
 
 from ancf_core.engine.backends import CompiledDriver
 from ancf_core.engine.onestep import BATHE, coefficients
+from ancf_core.engine.onestep_method import _positive_step
 
 STAT_NAMES = ("nsteps", "nfevals", "nlinsetups", "netfails", "nncfails", "nniters",
               "ncsetups", "njevals")
@@ -33,6 +34,8 @@ class CompiledOneStep(CompiledDriver):
                                  dbl, ctypes.c_long, i32, i32, dbl, ctypes.c_char_p, i32]
         self._consistent = self._call("consistent", [ptr, dbl, ptr, ptr])
         self._rewind = self._call("rewind", [ptr, dbl, ptr, ptr])
+        self._get_h = self._call("get_h", [ptr], ctypes.c_double)
+        self._set_h = self._call("set_h", [ptr, dbl])
         atol = self._atol(settings)
         alg, pos, vel = (_int_array(settings.algebraic), _int_array(settings.positions),
                          _int_array(settings.velocities))
@@ -63,3 +66,12 @@ class CompiledOneStep(CompiledDriver):
         stepped past it (:meth:`PythonOneStep.rewind`)."""
         flag = self._rewind(self._h, tout, self._y_ptr, self._yp_ptr)
         return flag, self._y.copy(), self._yp.copy()
+
+    @property
+    def step_size(self) -> float:
+        """The step (s) the controller plans next; settable (> 0): what a restart keeps."""
+        return self._get_h(self._h)
+
+    @step_size.setter
+    def step_size(self, value: float) -> None:
+        self._set_h(self._h, _positive_step(value))

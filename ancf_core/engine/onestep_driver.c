@@ -49,7 +49,7 @@ typedef struct {
   SUNMatrix A, Az; /* the Newton matrix; the consistency matrix (ancf_onestep_consistent) */
   SUNLinearSolver LS, LSz;
   int n, np, banded, method, nalg, npos, refactor, rate_known, z_ready, split, jump;
-  long calls, jcall;
+  long calls, jcall, taken; /* taken: steps since the (re)start (OS_REMEASURE_STEPS) */
   int after; /* an input change's first step not taken yet (os_one_step) */
   double hchange; /* the step the previous change's first step proposed, 0: none yet */
   double c[3], rtol, step, h, cj_f, rate_j, h_prev, t, targ, cjarg, tj;
@@ -391,7 +391,7 @@ static int os_one_step(OneStep *d, double tout) {
   d->h_prev = h;
   if (d->method == OS_BATHE) memcpy(d->yg_prev, d->yg, d->n * sizeof(double));
   d->counts[0]++;
-  if (d->counts[0] % OS_REMEASURE_STEPS == 0) d->rate_known = 0;
+  if (++d->taken % OS_REMEASURE_STEPS == 0) d->rate_known = 0; /* since the (re)start */
   if (d->step <= 0) {
     double f = OS_SAFETY * pow(err > 1e-12 ? err : 1e-12, -1.0 / 3.0), grown;
     if (f >= 1.0 && f < OS_HOLD) f = 1.0;
@@ -550,6 +550,14 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
 #undef MADE
 #undef NEED
 
+/* The step the controller plans next (s), and setting it: what a restart keeps (init) */
+double ancf_onestep_get_h(void *h) { return ((OneStep *)h)->h; }
+int ancf_onestep_set_h(void *h, double value) {
+  if (!(value > 0.0) || !isfinite(value)) return OS_ILL_INPUT;
+  ((OneStep *)h)->h = value;
+  return 0;
+}
+
 int ancf_onestep_set_p(void *h, const double *p, int np) {
   OneStep *d = (OneStep *)h;
   if (np != d->np) return -1;
@@ -557,11 +565,18 @@ int ancf_onestep_set_p(void *h, const double *p, int np) {
   return 0;
 }
 
-/* (Re)start at t0 from consistent y0, yp0: nothing else is kept but the step size */
+/* (Re)start at t0 from consistent y0, yp0: nothing else is kept but the step size (a state
+   capture carries it: ancf_onestep_get_h), so that a restart from a state repeats the run */
 int ancf_onestep_init(void *h, double t0, const double *y0, const double *yp0) {
   OneStep *d = (OneStep *)h;
   int i;
   d->t = t0;
+  d->z_ready = 0;
+  d->after = 0;
+  d->hchange = 0.0;
+  d->jump = 0;
+  d->rate_known = 0;
+  d->taken = 0;
   memcpy(d->yn, y0, d->n * sizeof(double));
   memcpy(d->ypn, yp0, d->n * sizeof(double));
   for (i = 0; i < d->nalg; ++i) d->ypn[d->alg[i]] = 0.0;

@@ -1,7 +1,16 @@
 """The one-step integrators' coefficients and numerical constants (the methods themselves in
 :mod:`ancf_core.engine.onestep`, their reasons there and beside each constant), the step-size
 ratio of the controller, and LAPACK's band LU the interpreted backend factors with. The C driver
-(onestep_driver.c) repeats the constants as #defines; tests compare the two backends."""
+(onestep_driver.c) repeats the constants as #defines; tests compare the two backends.
+
+Newton stops at 0.33 of the error test's WRMS tolerance (IDA's share; 0.033 for
+generalized-alpha, which has no error test). Its convergence test needs the contraction rate
+before a second iteration can measure it: the factored matrix's own, measured at an earlier
+stage, plus what a cj that moved since the factorisation adds (:meth:`PythonOneStep._newton`).
+Trusting a rate measured at the factorisation's own cj (the first version) stopped Newton up
+to 1e3 times short of its tolerance after h had moved, and the tip error did not follow rtol
+(1.4e-5 / 2.2e-4 / 1.4e-5 m at rtol 1e-6 / 1e-7 / 1e-8 on the 4-element pendulum).
+"""
 
 from __future__ import annotations
 
@@ -109,3 +118,11 @@ class _BandLu:
         else:
             x, _ = self._lapack.dgetrs(self._lu, self._piv, b)
         return x
+
+
+def _positive_step(value) -> float:
+    """``value`` as a step size (s), or ValueError naming it: a positive, finite number."""
+    h = float(value)
+    if not (h > 0.0 and math.isfinite(h)):
+        raise ValueError(f"step size {value!r}: must be a positive, finite number of seconds")
+    return h

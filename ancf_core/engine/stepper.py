@@ -299,14 +299,18 @@ class Stepper:
         """A copy of the complete integration state (for FMU get/set state): a restart point."""
         e, v = self.coordinates()
         self._set_coordinates(e, v)
-        return {"t": self.t, "e": e.copy(), "v": v.copy(), "u": self._u.copy(),
-                "steps": self.steps}
+        state = dict(t=self.t, e=e.copy(), v=v.copy(), u=self._u.copy(), steps=self.steps)
+        if self.one_step:  # what a restart keeps: the step the controller plans next (s)
+            state["h"] = self._ida.step_size
+        return state
 
     def set_state(self, state: dict) -> None:
         """Restore a state from :meth:`get_state`."""
         state = copy.deepcopy(state)
         self.t, self._u, self.steps = float(state["t"]), np.array(state["u"], float), state["steps"]
         self._u_dirty = True
+        if self.one_step and "h" in state:
+            self._ida.step_size = state["h"]
         self._set_coordinates(np.asarray(state["e"], float), np.asarray(state["v"], float))
 
 

@@ -192,3 +192,29 @@ IN_PLACE_AGAINST_RESTART = 1e-7  # m, 5x the measured gap
 def test_the_pd_loop_made_consistent_in_place_ends_where_the_restarted_one_does():
     gap = np.linalg.norm(_pd_loop_tip(True) - _pd_loop_tip(False))
     assert gap < IN_PLACE_AGAINST_RESTART, gap
+
+
+def test_a_state_captured_between_held_points_rolls_back_exactly(tmp_path_factory):
+    """Adaptive Bathe with the torque held steps past the communication points and interpolates
+    there; a state captured at such a point is a restart point (Stepper.get_state), so the run
+    after a rollback repeats the continued one to the last bit, a torque change included (the
+    rewind onto the integrator's path happens in both)."""
+    path = build(tmp_path_factory, "adaptive", SCENE, ["solver.integrator='bathe'"])
+    fmu = Unpacked(path)
+    try:
+        beam = fmu.instance("beam", logging=False)
+        beam.initialize()
+        beam.run(0.02, H, inputs={"root_torque": 0.5})  # held: Bathe beyond each point
+        t1, state = beam.t, beam.slave.getFMUstate()
+        law = (lambda t, y: {"root_torque": 0.5 if t < t1 + 5 * H else -1.0})  # noqa: E731
+        first = beam.run(t1 + 0.01, H, controller=law)
+        beam.slave.setFMUstate(state)
+        beam.t = t1
+        again = beam.run(t1 + 0.01, H, controller=law)
+        beam.slave.freeFMUstate(state)
+        beam.free()
+    finally:
+        fmu.close()
+    for name in first.dtype.names:
+        assert np.array_equal(first[name], again[name]), name
+    assert np.ptp(first["tip_y"]) > 1e-4  # it moved

@@ -85,3 +85,63 @@ def test_the_generalized_alpha_loop_equals_the_engines(tmp_path):
     assert stepper.compiled
     assert np.max(np.abs(ours["tip_x"] - tips[:, 0])) < TIP_SAME
     assert np.max(np.abs(ours["tip_y"] - tips[:, 1])) < TIP_SAME
+
+
+def _sampled_law():
+    """``law`` sampled every 5th step and held in between: Bathe steps past the held points and
+    is taken back onto its own path at each change (ancf_onestep_rewind)."""
+    held = {}
+
+    def sampled(t, y):
+        if round(t / H) % 5 == 0:
+            held.update(law(t, y))
+        return dict(held)
+    return sampled
+
+
+def test_adaptive_bathe_stepping_past_held_points_equals_the_python_fmus(tmp_path_factory):
+    adaptive = ["solver.integrator='bathe'"]  # no step: the error-controlled one
+    standalone = build_standalone_fmu(SCENE, tmp_path_factory.mktemp("c") / "adaptive.fmu",
+                                      overrides=[*PINNED, *adaptive])
+    python = build(tmp_path_factory, "adaptive", SCENE, [*adaptive, "solver.compiled=true"])
+    runs = []
+    for path in (standalone, python):
+        fmu = Unpacked(path)
+        try:
+            beam = fmu.instance("beam", logging=False)
+            beam.initialize()
+            runs.append(beam.run(STOP, H, controller=_sampled_law()))
+            beam.free()
+        finally:
+            fmu.close()
+    ours, reference = runs
+    for name in ("tip_x", "tip_y", "pin_fx", "pin_fy"):
+        scale = max(1.0, np.max(np.abs(reference[name])))
+        assert np.max(np.abs(ours[name] - reference[name])) < TIP_SAME * scale, name
+    assert reference["tip_y"][-1] < -1e-3  # it moved
+
+
+def test_adaptive_bathe_rolls_back_exactly_between_held_points(tmp_path):
+    """The state carries the step Bathe plans next (what a restart keeps): a rollback to a
+    point Bathe had stepped past repeats the continued run to the last bit, a torque change
+    included (tests/fmu/test_onestep_fmu.py asks the same of the Python FMU)."""
+    path = build_standalone_fmu(SCENE, tmp_path / "adaptive.fmu",
+                                overrides=[*PINNED, "solver.integrator='bathe'"])
+    fmu = Unpacked(path)
+    try:
+        beam = fmu.instance("beam", logging=False)
+        beam.initialize()
+        beam.run(0.02, H, inputs={"root_torque": 0.5})
+        t1, state = beam.t, beam.slave.getFMUstate()
+        change = (lambda t, y: {"root_torque": 0.5 if t < t1 + 5 * H else -1.0})  # noqa: E731
+        first = beam.run(t1 + 0.01, H, controller=change)
+        beam.slave.setFMUstate(beam.slave.deSerializeFMUstate(beam.slave.serializeFMUstate(state)))
+        beam.t = t1
+        again = beam.run(t1 + 0.01, H, controller=change)
+        beam.slave.freeFMUstate(state)
+        beam.free()
+    finally:
+        fmu.close()
+    for name in first.dtype.names:
+        assert np.array_equal(first[name], again[name]), name
+    assert np.ptp(first["tip_y"]) > 1e-4  # it moved
