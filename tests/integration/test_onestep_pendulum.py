@@ -22,7 +22,7 @@ pytestmark = pytest.mark.integration
 FOUR = ["beam.elements=4", "outputs.ry_norm_at=[]"]
 TWO = ["beam.elements=2", "outputs.ry_norm_at=[]"]
 # Issue 30 measured a tip error of about 1e-5 m at h = 2.5e-4 s on the 1 s pendulum (6-96
-# cable elements, both methods); measured here 2.2e-6 m (Bathe) and 5.2e-6 m (alpha)
+# cable elements, both methods); measured here 2.1e-6 m (Bathe) and 5.3e-6 m (alpha)
 TIP_AT_QUARTER_MS = 1e-5  # m
 # The reference: IDA at rtol 1e-10 is ~1e-8 m from rtol 1e-11, far below the errors compared
 REFERENCE = dict(integrator="ida", rtol=1e-10, atol=1e-12, max_steps=10**6)
@@ -40,7 +40,7 @@ def four():
 def _tip(scene, model, t_end=1.0, **options):
     stepper = Stepper(model, SolverOptions.of(scene).but(**options))
     for k in range(1, round(t_end / 0.01) + 1):
-        stepper.advance(k * 0.01)
+        stepper.advance(k * 0.01)  # not landed: adaptive Bathe steps past and interpolates
     y = dict(zip(model.output_names, stepper.outputs()))
     return np.array([y["tip_x"], y["tip_y"]]), stepper
 
@@ -92,7 +92,7 @@ def test_the_c_driver_takes_the_python_reference_s_steps(options, method):
 
 @pytest.mark.skipif(codecache.compiler() is None, reason="no C compiler")
 def test_the_adaptive_bathe_tip_error_falls_with_rtol(four, reference):
-    # measured 5.2e-5 / 1.5e-5 / 3.5e-6 m (3.4x and 4.3x per decade; per-step control of a
+    # measured 5.8e-5 / 1.5e-5 / 3.3e-6 m (3.8x and 4.5x per decade; per-step control of a
     # local error ~h^3 gives rtol^(2/3), 4.6x). A controller that ignores rtol (before the
     # Newton test saw a stale cj: 1.4e-5 / 2.2e-4 / 1.4e-5 m) fails the 2x per decade asked
     errors = [np.linalg.norm(_tip(*four, integrator="bathe", rtol=rtol, atol=rtol)[0]
