@@ -68,3 +68,29 @@ def refused(call, text: str, instance) -> None:
     assert any(status == fmi2Error and text in message for status, message in instance.messages), \
         instance.messages
 
+
+
+def rollback_pair(path, h: float, serialise: bool = False):
+    """(continued, rolled back) outputs of the root-torque FMU at ``path``: 20 ms with the torque
+    held at 0.5 N m (a one-step integrator then stands beyond the communication point), a state
+    captured, 10 ms with the torque changed to -1 N m after 5 steps; then the state restored (through
+    its serialised bytes when ``serialise``) and the same 10 ms again. ``h``: the step (s)."""
+    fmu = Unpacked(path)
+    try:
+        beam = fmu.instance("beam", logging=False)
+        beam.initialize()
+        beam.run(0.02, h, inputs={"root_torque": 0.5})
+        t1, state = beam.t, beam.slave.getFMUstate()
+        def law(t, y):
+            return {"root_torque": 0.5 if t < t1 + 5 * h else -1.0}
+        first = beam.run(t1 + 0.01, h, controller=law)
+        restored = (beam.slave.deSerializeFMUstate(beam.slave.serializeFMUstate(state))
+                    if serialise else state)
+        beam.slave.setFMUstate(restored)
+        beam.t = t1
+        again = beam.run(t1 + 0.01, h, controller=law)
+        beam.slave.freeFMUstate(state)
+        beam.free()
+    finally:
+        fmu.close()
+    return first, again

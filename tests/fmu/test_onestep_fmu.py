@@ -24,7 +24,7 @@ from ancf_core.engine import codecache
 from ancf_core.engine.options import SolverOptions
 from ancf_core.engine.stepper import Stepper
 from ancf_core.model.build import build_model
-from fmu_support import SCENES, Unpacked, build, scene_of
+from fmu_support import SCENES, Unpacked, build, rollback_pair, scene_of
 
 pytestmark = pytest.mark.fmu
 
@@ -200,21 +200,7 @@ def test_a_state_captured_between_held_points_rolls_back_exactly(tmp_path_factor
     after a rollback repeats the continued one to the last bit, a torque change included (the
     rewind onto the integrator's path happens in both)."""
     path = build(tmp_path_factory, "adaptive", SCENE, ["solver.integrator='bathe'"])
-    fmu = Unpacked(path)
-    try:
-        beam = fmu.instance("beam", logging=False)
-        beam.initialize()
-        beam.run(0.02, H, inputs={"root_torque": 0.5})  # held: Bathe beyond each point
-        t1, state = beam.t, beam.slave.getFMUstate()
-        law = (lambda t, y: {"root_torque": 0.5 if t < t1 + 5 * H else -1.0})  # noqa: E731
-        first = beam.run(t1 + 0.01, H, controller=law)
-        beam.slave.setFMUstate(state)
-        beam.t = t1
-        again = beam.run(t1 + 0.01, H, controller=law)
-        beam.slave.freeFMUstate(state)
-        beam.free()
-    finally:
-        fmu.close()
+    first, again = rollback_pair(path, H)
     for name in first.dtype.names:
         assert np.array_equal(first[name], again[name]), name
     assert np.ptp(first["tip_y"]) > 1e-4  # it moved

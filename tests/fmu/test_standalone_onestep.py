@@ -18,7 +18,7 @@ from ancf_core.engine.options import SolverOptions
 from ancf_core.engine.stepper import Stepper
 from ancf_core.model.build import build_model
 from ancf_core.scene import SceneError, load_scene
-from fmu_support import PINNED, SCENES, Unpacked, build
+from fmu_support import PINNED, SCENES, Unpacked, build, rollback_pair
 from fmu.standalone import build_standalone_fmu
 
 pytestmark = pytest.mark.fmu
@@ -127,21 +127,7 @@ def test_adaptive_bathe_rolls_back_exactly_between_held_points(tmp_path):
     included (tests/fmu/test_onestep_fmu.py asks the same of the Python FMU)."""
     path = build_standalone_fmu(SCENE, tmp_path / "adaptive.fmu",
                                 overrides=[*PINNED, "solver.integrator='bathe'"])
-    fmu = Unpacked(path)
-    try:
-        beam = fmu.instance("beam", logging=False)
-        beam.initialize()
-        beam.run(0.02, H, inputs={"root_torque": 0.5})
-        t1, state = beam.t, beam.slave.getFMUstate()
-        change = (lambda t, y: {"root_torque": 0.5 if t < t1 + 5 * H else -1.0})  # noqa: E731
-        first = beam.run(t1 + 0.01, H, controller=change)
-        beam.slave.setFMUstate(beam.slave.deSerializeFMUstate(beam.slave.serializeFMUstate(state)))
-        beam.t = t1
-        again = beam.run(t1 + 0.01, H, controller=change)
-        beam.slave.freeFMUstate(state)
-        beam.free()
-    finally:
-        fmu.close()
+    first, again = rollback_pair(path, H, serialise=True)
     for name in first.dtype.names:
         assert np.array_equal(first[name], again[name]), name
     assert np.ptp(first["tip_y"]) > 1e-4  # it moved
