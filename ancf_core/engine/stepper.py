@@ -194,8 +194,7 @@ class Stepper:
             self._u_dirty = True
 
     def _on_path(self) -> None:
-        """y, y' at ``t`` on the integrator's path, not its interpolant (``rewind``, with the
-        inputs held before); should that fail, a restart from the interpolant follows."""
+        """y, y' at ``t`` on the integrator's path (``rewind``), else a restart from there."""
         flag, y, yp = self._ida.rewind(self.t)
         self._past = False
         if flag < 0:
@@ -231,10 +230,11 @@ class Stepper:
         self.steps += 1
 
     def advance(self, t_target: float, land: bool = False) -> None:
-        """Integrate to ``t_target`` (s) with the current inputs; IDA (Bathe) may step past it
-        and interpolate unless ``land`` (then it stops there, as before an input changes). A
-        step that fails going on from memory (a large input jump) is retried once from a
-        restart at ``t``. Raises :class:`IntegrationError` as :meth:`step`."""
+        """Integrate to ``t_target`` (s, not before ``t``) with the current inputs; IDA (Bathe)
+        may step past it and interpolate unless ``land``. A step that fails going on from memory
+        is retried once from a restart at ``t``. Raises :class:`IntegrationError` as ``step``."""
+        if not t_target >= self.t:  # NaN too
+            raise ValueError(f"t_target = {t_target!r} s: before the stepper's t = {self.t!r} s")
         h = t_target - self.t
         if self._u_dirty:  # inputs or the pivot's start moved since the integrator got u
             self._ida.set_p(self._u)

@@ -37,3 +37,17 @@ def test_stepper_restarts_hundreds_of_times_at_rtol_1e_9():
     y = dict(zip(stepper.model.output_names, stepper.outputs()))
     distance = np.hypot(y["tip_x"] - direct["tip_x"][-1], y["tip_y"] - direct["tip_y"][-1])
     assert distance < AGREE, distance
+
+
+@pytest.mark.parametrize("integrator", ["ida", "bathe"])
+def test_a_target_before_the_stepper_s_time_is_refused_naming_both(integrator):
+    """IDA would interpolate backwards in its history and Bathe fail with ILL_INPUT: a time
+    behind the stepper is a caller's mistake, said as such."""
+    scene = load_scene(None, overrides=["beam.elements=2", "outputs.ry_norm_at=[]"])
+    stepper = Stepper(build_model(scene), SolverOptions.of(scene).but(integrator=integrator))
+    stepper.advance(0.01)
+    for bad in (0.005, float("nan")):
+        with pytest.raises(ValueError, match=r"t_target = .* before the stepper's t = 0.01"):
+            stepper.advance(bad)
+    stepper.advance(0.02)  # the stepper goes on
+    assert stepper.t == 0.02
