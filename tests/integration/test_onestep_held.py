@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from ancf_core.engine import codecache
-from ancf_core.engine.onestep import ILL_INPUT
+from ancf_core.engine.onestep import CONV_FAIL, ILL_INPUT
 from ancf_core.engine.options import SolverOptions
 from ancf_core.engine.stepper import Stepper
 from ancf_core.model.build import build_model
@@ -88,3 +88,20 @@ def test_a_change_after_held_steps_starts_from_the_integrator_s_own_state(arm, c
     assert 0.0 < np.abs(e1 - e0).max() < 1e-6 and np.abs(v1 - v0).max() < 1e-3
     # a time before the last step's start cannot be reached: the backend says so
     assert backend.rewind(stepper.t - 1.0)[0] == ILL_INPUT
+
+
+def test_a_failed_rewind_restarts_from_the_interpolated_state(arm, monkeypatch):
+    """Should the step back onto the integrator's path fail, the change restarts the integrator
+    from the interpolated state (exactly consistent with the new torque) and stepping goes on."""
+    stepper = _stepper(arm, False)
+    for _ in range(20):
+        stepper.step(H)
+    assert stepper._past
+    e0 = stepper.coordinates()[0].copy()
+    monkeypatch.setattr(stepper._ida, "rewind", lambda t: (CONV_FAIL, None, None))
+    restarts = stepper.restarts
+    stepper.set_inputs([1.0])  # N m
+    np.testing.assert_array_equal(stepper.coordinates()[0], e0)  # the interpolated positions kept
+    stepper.step(H)
+    assert stepper.restarts == restarts + 1 and stepper.t == pytest.approx(21 * H)
+    assert np.all(np.isfinite(stepper.x))
