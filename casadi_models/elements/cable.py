@@ -81,7 +81,9 @@ def strain_measures(e, ref, l, section):
         ds, norm0_sq, kappa0 = (REF.read(ref, q, name) for name in ("ds", "norm0_sq", "kappa0"))
         rx_sq = ca.dot(r_x, r_x)
         eps = 0.5 * (rx_sq / norm0_sq - 1)
-        kappa = (r_x[0] * r_xx[1] - r_x[1] * r_xx[0]) / rx_sq**1.5
+        # |r_x|^3 as rx_sq sqrt(rx_sq): rx_sq**1.5 compiles to pow(), 12 % of a 48-element
+        # run's CPU (perf), where sqrt is one instruction
+        kappa = (r_x[0] * r_xx[1] - r_x[1] * r_xx[0]) / (rx_sq * ca.sqrt(rx_sq))
         points.append((ds, (eps, kappa - kappa0)))
     return points
 

@@ -60,39 +60,48 @@ def test_bathe_reaches_the_rigid_pendulum_at_E_1e11():
 
 # --- energy of the undamped pendulum over 20 s ---------------------------------------------
 # 4 cable elements, E = 0.7 MPa, h = H, energy_total (T + U + V, 0 at rest) after 20 s; max |V|
-# = 73.3 J. Measured loss (engine 596a1b7): Bathe 0.82 J (1.1 %); generalized-alpha rho_inf = 1:
-# 0.017 J, 0.6: 0.60 J, 0: 19.7 J (27 %); IDA at rtol 1e-10: 2.0e-4 J. Part of it is Newton's
-# error: with rtol 1e-9 Bathe loses 0.63 J at H and 0.042 J at H/2 (the scheme's own damping
-# falls fast with h omega). The test: rho_inf orders the dissipation, and Bathe and alpha at
-# rho_inf >= 0.6 lose under 2 % of max |V| in 20 s. Through the Stepper: simulate() would warn
-# of the drift (which the suite's conftest turns into an error).
+# = 73.3 J. Measured loss over 20 s (interpreted, as here / compiled): Bathe 0.27 / 0.65 J
+# (0.4-0.9 %); generalized-alpha rho_inf = 0.6: 0.25 / 0.66 J, 0: 14.3 / 20.8 J (20-28 %); IDA
+# at rtol 1e-10: 2.0e-4 J. The swinging chain is chaotic over 20 s, so round-off (interpreted
+# against compiled code) moves these by 2x. rho_inf = 1 dissipates nothing: its energy stays
+# within 0.01 J for 18 s and then, interpreted, jumps up by 11 J between 18.9 and 19.6 s while the
+# chain folds (compiled it ends 0.17 J low): the nonlinear instability of a scheme without
+# numerical dissipation, which a 20 s run reaches or not by round-off (with rx_sq**1.5 in the
+# cable's curvature instead of rx_sq sqrt(rx_sq) it ended 0.017 J low). So rho_inf = 1 is held
+# over the first 10 s (0.005 J), where it orders the dissipation; rho_inf = 0.6 and Bathe lose
+# under 2 % of max |V| in 20 s and never gain. Through the Stepper: simulate() would warn of
+# the drift (which the suite's conftest turns into an error).
 ENERGY_SHARE = 0.02  # of max |V| lost in 20 s
-RHO_ZERO_FACTOR = 10.0  # rho_inf = 0 loses at least this many times rho_inf = 0.6 (33x)
+RHO_ZERO_FACTOR = 10.0  # rho_inf = 0 loses at least this many times rho_inf = 0.6 (58x at 20 s)
+STABLE_SPAN = 10.0  # s: rho_inf = 1 compared before the chain's first folds
 
 
 @pytest.fixture(scope="module")
 def energy_losses():
+    """({run: loss after 20 s (J)}, {run: loss after STABLE_SPAN}, max |V| (J))."""
     scene = load_scene(None, overrides=CABLE4)
     model = build_model(scene)
     runs = {"bathe": dict(integrator="bathe", step=H)}
     runs.update({rho: dict(integrator="generalized_alpha", step=H, rho_inf=rho)
                  for rho in (1.0, 0.6, 0.0)})
-    losses, scale = {}, 0.0
+    losses, early, scale = {}, {}, 0.0
     for name, options in runs.items():
         _, rows = _stepper_run(scene, model, 20.0, 0.01, **options)
         losses[name] = -rows[-1][1]["energy_total"]  # 0 at rest in the reference configuration
+        early[name] = -rows[round(STABLE_SPAN / 0.01) - 1][1]["energy_total"]
         scale = max(scale, max(abs(y["energy_potential"]) for _, y in rows))
-    return losses, scale
+    return losses, early, scale
 
 
 def test_rho_inf_sets_how_much_energy_generalized_alpha_dissipates(energy_losses):
-    losses, scale = energy_losses
-    assert losses[1.0] < losses[0.6] < losses[0.0] / RHO_ZERO_FACTOR, losses
-    assert abs(losses[1.0]) < ENERGY_SHARE * scale and losses[0.6] < ENERGY_SHARE * scale
+    losses, early, scale = energy_losses
+    assert abs(early[1.0]) < early[0.6] < early[0.0] / RHO_ZERO_FACTOR, early
+    assert losses[0.6] < losses[0.0] / RHO_ZERO_FACTOR, losses
+    assert 0.0 < losses[0.6] < ENERGY_SHARE * scale, losses
 
 
 def test_bathe_dissipates_a_little_energy_and_never_gains(energy_losses):
-    losses, scale = energy_losses
+    losses, _, scale = energy_losses
     assert 0.0 < losses["bathe"] < ENERGY_SHARE * scale, losses
 
 
