@@ -61,24 +61,24 @@ from ancf_core.engine.backends import Call
 from ancf_core.engine.onestep_consistent import consistent
 from ancf_core.engine.onestep_damping import DampedModes
 from ancf_core.engine.onestep_dense import dense
-
 from ancf_core.engine.onestep_method import (  # noqa: F401 (public names of the methods)
     BATHE, BATHE_GAMMA, CJ_REUSE, CONV_FAIL, ERR_FAIL, GENERALIZED_ALPHA, H_FIRST, LANDING_SLACK,
     ILL_INPUT, LSETUP_FAIL, MAX_FAILS, MAX_ITERS, NEWTON_TOL, NEWTON_TOL_ALPHA, ONE_STEP, RATE_MAX,
     RATE_REFACTOR, RATE_REFACTOR_JUMP, REFORM_CALLS, REMEASURE_STEPS, SAFETY, SHRINK, SS_FRESH,
     TOO_MUCH_WORK, _BandLu, _positive_step, _step_ratio, coefficients, error_constant)
+from ancf_core.engine.onestep_reduced import newton_lu
 
 
 class PythonOneStep:
     """A one-step integrator (``settings.integrator``) with the residual and Newton matrix as
-    CasADi Functions, LAPACK's band LU: the same calls as the IDA backends (``set_p``,
-    ``init``, ``solve``, ``stats``)."""
+    CasADi Functions, LAPACK's band LU (:mod:`ancf_core.engine.onestep_reduced`): the IDA
+    backends' calls (``set_p``, ``init``, ``solve``, ``stats``)."""
 
     def __init__(self, residual: ca.Function, newton: ca.Function, settings):
         self._res, self._jac = Call(residual), Call(newton)
         n = residual.size1_in(1)
         rows, cols = newton.sparsity_out(0).get_triplet()
-        self._lu = _BandLu(n, rows, cols, settings.band)
+        self._lu = newton_lu(n, rows, cols, settings)  # positions eliminated where it can
         self._lu_z = _BandLu(n, rows, cols, settings.band)  # the consistency matrix's own
         self._damped = None  # the error estimate's weights of the damped modes, if any
         if (settings.integrator == BATHE and settings.step is None

@@ -7,9 +7,10 @@
    NEWTON (ancf_core/engine/stepper.py): it uses that file's SUNDIALS declarations, the
    generated functions' prototypes, its pattern check (pattern_problem), buffers (Work,
    work_alloc), LU set-up (lu_alloc), scatter and create-failure macros. The Newton matrix
-   is factored by SUNDIALS' band (or dense) LU; a step is residuals, back-substitutions and,
-   when Newton slows or cj moves, one factorisation (after an input change from the saved
-   parts of the last evaluated matrix, os_reform). With Kelvin-Voigt damping adaptive Bathe
+   is factored by SUNDIALS' band (or dense) LU, in the index-1 form with the positions
+   eliminated (R of onestep_reduced.py: red_alloc, os_setup, os_solve); a step is residuals,
+   back-substitutions and, when Newton slows or cj moves, one factorisation (after an input
+   change from the saved parts of the last evaluated matrix, os_reform). With Kelvin-Voigt damping adaptive Bathe
    weighs its error estimate (os_damped, onestep_damping.py). ancf_onestep_create returns NULL
    and says why; the other functions return 0 or a SUNDIALS-like flag (< 0, IDA's meanings). */
 
@@ -75,6 +76,18 @@ typedef struct {
   N_Vector xf, bf;
   SUNMatrix Af;
   SUNLinearSolver LSf;
+  /* the Newton solve on R, J with the positions eliminated (onestep_reduced.py; red = 0: on
+     J): the nr unknowns keep (U) and their index redof, vel's index in U (velr); J's
+     nonzeros ka, kb at (pos_i, pos_i), (pos_i, vel_i) and their values av, bv; J's nrd
+     nonzeros rdk in U's rows and columns, at R's (rdi, rdj); the nre nonzeros rek at
+     (U row rer, pos_i rei, at y's epos), folded into R's (rer, velr[rei]) with coef = J / av,
+     sorted by row (row r's from rptr[r] to rptr[r + 1]) */
+  int red, nr, *keep, *redof, *velr, *rdi, *rdj, *rer, *rei, *epos;
+  long nrd, nre, *ka, *kb, *rdk, *rek, *rptr;
+  double *av, *bv, *coef;
+  N_Vector xr, br;
+  SUNMatrix Ar;
+  SUNLinearSolver LSr;
   Work g; /* the generated functions' buffers (ida_driver.c) */
   const casadi_int *colind, *row;
 } OneStep;
@@ -128,10 +141,55 @@ static int os_setup(OneStep *d, const double *J, double cj) {
   d->counts[2]++;
   for (k = 0; k < nnz; ++k)
     if (!isfinite(J[k])) return OS_LSETUP_FAIL;
+  if (d->red) { /* R = J[U, U] with the positions' columns folded into their velocities' */
+    long e;
+    for (k = 0; k < d->npos; ++k) {
+      d->av[k] = J[d->ka[k]];
+      d->bv[k] = J[d->kb[k]];
+    }
+    SUNMatZero(d->Ar);
+    for (k = 0; k < d->nrd; ++k)
+      SUNBandMatrix_Column(d->Ar, d->rdj[k])[d->rdi[k] - d->rdj[k]] = J[d->rdk[k]];
+    for (e = 0; e < d->nre; ++e) {
+      int i = d->rei[e], c = d->velr[i];
+      d->coef[e] = J[d->rek[e]] / d->av[i];
+      SUNBandMatrix_Column(d->Ar, c)[d->rer[e] - c] += -d->coef[e] * d->bv[i];
+      if (!isfinite(d->coef[e])) return OS_LSETUP_FAIL;
+    }
+    if (SUNLinSolSetup(d->LSr, d->Ar) != 0) return OS_LSETUP_FAIL;
+    d->cj_f = cj;
+    return 0;
+  }
   SUNMatZero(d->A); /* the LU overwrote it */
   scatter(d->A, d->n, d->banded, d->colind, d->row, J);
   if (SUNLinSolSetup(d->LS, d->A) != 0) return OS_LSETUP_FAIL; /* > 0: a zero pivot */
   d->cj_f = cj;
+  return 0;
+}
+
+/* d->x = J^-1 d->b with the factored matrix: on R when red (the positions from their
+   kinematic rows after it, ReducedLu.solve); 0 or 1 */
+static int os_solve(OneStep *d) {
+  double *b = N_VGetArrayPointer(d->b), *x = N_VGetArrayPointer(d->x), *br, *xr;
+  long e;
+  int j, i;
+  if (!d->red) return SUNLinSolSolve(d->LS, d->A, d->x, d->b, 0.0) != 0;
+  br = N_VGetArrayPointer(d->br);
+  {
+    const double *coef = d->coef;
+    const int *epos = d->epos, *keep = d->keep;
+    const long *rptr = d->rptr;
+    for (j = 0, e = 0; j < d->nr; ++j) { /* r_U - J[U, e] (r_e / a), row by row */
+      double t = b[keep[j]];
+      for (; e < rptr[j + 1]; ++e) t -= coef[e] * b[epos[e]];
+      br[j] = t;
+    }
+  }
+  if (SUNLinSolSolve(d->LSr, d->Ar, d->xr, d->br, 0.0) != 0) return 1;
+  xr = N_VGetArrayPointer(d->xr);
+  for (i = 0; i < d->npos; ++i)
+    x[d->pos[i]] = (b[d->pos[i]] - d->bv[i] * xr[d->velr[i]]) / d->av[i];
+  for (j = 0; j < d->nr; ++j) x[d->keep[j]] = xr[j];
   return 0;
 }
 
@@ -203,7 +261,7 @@ static int os_damped(OneStep *d, double *est) {
 /* x = LU^-1 rhs (rhs may be d->F) */
 static int os_backsolve(OneStep *d, const double *rhs, double *x) {
   memcpy(N_VGetArrayPointer(d->b), rhs, d->n * sizeof(double));
-  if (SUNLinSolSolve(d->LS, d->A, d->x, d->b, 0.0) != 0) return 1;
+  if (os_solve(d)) return 1;
   memcpy(x, N_VGetArrayPointer(d->x), d->n * sizeof(double));
   return 0;
 }
@@ -225,7 +283,7 @@ static int os_newton(OneStep *d, double t, const double *a, double s, double cj,
     d->counts[5]++;
     if (os_residual(d, t, d->ev, d->evp)) return 1;
     memcpy(N_VGetArrayPointer(d->b), d->F, d->n * sizeof(double));
-    if (SUNLinSolSolve(d->LS, d->A, d->x, d->b, 0.0) != 0) return 1;
+    if (os_solve(d)) return 1;
     for (i = 0; i < d->n; ++i) {
       delta[i] = delta[i] * (-scale / s);
       y[i] = y[i] + delta[i];
@@ -457,6 +515,112 @@ static const char *damped_alloc(OneStep *d, int dslot, double horizon) {
   return NULL;
 }
 
+/* R's maps and LU (os_setup, os_solve) when every position's row of the Newton matrix's
+   pattern holds that position and its velocity only (reducible in onestep_reduced.py);
+   d->red stays 0 otherwise. NULL or the call that failed */
+static const char *red_alloc(OneStep *d) {
+  int *slot, i, j, n = d->n, lb = 0, ub = 0, ok = 1;
+  long k, nkin = 0, nrd = 0, nre = 0;
+  if (!d->banded || d->npos == 0) return NULL;
+  if (!(slot = (int *)malloc(n * sizeof(int)))) return "malloc (the positions' map)";
+  for (j = 0; j < n; ++j) slot[j] = -1;
+  for (i = 0; i < d->npos; ++i) {
+    if (slot[d->pos[i]] >= 0 || d->pos[i] == d->vel[i]) ok = 0;
+    slot[d->pos[i]] = i;
+  }
+  for (j = 0; j < n && ok; ++j)
+    for (k = d->colind[j]; k < d->colind[j + 1]; ++k) {
+      int r = (int)d->row[k];
+      if (slot[r] >= 0) {
+        nkin++;
+        if (j != d->pos[slot[r]] && j != d->vel[slot[r]]) ok = 0;
+      } else if (slot[j] >= 0) {
+        nre++;
+      } else {
+        nrd++;
+      }
+    }
+  if (!ok || nkin != 2L * d->npos) {
+    free(slot);
+    return NULL;
+  }
+  d->nr = n - d->npos;
+  d->nrd = nrd;
+  d->nre = nre;
+  d->keep = (int *)calloc(d->nr + 1, sizeof(int));
+  d->redof = (int *)calloc(n, sizeof(int));
+  d->velr = (int *)calloc(d->npos, sizeof(int));
+  d->ka = (long *)calloc(d->npos, sizeof(long));
+  d->kb = (long *)calloc(d->npos, sizeof(long));
+  d->av = (double *)calloc(d->npos, sizeof(double));
+  d->bv = (double *)calloc(d->npos, sizeof(double));
+  d->rdk = (long *)calloc(nrd + 1, sizeof(long));
+  d->rdi = (int *)calloc(nrd + 1, sizeof(int));
+  d->rdj = (int *)calloc(nrd + 1, sizeof(int));
+  d->rek = (long *)calloc(nre + 1, sizeof(long));
+  d->rer = (int *)calloc(nre + 1, sizeof(int));
+  d->rei = (int *)calloc(nre + 1, sizeof(int));
+  d->coef = (double *)calloc(nre + 1, sizeof(double));
+  d->epos = (int *)calloc(nre + 1, sizeof(int));
+  d->rptr = (long *)calloc(d->nr + 1, sizeof(long));
+  if (!d->keep || !d->redof || !d->velr || !d->ka || !d->kb || !d->av || !d->bv || !d->rdk ||
+      !d->rdi || !d->rdj || !d->rek || !d->rer || !d->rei || !d->coef || !d->epos || !d->rptr) {
+    free(slot);
+    return "calloc (the reduced matrix's maps)";
+  }
+  for (j = 0, i = 0; j < n; ++j) {
+    d->redof[j] = slot[j] >= 0 ? -1 : i;
+    if (slot[j] < 0) d->keep[i++] = j;
+  }
+  for (i = 0; i < d->npos; ++i) d->velr[i] = d->redof[d->vel[i]];
+  nrd = 0;
+  for (j = 0; j < n; ++j)
+    for (k = d->colind[j]; k < d->colind[j + 1]; ++k) {
+      int r = (int)d->row[k], ri, ci;
+      if (slot[r] >= 0) {
+        if (j == r) d->ka[slot[r]] = k; else d->kb[slot[r]] = k;
+        continue;
+      }
+      ri = d->redof[r];
+      if (slot[j] >= 0) {
+        d->rptr[ri + 1]++;
+        ci = d->velr[slot[j]];
+      } else {
+        d->rdk[nrd] = k, d->rdi[nrd] = ri, d->rdj[nrd] = ci = d->redof[j];
+        nrd++;
+      }
+      if (ri - ci > lb) lb = ri - ci;
+      if (ci - ri > ub) ub = ci - ri;
+    }
+  for (i = 0; i < d->nr; ++i) d->rptr[i + 1] += d->rptr[i];
+  { /* the folded nonzeros by row, each row's in column order */
+    long *next = (long *)malloc((d->nr + 1) * sizeof(long));
+    if (!next) {
+      free(slot);
+      return "malloc (the rows' fill counters)";
+    }
+    memcpy(next, d->rptr, (d->nr + 1) * sizeof(long));
+    for (j = 0; j < n; ++j)
+      for (k = d->colind[j]; k < d->colind[j + 1]; ++k) {
+        int r = (int)d->row[k];
+        long e;
+        if (slot[r] >= 0 || slot[j] < 0) continue;
+        e = next[d->redof[r]]++;
+        d->rek[e] = k, d->rer[e] = d->redof[r], d->rei[e] = slot[j], d->epos[e] = j;
+      }
+    free(next);
+  }
+  free(slot);
+  if (!(d->xr = N_VNew_Serial(d->nr, d->ctx))) return "N_VNew_Serial (R's solution)";
+  if (!(d->br = N_VNew_Serial(d->nr, d->ctx))) return "N_VNew_Serial (R's right side)";
+  {
+    const char *failed = lu_alloc(d->ctx, d->xr, d->nr, 1, lb, ub, &d->Ar, &d->LSr);
+    if (failed) return failed;
+  }
+  d->red = 1;
+  return NULL;
+}
+
 #define DRIVER_FREE ancf_onestep_free /* for ida_driver.c's NEED, MADE, CALL, HELPED */
 
 /* A one-step integrator for n unknowns. lband < 0: dense LU; method 0 Bathe (coef: gamma),
@@ -538,6 +702,8 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
   HELPED(lu_alloc(d->ctx, d->x, n, d->banded, lband, uband, &d->Az, &d->LSz));
   CALL(SUNLinSolInitialize(d->LS));
   CALL(SUNLinSolInitialize(d->LSz));
+  HELPED(red_alloc(d));
+  if (d->red) CALL(SUNLinSolInitialize(d->LSr));
   if (method == OS_BATHE && !(step > 0) && dslot >= 0 && npos > 0) {
     HELPED(damped_alloc(d, dslot, horizon));
     CALL(SUNLinSolInitialize(d->LSf));
@@ -789,5 +955,12 @@ void ancf_onestep_free(void *h) {
   if (d->xf) N_VDestroy(d->xf);
   if (d->bf) N_VDestroy(d->bf);
   free(d->dk); free(d->di); free(d->dj); free(d->Md); free(d->Dd);
+  if (d->LSr) SUNLinSolFree(d->LSr);
+  if (d->Ar) SUNMatDestroy(d->Ar);
+  if (d->xr) N_VDestroy(d->xr);
+  if (d->br) N_VDestroy(d->br);
+  free(d->keep); free(d->redof); free(d->velr); free(d->ka); free(d->kb); free(d->av);
+  free(d->bv); free(d->rdk); free(d->rdi); free(d->rdj); free(d->rek); free(d->rer);
+  free(d->rei); free(d->coef); free(d->epos); free(d->rptr);
   free(d);
 }
