@@ -10,9 +10,10 @@
    is factored by SUNDIALS' band (or dense) LU, in the index-1 form with the positions
    eliminated (R of onestep_reduced.py: red_alloc, os_setup, os_solve); a step is residuals,
    back-substitutions and, when Newton slows or cj moves, one factorisation (after an input
-   change from the saved parts of the last evaluated matrix, os_reform). With Kelvin-Voigt damping adaptive Bathe
-   weighs its error estimate (os_damped, onestep_damping.py). ancf_onestep_create returns NULL
-   and says why; the other functions return 0 or a SUNDIALS-like flag (< 0, IDA's meanings). */
+   change from the saved parts of the last evaluated matrix, os_reform). With Kelvin-Voigt
+   damping adaptive Bathe weighs its error estimate (os_damped, onestep_damping.py).
+   ancf_onestep_create returns NULL and says why; the other functions return 0 or a
+   SUNDIALS-like flag (< 0, IDA's meanings). */
 
 int SUNLinSolInitialize(SUNLinearSolver S);
 int SUNLinSolSetup(SUNLinearSolver S, SUNMatrix A);
@@ -28,6 +29,7 @@ int SUNMatZero(SUNMatrix A);
 #define OS_RATE_REFACTOR_JUMP 0.3
 #define OS_REFORM_CALLS 1
 #define OS_DAMPED_SHAPE 4.0 /* onestep_damping.SHAPE */
+#define OS_DENSE_SHARE 0.3 /* backends.DENSE_SHARE: R's band wider than this is dense */
 #define OS_CJ_REUSE 0.25
 #define OS_SS_FRESH 20.0
 #define OS_REMEASURE_STEPS 20
@@ -82,7 +84,7 @@ typedef struct {
      nonzeros rdk in U's rows and columns, at R's (rdi, rdj); the nre nonzeros rek at
      (U row rer, pos_i rei, at y's epos), folded into R's (rer, velr[rei]) with coef = J / av,
      sorted by row (row r's from rptr[r] to rptr[r + 1]) */
-  int red, nr, *keep, *redof, *velr, *rdi, *rdj, *rer, *rei, *epos;
+  int red, rbanded, nr, *keep, *redof, *velr, *rdi, *rdj, *rer, *rei, *epos;
   long nrd, nre, *ka, *kb, *rdk, *rek, *rptr;
   double *av, *bv, *coef;
   N_Vector xr, br;
@@ -135,6 +137,12 @@ static int os_jacobian(OneStep *d, double t, const double *y, const double *yp, 
   return ancf_implicit_newton(d->g.arg, d->g.res, d->g.iw, d->g.work, 0) ? OS_LSETUP_FAIL : 0;
 }
 
+/* R's entry (r, c) in its band or dense storage */
+static double *r_entry(OneStep *d, int r, int c) {
+  return d->rbanded ? SUNBandMatrix_Column(d->Ar, c) + (r - c)
+                    : SUNDenseMatrix_Column(d->Ar, c) + r;
+}
+
 /* the nonzeros J in the Newton matrix, factored for cj; 0 or OS_LSETUP_FAIL */
 static int os_setup(OneStep *d, const double *J, double cj) {
   long k, nnz = d->colind[d->n];
@@ -148,12 +156,11 @@ static int os_setup(OneStep *d, const double *J, double cj) {
       d->bv[k] = J[d->kb[k]];
     }
     SUNMatZero(d->Ar);
-    for (k = 0; k < d->nrd; ++k)
-      SUNBandMatrix_Column(d->Ar, d->rdj[k])[d->rdi[k] - d->rdj[k]] = J[d->rdk[k]];
+    for (k = 0; k < d->nrd; ++k) *r_entry(d, d->rdi[k], d->rdj[k]) = J[d->rdk[k]];
     for (e = 0; e < d->nre; ++e) {
-      int i = d->rei[e], c = d->velr[i];
+      int i = d->rei[e];
       d->coef[e] = J[d->rek[e]] / d->av[i];
-      SUNBandMatrix_Column(d->Ar, c)[d->rer[e] - c] += -d->coef[e] * d->bv[i];
+      *r_entry(d, d->rer[e], d->velr[i]) += -d->coef[e] * d->bv[i];
       if (!isfinite(d->coef[e])) return OS_LSETUP_FAIL;
     }
     if (SUNLinSolSetup(d->LSr, d->Ar) != 0) return OS_LSETUP_FAIL;
@@ -515,13 +522,14 @@ static const char *damped_alloc(OneStep *d, int dslot, double horizon) {
   return NULL;
 }
 
-/* R's maps and LU (os_setup, os_solve) when every position's row of the Newton matrix's
-   pattern holds that position and its velocity only (reducible in onestep_reduced.py);
-   d->red stays 0 otherwise. NULL or the call that failed */
+/* R's maps and LU (os_setup, os_solve; band, or dense when its band is wider than
+   OS_DENSE_SHARE of it) when every position's row of the Newton matrix's pattern holds that
+   position and its velocity only (reducible in onestep_reduced.py); d->red stays 0 otherwise.
+   NULL or the call that failed */
 static const char *red_alloc(OneStep *d) {
   int *slot, i, j, n = d->n, lb = 0, ub = 0, ok = 1;
   long k, nkin = 0, nrd = 0, nre = 0;
-  if (!d->banded || d->npos == 0) return NULL;
+  if (d->npos == 0) return NULL;
   if (!(slot = (int *)malloc(n * sizeof(int)))) return "malloc (the positions' map)";
   for (j = 0; j < n; ++j) slot[j] = -1;
   for (i = 0; i < d->npos; ++i) {
@@ -614,7 +622,9 @@ static const char *red_alloc(OneStep *d) {
   if (!(d->xr = N_VNew_Serial(d->nr, d->ctx))) return "N_VNew_Serial (R's solution)";
   if (!(d->br = N_VNew_Serial(d->nr, d->ctx))) return "N_VNew_Serial (R's right side)";
   {
-    const char *failed = lu_alloc(d->ctx, d->xr, d->nr, 1, lb, ub, &d->Ar, &d->LSr);
+    const char *failed;
+    d->rbanded = lb + ub + 1 <= OS_DENSE_SHARE * d->nr;
+    failed = lu_alloc(d->ctx, d->xr, d->nr, d->rbanded, lb, ub, &d->Ar, &d->LSr);
     if (failed) return failed;
   }
   d->red = 1;

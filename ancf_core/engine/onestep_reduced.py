@@ -11,7 +11,9 @@ R being J[U, U] with each position column folded into its velocity's column: the
 mass-damping-stiffness matrix cj M - dQ/dv - dQ/de / cj of structural dynamics, plus the
 constraint rows. R has half the unknowns and, in the banded order of y, about half the
 bandwidth, so its LU solve costs about a quarter of J's: on 48 cable elements SUNDIALS' band
-solve of J was 34 % of a 1e-5 m run's CPU (perf). R is singular exactly when J is (a_i = cj > 0).
+solve of J was 34 % of a 1e-5 m run's CPU (perf). On meshes whose band is too wide for a band
+LU both are dense: R's LU then costs an eighth of J's, its solves a quarter (6 cable elements:
+30 unknowns against 58). R is singular exactly when J is (a_i = cj > 0).
 The GGL form's kinematic rows also hold C_e' mu: it keeps the full matrix (:func:`newton_lu`).
 ``onestep_driver.c`` does the same (``red_alloc``, ``os_setup``, ``os_solve``).
 """
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ancf_core.engine.backends import DENSE_SHARE
 from ancf_core.engine.onestep_method import _BandLu
 
 
@@ -43,7 +46,8 @@ def reducible(n: int, rows, cols, positions, velocities) -> bool:
 class ReducedLu:
     """The LU of R (module docstring) from J's nonzeros at (``rows``, ``cols``), with
     ``factor(values)`` and ``solve(rhs)`` as :class:`ancf_core.engine.onestep_method._BandLu`'s
-    (``solve`` returns the whole x)."""
+    (``solve`` returns the whole x); ``band``: R's lower and upper half-bandwidths (R is
+    factored dense, as J is, when they exceed ``DENSE_SHARE`` of its unknowns)."""
 
     def __init__(self, n: int, rows, cols, positions, velocities):
         rows, cols = np.asarray(rows), np.asarray(cols)
@@ -73,13 +77,11 @@ class ReducedLu:
         u_rows, u_cols = unique // nr, unique % nr
         band = (max(0, int(np.max(u_rows - u_cols))), max(0, int(np.max(u_cols - u_rows))))
         self._nnz = len(unique)
-        self._lu = _BandLu(nr, u_rows, u_cols, band)
+        # a band wider than the engine's share is factored dense, as J is (backends.Settings)
+        self._lu = _BandLu(nr, u_rows, u_cols,
+                           band if band[0] + band[1] + 1 <= DENSE_SHARE * nr else None)
+        self.band = band
         self._a = self._b = self._coef = None
-
-    @property
-    def band(self) -> tuple[int, int]:
-        """R's lower and upper half-bandwidths."""
-        return self._lu._band
 
     def factor(self, values: np.ndarray) -> bool:
         """Factor R of the Newton matrix with these nonzeros; False when it is singular."""
@@ -109,8 +111,8 @@ class ReducedLu:
 def newton_lu(n: int, rows, cols, settings):
     """The Newton matrix's LU for a one-step integrator of ``settings`` (a
     :class:`ancf_core.engine.backends.Settings`: ``band``, ``positions``, ``velocities``):
-    :class:`ReducedLu` when the matrix is banded and :func:`reducible`, else :class:`_BandLu`."""
+    :class:`ReducedLu` when the matrix is :func:`reducible`, else :class:`_BandLu`."""
     pos, vel = settings.positions, settings.velocities
-    if settings.band and reducible(n, rows, cols, pos, vel):
+    if reducible(n, rows, cols, pos, vel):
         return ReducedLu(n, rows, cols, pos, vel)
     return _BandLu(n, rows, cols, settings.band)

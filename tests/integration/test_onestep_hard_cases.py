@@ -59,26 +59,27 @@ def test_bathe_reaches_the_rigid_pendulum_at_E_1e11():
 
 
 # --- energy of the undamped pendulum over 20 s ---------------------------------------------
-# 4 cable elements, E = 0.7 MPa, h = H, energy_total (T + U + V, 0 at rest) after 20 s; max |V|
-# = 73.3 J. Measured loss over 20 s (interpreted, as here / compiled): Bathe 0.27 / 0.65 J
-# (0.4-0.9 %); generalized-alpha rho_inf = 0.6: 0.25 / 0.66 J, 0: 14.3 / 20.8 J (20-28 %); IDA
-# at rtol 1e-10: 2.0e-4 J. The swinging chain is chaotic over 20 s, so round-off (interpreted
-# against compiled code) moves these by 2x. rho_inf = 1 dissipates nothing: its energy stays
-# within 0.01 J for 18 s and then, interpreted, jumps up by 11 J between 18.9 and 19.6 s while the
-# chain folds (compiled it ends 0.17 J low): the nonlinear instability of a scheme without
-# numerical dissipation, which a 20 s run reaches or not by round-off (with rx_sq**1.5 in the
-# cable's curvature instead of rx_sq sqrt(rx_sq) it ended 0.017 J low). So rho_inf = 1 is held
-# over the first 10 s (0.005 J), where it orders the dissipation; rho_inf = 0.6 and Bathe lose
-# under 2 % of max |V| in 20 s and never gain. Through the Stepper: simulate() would warn of
-# the drift (which the suite's conftest turns into an error).
-ENERGY_SHARE = 0.02  # of max |V| lost in 20 s
-RHO_ZERO_FACTOR = 10.0  # rho_inf = 0 loses at least this many times rho_inf = 0.6 (58x at 20 s)
-STABLE_SPAN = 10.0  # s: rho_inf = 1 compared before the chain's first folds
+# 4 cable elements, E = 0.7 MPa, h = H, energy_total (T + U + V, 0 at rest); max |V| = 73.3 J.
+# The swinging chain is chaotic: runs that differ by round-off only (interpreted or compiled
+# code, the Newton solve on J or on R) follow the same path to 6 digits of the tip for 4-6 s,
+# then part. Measured losses over the first 4 s (the same in all of them): generalized-alpha
+# rho_inf = 1 0.006 J, 0.6 0.055 J, 0 1.09 J; Bathe 0.011 J. Over 20 s each path has its own
+# folds, and the losses are those of its folds: Bathe 0.27-5.4 J (0.4-7 %), rho_inf = 0.6
+# 0.25-0.66 J, 0 11-21 J (15-28 %); rho_inf = 1, which dissipates nothing, jumped by 0.4 J at a
+# fold in one path and gained 11 J in jumps from 18.9 s in another (no numerical dissipation:
+# nothing damps what the folds put into the stiff modes); IDA at rtol 1e-10: 2.0e-4 J. The
+# test: over the span where the path is the method's, not round-off's, rho_inf orders the
+# dissipation and rho_inf = 1 keeps the energy; over 20 s the dissipative schemes never gain,
+# and rho_inf = 0 loses the most. Through the Stepper: simulate() would warn of the drift
+# (which the suite's conftest turns into an error).
+PREDICTABLE = 4.0  # s: the paths of runs differing by round-off agree to here
+KEPT = 1e-3  # of max |V|: rho_inf = 1's energy error over PREDICTABLE (measured 8e-5)
+RHO_ZERO_FACTOR = 10.0  # rho_inf = 0 loses at least this many times 0.6 over it (20x)
 
 
 @pytest.fixture(scope="module")
 def energy_losses():
-    """({run: loss after 20 s (J)}, {run: loss after STABLE_SPAN}, max |V| (J))."""
+    """({run: loss after 20 s (J)}, {run: loss after PREDICTABLE}, max |V| (J))."""
     scene = load_scene(None, overrides=CABLE4)
     model = build_model(scene)
     runs = {"bathe": dict(integrator="bathe", step=H)}
@@ -88,21 +89,22 @@ def energy_losses():
     for name, options in runs.items():
         _, rows = _stepper_run(scene, model, 20.0, 0.01, **options)
         losses[name] = -rows[-1][1]["energy_total"]  # 0 at rest in the reference configuration
-        early[name] = -rows[round(STABLE_SPAN / 0.01) - 1][1]["energy_total"]
+        early[name] = -rows[round(PREDICTABLE / 0.01) - 1][1]["energy_total"]
         scale = max(scale, max(abs(y["energy_potential"]) for _, y in rows))
     return losses, early, scale
 
 
 def test_rho_inf_sets_how_much_energy_generalized_alpha_dissipates(energy_losses):
     losses, early, scale = energy_losses
-    assert abs(early[1.0]) < early[0.6] < early[0.0] / RHO_ZERO_FACTOR, early
-    assert losses[0.6] < losses[0.0] / RHO_ZERO_FACTOR, losses
-    assert 0.0 < losses[0.6] < ENERGY_SHARE * scale, losses
+    assert abs(early[1.0]) < KEPT * scale, early
+    assert 0.0 < early[0.6] < early[0.0] / RHO_ZERO_FACTOR, early
+    assert 0.0 < losses[0.6] < losses[0.0], losses
 
 
 def test_bathe_dissipates_a_little_energy_and_never_gains(energy_losses):
-    losses, _, scale = energy_losses
-    assert 0.0 < losses["bathe"] < ENERGY_SHARE * scale, losses
+    losses, early, scale = energy_losses
+    assert 0.0 < early["bathe"] < early[0.0] / RHO_ZERO_FACTOR, early
+    assert 0.0 < losses["bathe"] < losses[0.0], losses
 
 
 # --- constraints at position level ----------------------------------------------------------

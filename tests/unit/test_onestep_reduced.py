@@ -14,8 +14,9 @@ from ancf_core.model.build import build_model
 from ancf_core.scene import load_scene
 from casadi_models.implicit import implicit_dae
 
-CASES = {
+CASES = {  # R banded (J too), R dense (J too: the 6 elements' band is wide), damped
     "cable": ["beam.element=cable", "beam.elements=12", "outputs.ry_norm_at=[]"],
+    "cable, dense": ["beam.element=cable", "beam.elements=6", "outputs.ry_norm_at=[]"],
     "damped shear": ["beam.elements=24", "material.damping=0.01"],
 }
 # cj = (2 + sqrt 2) / h of Bathe's steps from 3.4e-2 to 3.4e-5 s (the pendulums' range)
@@ -39,16 +40,17 @@ def _newton(overrides, form="index1"):
 def test_the_reduced_solve_is_the_full_one(case):
     dae, model, settings, rows, cols = _newton(CASES[case])
     n = dae.residual.size1_in(1)
-    assert settings.band and reducible(n, rows, cols, settings.positions, settings.velocities)
+    assert reducible(n, rows, cols, settings.positions, settings.velocities)
     lu = newton_lu(n, rows, cols, settings)
     assert isinstance(lu, ReducedLu)
     # half the unknowns, and a narrower band (cable 12 elements: (9, 9) against (15, 15))
-    assert max(lu.band) < max(settings.band)
+    assert len(lu._keep) == n - len(settings.positions)
+    assert max(lu.band) < max(dae.band)
     rng = np.random.default_rng(1)
     y, yp = 0.1 * rng.normal(size=n), 0.1 * rng.normal(size=n)
     for cj in CJS:
         values = np.array(dae.newton_matrix(0.0, y, yp, model.default_u(), cj).nonzeros())
-        full = _BandLu(n, rows, cols, settings.band)
+        full = _BandLu(n, rows, cols, settings.band)  # banded or dense, as the engine's
         assert full.factor(values) and lu.factor(values)
         b = rng.normal(size=n)
         x_full, x_red = full.solve(b), lu.solve(b)
