@@ -19,6 +19,10 @@ int SUNLinSolInitialize(SUNLinearSolver S);
 int SUNLinSolSetup(SUNLinearSolver S, SUNMatrix A);
 int SUNLinSolSolve(SUNLinearSolver S, SUNMatrix A, N_Vector x, N_Vector b, sunrealtype tol);
 int SUNMatZero(SUNMatrix A);
+sunrealtype **SUNBandMatrix_Cols(SUNMatrix A);
+sunindextype SUNBandMatrix_StoredUpperBandwidth(SUNMatrix A);
+sunindextype SUNDlsMat_bandGBTRF(sunrealtype **a, sunindextype n, sunindextype mu,
+                                 sunindextype ml, sunindextype smu, sunindextype *p);
 
 /* the constants of ancf_core/engine/onestep.py, with their reasons there */
 #define OS_NEWTON_TOL 0.33
@@ -84,9 +88,9 @@ typedef struct {
      nonzeros rdk in U's rows and columns, at R's (rdi, rdj); the nre nonzeros rek at
      (U row rer, pos_i rei, at y's epos), folded into R's (rer, velr[rei]) with coef = J / av,
      sorted by row (row r's from rptr[r] to rptr[r + 1]) */
-  int red, rbanded, nr, *keep, *redof, *velr, *rdi, *rdj, *rer, *rei, *epos;
+  int red, rbanded, nr, rml, rmu, rsmu, *rpiv, *keep, *redof, *velr, *rdi, *rdj, *rer, *rei, *epos;
   long nrd, nre, *ka, *kb, *rdk, *rek, *rptr;
-  double *av, *bv, *coef;
+  double *av, *bv, *coef, *rinv, **rcols; /* banded R: its LU's columns, 1 / its pivots */
   N_Vector xr, br;
   SUNMatrix Ar;
   SUNLinearSolver LSr;
@@ -163,7 +167,14 @@ static int os_setup(OneStep *d, const double *J, double cj) {
       *r_entry(d, d->rer[e], d->velr[i]) += -d->coef[e] * d->bv[i];
       if (!isfinite(d->coef[e])) return OS_LSETUP_FAIL;
     }
-    if (SUNLinSolSetup(d->LSr, d->Ar) != 0) return OS_LSETUP_FAIL;
+    if (d->rbanded) { /* SUNDIALS' band LU, its solve here (band_solve) */
+      int j;
+      if (SUNDlsMat_bandGBTRF(d->rcols, d->nr, d->rmu, d->rml, d->rsmu, d->rpiv) != 0)
+        return OS_LSETUP_FAIL;
+      for (j = 0; j < d->nr; ++j) d->rinv[j] = 1.0 / d->rcols[j][d->rsmu];
+    } else if (SUNLinSolSetup(d->LSr, d->Ar) != 0) {
+      return OS_LSETUP_FAIL;
+    }
     d->cj_f = cj;
     return 0;
   }
@@ -172,6 +183,31 @@ static int os_setup(OneStep *d, const double *J, double cj) {
   if (SUNLinSolSetup(d->LS, d->A) != 0) return OS_LSETUP_FAIL; /* > 0: a zero pivot */
   d->cj_f = cj;
   return 0;
+}
+
+/* b = A^-1 b (in place) for the band LU of SUNDlsMat_bandGBTRF in cols (smu stored upper,
+   ml lower diagonals, pivots p), as SUNDlsMat_bandGBTRS computes it but multiplying by the
+   pivots' reciprocals rinv: the back-substitution's division is on its critical path (perf:
+   SUNDIALS' solve of R was a quarter of a 96-element run, most of it there) */
+static void band_solve(double **cols, int n, int smu, int ml, const int *p, const double *rinv,
+                       double *b) {
+  int k, i;
+  for (k = 0; k < n - 1; ++k) { /* L y = P b */
+    int l = p[k], last = k + ml < n - 1 ? k + ml : n - 1;
+    const double *col = cols[k] + smu;
+    double mult = b[l];
+    if (l != k) {
+      b[l] = b[k];
+      b[k] = mult;
+    }
+    for (i = k + 1; i <= last; ++i) b[i] += mult * col[i - k];
+  }
+  for (k = n - 1; k >= 0; --k) { /* U x = y */
+    const double *col = cols[k] + smu;
+    int first = k - smu > 0 ? k - smu : 0;
+    double mult = -(b[k] *= rinv[k]);
+    for (i = first; i < k; ++i) b[i] += mult * col[i - k];
+  }
 }
 
 /* d->x = J^-1 d->b with the factored matrix: on R when red (the positions from their
@@ -192,8 +228,13 @@ static int os_solve(OneStep *d) {
       br[j] = t;
     }
   }
-  if (SUNLinSolSolve(d->LSr, d->Ar, d->xr, d->br, 0.0) != 0) return 1;
-  xr = N_VGetArrayPointer(d->xr);
+  if (d->rbanded) {
+    band_solve(d->rcols, d->nr, d->rsmu, d->rml, d->rpiv, d->rinv, br);
+    xr = br;
+  } else {
+    if (SUNLinSolSolve(d->LSr, d->Ar, d->xr, d->br, 0.0) != 0) return 1;
+    xr = N_VGetArrayPointer(d->xr);
+  }
   for (i = 0; i < d->npos; ++i)
     x[d->pos[i]] = (b[d->pos[i]] - d->bv[i] * xr[d->velr[i]]) / d->av[i];
   for (j = 0; j < d->nr; ++j) x[d->keep[j]] = xr[j];
@@ -627,6 +668,14 @@ static const char *red_alloc(OneStep *d) {
     failed = lu_alloc(d->ctx, d->xr, d->nr, d->rbanded, lb, ub, &d->Ar, &d->LSr);
     if (failed) return failed;
   }
+  if (d->rbanded) {
+    d->rml = lb, d->rmu = ub;
+    d->rsmu = (int)SUNBandMatrix_StoredUpperBandwidth(d->Ar);
+    if (!(d->rcols = SUNBandMatrix_Cols(d->Ar))) return "SUNBandMatrix_Cols (R's columns)";
+    if (d->rsmu < lb + ub && d->rsmu < d->nr - 1) return "SUNBandMatrix (R's fill-in band)";
+    if (!(d->rpiv = (int *)calloc(d->nr, sizeof(int)))) return "calloc (R's pivots)";
+    if (!(d->rinv = (double *)calloc(d->nr, sizeof(double)))) return "calloc (R's 1 / pivots)";
+  }
   d->red = 1;
   return NULL;
 }
@@ -971,6 +1020,6 @@ void ancf_onestep_free(void *h) {
   if (d->br) N_VDestroy(d->br);
   free(d->keep); free(d->redof); free(d->velr); free(d->ka); free(d->kb); free(d->av);
   free(d->bv); free(d->rdk); free(d->rdi); free(d->rdj); free(d->rek); free(d->rer);
-  free(d->rei); free(d->coef); free(d->epos); free(d->rptr);
+  free(d->rei); free(d->coef); free(d->epos); free(d->rptr); free(d->rpiv); free(d->rinv);
   free(d);
 }

@@ -15,7 +15,9 @@ solve of J was 34 % of a 1e-5 m run's CPU (perf). On meshes whose band is too wi
 LU both are dense: R's LU then costs an eighth of J's, its solves a quarter (6 cable elements:
 30 unknowns against 58). R is singular exactly when J is (a_i = cj > 0).
 The GGL form's kinematic rows also hold C_e' mu: it keeps the full matrix (:func:`newton_lu`).
-``onestep_driver.c`` does the same (``red_alloc``, ``os_setup``, ``os_solve``).
+``onestep_driver.c`` does the same (``red_alloc``, ``os_setup``, ``os_solve``), a banded R
+factored by SUNDIALS' band LU and solved by its own ``band_solve`` (SUNDIALS' back-substitution
+with the pivots' reciprocals: 7 % of a 96-element run's CPU; LAPACK's ``dgbtrs`` here).
 """
 
 from __future__ import annotations

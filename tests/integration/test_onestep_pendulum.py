@@ -91,6 +91,23 @@ def test_the_c_driver_takes_the_python_reference_s_steps(options, method):
 
 
 @pytest.mark.skipif(codecache.compiler() is None, reason="no C compiler")
+def test_the_c_driver_takes_the_python_reference_s_steps_on_a_banded_reduced_matrix():
+    # 24 cable elements: R (ancf_core/engine/onestep_reduced.py) has 102 unknowns in a band of
+    # half-width 9, which the C driver solves with its own back-substitution (band_solve) on
+    # SUNDIALS' band LU and the Python one with LAPACK's dgbtrs: round-off apart, growing with
+    # the steps on this stiffer mesh (measured 3.5e-12 / 1.0e-11 / 1.4e-11 of max |x| after
+    # 52 / 100 / 242 steps; 1e-10 bounds it), and the same decisions
+    scene = load_scene(None, overrides=["beam.element=cable", "beam.elements=24",
+                                        "outputs.ry_norm_at=[]"])
+    model = build_model(scene)
+    runs = [_tip(scene, model, t_end=0.05, integrator="bathe", compiled=compiled)[1]
+            for compiled in (True, False)]
+    assert runs[0].compiled and not runs[1].compiled
+    np.testing.assert_allclose(runs[0].x, runs[1].x, rtol=0, atol=1e-10 * np.abs(runs[1].x).max())
+    assert runs[0].stats() == runs[1].stats()
+
+
+@pytest.mark.skipif(codecache.compiler() is None, reason="no C compiler")
 def test_the_adaptive_bathe_tip_error_falls_with_rtol(four, reference):
     # measured 5.8e-5 / 1.5e-5 / 3.3e-6 m (3.8x and 4.5x per decade; per-step control of a
     # local error ~h^3 gives rtol^(2/3), 4.6x). A controller that ignores rtol (before the
