@@ -16,8 +16,12 @@ index-1 form instead of 3n + m.
   0.03 s: 243 361 residuals against CVODE's 4 695).
 
 The unknowns are then renumbered by reverse Cuthill-McKee so that the Newton matrix is a narrow
-band (half-bandwidth about 22 for 12 shear elements, whatever the mesh size): a banded LU is the
-cheapest direct solve for a chain of elements.
+band, whatever the mesh size: a banded LU is the cheapest direct solve for a chain of elements.
+In the index-1 form the order is that of the one-step integrators' reduced matrix R (the positions
+eliminated, ``ancf_core/engine/onestep_reduced.py``), each position just before its velocity: R's
+half-bandwidth is then a chain's least, 7 for the cable element and 11 for the shear element, and
+J's (15, 13) and (23, 21); the GGL form's J is ordered on its own, (19, 19) and (27, 27) on the
+pendulums.
 """
 
 from __future__ import annotations
@@ -123,7 +127,8 @@ def _build(s: MechanicalSystem, form: str, baumgarte: float) -> ImplicitDae:
     N = y.numel()
     kinds = np.array([VELOCITY] * n + [POSITION] * n + [MULTIPLIER] * m
                      + [CORRECTION] * (m if form == "ggl" else 0))
-    order = _banded_order(ca.jacobian(F, y).sparsity() + ca.jacobian(F, yp).sparsity())
+    pattern = ca.jacobian(F, y).sparsity() + ca.jacobian(F, yp).sparsity()
+    order = _reduced_banded_order(pattern, n, m) if form == "index1" else _banded_order(pattern)
     inverse = np.argsort(order)
     yb, ypb = ca.MX.sym("y", N), ca.MX.sym("yp", N)
     Fb, eb, vb = ca.substitute([F[order.tolist()], *coords], [y, yp],
@@ -176,29 +181,108 @@ def _explicit_ode(s: MechanicalSystem) -> ImplicitDae:
 
 
 def _banded_order(pattern: ca.Sparsity) -> np.ndarray:
-    """Reverse Cuthill-McKee order of a square pattern's symmetrised graph: breadth first from a
-    vertex of least degree, neighbours by increasing degree, reversed. (Written out: SciPy's
-    csgraph would load SciPy's sparse module into every model's process for 20 lines.)"""
-    n = pattern.size1()
+    """Reverse Cuthill-McKee order of a square pattern's symmetrised graph (:func:`_rcm`),
+    each component from a vertex of least degree: the GGL form's. From the narrower end
+    (:func:`_rcm`'s ``ends``) its band narrows (32 to 28 on the shear cantilever of
+    ``tests/integration/test_methods_agree.py``), but scikit-sundae's IDA then failed the
+    first step of that stiff steel beam (h 4.8e-20 s): not taken."""
     rows, cols = pattern.get_triplet()
-    neighbours = [set() for _ in range(n)]
+    return _rcm(_neighbours(pattern.size1(), rows, cols), ends=False)
+
+
+def _reduced_banded_order(pattern: ca.Sparsity, n: int, m: int) -> np.ndarray:
+    """An order of the index-1 form's y = [v, e, lambda] (``pattern``: its Newton matrix's,
+    n coordinates, m multipliers) whose one-step Newton solve on R, the positions eliminated
+    through their kinematic rows (``ancf_core/engine/onestep_reduced.py``), is a narrow band:
+    reverse Cuthill-McKee on R's own graph (velocities and multipliers, each position's
+    couplings on its velocity), each position placed just before its velocity. R's band is
+    then its own RCM's, not what is left of J's: half-bandwidth 7 on the cable element's
+    meshes against 9, 11 on the shear element's against 15; J's is at most 2 R's + 1 (15 and
+    23 against 15 and 22)."""
+    rows, cols = pattern.get_triplet()
+    fold = lambda k: k if k < n else k - n  # noqa: E731 - e_j on v_j, lambda_k at n + k
+    kept = [(fold(i), fold(j)) for i, j in zip(rows, cols) if not n <= i < 2 * n]
+    order = []
+    for u in _rcm(_neighbours(n + m, *zip(*kept))):
+        order.extend((n + u, u) if u < n else (u + n,))
+    return np.array(order, int)
+
+
+def _neighbours(size: int, rows, cols) -> list[set]:
+    """The symmetrised graph of a pattern's off-diagonal nonzeros (``rows``, ``cols``)."""
+    neighbours = [set() for _ in range(size)]
     for i, j in zip(rows, cols):
         if i != j:
             neighbours[i].add(j)
             neighbours[j].add(i)
+    return neighbours
+
+
+def _levels(neighbours: list[set], start: int) -> dict:
+    """Breadth-first depth of each vertex reached from ``start``."""
+    depth, queue = {start: 0}, [start]
+    for vertex in queue:
+        for w in neighbours[vertex]:
+            if w not in depth:
+                depth[w] = depth[vertex] + 1
+                queue.append(w)
+    return depth
+
+
+def _peripheral(neighbours: list[set], degree: list, start: int) -> tuple[int, int]:
+    """Two pseudo-peripheral vertices of ``start``'s component, the ends of its longest
+    breadth-first level structure (George & Liu 1979): from its deepest level the vertex of
+    least degree, while that deepens it."""
+    depth = _levels(neighbours, start)
+    while True:
+        deepest = max(depth.values())
+        far = min((v for v, k in depth.items() if k == deepest), key=degree.__getitem__)
+        far_depth = _levels(neighbours, far)
+        if max(far_depth.values()) <= deepest:
+            return start, far
+        start, depth = far, far_depth
+
+
+def _cuthill_mckee(neighbours: list[set], degree: list, start: int, seen: list) -> list:
+    """Breadth first from ``start`` over the unseen vertices, neighbours by increasing degree
+    (``seen`` marked on the way)."""
+    seen[start] = True
+    queue = [start]
+    for vertex in queue:
+        for w in sorted(neighbours[vertex], key=degree.__getitem__):
+            if not seen[w]:
+                seen[w] = True
+                queue.append(w)
+    return queue
+
+
+def _width(neighbours: list[set], part: list) -> int:
+    """The largest |i - j| over the edges within ``part`` in its order."""
+    at = {v: k for k, v in enumerate(part)}
+    return max((abs(at[v] - at[w]) for v in part for w in neighbours[v] if w in at), default=0)
+
+
+def _rcm(neighbours: list[set], ends: bool = True) -> np.ndarray:
+    """Reverse Cuthill-McKee order of a graph: per component breadth first, with ``ends``
+    from the one of its two pseudo-peripheral vertices (:func:`_peripheral`) whose order is
+    the narrower, else from a vertex of least degree; neighbours by increasing degree;
+    reversed. From a vertex of least degree a cable mesh's R got half-bandwidth 9, from the
+    free end 8, from the pinned end 7 (its multipliers next to the pin's velocities).
+    (Written out: SciPy's csgraph would load SciPy's sparse module into every model's process
+    for 40 lines.)"""
+    n = len(neighbours)
     degree = [len(s) for s in neighbours]
     seen, order = [False] * n, []
-    for start in sorted(range(n), key=degree.__getitem__):
-        if seen[start]:
+    for first in sorted(range(n), key=degree.__getitem__):
+        if seen[first]:
             continue
-        seen[start] = True
-        queue, head = [start], 0
-        while head < len(queue):
-            vertex = queue[head]
-            head += 1
-            for w in sorted(neighbours[vertex], key=degree.__getitem__):
-                if not seen[w]:
-                    seen[w] = True
-                    queue.append(w)
-        order.extend(queue)
+        parts = []
+        starts = _peripheral(neighbours, degree, first) if ends else (first,)
+        for start in dict.fromkeys(starts):
+            trial = list(seen)
+            parts.append(_cuthill_mckee(neighbours, degree, start, trial))
+        best = min(parts, key=lambda part: _width(neighbours, part))
+        for v in best:
+            seen[v] = True
+        order.extend(best)
     return np.array(order[::-1], int)

@@ -9,8 +9,10 @@ other unknowns (velocities and multipliers, U): with x_e,i = (r_e,i - b_i x_v,i)
 
 R being J[U, U] with each position column folded into its velocity's column: the effective
 mass-damping-stiffness matrix cj M - dQ/dv - dQ/de / cj of structural dynamics, plus the
-constraint rows. R has half the unknowns and, in the banded order of y, about half the
-bandwidth, so its LU solve costs about a quarter of J's: on 48 cable elements SUNDIALS' band
+constraint rows. R has half the unknowns and, in the order of y (which the index-1 form takes
+from R's own reverse Cuthill-McKee, ``casadi_models.implicit._reduced_banded_order``), a chain's
+least band, half J's: 7 against (15, 13) on cable meshes, 11 against (23, 21) on shear meshes;
+so its LU solve costs about a quarter of J's: on 48 cable elements SUNDIALS' band
 solve of J was 34 % of a 1e-5 m run's CPU (perf). On meshes whose band is too wide for a band
 LU both are dense: R's LU then costs an eighth of J's, its solves a quarter (6 cable elements:
 30 unknowns against 58). R is singular exactly when J is (a_i = cj > 0).

@@ -36,9 +36,12 @@ RELATIVE_STEP = 1e-4
 CD_TOLERANCES = ["solver.rtol=1e-10", "solver.atol=1e-12"]
 SENSITIVITY_TOLERANCES = ["solver.rtol=1e-8", "solver.atol=1e-10"]
 AGREEMENT = 1e-4  # of each column's largest absolute value
-# A column that vanishes identically (a pin's constraint residual, exact for any parameter):
-# both sides are rounding, below this in its units
-ZERO = 1e-20
+# An output that vanishes identically (a pin's constraint residual, exact for any
+# parameter: 1e-26 to 1e-24 m here) has rounding for both its sensitivity and its differences
+# (1.2e-20 against 2e-22 with one order of the unknowns, below 1e-20 with another): its column
+# is skipped when the output itself stays below this in its units; every output that moves is
+# above 1e-3 here
+ZERO = 1e-15
 
 
 def _central_difference(overrides, key, value, output_names):
@@ -51,12 +54,13 @@ def _central_difference(overrides, key, value, output_names):
 
 def _worst(results, key, reference):
     """Largest deviation of the sensitivity columns of ``key`` from ``reference``, relative to
-    each column's largest absolute value; a column that is zero on both sides counts as 0."""
+    each column's largest absolute value; the column of an output that vanishes identically
+    (:data:`ZERO`) counts as 0."""
     worst = 0.0
     for name, cd in reference.items():
         S = results[column_name(name, key)]
         scale = np.abs(cd).max()
-        if max(scale, np.abs(S).max()) < ZERO:
+        if np.abs(results[name]).max() < ZERO:
             continue
         worst = max(worst, np.abs(S - cd).max() / scale)
     return worst

@@ -90,3 +90,23 @@ def test_each_form_is_built_once_per_system_and_kept_by_the_system():
     assert implicit_dae(second, "index1", 5.0) is not dae
     fields = {"e", "v", "t", "u", "M", "Q", "C", "memo"}
     assert set(vars(first)) == fields, "a cache written beside the fields"
+
+
+@pytest.mark.parametrize("element, per_node", [("cable", 4), ("shear", 6)])
+@pytest.mark.parametrize("joint", ["pin", "clamp"])
+def test_the_index1_order_gives_the_reduced_matrix_a_chain_s_least_band(element, per_node, joint):
+    """R (the one-step Newton matrix, positions eliminated: ancf_core/engine/onestep_reduced.py)
+    couples each node's per_node velocities with the next node's: a chain's least half-bandwidth
+    is 2 per_node - 1 (7 cable, 11 shear), which the order reaches with the joint's multipliers
+    in it; each position sits just before its velocity, so J's band is at most 2 R's + 1."""
+    from ancf_core.engine.onestep_reduced import ReducedLu
+
+    scene = load_scene(None, overrides=[f"beam.element={element}", "beam.elements=16",
+                                        f"joints[0].kind={joint}", "outputs.ry_norm_at=[]"])
+    dae = implicit_dae(build_model(scene).system, "index1")
+    positions, velocities = dae.rows
+    assert np.all(np.asarray(velocities) == np.asarray(positions) + 1)
+    rows, cols = dae.newton_matrix.sparsity_out(0).get_triplet()
+    band = ReducedLu(dae.size, rows, cols, positions, velocities).band
+    assert band == (2 * per_node - 1, 2 * per_node - 1)
+    assert max(dae.band) <= 2 * max(band) + 1

@@ -43,7 +43,7 @@ def test_the_reduced_solve_is_the_full_one(case):
     assert reducible(n, rows, cols, settings.positions, settings.velocities)
     lu = newton_lu(n, rows, cols, settings)
     assert isinstance(lu, ReducedLu)
-    # half the unknowns, and a narrower band (cable 12 elements: (9, 9) against (15, 15))
+    # half the unknowns, and a narrower band (cable 12 elements: (7, 7) against (15, 13))
     assert len(lu._keep) == n - len(settings.positions)
     assert max(lu.band) < max(dae.band)
     rng = np.random.default_rng(1)
