@@ -171,9 +171,15 @@ rtol 3.2e-8 (``benchmarks.onestep_accuracy``'s scan), h ~ rtol^(1/3) for a secon
 local error. :data:`ONE_STEP_ABOVE` and :func:`bathe_settings` read it."""
 
 BATHE_VELOCITY_STEPS = 10.0
-"""atol_v of adaptive Bathe is atol / (this x h_B) (1/s). The velocities enter only Newton's
+"""atol_v of adaptive Bathe is atol / (this x h_B) (1/s), of both one-step integrators at a
+fixed ``solver.step`` h atol / (this x h). The velocities enter only Newton's
 test (the error estimate is the positions'), and a velocity error dv moves a stage's positions
-by about h dv: held to atol / (10 h_B) that is a tenth of atol. Held at atol instead, the
+by about h dv: held to atol / (10 h_B) that is a tenth of atol. At a fixed step the velocities
+were held to 10 atol (:data:`VELOCITY_RATIO`, IDA's) before: on 24 cable elements at 1e-5 m,
+Bathe at h = 3.1e-4 s took 3.3 Newton iterations a step, 2.1 at atol / (10 h) (32 atol), its
+tip error the same 7.0e-6 m; generalized-alpha at 2.1e-4 s 2.9 and 2.0, 7.5e-6 m both; the PD
+loop of ``benchmarks.fmu_loop`` at a fixed 1 ms 6476 and 5543 iterations, 3.5e-7 and 3.8e-7 m
+(scratch runs). Held at atol instead, the
 velocities of the fast modes set Newton's work: 4.9 iterations a step on 96 cable elements at
 1e-5 m against 2.1 at 1000 atol (this rule's 1100 there), 3.0 s against 1.5 s, the same error;
 1000 atol at 1e-2 m, where steps are 30x longer, put the slender pendulum at 1.75e-2 m (this
@@ -295,6 +301,8 @@ def chosen_settings(scene, integrator: str | None = None) -> dict:
         fixed_order = None if "max_order" in unset else solver.max_order
         settings = settings_for(solver.accuracy, scene.beam.length,
                                 fastest_frequency(scene.beam, scene.material), fixed_order)
+        if solver.step is not None:  # a one-step integrator's fixed step
+            settings["atol_v"] = settings["atol"] / (BATHE_VELOCITY_STEPS * solver.step)
     if "atol_v" in unset and "atol" not in unset:
         settings["atol_v"] = 0.0  # the velocities at the user's atol
     return {**chosen, **{k: settings[k] for k in unset}}

@@ -84,6 +84,22 @@ def test_bathe_tolerances_follow_the_error_law():
         bathe_settings(-1.0, 1.0)
 
 
+@pytest.mark.parametrize("integrator", ["bathe", "generalized_alpha"])
+def test_a_fixed_step_holds_the_velocities_to_what_moves_a_step_by_a_tenth_of_atol(integrator):
+    """At a fixed step h the velocities enter Newton's test only, and a velocity error dv moves
+    a step's positions by about h dv: atol_v = atol / (10 h), as adaptive Bathe's with its h_B.
+    The positions keep the accuracy's BDF tolerances; a scene's own atol_v is kept."""
+    h = 2.5e-4
+    scene = cable(24, f"solver.integrator={integrator}", f"solver.step={h}")
+    s = chosen_settings(scene)
+    ida = chosen_settings(cable(24, "solver.integrator=ida"))
+    assert (s["rtol"], s["atol"]) == (ida["rtol"], ida["atol"])
+    assert s["atol_v"] == pytest.approx(s["atol"] / (BATHE_VELOCITY_STEPS * h))
+    own = chosen_settings(cable(24, f"solver.integrator={integrator}", f"solver.step={h}",
+                                "solver.atol_v=1e-6"))
+    assert "atol_v" not in own
+
+
 def test_chosen_bathe_runs_on_its_own_tolerances_and_reports_the_choice():
     scene = cable(24, "solver.accuracy=1e-3")
     options = SolverOptions.of(scene)
