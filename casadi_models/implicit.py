@@ -67,6 +67,12 @@ class ImplicitDae:
         ``v = y[rows[1]]``; None when they are computed (eliminated: use ``coordinates``).
     band : (int, int)
         Lower and upper half-bandwidths of the Newton matrix.
+    z_exact : bool
+        The consistency matrix (dF/dy' in the differential columns, dF/dy in the algebraic
+        ones) of the index-1 form is constant: F is affine in those unknowns with constant
+        coefficients, so one Newton step with that matrix, factored at any state, solves for
+        them exactly. It holds where C_e is constant: every joint the project has (pin,
+        clamp, crank, slider are linear in e); a joint between rotating bodies would not.
     """
 
     form: str
@@ -78,6 +84,7 @@ class ImplicitDae:
     explicit: bool
     rows: tuple[np.ndarray, np.ndarray] | None
     band: tuple[int, int]
+    z_exact: bool = False
 
     @property
     def algebraic(self) -> np.ndarray:
@@ -135,6 +142,10 @@ def _build(s: MechanicalSystem, form: str, baumgarte: float) -> ImplicitDae:
                                [yb[inverse.tolist()], ypb[inverse.tolist()]])
     cj = ca.MX.sym("cj")
     J = ca.jacobian(Fb, yb) + cj * ca.jacobian(Fb, ypb)
+    # index-1: dF/dz = [M 0 -C_e'; 0 I 0; C_e 0 0] by construction (Q and C''_rest are of e, v,
+    # t, u only), constant with M (a DM) when C_e is: asked of C_e, as CasADi's MX Jacobian of F
+    # depends on y structurally where its values do not (the M rows of the mass products)
+    z_exact = form == "index1" and not ca.depends_on(Ce, ca.vertcat(s.e, s.v, s.t, s.u))
     rows, cols = J.sparsity().get_triplet()
     band = (max(0, int(np.max(np.subtract(rows, cols)))),
             max(0, int(np.max(np.subtract(cols, rows)))))
@@ -154,6 +165,7 @@ def _build(s: MechanicalSystem, form: str, baumgarte: float) -> ImplicitDae:
         explicit=False,
         rows=(inverse[n : 2 * n], inverse[:n]),
         band=band,
+        z_exact=z_exact,
     )
 
 

@@ -218,7 +218,7 @@ static void driver_free(Beam *b) {
    integrator of the build (the Python FMU keeps it too), for the keys the scene leaves to
    solver.accuracy (rtol, atol at their start values count as left), the scene's for the
    others; tol = rtol, atol, atol_v, max_order. Adaptive Bathe takes bathe_settings', the
-   others settings_for's. */
+   others settings_for's (a one-step integrator's fixed step h: atol_v = atol / (10 h)). */
 static void tolerances(Beam *b, double *tol) {
   double rtol = 0, atol = 0, acc = 0, E = 0, damping = 0, fastest, rel, chosen_rtol, chosen_atol;
   int i, unset_rtol = 0, unset_atol = 0, order;
@@ -255,9 +255,10 @@ static void tolerances(Beam *b, double *tol) {
               : pow(10.0, floor(2.0 * log10(chosen_rtol * FMU_LENGTH) + 1e-9) / 2.0);
   if (unset_rtol) tol[0] = chosen_rtol;
   if (unset_atol) tol[1] = chosen_atol;
-  if (FMU_CHOSEN_ATOL_V)
-    tol[2] = unset_atol ? (order <= 2 ? FMU_VELOCITY_RATIO_2 : FMU_VELOCITY_RATIO_5) * chosen_atol
-                        : 0.0; /* a scene that sets atol holds the velocities to it */
+  if (FMU_CHOSEN_ATOL_V) /* a scene that sets atol holds the velocities to it (0) */
+    tol[2] = !unset_atol ? 0.0
+           : FMU_STEP > 0.0 ? chosen_atol / (FMU_BATHE_VELOCITY_STEPS * FMU_STEP) /* fixed step */
+           : (order <= 2 ? FMU_VELOCITY_RATIO_2 : FMU_VELOCITY_RATIO_5) * chosen_atol;
   tol[3] = order;
 }
 
@@ -274,10 +275,18 @@ static void *make_driver(const double *tol, char *why, int len) {
   if (FMU_INTEGRATOR == 0)
     return ancf_ida_create(FMU_N, FMU_LBAND, FMU_UBAND, tol[0], atol, id, (int)tol[3],
                            FMU_MAX_STEPS, FMU_NU, FMU_EXPLICIT, why, len);
-  return ancf_onestep_create(FMU_N, FMU_LBAND, FMU_UBAND, tol[0], atol, fmu_alg, FMU_NALG,
-                             fmu_pos, fmu_vel, FMU_NPOS, FMU_INTEGRATOR == 1 ? 0 : 1, fmu_coef,
-                             FMU_STEP, FMU_MAX_STEPS, FMU_NU, FMU_DAMPING_SLOT, FMU_T_END, why,
-                             len);
+  {
+    void *d = ancf_onestep_create(FMU_N, FMU_LBAND, FMU_UBAND, tol[0], atol, fmu_alg, FMU_NALG,
+                                  fmu_pos, fmu_vel, FMU_NPOS, FMU_INTEGRATOR == 1 ? 0 : 1,
+                                  fmu_coef, FMU_STEP, FMU_MAX_STEPS, FMU_NU, FMU_DAMPING_SLOT,
+                                  FMU_T_END, why, len);
+    if (d && ancf_onestep_set_z_exact(d, FMU_Z_EXACT) != 0) {
+      snprintf(why, len, "ancf_onestep_set_z_exact(%d) failed", FMU_Z_EXACT);
+      ancf_onestep_free(d);
+      return NULL;
+    }
+    return d;
+  }
 }
 
 /* ---- the stepper (ancf_core.engine.stepper.Stepper) ------------------------------------------ */

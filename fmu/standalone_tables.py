@@ -219,6 +219,7 @@ def c_tables(scene, model, dae, settings, root: ET.Element) -> str:
         f"#define FMU_NALG {len(settings.algebraic)}",
         f"#define FMU_NPOS {len(settings.positions)}",
         f"#define FMU_JUMP_IN_PLACE {int(settings.integrator != 'ida' and dae.form == 'index1')}",
+        f"#define FMU_Z_EXACT {int(bool(dae.z_exact))}",
         f"#define FMU_T_END {repr(float(s.t_end))}",
         f"#define FMU_BATHE_ERROR_FACTOR {repr(accuracy.BATHE_ERROR_FACTOR)}",
         f"#define FMU_BATHE_STEP_PER_CBRT_RTOL {repr(accuracy.BATHE_STEP_PER_CBRT_RTOL)}",

@@ -84,6 +84,7 @@ class Settings:
     velocities: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
     damping_slot: int = -1  # the damping time's entry of p (adaptive Bathe's weights), -1: none
     horizon: float = 1.0  # s, the run's duration those weights assume
+    z_exact: bool = False  # ImplicitDae.z_exact: the consistency solve takes one Newton step
 
     @classmethod
     def of(cls, solver, dae: ImplicitDae) -> "Settings":
@@ -97,7 +98,7 @@ class Settings:
         return cls(solver.rtol, atol, dae.algebraic, int(solver.max_order),
                    int(solver.max_steps), (lower, upper) if banded else None, dae.explicit,
                    solver.integrator, float(solver.rho_inf), solver.step,
-                   *(dae.rows or (np.zeros(0, int),) * 2))
+                   *(dae.rows or (np.zeros(0, int),) * 2), z_exact=dae.z_exact)
 
 
 class CompiledDriver:

@@ -92,6 +92,7 @@ class PythonOneStep:
         self._integrator = settings.integrator
         self._c = coefficients(settings.integrator, settings.rho_inf)
         self._rtol, self._atol = settings.rtol, np.asarray(settings.atol, float)
+        self._z_exact = bool(settings.z_exact)  # onestep_consistent.z_newton
         self._alg = np.asarray(settings.algebraic, int)
         self._pos = np.asarray(settings.positions, int)
         self._vel = np.asarray(settings.velocities, int)

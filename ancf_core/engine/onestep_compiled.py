@@ -36,6 +36,7 @@ class CompiledOneStep(CompiledDriver):
         self._rewind = self._call("rewind", [ptr, dbl, ptr, ptr])
         self._get_h = self._call("get_h", [ptr], ctypes.c_double)
         self._set_h = self._call("set_h", [ptr, dbl])
+        set_z_exact = self._call("set_z_exact", [ptr, i32])
         atol = self._atol(settings)
         alg, pos, vel = (_int_array(settings.algebraic), _int_array(settings.positions),
                          _int_array(settings.velocities))
@@ -48,6 +49,9 @@ class CompiledOneStep(CompiledDriver):
             coef.ctypes.data, settings.step or 0.0, settings.max_steps, n_p,
             settings.damping_slot, settings.horizon, why, len(why)),
             why, "one-step", library)
+        if set_z_exact(self._h, int(bool(settings.z_exact))) != 0:
+            raise RuntimeError(f"ancf_onestep_set_z_exact({int(bool(settings.z_exact))}) "
+                               f"failed in {library}")
 
     def consistent(self, t: float, y: np.ndarray, yp: np.ndarray):
         """(flag, y, yp): y' (differential unknowns) and the multipliers consistent at t (s)

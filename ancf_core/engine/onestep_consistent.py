@@ -24,7 +24,10 @@ def consistent(s, t: float, y: np.ndarray, yp: np.ndarray):
     factored apart from the Newton matrix and reused from an earlier change while Newton
     contracts with it (two Newton matrices cost as much as ~27 residuals on the 6-element
     torque pendulum, measured). F is linear in z in the index-1 form: a fresh matrix
-    converges in one iteration, which a second confirms. In the GGL form the constraint
+    converges in one iteration, which a second confirms; where the matrix is constant
+    (``ImplicitDae.z_exact``: M and C_e constant, every joint the project has) the one
+    iteration is exact, reused or not, and the second residual is not spent (a third of the
+    residuals of a fixed-step PD loop at one step per input change). In the GGL form the constraint
     rows hold no z and the matrix is singular: LSETUP_FAIL (the caller then solves the
     KKT system)."""
     y, yp = np.array(y, float).ravel(), np.array(yp, float).ravel()
@@ -78,7 +81,7 @@ def z_newton(s, t, y, yp):
         norm = float(np.sqrt(np.mean((delta * w) ** 2)))
         if k == 0:
             old = norm
-            if norm <= 1e-4 * NEWTON_TOL:
+            if norm <= 1e-4 * NEWTON_TOL or s._z_exact:  # exact: F affine in z, matrix constant
                 return 0, y, yp
             continue
         rate = (norm / old) ** (1.0 / k)

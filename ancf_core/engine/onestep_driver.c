@@ -58,6 +58,7 @@ typedef struct {
   int n, np, banded, method, nalg, npos, refactor, rate_known, z_ready, split, jump;
   long calls, jcall, taken; /* taken: steps since the (re)start (OS_REMEASURE_STEPS) */
   int after; /* an input change's first step not taken yet (os_one_step) */
+  int z_exact; /* the consistency matrix is constant: one Newton step is exact (os_z_newton) */
   double hchange; /* the step the previous change's first step proposed, 0: none yet */
   double c[3], rtol, step, h, cj_f, rate_j, h_prev, t, targ, cjarg, tj;
   long maxsteps;
@@ -775,6 +776,15 @@ void *ancf_onestep_create(int n, int lband, int uband, double rtol, const double
 #undef MADE
 #undef NEED
 
+/* Whether the consistency matrix is constant (ImplicitDae.z_exact: F affine in z with constant
+   coefficients), so that ancf_onestep_consistent takes one Newton step, not a second residual
+   to confirm it: 0 or OS_ILL_INPUT for an exact other than 0 or 1 */
+int ancf_onestep_set_z_exact(void *h, int exact) {
+  if (exact != 0 && exact != 1) return OS_ILL_INPUT;
+  ((OneStep *)h)->z_exact = exact;
+  return 0;
+}
+
 /* The step the controller plans next (s), and setting it: what a restart keeps (init) */
 double ancf_onestep_get_h(void *h) { return ((OneStep *)h)->h; }
 int ancf_onestep_set_h(void *h, double value) {
@@ -940,7 +950,7 @@ static int os_z_newton(OneStep *d, double t, double *y, double *yp) {
     norm = sqrt(norm / d->n);
     if (k == 0) {
       old = norm;
-      if (norm <= 1e-4 * OS_NEWTON_TOL) return 0;
+      if (norm <= 1e-4 * OS_NEWTON_TOL || d->z_exact) return 0;
       continue;
     }
     rate = pow(norm / old, 1.0 / k);

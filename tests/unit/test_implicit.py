@@ -110,3 +110,25 @@ def test_the_index1_order_gives_the_reduced_matrix_a_chain_s_least_band(element,
     band = ReducedLu(dae.size, rows, cols, positions, velocities).band
     assert band == (2 * per_node - 1, 2 * per_node - 1)
     assert max(dae.band) <= 2 * max(band) + 1
+
+
+@pytest.mark.parametrize("form", FORMS)
+def test_the_consistency_matrix_is_constant_in_the_index1_form_of_linear_joints(model, form):
+    """Pin and the slider-crank's crank and slider are linear in e: C_e and M are constant, so
+    dF/dz (z: y' of the differential unknowns, y of the multipliers) is the same at any state;
+    the flag that lets the one-step drivers skip a confirming residual says so, and only
+    there (the GGL form's matrix is singular, the eliminated form has no z)."""
+    dae = implicit_dae(model.system, form)
+    assert dae.z_exact == (form == "index1")
+    if form != "index1":
+        return
+    rows, cols = dae.newton_matrix.sparsity_out(0).get_triplet()
+    alg = np.isin(np.asarray(cols), dae.algebraic)
+    u, rng = model.default_u(), np.random.default_rng(5)
+    values = []
+    for t in (0.0, 0.07):
+        y, yp = rng.normal(size=dae.size), rng.normal(size=dae.size)
+        j0 = np.array(dae.newton_matrix(t, y, yp, u, 0.0).nonzeros())
+        j1 = np.array(dae.newton_matrix(t, y, yp, u, 1.0).nonzeros())
+        values.append(np.where(alg, j0, j1 - j0))
+    np.testing.assert_allclose(values[0], values[1], rtol=1e-12, atol=1e-9)

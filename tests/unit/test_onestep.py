@@ -31,11 +31,11 @@ def _oscillator():
             ca.Function("j", [t, y, yp, p, cj], [ca.densify(J)]))
 
 
-def _integrator(integrator, step, rho_inf=0.6, rtol=1e-9):
+def _integrator(integrator, step, rho_inf=0.6, rtol=1e-9, z_exact=False):
     residual, newton = _oscillator()
     settings = Settings(rtol, np.full(2, rtol), np.zeros(0, int), 2, 10**6, None,
                         integrator=integrator, rho_inf=rho_inf, step=step,
-                        positions=np.array([1]), velocities=np.array([0]))
+                        positions=np.array([1]), velocities=np.array([0]), z_exact=z_exact)
     solver = PythonOneStep(residual, newton, settings)
     solver.set_p(np.zeros(1))
     return solver
@@ -139,6 +139,22 @@ def test_an_input_change_in_place_gives_the_exact_y_prime_and_keeps_y():
     # F is linear in y': one correction is exact, to round-off of omega^2 x ~ 40
     np.testing.assert_allclose(yp1, _consistent(y[1], y[0], p)[1], rtol=0, atol=1e-12)
     assert solver.stats()["ncsetups"] == 1
+
+
+@pytest.mark.parametrize("z_exact", [False, True])
+def test_a_constant_consistency_matrix_takes_one_residual_per_input_change(z_exact):
+    """The oscillator's dF/dz = [1 0; 0 1] is constant (its z: v', x'): with ``z_exact`` the
+    one Newton step is the solution and its confirming residual is not spent."""
+    solver = _integrator(BATHE, 0.01, z_exact=z_exact)
+    solver.init(0.0, *_consistent(1.0, 0.0, 0.0))
+    _, t, y, yp = solver.solve(0.05)
+    p = 3.0 * OMEGA**2
+    solver.set_p(np.array([p]))
+    before = solver.stats()["nfevals"]
+    flag, _, yp1 = solver.consistent(t, y, yp)
+    assert flag == 0
+    assert solver.stats()["nfevals"] - before == (1 if z_exact else 2)
+    np.testing.assert_allclose(yp1, _consistent(y[1], y[0], p)[1], rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("in_place", [False, True], ids=["restarted", "in-place"])
