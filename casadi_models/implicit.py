@@ -195,9 +195,9 @@ def _explicit_ode(s: MechanicalSystem) -> ImplicitDae:
 def _banded_order(pattern: ca.Sparsity) -> np.ndarray:
     """Reverse Cuthill-McKee order of a square pattern's symmetrised graph (:func:`_rcm`),
     each component from a vertex of least degree: the GGL form's. From the narrower end
-    (:func:`_rcm`'s ``ends``) its band narrows (32 to 28 on the shear cantilever of
-    ``tests/integration/test_methods_agree.py``), but scikit-sundae's IDA then failed the
-    first step of that stiff steel beam (h 4.8e-20 s): not taken."""
+    (:func:`_rcm`'s ``ends``) its band narrows (32 to 28 on the shipped tip-moment
+    cantilever), but scikit-sundae's IDA then failed the first step of the stiff steel shear
+    cantilever of ``tests/integration/test_methods_agree.py`` (h 4.8e-20 s): not taken."""
     rows, cols = pattern.get_triplet()
     return _rcm(_neighbours(pattern.size1(), rows, cols), ends=False)
 

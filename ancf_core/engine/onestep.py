@@ -88,11 +88,10 @@ class PythonOneStep:
         self._is_alg_nz = np.isin(cols, settings.algebraic)  # nonzeros in algebraic columns
         self._alg_mask = np.zeros(n, bool)
         self._alg_mask[settings.algebraic] = True
-        self._z_ready = False  # the consistency matrix is factored
+        self._z_ready, self._z_exact = False, bool(settings.z_exact)  # see onestep_consistent
         self._integrator = settings.integrator
         self._c = coefficients(settings.integrator, settings.rho_inf)
         self._rtol, self._atol = settings.rtol, np.asarray(settings.atol, float)
-        self._z_exact = bool(settings.z_exact)  # onestep_consistent.z_newton
         self._alg = np.asarray(settings.algebraic, int)
         self._pos = np.asarray(settings.positions, int)
         self._vel = np.asarray(settings.velocities, int)
