@@ -25,6 +25,7 @@ pytestmark = pytest.mark.fmu
 INPUTS = ["fmu.inputs=['root_torque', 'tip_force_y']"]  # tolerances left to solver.accuracy
 IDA = ["solver.integrator='ida'"]  # the main FMU's; the small one's is the accuracy's choice
 SMALL = [*INPUTS, "beam.elements=2", "solver.max_steps=50"]
+FIXED = [*INPUTS, "beam.elements=2", "solver.integrator='bathe'", "solver.step=1e-3"]
 H = 1e-3  # s
 INTEGRATOR = re.compile(r"integrator (\w+): rtol = (\S+), atol = (\S+), atol_v = (\S+), "
                         r"max_order = (\d+)")
@@ -81,19 +82,32 @@ def test_sets_the_fmi_standard_forbids_are_errors_and_nothing_is_set(fmu):
     beam.free()
 
 
-@pytest.mark.parametrize("which", ["fmu", "small"])
+@pytest.fixture(scope="module")
+def fixed(tmp_path_factory):
+    """A standalone FMU (2 elements) with Bathe at a fixed step: the velocities' tolerance
+    follows the step (accuracy.BATHE_VELOCITY_STEPS)."""
+    path = build_standalone_fmu(PENDULUM_6EL, tmp_path_factory.mktemp("fixed") / "fixed.fmu",
+                                overrides=FIXED)
+    unpacked = Unpacked(path)
+    yield unpacked
+    unpacked.close()
+
+
+@pytest.mark.parametrize("which", ["fmu", "small", "fixed"])
 @pytest.mark.parametrize("start", [{}, {"accuracy": 1e-3}, {"accuracy": 1e-3, "E": 3e7},
                                    {"accuracy": 1e-6, "rtol": 1e-6}, {"atol": 1e-9}])
 def test_the_tolerances_are_those_the_engine_chooses_for_the_parameters(which, start, request):
-    """IDA's mapping (the main FMU) and the accuracy's own choice of integrator (the small one,
-    with inputs: adaptive Bathe's mapping), the integrator kept from the build as the Python
-    FMU keeps it, whatever the parameters would choose."""
+    """IDA's mapping (the main FMU), the accuracy's own choice of integrator (the small one,
+    with inputs: adaptive Bathe's mapping) and Bathe at a fixed step (IDA's mapping, the
+    velocities at atol / (10 h)), the integrator kept from the build as the Python FMU keeps
+    it, whatever the parameters would choose."""
     beam = request.getfixturevalue(which).instance("tolerances")
     beam.initialize(**start)
     logged = [INTEGRATOR.search(m) for _, m in beam.messages]
     integrator, rtol, atol, atol_v, order = [m for m in logged if m][-1].groups()
     beam.free()
-    built = load_scene(PENDULUM_6EL, overrides=[*INPUTS, *IDA] if which == "fmu" else SMALL)
+    built = load_scene(PENDULUM_6EL, overrides={"fmu": [*INPUTS, *IDA], "small": SMALL,
+                                                "fixed": FIXED}[which])
     solver = dataclasses.replace(built.solver, **{k: v for k, v in start.items()
                                                   if k in ("accuracy", "rtol", "atol")})
     material = dataclasses.replace(built.material, E=start.get("E", built.material.E))
