@@ -26,10 +26,10 @@ def consistent(s, t: float, y: np.ndarray, yp: np.ndarray):
     torque pendulum, measured). F is linear in z in the index-1 form: a fresh matrix
     converges in one iteration, which a second confirms; where the matrix is constant
     (``ImplicitDae.z_exact``: M and C_e constant, every joint the project has) the one
-    iteration is exact, reused or not, and the second residual is not spent (a third of the
-    residuals of a fixed-step PD loop at one step per input change). In the GGL form the constraint
-    rows hold no z and the matrix is singular: LSETUP_FAIL (the caller then solves the
-    KKT system)."""
+    iteration is exact, reused or not, and the second residual is not spent (1000 of the 7541
+    residuals of benchmarks.fmu_loop's loop at a fixed 1 ms step). In the GGL form the
+    constraint rows hold no z and the matrix is singular: LSETUP_FAIL (the caller then solves
+    the KKT system)."""
     y, yp = np.array(y, float).ravel(), np.array(yp, float).ravel()
     yp[s._alg] = 0.0
     for _ in range(2):
